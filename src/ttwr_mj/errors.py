@@ -1,0 +1,58 @@
+"""Typed exceptions raised at the boundary (parameters, files, command line).
+
+Each subclasses a builtin so callers may catch ``ValueError`` as usual, and each message
+names the parameter, the value it got and the valid range.
+"""
+
+from __future__ import annotations
+
+import math
+
+
+class ParameterError(ValueError):
+    """A parameter is out of range, non-finite or of the wrong kind."""
+
+
+class PathError(ValueError):
+    """A reference curve cannot be used (cusp, zero speed, too few points, no solution)."""
+
+
+class ModelError(ValueError):
+    """An MJCF file or element is missing or inconsistent with the parameters."""
+
+
+class ConfigError(ValueError):
+    """A scenario file is malformed: syntax, unknown key, wrong type, missing key."""
+
+
+def require_finite(owner: str, name: str, value: float) -> float:
+    """Return ``float(value)`` or raise :class:`ParameterError` if it is not a finite number."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParameterError(f"{owner}.{name} = {value!r} must be a finite number")
+    if not math.isfinite(value):
+        raise ParameterError(f"{owner}.{name} = {value!r} must be a finite number")
+    return float(value)
+
+
+def require_positive(owner: str, name: str, value: float) -> float:
+    """Return ``value`` if it is finite and > 0, else raise :class:`ParameterError`."""
+    value = require_finite(owner, name, value)
+    if value <= 0.0:
+        raise ParameterError(f"{owner}.{name} = {value!r} is out of range: must be > 0")
+    return value
+
+
+def require_range(
+    owner: str, name: str, value: float, low: float | None = None, high: float | None = None,
+    *, low_open: bool = False, high_open: bool = False,
+) -> float:
+    """Return ``value`` if it lies in the interval [low, high] (ends open when asked)."""
+    value = require_finite(owner, name, value)
+    lo_bad = low is not None and (value <= low if low_open else value < low)
+    hi_bad = high is not None and (value >= high if high_open else value > high)
+    if lo_bad or hi_bad:
+        lb = "-inf" if low is None else repr(low)
+        hb = "inf" if high is None else repr(high)
+        interval = f"{'(' if low_open or low is None else '['}{lb}, {hb}{')' if high_open or high is None else ']'}"
+        raise ParameterError(f"{owner}.{name} = {value!r} is out of range: must be in {interval}")
+    return value
