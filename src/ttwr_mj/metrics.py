@@ -142,3 +142,30 @@ def deviation(a: Trajectory, b: Trajectory) -> dict[str, float]:
         dy = np.interp(grid, sa, a[cy]) - np.interp(grid, sb, b[cy])
         out[f"{label}_max_m"] = float(np.hypot(dx, dy).max())
     return out
+
+
+def _columns(traj: Trajectory, prefix: str) -> list[str]:
+    return [c for c in traj.columns if c.startswith(prefix)]
+
+
+def contact_metrics(traj: Trajectory) -> dict[str, float]:
+    """Slip, friction use and gear residual of a MuJoCo run (empty for the analytic plant).
+
+    ``max_lateral_slip_mps`` is the largest |lateral slip speed| over all wheels and samples,
+    ``rms_lateral_slip_mps`` the RMS over wheels and samples, and so on.
+    """
+    out: dict[str, float] = {}
+    for key, prefix in (("lateral_slip_mps", "lat_slip_"), ("longitudinal_slip_mps", "long_slip_")):
+        cols = _columns(traj, prefix)
+        if cols:
+            values = np.abs(np.column_stack([traj[c] for c in cols]))
+            out[f"max_{key}"] = float(values.max())
+            out[f"rms_{key}"] = _rms(values.ravel())
+            for c in cols:
+                out[f"max_{c}"] = float(np.abs(traj[c]).max())
+    cols = _columns(traj, "friction_use_")
+    if cols:
+        out["max_friction_use"] = float(max(traj[c].max() for c in cols))
+    if "gear_residual" in traj.columns:
+        out["max_gear_residual_rad"] = float(np.abs(traj["gear_residual"]).max())
+    return out

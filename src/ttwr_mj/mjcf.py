@@ -1,0 +1,421 @@
+"""Build the MuJoCo model of the TTWR from :class:`RobotParams` and :class:`MujocoSettings`.
+
+The static MJCF (``models/ttwr.xml`` included by ``models/scene.xml``) is loaded with
+:meth:`mujoco.MjSpec.from_file`; every parameter is written into a named element of the spec
+and the spec is compiled. Nothing is written into the compiled :class:`mujoco.MjModel`
+(derived fields would go stale). ``models/README.md`` derives every number.
+
+Modelling choices that are not parameters of the paper are the module constants below
+(``COM_AHEAD``, ``CASTER_AHEAD``, ...); the static XML holds the same values, so compiling
+``scene.xml`` directly gives the model of the default parameters.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+import mujoco
+
+from . import names
+from .errors import ModelError, ParameterError
+from .params import MujocoSettings, RobotParams
+
+# ---------------------------------------------------------------- choices (README, steps 4-9)
+COM_AHEAD = 0.03  # e [m]: tractor body COM ahead of P, so that the caster carries a load
+CASTER_AHEAD = 0.15  # L_c [m]: caster contact ahead of P
+CASTER_RADIUS = 0.025  # [m]
+BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch inertias
+LINK_MASS = 0.01  # [kg]: Section 3.3 neglects it; the lightest value we keep well conditioned
+LINK_INERTIA = (1e-6, 1e-5, 1e-5)  # [kg m^2] about the link COM (roll, pitch, yaw)
+LINK_RADIUS = 0.008  # [m], visual capsule
+
+_INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+_WHEEL_TYPES = {
+    "ellipsoid": mujoco.mjtGeom.mjGEOM_ELLIPSOID,
+    "sphere": mujoco.mjtGeom.mjGEOM_SPHERE,
+    "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER,
+}
+_IDENTITY_QUAT = (1.0, 0.0, 0.0, 0.0)
+_Z_TO_Y_QUAT = (math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0)  # a cylinder's axis (z) onto body y
+
+
+def find_model_file(name: str | Path) -> Path:
+    """Resolve a model file: an existing path, or a file name in ``models/`` (".xml" optional).
+
+    Raises
+    ------
+    ModelError
+        If no such file exists; the message lists the models that do.
+    """
+    if not isinstance(name, str | Path) or not str(name):
+        raise ModelError(f"model file {name!r} must be a non-empty path")
+    path = Path(name)
+    candidates = [path]
+    if not path.is_absolute() and path.parent == Path("."):
+        candidates.append(names.MODELS_DIR / path)
+        if path.suffix != ".xml":
+            candidates.append(names.MODELS_DIR / f"{path}.xml")
+    for candidate in candidates:
+        if candidate.is_file():
+            return candidate.resolve()
+    available = ", ".join(sorted(p.name for p in names.MODELS_DIR.glob("*.xml")))
+    raise ModelError(f"model file {str(name)!r} not found (models in {names.MODELS_DIR}: {available})")
+
+
+class SpecElements:
+    """Named lookups in an :class:`mujoco.MjSpec` that raise instead of returning None.
+
+    ``spec.body(name)`` returns None for a missing name; these raise :class:`ModelError`
+    naming the element kind, the name and the file (the pattern of mujoco sysid's
+    ``model_modifier.py``).
+    """
+
+    def __init__(self, spec: mujoco.MjSpec, path: str | Path):
+        self.spec = spec
+        self.path = str(path)
+
+    def _get(self, kind: str, name: str) -> Any:
+        element = getattr(self.spec, kind)(name)
+        if element is None:
+            raise ModelError(f"{kind} {name!r} not found in {self.path}")
+        return element
+
+    def body(self, name: str) -> mujoco.MjsBody:
+        return self._get("body", name)
+
+    def joint(self, name: str) -> mujoco.MjsJoint:
+        return self._get("joint", name)
+
+    def geom(self, name: str) -> mujoco.MjsGeom:
+        return self._get("geom", name)
+
+    def site(self, name: str) -> mujoco.MjsSite:
+        return self._get("site", name)
+
+    def equality(self, name: str) -> mujoco.MjsEquality:
+        return self._get("equality", name)
+
+    def actuator(self, name: str) -> mujoco.MjsActuator:
+        return self._get("actuator", name)
+
+    def sensor(self, name: str) -> mujoco.MjsSensor:
+        return self._get("sensor", name)
+
+    def camera(self, name: str) -> mujoco.MjsCamera:
+        return self._get("camera", name)
+
+    def key(self, name: str) -> mujoco.MjsKey:
+        return self._get("key", name)
+
+    def check_all(self) -> None:
+        """Raise :class:`ModelError` for the first element of :mod:`ttwr_mj.names` missing."""
+        for kind, group in (("body", names.BODIES), ("joint", names.JOINTS),
+                            ("geom", names.GEOMS), ("site", names.SITES),
+                            ("equality", names.EQUALITIES), ("actuator", names.MOTORS),
+                            ("sensor", names.SENSORS), ("camera", names.CAMERAS),
+                            ("key", names.KEYS)):
+            for name in group:
+                self._get(kind, name)
+
+
+def gear_coupling(mu: float) -> tuple[str, str, float]:
+    """The joint equality realising beta = mu * phi (Eq. 4): ``(joint1, joint2, coefficient)``.
+
+    With psi1 = beta - phi = (mu - 1) phi (hitch) and psi2 = -beta = -mu phi (trailer hinge),
+    psi2 = k psi1 with k = mu / (1 - mu). For |k| <= 1 (mu <= 0.5) joint1 is the trailer hinge
+    and joint2 the hitch; otherwise the roles swap and the coefficient is 1/k = (1 - mu)/mu, so
+    it stays in [-1, 1] as mu -> 1 (at mu -> 1 the hitch locks: beta = phi).
+    """
+    k = mu / (1.0 - mu)
+    if abs(k) <= 1.0:
+        return names.TRAILER_JOINT, names.HITCH_JOINT, k
+    return names.HITCH_JOINT, names.TRAILER_JOINT, (1.0 - mu) / mu
+
+
+def box_inertia(mass: float, yaw_inertia: float, height: float = BODY_HEIGHT):
+    """Diagonal inertia (roll, pitch, yaw) of a square box of ``height`` with yaw ``yaw_inertia``.
+
+    The roll and pitch values are yaw/2 + mass * height^2 / 12, those of a box with equal
+    sides; they satisfy the triangle inequality for any positive input.
+    """
+    side = yaw_inertia / 2.0 + mass * height**2 / 12.0
+    return (side, side, yaw_inertia)
+
+
+def tractor_com_inertia(robot: RobotParams) -> float:
+    """Yaw inertia of the tractor body about its COM: I_fd - M_f e^2 (so that about P it is I_fd)."""
+    izz = robot.tractor_yaw_inertia - robot.tractor_mass * COM_AHEAD**2
+    if izz <= 0.0:
+        raise ParameterError(
+            f"RobotParams.tractor_yaw_inertia = {robot.tractor_yaw_inertia!r} is out of range: "
+            f"must be > M_f e^2 = {robot.tractor_mass * COM_AHEAD**2!r} (COM offset e = "
+            f"{COM_AHEAD} m, see models/README.md)"
+        )
+    return izz
+
+
+def _check_inputs(robot: Any, settings: Any) -> None:
+    if not isinstance(robot, RobotParams):
+        raise ParameterError(f"robot = {robot!r} must be a RobotParams")
+    if not isinstance(settings, MujocoSettings):
+        raise ParameterError(f"settings = {settings!r} must be a MujocoSettings")
+
+
+def build_spec(
+    robot: RobotParams,
+    settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
+    scene: str | Path = names.DEFAULT_MODEL,
+) -> mujoco.MjSpec:
+    """Load ``scene`` and write every parameter into its named elements (not compiled).
+
+    Raises
+    ------
+    ModelError
+        Unknown file, a missing element (named with the file), or inconsistent priorities.
+    ParameterError
+        Arguments of the wrong type, or a tractor yaw inertia below M_f e^2.
+    """
+    _check_inputs(robot, settings)
+    path = find_model_file(scene)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:  # XML syntax or a missing include
+        raise ModelError(f"cannot load {path}: {exc}") from exc
+    el = SpecElements(spec, path)
+    el.check_all()
+
+    r, d, a = robot.wheel_radius, robot.track, robot.link_length
+    tc = (settings.contact_timeconst, settings.contact_dampratio)
+
+    # -- options
+    opt = spec.option
+    opt.timestep = settings.timestep
+    opt.integrator = _INTEGRATORS[settings.integrator]
+    opt.cone = _CONES[settings.cone]
+    opt.impratio = settings.impratio
+    opt.iterations = settings.solver_iterations
+    opt.tolerance = settings.solver_tolerance
+
+    # -- tractor: frame at P, z = r; COM e ahead of P; yaw inertia I_fd about P
+    tractor = el.body(names.TRACTOR_BODY)
+    tractor.pos = (0.0, 0.0, r)
+    tractor.mass = robot.tractor_mass
+    tractor.ipos = (COM_AHEAD, 0.0, 0.0)
+    tractor.inertia = box_inertia(robot.tractor_mass, tractor_com_inertia(robot))
+    side = math.sqrt(6.0 * tractor.inertia[2] / robot.tractor_mass) / 2.0
+    el.geom(names.TRACTOR_CHASSIS_GEOM).pos = (COM_AHEAD, 0.0, 0.0)
+    el.geom(names.TRACTOR_CHASSIS_GEOM).size = (side, side, BODY_HEIGHT / 2.0)
+    caster_pos = (CASTER_AHEAD, 0.0, -(r - CASTER_RADIUS))
+    caster = el.geom(names.CASTER_GEOM)
+    caster.pos = caster_pos
+    caster.size = (CASTER_RADIUS, 0.0, 0.0)
+    caster.solref = tc
+    el.geom(names.CASTER_STRUT_GEOM).fromto = (COM_AHEAD, 0.0, 0.0, *caster_pos)
+
+    # -- link: frame at P, COM halfway to Q
+    link = el.body(names.LINK_BODY)
+    link.mass = LINK_MASS
+    link.ipos = (-a / 2.0, 0.0, 0.0)
+    link.inertia = LINK_INERTIA
+    el.geom(names.LINK_GEOM).fromto = (0.0, 0.0, 0.0, -a, 0.0, 0.0)
+    el.geom(names.LINK_GEOM).size = (LINK_RADIUS, 0.0, 0.0)
+
+    # -- trailer: frame and COM at Q = (-a, 0, 0) in the link frame; yaw inertia I_rd about Q
+    trailer = el.body(names.TRAILER_BODY)
+    trailer.pos = (-a, 0.0, 0.0)
+    trailer.mass = robot.trailer_mass
+    trailer.ipos = (0.0, 0.0, 0.0)
+    trailer.inertia = box_inertia(robot.trailer_mass, robot.trailer_yaw_inertia)
+    side = math.sqrt(6.0 * robot.trailer_yaw_inertia / robot.trailer_mass) / 2.0
+    el.geom(names.TRAILER_CHASSIS_GEOM).size = (side, side, BODY_HEIGHT / 2.0)
+
+    # -- wheels: right at y = -d/2; spin inertia I_w about the axle (body y), I_wd otherwise
+    floor = el.geom(names.FLOOR_GEOM)
+    floor.friction = (settings.friction, *floor.friction[1:])
+    for wheel in names.WHEELS:
+        body = el.body(names.WHEEL_BODIES[wheel])
+        body.pos = (0.0, -d / 2.0 if wheel.endswith("right") else d / 2.0, 0.0)
+        body.mass = robot.wheel_mass
+        body.ipos = (0.0, 0.0, 0.0)
+        body.inertia = (robot.wheel_yaw_inertia, robot.wheel_spin_inertia,
+                        robot.wheel_yaw_inertia)
+        joint = el.joint(names.WHEEL_JOINTS[wheel])
+        if tuple(joint.axis) != (0.0, 1.0, 0.0):
+            raise ModelError(f"joint {joint.name!r} in {path} must spin about the body y axis")
+        geom = el.geom(names.WHEEL_GEOMS[wheel])
+        geom.type = _WHEEL_TYPES[settings.wheel_shape]
+        if settings.wheel_shape == "ellipsoid":
+            geom.size, geom.quat = (r, settings.wheel_width / 2.0, r), _IDENTITY_QUAT
+        elif settings.wheel_shape == "sphere":
+            geom.size, geom.quat = (r, 0.0, 0.0), _IDENTITY_QUAT
+        else:
+            geom.size, geom.quat = (r, settings.wheel_width / 2.0, 0.0), _Z_TO_Y_QUAT
+        geom.friction = (settings.friction, *geom.friction[1:])
+        geom.solref = tc
+        if geom.priority <= floor.priority:
+            raise ModelError(
+                f"geom {geom.name!r} in {path} must have a contact priority above the floor's "
+                f"({geom.priority} <= {floor.priority}): else the contact friction is the max "
+                "of the two geoms' values"
+            )
+    if caster.priority <= floor.priority or caster.condim != 1:
+        raise ModelError(f"geom {caster.name!r} in {path} must be condim 1 with priority above "
+                         "the floor's (a frictionless caster)")
+
+    # -- gear: beta = mu phi (Eq. 4) as one joint equality, exact at qpos0 (the straight pose)
+    joint1, joint2, coef = gear_coupling(robot.mu)
+    gear = el.equality(names.GEAR_EQUALITY)
+    gear.name1, gear.name2 = joint1, joint2
+    gear.data = [0.0, coef, 0.0, 0.0, 0.0, *gear.data[5:]]
+    gear.solref = (settings.equality_timeconst, settings.equality_dampratio)
+    for jname in (names.HITCH_JOINT, names.TRAILER_JOINT):
+        if el.joint(jname).ref != 0.0:
+            raise ModelError(f"joint {jname!r} in {path} must have ref 0 (gear is relative to qpos0)")
+
+    # -- home keyframe: straight pose at rest, P at (0, 0, r)
+    key = el.key(names.HOME_KEY)
+    qpos = [0.0] * _nq(spec)
+    adr = _qpos_address(spec, names.ROOT_JOINT)
+    qpos[adr:adr + 7] = [0.0, 0.0, r, 1.0, 0.0, 0.0, 0.0]
+    key.qpos = qpos
+    key.ctrl = [0.0] * len(spec.actuators)
+    return spec
+
+
+def build_model(
+    robot: RobotParams,
+    settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
+    scene: str | Path = names.DEFAULT_MODEL,
+) -> mujoco.MjModel:
+    """Compile the TTWR model of ``robot`` with ``settings`` (see :func:`build_spec`).
+
+    Returns
+    -------
+    mujoco.MjModel
+        The compiled model; never modified afterwards.
+    """
+    spec = build_spec(robot, settings, scene)
+    try:
+        model = spec.compile()
+    except ValueError as exc:
+        raise ModelError(f"cannot compile {find_model_file(scene)}: {exc}") from exc
+    root = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, names.ROOT_JOINT)
+    if model.jnt_type[root] != mujoco.mjtJoint.mjJNT_FREE or \
+            model.jnt_qposadr[root] != _qpos_address(spec, names.ROOT_JOINT):
+        raise ModelError(f"joint {names.ROOT_JOINT!r} must be the tractor's free joint")
+    return model
+
+
+_QPOS_SIZE = {mujoco.mjtJoint.mjJNT_FREE: 7, mujoco.mjtJoint.mjJNT_BALL: 4,
+              mujoco.mjtJoint.mjJNT_SLIDE: 1, mujoco.mjtJoint.mjJNT_HINGE: 1}
+
+
+def _nq(spec: mujoco.MjSpec) -> int:
+    return sum(_QPOS_SIZE[j.type] for j in spec.joints)
+
+
+def _qpos_address(spec: mujoco.MjSpec, joint_name: str) -> int:
+    """qpos address of a joint from the spec's joints in tree order (checked after compiling)."""
+    adr = 0
+    for joint in spec.joints:
+        if joint.name == joint_name:
+            return adr
+        adr += _QPOS_SIZE[joint.type]
+    raise ModelError(f"joint {joint_name!r} not found")
+
+
+def effective_timeconst(timeconst: float, timestep: float, refsafe: bool = True) -> float:
+    """The solref time constant MuJoCo uses: clamped to >= 2 timesteps while refsafe is on."""
+    return max(timeconst, 2.0 * timestep) if refsafe else timeconst
+
+
+def static_loads(robot: RobotParams, gravity: float = 9.81) -> dict[str, float]:
+    """Analytic normal forces [N] at rest on a level floor, straight pose (README, step 10).
+
+    The pitch and roll hinges at P make the five contacts statically determinate: the link
+    and trailer hang on P and the trailer wheels; the link weight splits half to P and half
+    to Q. The tractor (COM e ahead of P) stands on its two wheels and the caster at L_c.
+    """
+    g = gravity
+    link_at_p = LINK_MASS * g / 2.0
+    caster = robot.tractor_mass * g * COM_AHEAD / CASTER_AHEAD
+    tractor_wheel = (robot.tractor_mass * g * (1.0 - COM_AHEAD / CASTER_AHEAD)
+                     + 2.0 * robot.wheel_mass * g + link_at_p) / 2.0
+    trailer_wheel = ((robot.trailer_mass + 2.0 * robot.wheel_mass) * g + link_at_p) / 2.0
+    return {"tractor_right": tractor_wheel, "tractor_left": tractor_wheel,
+            "trailer_right": trailer_wheel, "trailer_left": trailer_wheel, "caster": caster}
+
+
+def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
+    """Predicted steady lateral slip [m/s] of a wheel at forward ``speed`` turning at ``yaw_rate``.
+
+    dmax * tc_eff / 2 * |speed * yaw_rate| (README, step 12): the friction rows' reference
+    acceleration -b * v_lat, b = 2 / (dmax * tc_eff), must supply the centripetal term v * omega.
+    """
+    gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.WHEEL_GEOMS["tractor_right"])
+    refsafe = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
+    tc = effective_timeconst(float(model.geom_solref[gid, 0]), float(model.opt.timestep), refsafe)
+    dmax = float(model.geom_solimp[gid, 1])
+    return dmax * tc / 2.0 * abs(speed * yaw_rate)
+
+
+def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
+    """Every solver and contact setting as compiled, for the results metadata (JSON-ready)."""
+    def geom(name: str) -> dict[str, Any]:
+        gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        return {
+            "type": mujoco.mjtGeom(model.geom_type[gid]).name.removeprefix("mjGEOM_").lower(),
+            "size": model.geom_size[gid].tolist(),
+            "friction": model.geom_friction[gid].tolist(),
+            "priority": int(model.geom_priority[gid]),
+            "condim": int(model.geom_condim[gid]),
+            "solref": model.geom_solref[gid].tolist(),
+            "solimp": model.geom_solimp[gid].tolist(),
+            "solmix": float(model.geom_solmix[gid]),
+            "margin": float(model.geom_margin[gid]),
+        }
+
+    opt = model.opt
+    eid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, names.GEAR_EQUALITY)
+    refsafe = not opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
+    wheel = geom(names.WHEEL_GEOMS["tractor_right"])
+    return {
+        "mujoco_version": mujoco.__version__,
+        "timestep": float(opt.timestep),
+        "integrator": mujoco.mjtIntegrator(opt.integrator).name.removeprefix("mjINT_"),
+        "cone": mujoco.mjtCone(opt.cone).name.removeprefix("mjCONE_").lower(),
+        "solver": mujoco.mjtSolver(opt.solver).name.removeprefix("mjSOL_"),
+        "impratio": float(opt.impratio),
+        "iterations": int(opt.iterations),
+        "tolerance": float(opt.tolerance),
+        "ls_iterations": int(opt.ls_iterations),
+        "ls_tolerance": float(opt.ls_tolerance),
+        "noslip_iterations": int(opt.noslip_iterations),
+        "gravity": opt.gravity.tolist(),
+        "disableflags": int(opt.disableflags),
+        "enableflags": int(opt.enableflags),
+        "refsafe": bool(refsafe),
+        "contact_timeconst_effective": effective_timeconst(wheel["solref"][0],
+                                                           float(opt.timestep), refsafe),
+        "wheels": {w: geom(names.WHEEL_GEOMS[w]) for w in names.WHEELS},
+        "caster": geom(names.CASTER_GEOM),
+        "floor": geom(names.FLOOR_GEOM),
+        "gear": {
+            "joint1": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[eid]),
+            "joint2": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj2id[eid]),
+            "polycoef": model.eq_data[eid, :5].tolist(),
+            "solref": model.eq_solref[eid].tolist(),
+            "solimp": model.eq_solimp[eid].tolist(),
+        },
+        "choices": {"com_ahead": COM_AHEAD, "caster_ahead": CASTER_AHEAD,
+                    "caster_radius": CASTER_RADIUS, "body_height": BODY_HEIGHT,
+                    "link_mass": LINK_MASS, "link_inertia": list(LINK_INERTIA)},
+    }

@@ -1,0 +1,85 @@
+"""Names of every MJCF element that code touches, and the model paths.
+
+A constants module in the manner of MuJoCo Playground's ``go1_constants.py``: code never
+spells an element name or indexes ``qpos`` by position; it resolves these names once after
+compiling. ``tests/test_mujoco_model.py`` checks that each one exists in the compiled model.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+# ---------------------------------------------------------------------------- model files
+MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
+ROBOT_XML = MODELS_DIR / "ttwr.xml"  # robot only
+SCENE_XML = MODELS_DIR / "scene.xml"  # robot + floor, light, cameras (the default model)
+DEFAULT_MODEL = SCENE_XML
+
+# ---------------------------------------------------------------------------- bodies
+TRACTOR_BODY = "tractor"  # free body, frame origin at P (tractor axle midpoint)
+LINK_BODY = "link"  # intermediate link, frame at P, points from Q to P along +x
+TRAILER_BODY = "trailer"  # frame origin at Q (trailer axle midpoint)
+
+# The four wheels, in the order of the contact columns. "right" is at y = -d/2 of its axle.
+WHEELS = ("tractor_right", "tractor_left", "trailer_right", "trailer_left")
+WHEEL_BODIES = {w: f"{w}_wheel" for w in WHEELS}
+WHEEL_JOINTS = {w: f"{w}_spin" for w in WHEELS}  # hinges about the body y axis (the axle)
+WHEEL_GEOMS = {w: f"{w}_tire" for w in WHEELS}
+DRIVEN_WHEELS = ("tractor_right", "tractor_left")
+
+# ---------------------------------------------------------------------------- joints
+ROOT_JOINT = "tractor_root"  # free joint of the tractor
+HITCH_JOINT = "hitch"  # vertical hinge at P, link relative to tractor: psi1 = beta - phi
+LINK_PITCH_JOINT = "link_pitch"  # lateral hinge at P (no load through the link in pitch)
+LINK_ROLL_JOINT = "link_roll"  # longitudinal hinge at P (no load through the link in roll)
+TRAILER_JOINT = "trailer_hinge"  # vertical hinge at Q, trailer relative to link: psi2 = -beta
+
+# ---------------------------------------------------------------------------- geoms
+FLOOR_GEOM = "floor"  # in scene.xml
+CASTER_GEOM = "caster"  # frictionless ball caster ahead of P
+TRACTOR_CHASSIS_GEOM = "tractor_chassis"  # visual
+CASTER_STRUT_GEOM = "caster_strut"  # visual
+LINK_GEOM = "link_rod"  # visual capsule from P to Q
+TRAILER_CHASSIS_GEOM = "trailer_chassis"  # visual
+
+# ---------------------------------------------------------------------------- sites
+TRACTOR_SITE = "tractor_axle_center"  # P
+TRAILER_SITE = "trailer_axle_center"  # Q
+
+# ---------------------------------------------------------------------------- equality
+GEAR_EQUALITY = "gear"  # joint equality realising beta = mu * phi (Eq. 4)
+
+# ---------------------------------------------------------------------------- actuators
+MOTOR_RIGHT = "T_r"  # motor on the right tractor wheel [N m], positive drives forward
+MOTOR_LEFT = "T_l"  # motor on the left tractor wheel [N m]
+MOTORS = (MOTOR_RIGHT, MOTOR_LEFT)
+
+# ---------------------------------------------------------------------------- sensors
+# All world-frame, read in this order from one slice of ``data.sensordata``.
+TRACTOR_POS_SENSOR = "tractor_pos"  # framepos of P, 3
+TRACTOR_QUAT_SENSOR = "tractor_quat"  # framequat of the tractor, 4 (w, x, y, z)
+TRACTOR_LINVEL_SENSOR = "tractor_linvel"  # framelinvel of P, 3
+TRACTOR_ANGVEL_SENSOR = "tractor_angvel"  # frameangvel of the tractor, 3
+TRAILER_POS_SENSOR = "trailer_pos"  # framepos of Q, 3
+TRAILER_QUAT_SENSOR = "trailer_quat"  # framequat of the trailer, 4
+TRAILER_LINVEL_SENSOR = "trailer_linvel"  # framelinvel of Q, 3
+TRAILER_ANGVEL_SENSOR = "trailer_angvel"  # frameangvel of the trailer, 3
+SENSORS = (
+    TRACTOR_POS_SENSOR, TRACTOR_QUAT_SENSOR, TRACTOR_LINVEL_SENSOR, TRACTOR_ANGVEL_SENSOR,
+    TRAILER_POS_SENSOR, TRAILER_QUAT_SENSOR, TRAILER_LINVEL_SENSOR, TRAILER_ANGVEL_SENSOR,
+)
+
+# ---------------------------------------------------------------------------- cameras, keys
+OVERVIEW_CAMERA = "overview"  # fixed, in scene.xml
+TRACK_CAMERA = "track"  # mode="trackcom" on the tractor (follows the whole robot's COM)
+HOME_KEY = "home"  # straight pose at rest at the origin
+
+BODIES = (TRACTOR_BODY, LINK_BODY, TRAILER_BODY, *WHEEL_BODIES.values())
+JOINTS = (ROOT_JOINT, HITCH_JOINT, LINK_PITCH_JOINT, LINK_ROLL_JOINT, TRAILER_JOINT,
+          *WHEEL_JOINTS.values())
+GEOMS = (FLOOR_GEOM, CASTER_GEOM, TRACTOR_CHASSIS_GEOM, CASTER_STRUT_GEOM, LINK_GEOM,
+         TRAILER_CHASSIS_GEOM, *WHEEL_GEOMS.values())
+SITES = (TRACTOR_SITE, TRAILER_SITE)
+EQUALITIES = (GEAR_EQUALITY,)
+CAMERAS = (OVERVIEW_CAMERA, TRACK_CAMERA)
+KEYS = (HOME_KEY,)
