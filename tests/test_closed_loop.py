@@ -25,7 +25,8 @@ def tractor_max(scenario) -> float:
 
 
 def test_lqr_gain_solves_the_riccati_equation_of_the_double_integrator() -> None:
-    # Closed form for A = [[0,1],[0,0]], B = [0,1]^T: K = [sqrt(q_s/w), sqrt(q_v/w + 2 sqrt(q_s/w))].
+    # Closed form for A = [[0,1],[0,0]], B = [0,1]^T:
+    # K = [sqrt(q_s/w), sqrt(q_v/w + 2 sqrt(q_s/w))].
     p = ControllerParams(q_s=4.0, q_v=9.0, w_c=0.5)
     k, ric = lqr_gain(p)
     ks = math.sqrt(p.q_s / p.w_c)

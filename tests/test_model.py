@@ -189,10 +189,9 @@ def test_theorem_1_trailer_moves_without_lateral_slip_and_keeps_the_link_length(
     for step in range(2000):
         t = step * dt
         v, om = 1.0 + 0.5 * math.sin(3 * t), 0.8 * math.cos(2 * t)
-        v0, om0, phid = model.trailer_velocity(phi, v, om)
+        v0, _, phid = model.trailer_velocity(phi, v, om)
         q_before = np.array(model.trailer_pose(x, y, th, phi)[:2])
         # midpoint step of the kinematics
-        xm, ym = x + 0.5 * dt * v * math.cos(th), y + 0.5 * dt * v * math.sin(th)
         thm, phim = th + 0.5 * dt * om, phi + 0.5 * dt * phid
         _, _, phidm = model.trailer_velocity(phim, v, om)
         x, y = x + dt * v * math.cos(thm), y + dt * v * math.sin(thm)

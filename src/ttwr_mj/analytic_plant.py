@@ -10,6 +10,7 @@ dynamics, so model and controller are checked together.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 from . import __version__
@@ -19,6 +20,17 @@ from .params import RobotParams
 from .trajectory import BASE_COLUMNS, Status
 
 STATE_COLUMNS = tuple(c for c in BASE_COLUMNS if c not in ("T_r", "T_l"))
+
+
+def rk4_step(rhs: Callable[[list], list], state: list, h: float) -> list:
+    """One classical Runge-Kutta step of dx/dt = rhs(x) for a state given as a list of
+    floats or of equally shaped arrays (elementwise arithmetic only)."""
+    k1 = rhs(state)
+    k2 = rhs([a + 0.5 * h * b for a, b in zip(state, k1, strict=True)])
+    k3 = rhs([a + 0.5 * h * b for a, b in zip(state, k2, strict=True)])
+    k4 = rhs([a + h * b for a, b in zip(state, k3, strict=True)])
+    return [a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            for a, b1, b2, b3, b4 in zip(state, k1, k2, k3, k4, strict=True)]
 
 
 class AnalyticPlant:
@@ -53,7 +65,7 @@ class AnalyticPlant:
         self._check()
 
     def measure(self) -> tuple[float, float, float, float, float]:
-        x, y, th, phi, v, om, s = self.state
+        _, _, _, phi, v, om, s = self.state
         return self.t, s, v, om, phi
 
     def _rhs(self, st: list[float], tr: float, tl: float) -> list[float]:
@@ -70,15 +82,7 @@ class AnalyticPlant:
         st = self.state
         try:
             for _ in range(self.substeps):
-                k1 = self._rhs(st, torque_right, torque_left)
-                k2 = self._rhs([a + 0.5 * h * b for a, b in zip(st, k1, strict=True)],
-                               torque_right, torque_left)
-                k3 = self._rhs([a + 0.5 * h * b for a, b in zip(st, k2, strict=True)],
-                               torque_right, torque_left)
-                k4 = self._rhs([a + h * b for a, b in zip(st, k3, strict=True)],
-                               torque_right, torque_left)
-                st = [a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                      for a, b1, b2, b3, b4 in zip(st, k1, k2, k3, k4, strict=True)]
+                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, h)
         except (ArithmeticError, ValueError) as exc:
             self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
             return

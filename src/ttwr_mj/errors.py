@@ -53,6 +53,8 @@ def require_range(
     if lo_bad or hi_bad:
         lb = "-inf" if low is None else repr(low)
         hb = "inf" if high is None else repr(high)
-        interval = f"{'(' if low_open or low is None else '['}{lb}, {hb}{')' if high_open or high is None else ']'}"
+        left = "(" if low_open or low is None else "["
+        right = ")" if high_open or high is None else "]"
+        interval = f"{left}{lb}, {hb}{right}"
         raise ParameterError(f"{owner}.{name} = {value!r} is out of range: must be in {interval}")
     return value

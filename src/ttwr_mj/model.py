@@ -81,6 +81,18 @@ class SlipFreeModel:
         self.r = r
         self.d = d
 
+    @classmethod
+    def batch(cls, robots: list[RobotParams]) -> SlipFreeModel:
+        """One model whose parameters are arrays over ``robots`` (shape (N,)): every formula
+        is elementwise, so with ``lib=numpy`` it evaluates N robots at once. ``robot`` is the
+        first of them; :meth:`circle_steady_state`, :meth:`S` and :meth:`F` are scalar-only."""
+        models = [cls(r) for r in robots]
+        out = cls(robots[0])
+        for name in ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu",
+                     "one_minus_mu", "h", "r", "d"):
+            setattr(out, name, np.array([getattr(m, name) for m in models]))
+        return out
+
     # -- kinematics ---------------------------------------------------------------------------
     def trailer_pose(
         self, x: Any, y: Any, theta: Any, phi: Any, lib: ModuleType = math

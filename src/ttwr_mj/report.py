@@ -9,12 +9,12 @@ from pathlib import Path as FsPath
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .io import atomic_write_bytes  # noqa: E402
-from .paths import Path  # noqa: E402
-from .trajectory import Trajectory  # noqa: E402
+from .io import atomic_write_bytes
+from .paths import Path
+from .trajectory import Trajectory
 
 ENGINE_STYLE = {"analytic": "-", "mujoco": "--"}
 

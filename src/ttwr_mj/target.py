@@ -53,7 +53,8 @@ class RestToRest(SpeedProfile):
     def _raw(self, t: float) -> tuple[float, float, float]:
         la, al = self.length, self.alpha
         e = math.exp(-al * t)
-        return la * al * al * t * e, la * al * al * e * (1.0 - al * t), la * (1.0 - (1.0 + al * t) * e)
+        peak = la * al * al
+        return peak * t * e, peak * e * (1.0 - al * t), la * (1.0 - (1.0 + al * t) * e)
 
 
 @dataclass(frozen=True)

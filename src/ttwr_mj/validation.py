@@ -76,7 +76,8 @@ def validate(
     """Validate every scenario and write ``summary.json``, ``summary.md`` and the plots."""
     out = FsPath(out)
     summary: dict[str, dict] = {}
-    bar = tqdm(scenarios, desc="validate", unit="scenario", disable=None if progress is None else not progress)
+    bar = tqdm(scenarios, desc="validate", unit="scenario",
+               disable=None if progress is None else not progress)
     for scenario in bar:
         bar.set_postfix_str(scenario.name)
         entry, runs = validate_scenario(scenario, engines)
