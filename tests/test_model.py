@@ -272,3 +272,64 @@ def test_circle_steady_state_closed_form_matches_fig_9() -> None:
             math.sqrt(2.0))
         assert radius == pytest.approx(r0, abs=1e-12)
         assert math.sin(phi) == pytest.approx(math.cos(mu * phi) / math.sqrt(2.0), abs=1e-12)
+
+
+def printed_lagrangian_mass(robot: RobotParams, phi: float) -> np.ndarray:
+    """A(q) of Appendix B: the printed L = L_f + L_w, with Eq. 8 substituted into L_w."""
+    p, r, d = robot, robot.wheel_radius, robot.track
+    beta = p.mu * phi
+    m_prime = 2 * p.wheel_mass + p.trailer_mass + 2 * p.wheel_spin_inertia / r**2
+    c2 = (math.cos(phi - beta) / math.cos(beta)) ** 2
+    k = ((p.wheel_mass * r * r + p.wheel_spin_inertia) * d * d / (2 * r * r)
+         + 2 * p.wheel_yaw_inertia + p.trailer_yaw_inertia)
+    a = np.zeros((6, 6))
+    a[0, 0] = a[1, 1] = m_prime * c2 + p.tractor_mass
+    a[2, 2] = k + 2 * p.wheel_yaw_inertia + p.tractor_yaw_inertia
+    a[2, 3] = a[3, 2] = -k
+    a[3, 3] = k
+    a[4, 4] = a[5, 5] = p.wheel_mass * r * r + p.wheel_spin_inertia
+    return a
+
+
+def printed_lagrangian_accelerations(
+    robot: RobotParams, state: tuple, torques: tuple
+) -> np.ndarray:
+    """Eq. 14-16 applied to the printed Lagrangian, with U derived from it exactly."""
+    x, y, th, phi, v, om = state
+    model = SlipFreeModel(robot)
+    q, vel = np.array([x, y, th, phi, 0.0, 0.0]), np.array([v, om])
+    s = model.S(q)
+    qd = s @ vel
+    h = 1e-6
+    mass = printed_lagrangian_mass
+    da = (mass(robot, phi + h) - mass(robot, phi - h)) / (2 * h)
+    u = da * qd[3] @ qd  # dA/dt q_dot
+    u[3] -= 0.5 * qd @ da @ qd  # - dL/dphi
+    s_dot = np.zeros_like(s)
+    for k in (2, 3):
+        dq = np.zeros(6)
+        dq[k] = h
+        s_dot += (model.S(q + dq) - model.S(q - dq)) / (2 * h) * qd[k]
+    e = np.zeros((6, 2))
+    e[4, 0] = e[5, 1] = 1.0
+    a = printed_lagrangian_mass(robot, phi)
+    w = s.T @ a @ s
+    return np.linalg.solve(w, s.T @ (e @ np.array(torques) - a @ s_dot @ vel - u))
+
+
+def test_substituting_eq_8_into_the_lagrangian_gives_wrong_dynamics_unless_mu_is_half() -> None:
+    # Finding (docs/model.md): L_w of Section 3.3 substitutes the non-holonomic relation Eq. 8
+    # (v0 = c(phi) v) into the kinetic energy before applying Euler-Lagrange. Its dL/dphi then
+    # acts as a spurious torque on phi. W = S^T A S is right (same energy on the constraint
+    # manifold) but the accelerations differ from the full-coordinate DAE -- except for
+    # mu = 1/2, where c(phi) = 1 and the substitution is harmless.
+    rng = np.random.default_rng(4)
+    for robot in (ROBOTS[0], ROBOTS[2]):
+        full = FullCoordinates(robot)
+        state = (0.3, 0.2, rng.uniform(-3, 3), 0.2, 1.0, 0.5)
+        printed = printed_lagrangian_accelerations(robot, state, (0.3, -0.1))
+        assert np.abs(printed - full.accelerations(state, (0.3, -0.1))).max() > 0.1
+    half = RobotParams(link_length=1.0, mu=0.5)
+    state = (0.3, 0.2, 1.0, 0.2, 1.0, 0.5)
+    assert printed_lagrangian_accelerations(half, state, (0.3, -0.1)) == pytest.approx(
+        FullCoordinates(half).accelerations(state, (0.3, -0.1)), rel=1e-6)
