@@ -15,6 +15,7 @@ import argparse
 import sys
 
 from ttwr_mj.cli import BOUNDARY_ERRORS, RESULTS
+from ttwr_mj.config import load_scenario
 from ttwr_mj.scenario import PRESETS, preset
 from ttwr_mj.simulate import ENGINES
 from ttwr_mj.validation import summary_markdown, validate
@@ -25,12 +26,15 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenario", nargs="+", choices=list(PRESETS), default=list(PRESETS),
                         help="scenarios to run (default: all three)")
+    parser.add_argument("--config", nargs="+", metavar="FILE",
+                        help="scenario files (TOML) to validate instead of the presets")
     parser.add_argument("--engine", nargs="+", choices=ENGINES, default=list(ENGINES),
                         help="plants (default: both)")
     parser.add_argument("--out", default=str(RESULTS / "validate"), help="output folder")
     args = parser.parse_args(argv)
     try:
-        scenarios = [preset(name) for name in args.scenario]
+        scenarios = ([load_scenario(f) for f in args.config] if args.config
+                     else [preset(name) for name in args.scenario])
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
     summary = validate(scenarios, args.engine, args.out)

@@ -10,6 +10,7 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
+from .config import load_scenario
 from .errors import ConfigError, ModelError, ParameterError, PathError
 from .scenario import PRESETS, Scenario, preset
 from .simulate import ENGINES
@@ -26,6 +27,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
                             help="plant: slip-free analytic model or MuJoCo (default analytic)")
     parser.add_argument("--scenario", default="cycloid",
                         help=f"paper scenario: {', '.join(PRESETS)} (default cycloid)")
+    parser.add_argument("--config", metavar="FILE",
+                        help="scenario file (TOML, see docs/scenario-files.md); replaces "
+                             "--scenario, and the options below override it")
     parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 (beta = mu phi)")
     parser.add_argument("--link", type=float, help="link length a > 0 [m]")
     parser.add_argument("--target", choices=("dynamic", "static"),
@@ -42,10 +46,13 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
 def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Scenario:
     """Build the scenario the options describe, or exit through ``parser.error``."""
     try:
-        if args.scenario not in PRESETS:
+        if args.config:
+            sc = load_scenario(args.config)
+        elif args.scenario not in PRESETS:
             raise ParameterError(
                 f"--scenario {args.scenario!r} is not one of {', '.join(PRESETS)}")
-        sc = preset(args.scenario)
+        else:
+            sc = preset(args.scenario)
         robot = sc.robot
         if args.mu is not None:
             robot = replace(robot, mu=args.mu)

@@ -8,15 +8,14 @@ Where the paper gives no value the presets use the choices of ``docs/choices.md`
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 from .controller import check_disturbance
 from .errors import ParameterError, require_finite, require_positive
 from .params import ControllerParams, MujocoSettings, RobotParams
-from .paths import Circle, Cycloid, Path, Polynomial
-from .target import CycloidNatural, RampCruise, RestToRest, SpeedProfile, check_target
+from .paths import Path
+from .target import SpeedProfile, check_target
 
 
 @dataclass(frozen=True)
@@ -94,55 +93,14 @@ class Scenario:
         }
 
 
-def cycloid() -> Scenario:
-    """Section 6.1: the cycloid of Eq. 34, a = 0.2 m, mu = 0, Table 2 gains."""
-    path = Cycloid(c1=1.0, c2=1.0, c3=math.pi / 4.0)
-    return Scenario(
-        name="cycloid",
-        path=path,
-        speed=RestToRest(length=path.length, alpha=0.5),  # Eq. 22 / 36 with l = path length
-        static_speed=CycloidNatural(c1=1.0, c2=1.0, c3=math.pi / 4.0),  # Eq. 35
-        robot=RobotParams(link_length=0.2, mu=0.0),
-        t_end=20.0,
-    )
-
-
-def polynomial() -> Scenario:
-    """Section 6.2: y = 0.3 x^2 - 0.02 x^3, x in [0, 10], a = 1 m, mu = 0.6, eps 0.2, lam 10."""
-    path = Polynomial(coefficients=(0.0, 0.0, 0.3, -0.02), t_range=(0.0, 10.0))
-    return Scenario(
-        name="polynomial",
-        path=path,
-        speed=RestToRest(length=path.length, alpha=0.25),
-        robot=RobotParams(link_length=1.0, mu=0.6),
-        controller=ControllerParams(epsilon=0.2, lam=10.0),
-        t_end=40.0,
-    )
-
-
-def circle() -> Scenario:
-    """Section 6.3: a circle of radius sqrt(2), a = 1 m, mu = 0.5, three laps."""
-    return Scenario(
-        name="circle",
-        path=Circle(radius=math.sqrt(2.0), laps=3.0),
-        speed=RampCruise(speed=0.5, alpha=1.0),
-        robot=RobotParams(link_length=1.0, mu=0.5),
-        t_end=60.0,
-    )
-
-
-PRESETS: dict[str, Callable[[], Scenario]] = {
-    "cycloid": cycloid,
-    "polynomial": polynomial,
-    "circle": circle,
-}
+#: The paper's three scenarios; each ships as ``scenarios/NAME.toml``.
+PRESETS = ("cycloid", "polynomial", "circle")
 
 
 def preset(name: str) -> Scenario:
-    """The paper's scenario ``name`` (cycloid, polynomial or circle)."""
-    try:
-        return PRESETS[name]()
-    except KeyError:
-        raise ParameterError(
-            f"scenario = {name!r} is not one of {', '.join(PRESETS)}"
-        ) from None
+    """The paper's scenario ``name`` (cycloid, polynomial or circle), read from its file."""
+    from .config import load_scenario, scenario_file
+
+    if name not in PRESETS:
+        raise ParameterError(f"scenario = {name!r} is not one of {', '.join(PRESETS)}")
+    return load_scenario(scenario_file(name))
