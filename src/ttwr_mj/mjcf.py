@@ -25,11 +25,12 @@ from .params import MujocoSettings, RobotParams
 # ---------------------------------------------------------------- choices (README, steps 4-9)
 COM_AHEAD = 0.03  # e [m]: tractor body COM ahead of P, so that the caster carries a load
 CASTER_AHEAD = 0.15  # L_c [m]: caster contact ahead of P
-CASTER_RADIUS = 0.025  # [m]
+CASTER_RADIUS = 0.025  # [m], both casters
+REAR_CASTER_BEHIND = 0.12  # [m]: anti-tip caster behind P ...
+REAR_CASTER_CLEARANCE = 0.005  # [m] ... this far above the floor at rest (touches when tipping)
 BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch inertias
-LINK_MASS = 0.01  # [kg]: Section 3.3 neglects it; the lightest value we keep well conditioned
-LINK_INERTIA = (1e-6, 1e-5, 1e-5)  # [kg m^2] about the link COM (roll, pitch, yaw)
-LINK_RADIUS = 0.008  # [m], visual capsule
+LINK_MASS = 1e-3  # [kg]: Section 3.3 neglects it; conditioning does not depend on it (README)
+LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll inertia)
 
 _INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -67,7 +68,9 @@ def find_model_file(name: str | Path) -> Path:
         if candidate.is_file():
             return candidate.resolve()
     available = ", ".join(sorted(p.name for p in names.MODELS_DIR.glob("*.xml")))
-    raise ModelError(f"model file {str(name)!r} not found (models in {names.MODELS_DIR}: {available})")
+    raise ModelError(
+        f"model file {str(name)!r} not found (models in {names.MODELS_DIR}: {available})"
+    )
 
 
 class SpecElements:
@@ -151,7 +154,7 @@ def box_inertia(mass: float, yaw_inertia: float, height: float = BODY_HEIGHT):
 
 
 def tractor_com_inertia(robot: RobotParams) -> float:
-    """Yaw inertia of the tractor body about its COM: I_fd - M_f e^2 (so that about P it is I_fd)."""
+    """Yaw inertia of the tractor body about its COM: I_fd - M_f e^2 (I_fd about P)."""
     izz = robot.tractor_yaw_inertia - robot.tractor_mass * COM_AHEAD**2
     if izz <= 0.0:
         raise ParameterError(
@@ -160,6 +163,12 @@ def tractor_com_inertia(robot: RobotParams) -> float:
             f"{COM_AHEAD} m, see models/README.md)"
         )
     return izz
+
+
+def link_inertia(length: float) -> tuple[float, float, float]:
+    """Inertia (roll, pitch, yaw) [kg m^2] about its COM of the link, a rod of ``LINK_MASS``."""
+    across = LINK_MASS * length**2 / 12.0
+    return (LINK_MASS * LINK_RADIUS**2 / 2.0, across, across)
 
 
 def _check_inputs(robot: Any, settings: Any) -> None:
@@ -219,12 +228,18 @@ def build_spec(
     caster.size = (CASTER_RADIUS, 0.0, 0.0)
     caster.solref = tc
     el.geom(names.CASTER_STRUT_GEOM).fromto = (COM_AHEAD, 0.0, 0.0, *caster_pos)
+    rear = el.geom(names.REAR_CASTER_GEOM)
+    rear.pos = (-REAR_CASTER_BEHIND, 0.0, -(r - CASTER_RADIUS) + REAR_CASTER_CLEARANCE)
+    rear.size = (CASTER_RADIUS, 0.0, 0.0)
+    rear.solref = tc
+    for ball, like in ((names.CASTER_BALL_GEOM, caster), (names.REAR_CASTER_BALL_GEOM, rear)):
+        el.geom(ball).pos, el.geom(ball).size = like.pos, like.size
 
     # -- link: frame at P, COM halfway to Q
     link = el.body(names.LINK_BODY)
     link.mass = LINK_MASS
     link.ipos = (-a / 2.0, 0.0, 0.0)
-    link.inertia = LINK_INERTIA
+    link.inertia = link_inertia(a)
     el.geom(names.LINK_GEOM).fromto = (0.0, 0.0, 0.0, -a, 0.0, 0.0)
     el.geom(names.LINK_GEOM).size = (LINK_RADIUS, 0.0, 0.0)
 
@@ -260,15 +275,17 @@ def build_spec(
             geom.size, geom.quat = (r, settings.wheel_width / 2.0, 0.0), _Z_TO_Y_QUAT
         geom.friction = (settings.friction, *geom.friction[1:])
         geom.solref = tc
+        el.geom(names.WHEEL_RIM_GEOMS[wheel]).size = (r, settings.wheel_width / 2.0, 0.0)
         if geom.priority <= floor.priority:
             raise ModelError(
                 f"geom {geom.name!r} in {path} must have a contact priority above the floor's "
                 f"({geom.priority} <= {floor.priority}): else the contact friction is the max "
                 "of the two geoms' values"
             )
-    if caster.priority <= floor.priority or caster.condim != 1:
-        raise ModelError(f"geom {caster.name!r} in {path} must be condim 1 with priority above "
-                         "the floor's (a frictionless caster)")
+    for geom in (caster, rear):
+        if geom.priority <= floor.priority or geom.condim != 1:
+            raise ModelError(f"geom {geom.name!r} in {path} must be condim 1 with priority "
+                             "above the floor's (a frictionless caster)")
 
     # -- gear: beta = mu phi (Eq. 4) as one joint equality, exact at qpos0 (the straight pose)
     joint1, joint2, coef = gear_coupling(robot.mu)
@@ -278,7 +295,9 @@ def build_spec(
     gear.solref = (settings.equality_timeconst, settings.equality_dampratio)
     for jname in (names.HITCH_JOINT, names.TRAILER_JOINT):
         if el.joint(jname).ref != 0.0:
-            raise ModelError(f"joint {jname!r} in {path} must have ref 0 (gear is relative to qpos0)")
+            raise ModelError(
+                f"joint {jname!r} in {path} must have ref 0 (the gear is relative to qpos0)"
+            )
 
     # -- home keyframe: straight pose at rest, P at (0, 0, r)
     key = el.key(names.HOME_KEY)
@@ -355,16 +374,22 @@ def static_loads(robot: RobotParams, gravity: float = 9.81) -> dict[str, float]:
 
 
 def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
-    """Predicted steady lateral slip [m/s] of a wheel at forward ``speed`` turning at ``yaw_rate``.
+    """Predicted steady lateral slip [m/s] of an axle at forward ``speed`` and ``yaw_rate``.
 
-    dmax * tc_eff / 2 * |speed * yaw_rate| (README, step 12): the friction rows' reference
-    acceleration -b * v_lat, b = 2 / (dmax * tc_eff), must supply the centripetal term v * omega.
+    u = dmax * tc / 2 * |speed * yaw_rate| * (1 + (1 - d0) / (d0 * impratio))
+    (README, step 12). The friction rows' reference acceleration is -b * u with
+    b = 2 / (dmax * tc), tc the effective contact time constant (>= 2 timesteps); a steady
+    turn needs the centripetal acceleration speed * yaw_rate from it. The soft constraint
+    reaches only a fraction 1 / (1 + eps) of its reference, eps = R / A = (1 - d) / (d *
+    impratio) with the impedance d = d0 at the micrometre penetration of a resting wheel
+    (far below the solimp width). Independent of the friction coefficient inside the cone.
     """
     gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.WHEEL_GEOMS["tractor_right"])
     refsafe = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
     tc = effective_timeconst(float(model.geom_solref[gid, 0]), float(model.opt.timestep), refsafe)
-    dmax = float(model.geom_solimp[gid, 1])
-    return dmax * tc / 2.0 * abs(speed * yaw_rate)
+    d0, dmax = float(model.geom_solimp[gid, 0]), float(model.geom_solimp[gid, 1])
+    eps = (1.0 - d0) / (d0 * float(model.opt.impratio))
+    return dmax * tc / 2.0 * abs(speed * yaw_rate) * (1.0 + eps)
 
 
 def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
@@ -390,8 +415,8 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
     return {
         "mujoco_version": mujoco.__version__,
         "timestep": float(opt.timestep),
-        "integrator": mujoco.mjtIntegrator(opt.integrator).name.removeprefix("mjINT_"),
-        "cone": mujoco.mjtCone(opt.cone).name.removeprefix("mjCONE_").lower(),
+        "integrator": {int(v): k for k, v in _INTEGRATORS.items()}[int(opt.integrator)],
+        "cone": {int(v): k for k, v in _CONES.items()}[int(opt.cone)],
         "solver": mujoco.mjtSolver(opt.solver).name.removeprefix("mjSOL_"),
         "impratio": float(opt.impratio),
         "iterations": int(opt.iterations),
@@ -407,6 +432,7 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
                                                            float(opt.timestep), refsafe),
         "wheels": {w: geom(names.WHEEL_GEOMS[w]) for w in names.WHEELS},
         "caster": geom(names.CASTER_GEOM),
+        "rear_caster": geom(names.REAR_CASTER_GEOM),
         "floor": geom(names.FLOOR_GEOM),
         "gear": {
             "joint1": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[eid]),
@@ -416,6 +442,8 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
             "solimp": model.eq_solimp[eid].tolist(),
         },
         "choices": {"com_ahead": COM_AHEAD, "caster_ahead": CASTER_AHEAD,
-                    "caster_radius": CASTER_RADIUS, "body_height": BODY_HEIGHT,
-                    "link_mass": LINK_MASS, "link_inertia": list(LINK_INERTIA)},
+                    "caster_radius": CASTER_RADIUS,
+                    "rear_caster_behind": REAR_CASTER_BEHIND,
+                    "rear_caster_clearance": REAR_CASTER_CLEARANCE, "body_height": BODY_HEIGHT,
+                    "link_mass": LINK_MASS, "link_radius": LINK_RADIUS},
     }

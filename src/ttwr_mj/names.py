@@ -24,7 +24,8 @@ TRAILER_BODY = "trailer"  # frame origin at Q (trailer axle midpoint)
 WHEELS = ("tractor_right", "tractor_left", "trailer_right", "trailer_left")
 WHEEL_BODIES = {w: f"{w}_wheel" for w in WHEELS}
 WHEEL_JOINTS = {w: f"{w}_spin" for w in WHEELS}  # hinges about the body y axis (the axle)
-WHEEL_GEOMS = {w: f"{w}_tire" for w in WHEELS}
+WHEEL_GEOMS = {w: f"{w}_tire" for w in WHEELS}  # collision (group 3)
+WHEEL_RIM_GEOMS = {w: f"{w}_rim" for w in WHEELS}  # visual cylinders
 DRIVEN_WHEELS = ("tractor_right", "tractor_left")
 
 # ---------------------------------------------------------------------------- joints
@@ -37,6 +38,9 @@ TRAILER_JOINT = "trailer_hinge"  # vertical hinge at Q, trailer relative to link
 # ---------------------------------------------------------------------------- geoms
 FLOOR_GEOM = "floor"  # in scene.xml
 CASTER_GEOM = "caster"  # frictionless ball caster ahead of P
+REAR_CASTER_GEOM = "rear_caster"  # frictionless anti-tip caster behind P, clear of the floor
+CASTER_BALL_GEOM = "caster_ball"  # visual of the caster
+REAR_CASTER_BALL_GEOM = "rear_caster_ball"  # visual of the anti-tip caster
 TRACTOR_CHASSIS_GEOM = "tractor_chassis"  # visual
 CASTER_STRUT_GEOM = "caster_strut"  # visual
 LINK_GEOM = "link_rod"  # visual capsule from P to Q
@@ -77,8 +81,9 @@ HOME_KEY = "home"  # straight pose at rest at the origin
 BODIES = (TRACTOR_BODY, LINK_BODY, TRAILER_BODY, *WHEEL_BODIES.values())
 JOINTS = (ROOT_JOINT, HITCH_JOINT, LINK_PITCH_JOINT, LINK_ROLL_JOINT, TRAILER_JOINT,
           *WHEEL_JOINTS.values())
-GEOMS = (FLOOR_GEOM, CASTER_GEOM, TRACTOR_CHASSIS_GEOM, CASTER_STRUT_GEOM, LINK_GEOM,
-         TRAILER_CHASSIS_GEOM, *WHEEL_GEOMS.values())
+GEOMS = (FLOOR_GEOM, CASTER_GEOM, REAR_CASTER_GEOM, TRACTOR_CHASSIS_GEOM, CASTER_STRUT_GEOM,
+         LINK_GEOM, TRAILER_CHASSIS_GEOM, CASTER_BALL_GEOM, REAR_CASTER_BALL_GEOM,
+         *WHEEL_GEOMS.values(), *WHEEL_RIM_GEOMS.values())
 SITES = (TRACTOR_SITE, TRAILER_SITE)
 EQUALITIES = (GEAR_EQUALITY,)
 CAMERAS = (OVERVIEW_CAMERA, TRACK_CAMERA)
