@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ttwr_mj.controller import Controller, lqr_gain
-from ttwr_mj.metrics import cross_track, path_metrics
+from ttwr_mj.metrics import cross_track, deviation, path_metrics
 from ttwr_mj.model import SlipFreeModel
 from ttwr_mj.params import ControllerParams, RobotParams
 from ttwr_mj.paths import Circle
@@ -121,3 +121,15 @@ def test_controller_on_arrays_equals_the_controller_on_floats() -> None:
         for j in range(3):
             assert scalar[i][j][0] == pytest.approx(vector[j][0][i], rel=1e-6, abs=1e-9)
             assert scalar[i][j][1] == pytest.approx(vector[j][1][i], rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["cycloid", "polynomial", "circle"])
+def test_a_2_ms_control_period_changes_no_result(name: str) -> None:
+    # The default control period is two physics steps (docs/choices.md); against 1 ms the
+    # tractor and trailer paths move by well under a millimetre.
+    sc = preset(name)
+    assert sc.control_period == 2e-3
+    fine = replace(sc, control_period=1e-3, mujoco=replace(sc.mujoco, control_substeps=1))
+    dev = deviation(run_scenario(sc), run_scenario(fine))
+    assert dev["tractor_max_m"] < 1e-3
+    assert dev["trailer_max_m"] < 1e-3

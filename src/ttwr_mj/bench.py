@@ -14,7 +14,8 @@ from collections.abc import Callable
 from typing import Any
 
 from .scenario import preset
-from .simulate import run_scenario
+from .simulate import make_controller, make_plant, run_closed_loop, run_scenario
+from .trajectory import Trajectory
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -35,6 +36,46 @@ def analytic(quick: bool) -> dict[str, float]:
     return {"analytic_cycloid_run_s": seconds, "analytic_steps_per_s": steps / seconds}
 
 
+def mujoco_closed_loop(quick: bool) -> dict[str, float]:
+    """Raw mj_step rate of the scene against the closed loop with the paper's controller.
+
+    Both on the cycloid preset's model, setup (compiling, the preview table) excluded: the
+    closed loop (measure, controller, advance, a recorded row every 10 ms) is timed first;
+    then raw stepping replays its torques open loop, so the contacts see the same motion.
+    """
+    import mujoco
+
+    sc = preset("cycloid")
+    repeat = 1 if quick else 3
+    plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
+    x, y, heading = sc.path.start_pose()
+
+    def closed_loop() -> Trajectory:
+        plant.reset(x, y, heading, sc.phi0)
+        return run_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
+                               record_period=sc.record_period)
+
+    seconds, traj = timed(closed_loop, repeat)
+    steps = round(traj["t"][-1] / sc.mujoco.timestep)
+    per_sample = round(sc.record_period / sc.mujoco.timestep)
+    torques = list(zip(traj["T_r"].tolist(), traj["T_l"].tolist(), strict=True))
+    model, data = plant.model, plant.data
+
+    def raw() -> float:
+        plant.reset(x, y, heading, sc.phi0)
+        t0 = time.perf_counter()
+        for tr, tl in torques:
+            data.ctrl[:] = (tr, tl)
+            mujoco.mj_step(model, data, nstep=per_sample)
+        return time.perf_counter() - t0
+
+    raw_seconds = statistics.median(raw() for _ in range(repeat))
+    raw_rate = len(torques) * per_sample / raw_seconds
+    closed = steps / seconds
+    return {"mj_step_raw_steps_per_s": raw_rate, "closed_loop_steps_per_s": closed,
+            "closed_loop_ratio": closed / raw_rate}
+
+
 def machine() -> dict[str, Any]:
     """Where the numbers were measured."""
     return {"cpu_count": os.cpu_count(), "machine": platform.machine(),
@@ -44,4 +85,4 @@ def machine() -> dict[str, Any]:
 
 def registry() -> dict[str, Callable[[bool], dict[str, float]]]:
     """Every benchmark by name (modules imported lazily)."""
-    return {"analytic": analytic}
+    return {"analytic": analytic, "mujoco": mujoco_closed_loop}

@@ -117,7 +117,7 @@ class MujocoSettings:
     equality_dampratio: float = 1.0
     wheel_shape: str = "ellipsoid"
     wheel_width: float = 0.02  # [m] thickness of a wheel (visual, and the ellipsoid's thin axis)
-    control_substeps: int = 1  # physics steps per control period
+    control_substeps: int = 2  # physics steps per control period (2 ms: docs/choices.md)
     solver_iterations: int = 100
     solver_tolerance: float = 1e-10
 

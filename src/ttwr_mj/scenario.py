@@ -39,7 +39,7 @@ class Scenario:
     phi0: float = 0.0  # initial hitch angle [rad]
     t_end: float = 20.0  # [s] at speed scale 1
     speed_scale: float = 1.0
-    control_period: float = 1e-3  # [s], controller and analytic plant
+    control_period: float = 2e-3  # [s], controller and both plants (docs/choices.md)
     record_period: float = 0.01  # [s], trajectory sample spacing
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
 
