@@ -7,16 +7,17 @@ the value and the valid range) before any simulation starts.
 from __future__ import annotations
 
 import argparse
+import os
 from dataclasses import replace
 from pathlib import Path
 
-from .config import load_scenario
+from .config import REPO_ROOT, load_scenario
 from .errors import ConfigError, ModelError, ParameterError, PathError
 from .scenario import PRESETS, Scenario, preset
 from .simulate import ENGINES
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-RESULTS = REPO_ROOT / "results"
+#: Where scripts write by default: ``results/`` of the checkout, or ``$TTWR_RESULTS``.
+RESULTS = Path(os.environ.get("TTWR_RESULTS", REPO_ROOT / "results"))
 BOUNDARY_ERRORS = (ParameterError, PathError, ModelError, ConfigError)
 
 
