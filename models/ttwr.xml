@@ -38,34 +38,51 @@
         <default class="caster">
           <!-- frictionless ball caster: condim 1 wins over the floor's condim 3 by priority -->
           <geom type="sphere" size="0.025" condim="1" priority="1" rgba="0.6 0.6 0.6 1"/>
+          <!-- vertical slide with a preloaded spring: at q = 0 (ball on the floor, P at z = r)
+               it pushes the caster down with F0 = k (0 - springref) = 2000 * 0.007 = 14 N;
+               damping 0.5 of critical for the pitch mode, armature = the stroke's inertia
+               (README, step 5) -->
+          <joint type="slide" axis="0 0 1" stiffness="2000" springref="-0.007"
+                 damping="19.71801207" armature="0.1"/>
         </default>
       </default>
     </default>
   </default>
 
   <worldbody>
-    <!-- Tractor: frame at P, z = r (Table 2). COM e = 0.03 m ahead of P (our choice, see README);
-         yaw inertia about the COM I_fd - M_f e^2 = 0.02 - 6 * 0.03^2 = 0.0146 (Table 2). -->
+    <!-- Tractor: frame and COM at P, z = r (Table 2: the analytic model's mass distribution).
+         M_f = 6, yaw inertia I_fd = 0.02 about P; roll and pitch I_fd/2 + M_f h^2/12 with
+         h = 0.06 (Table 2; box rule, README step 6). -->
     <body name="tractor" pos="0 0 0.1" childclass="ttwr">
       <freejoint name="tractor_root"/>
-      <inertial pos="0.03 0 0" mass="6" diaginertia="0.0091 0.0091 0.0146"/>
+      <inertial pos="0 0 0" mass="6" diaginertia="0.0118 0.0118 0.02"/>
       <site name="tractor_axle_center" pos="0 0 0" size="0.01" rgba="1 0 0 1"/>
       <!-- follows the COM of the whole robot (the tractor's subtree), fixed orientation -->
       <camera name="track" mode="trackcom" pos="-0.6 -1 0.8"
               xyaxes="0.857 -0.514 0 0.291 0.485 0.824"/>
-      <geom name="tractor_chassis" class="visual" type="box" pos="0.03 0 0"
-            size="0.06041523 0.06041523 0.03" rgba="0.8 0.3 0.1 1"/>
-      <geom name="caster_strut" class="visual" type="capsule" fromto="0.03 0 0 0.15 0 -0.075"
+      <geom name="tractor_chassis" class="visual" type="box" pos="0 0 0"
+            size="0.070710678 0.070710678 0.03" rgba="0.8 0.3 0.1 1"/>
+      <geom name="caster_strut" class="visual" type="capsule" fromto="0 0 0 0.25 0 -0.05"
             size="0.008" rgba="0.5 0.5 0.5 1"/>
-      <!-- passive frictionless caster, 0.15 m ahead of P, touching the floor (our choice) -->
-      <geom name="caster" class="caster" pos="0.15 0 -0.075"/>
-      <geom name="caster_ball" class="visual" type="sphere" pos="0.15 0 -0.075" size="0.025"
-            rgba="0.6 0.6 0.6 1"/>
-      <!-- anti-tip caster 0.12 m behind P, 5 mm clear of the floor at rest (our choice): it
-           touches only when the tractor pitches back by more than about 2.4 deg -->
-      <geom name="rear_caster" class="caster" pos="-0.12 0 -0.07"/>
-      <geom name="rear_caster_ball" class="visual" type="sphere" pos="-0.12 0 -0.07"
-            size="0.025" rgba="0.6 0.6 0.6 1"/>
+      <geom name="rear_caster_strut" class="visual" type="capsule" fromto="0 0 0 -0.25 0 -0.05"
+            size="0.008" rgba="0.5 0.5 0.5 1"/>
+      <!-- Two frictionless spring casters L_c = 0.25 m ahead of and behind P (our choice,
+           README step 5): each a 10 g fork on a vertical slide (class caster). With the COM at
+           P, pitch balance gives both the same load F0 + m_c g at rest. -->
+      <body name="caster_fork" pos="0.25 0 -0.075">
+        <joint name="caster_slide" class="caster"/>
+        <inertial pos="0 0 0" mass="0.01" diaginertia="2.5e-6 2.5e-6 2.5e-6"/>
+        <geom name="caster" class="caster"/>
+        <geom name="caster_ball" class="visual" type="sphere" size="0.025"
+              rgba="0.6 0.6 0.6 1"/>
+      </body>
+      <body name="rear_caster_fork" pos="-0.25 0 -0.075">
+        <joint name="rear_caster_slide" class="caster"/>
+        <inertial pos="0 0 0" mass="0.01" diaginertia="2.5e-6 2.5e-6 2.5e-6"/>
+        <geom name="rear_caster" class="caster"/>
+        <geom name="rear_caster_ball" class="visual" type="sphere" size="0.025"
+              rgba="0.6 0.6 0.6 1"/>
+      </body>
 
       <!-- the wheel on the right is at y = -d/2 (Table 2: d = 0.2); M_w, I_w, I_wd (Table 2) -->
       <body name="tractor_right_wheel" pos="0 -0.1 0">
@@ -142,7 +159,8 @@
   </sensor>
 
   <keyframe>
-    <!-- straight pose at rest: P at (0, 0, r), all hinges 0 (= qpos0, where the gear is exact) -->
-    <key name="home" qpos="0 0 0.1 1 0 0 0  0 0  0 0 0  0  0 0" ctrl="0 0"/>
+    <!-- straight pose at rest: P at (0, 0, r), all hinges and caster slides 0 (= qpos0, where
+         the gear is exact) -->
+    <key name="home" qpos="0 0 0.1 1 0 0 0  0 0  0 0  0 0 0  0  0 0" ctrl="0 0"/>
   </keyframe>
 </mujoco>

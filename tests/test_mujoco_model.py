@@ -3,7 +3,8 @@
 Each test is a claim about the compiled model that the README relies on: it compiles and
 runs warning-free, every named element exists, the masses and inertias are those of Table 2,
 the contact friction is exactly the setting, the gear equality realises beta = mu phi, the
-resting loads are the analytic split, and bad input fails early with a named error.
+resting loads are the analytic split, a pitch torque moves the spring casters' loads by
+-+ T / (2 L_c), and bad input fails early with a named error.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import math
 import shutil
 import xml.etree.ElementTree as ET
-from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -73,7 +73,8 @@ def test_the_static_xml_is_the_build_of_the_default_parameters():
     static = mujoco.MjModel.from_xml_path(str(names.SCENE_XML))
     for field in ("body_mass", "body_inertia", "body_ipos", "body_pos", "geom_size",
                   "geom_pos", "geom_friction", "geom_solref", "geom_solimp", "eq_data",
-                  "eq_solref", "key_qpos", "jnt_axis"):
+                  "eq_solref", "key_qpos", "jnt_axis", "jnt_type", "jnt_stiffness",
+                  "qpos_spring", "dof_damping", "dof_armature"):
         np.testing.assert_allclose(getattr(built, field), getattr(static, field), atol=5e-9,
                                    err_msg=field)
 
@@ -105,10 +106,14 @@ def test_masses_and_inertias_are_those_of_table_2(robot: RobotParams):
                                    [0.0, side * robot.track / 2, 0.0], atol=1e-15)
     mass, ipos, inertia = body(names.TRACTOR_BODY)
     assert mass == pytest.approx(robot.tractor_mass, rel=1e-12)
-    e = float(ipos[0])
-    assert e == pytest.approx(mjcf.COM_AHEAD) and ipos[1] == ipos[2] == 0.0
-    # yaw inertia about the vertical through P (parallel axes): I_fd (Table 2)
-    assert inertia[2] + mass * e**2 == pytest.approx(robot.tractor_yaw_inertia, rel=1e-12)
+    np.testing.assert_allclose(ipos, 0.0, atol=1e-15)  # COM at P, as in the analytic model
+    assert inertia[2] == pytest.approx(robot.tractor_yaw_inertia, rel=1e-12)  # I_fd about P
+    for sign, name in ((1.0, names.CASTER_BODY), (-1.0, names.REAR_CASTER_BODY)):
+        mass, ipos, _ = body(name)  # the casters' small masses: a departure (README table)
+        assert mass == pytest.approx(mjcf.CASTER_MASS, rel=1e-12)
+        np.testing.assert_allclose(model.body(name).pos, [sign * mjcf.CASTER_ARM, 0.0,
+                                                          -(robot.wheel_radius
+                                                            - mjcf.CASTER_RADIUS)], atol=1e-15)
     mass, ipos, inertia = body(names.TRAILER_BODY)
     assert mass == pytest.approx(robot.trailer_mass, rel=1e-12)
     np.testing.assert_allclose(ipos, 0.0, atol=1e-15)  # COM at Q
@@ -117,8 +122,42 @@ def test_masses_and_inertias_are_those_of_table_2(robot: RobotParams):
                                [-robot.link_length, 0.0, 0.0], atol=1e-15)
     assert model.body(names.TRACTOR_BODY).pos[2] == pytest.approx(robot.wheel_radius)
     assert model.body(names.LINK_BODY).mass[0] == pytest.approx(mjcf.LINK_MASS)
-    total = robot.tractor_mass + robot.trailer_mass + 4 * robot.wheel_mass + mjcf.LINK_MASS
+    total = (robot.tractor_mass + robot.trailer_mass + 4 * robot.wheel_mass + mjcf.LINK_MASS
+             + 2 * mjcf.CASTER_MASS)
     assert mujoco.mj_getTotalmass(model) == pytest.approx(total, rel=1e-12)
+
+
+def test_caster_springs_are_preloaded_and_damped_as_derived():
+    # README step 5: spring push k (q - springref) = F0 down on each caster at q = 0 (ball on
+    # the floor with P at height r); damping CASTER_DAMPING_RATIO of the pitch mode.
+    robot = RobotParams()
+    model = mjcf.build_model(robot)
+    c = mjcf.caster_damping(robot)
+    pitch = mjcf.caster_pitch_inertia(robot)
+    for name in names.CASTER_JOINTS:
+        joint = model.joint(name)
+        assert int(joint.type[0]) == int(mujoco.mjtJoint.mjJNT_SLIDE)
+        np.testing.assert_array_equal(joint.axis, [0.0, 0.0, 1.0])
+        k = float(model.jnt_stiffness[joint.id])
+        springref = float(model.qpos_spring[joint.qposadr[0]])
+        assert k == mjcf.CASTER_STIFFNESS
+        assert k * (0.0 - springref) == pytest.approx(mjcf.CASTER_PRELOAD, rel=1e-12)
+        assert float(model.dof_damping[joint.dofadr[0]]) == pytest.approx(c, rel=1e-12)
+        assert float(model.dof_armature[joint.dofadr[0]]) == mjcf.CASTER_ARMATURE
+        assert model.qpos0[joint.qposadr[0]] == 0.0
+    k, arm, dt = mjcf.CASTER_STIFFNESS, mjcf.CASTER_ARM, float(model.opt.timestep)
+    assert c * arm / math.sqrt(2 * k * pitch) == pytest.approx(mjcf.CASTER_DAMPING_RATIO)
+    # the modes the 1 ms step must resolve (README step 5): pitch on the springs, a lifted
+    # caster on its spring, and the damper's time constant on the stroke's inertia
+    stroke = mjcf.CASTER_MASS + mjcf.CASTER_ARMATURE
+    assert math.sqrt(2 * k * arm**2 / pitch) * dt < 0.2
+    assert math.sqrt(k / stroke) * dt < 0.2
+    assert c * dt / stroke < 0.3
+    # unloading torques (statics at friction 1): front caster T = 2 L_c (F0 + m_c g), wheel
+    # slip T = friction r (tractor wheels' load): both above the cycloid's 4.1 N m start
+    loads = mjcf.static_loads(robot)
+    assert 2 * arm * loads["caster"] > 7.0
+    assert robot.wheel_radius * (loads["tractor_right"] + loads["tractor_left"]) > 7.0
 
 
 # ------------------------------------------------------------------------------ contacts
@@ -147,31 +186,120 @@ def test_contact_friction_is_exactly_the_setting_and_only_intended_pairs_touch(f
             other = model.geom(g2 if g1 == floor else g1).name
             dims[other] = int(con.dim)
             frictions[other] = float(con.friction[0])
-        # exactly the intended pairs: four wheels with sliding friction, a frictionless caster
+        # exactly the intended pairs: four wheels with sliding friction, two frictionless casters
         assert dims == {**{names.WHEEL_GEOMS[w]: 3 for w in names.WHEELS},
-                        names.CASTER_GEOM: 1}
+                        names.CASTER_GEOM: 1, names.REAR_CASTER_GEOM: 1}
         for wheel in names.WHEELS:
             assert frictions[names.WHEEL_GEOMS[wheel]] == friction  # exactly, not max(...)
 
 
+def _spring_force(plant: MujocoPlant, joint_name: str) -> float:
+    """The caster spring's push on its caster, k (q - springref) [N] (> 0 downwards)."""
+    joint = plant.model.joint(joint_name)
+    q = float(plant.data.qpos[joint.qposadr[0]])
+    return mjcf.CASTER_STIFFNESS * (q - float(plant.model.qpos_spring[joint.qposadr[0]]))
+
+
 @pytest.mark.parametrize("phi", [0.0, 0.3])
-def test_static_wheel_loads_match_the_analytic_split(phi):
-    # The pitch and roll hinges at P make the five contacts determinate (README step 10):
-    # the split holds at any hitch angle; the rear anti-tip caster is clear of the floor.
-    # Tolerance: caster and wheels settle to different micrometre penetrations, pitching the
-    # tractor by alpha ~ 2e-5 rad; that lengthens the caster's arm by (r - r_c) alpha, a
-    # relative 1.1e-5 of its load (and of the tractor wheels' share of M_f). 2e-5 covers it.
-    # The trailer is not pitched by it (its own hinge): exact to rounding.
+def test_static_loads_match_the_analytic_split(phi):
+    # README step 10: the pitch and roll hinges at P make the trailer's loads determinate;
+    # the tractor (COM at P) stands on its wheels and on two preloaded spring casters at +-L_c,
+    # and pitch balance gives both springs the same force. The split holds at any hitch angle.
     plant = MujocoPlant(RobotParams(mu=0.6))
     plant.reset(0.5, -0.3, 0.4, phi)
     row = dict(zip(plant.columns, plant.row(), strict=True))
-    expected = mjcf.static_loads(plant.robot, gravity=-float(plant.model.opt.gravity[2]))
-    for key, value in expected.items():
-        rel = 1e-9 if key.startswith("trailer") else 2e-5
-        assert row[f"load_{key}"] == pytest.approx(value, rel=rel), key
-    assert row["load_rear_caster"] == 0.0
-    weight = -plant.model.opt.gravity[2] * mujoco.mj_getTotalmass(plant.model)
+    g = -float(plant.model.opt.gravity[2])
+    expected = mjcf.static_loads(plant.robot, gravity=g)
+    weight = g * mujoco.mj_getTotalmass(plant.model)
     assert sum(expected.values()) == pytest.approx(weight, rel=1e-12)
+    # Each caster ball carries its spring's force plus its own weight (at rest: no damping)
+    springs = [_spring_force(plant, j) for j in names.CASTER_JOINTS]
+    for column, spring in zip(("load_caster", "load_rear_caster"), springs, strict=True):
+        assert row[column] == pytest.approx(spring + mjcf.CASTER_MASS * g, rel=1e-7)
+    assert springs[0] == pytest.approx(springs[1], rel=1e-9)  # pitch balance, COM at P
+    # The springs hold F0 up to k |q|: q is the difference of the casters' and the wheels'
+    # resting penetrations (31 um and 3 um), so the split is the analytic one to 0.06 N (0.4 %)
+    q = float(plant.data.qpos[plant.model.joint(names.CASTER_JOINT).qposadr[0]])
+    deflection = -mjcf.CASTER_STIFFNESS * q  # > 0: the ball sinks deeper than the wheels
+    assert 0.0 < deflection < 0.1  # measured 0.055 N
+    for key, value in expected.items():
+        column = "load_caster" if key == "caster" else f"load_{key}"
+        if key.startswith("trailer"):
+            assert row[column] == pytest.approx(value, rel=1e-9), key  # exact to rounding
+        else:  # each caster loses k |q| and each tractor wheel gains it
+            sign = -1.0 if "caster" in key else 1.0
+            assert row[column] - value == pytest.approx(sign * deflection, rel=1e-4), key
+
+
+@pytest.mark.parametrize("torque", [-6.0, -4.0, 2.0, 5.0])
+def test_a_pitch_torque_moves_the_caster_loads_by_t_over_2_lc(torque):
+    # A pure torque T about the tractor's y axis at rest (positive nose-down; a driving torque
+    # T_r + T_l reacts as -(T_r + T_l)): pitch balance moves the loads by +-T / (2 L_c), front /
+    # rear, and the springs' sum stays 2 F0 (the wheels fix the height of P). Up to |T| = 6 N m,
+    # short of the front caster's unloading at 2 L_c (F0 + m_c g) = 7.05 N m.
+    plant = MujocoPlant(RobotParams(mu=0.0))
+    rest = dict(zip(plant.columns, plant.row(), strict=True))
+    tractor = plant.model.body(names.TRACTOR_BODY).id
+    plant.data.xfrc_applied[tractor, 4] = torque  # world y = body y in the home pose
+    for _ in range(250):  # 0.5 s: the pitch mode (zeta 0.5, 101 rad/s) settles in ~0.1 s
+        plant.advance(0.0, 0.0)
+    row = dict(zip(plant.columns, plant.row(), strict=True))
+    assert plant.failure() is None
+    robot, g = plant.robot, -float(plant.model.opt.gravity[2])
+    shift = torque / (2 * mjcf.CASTER_ARM)
+    front = row["load_caster"] - rest["load_caster"]
+    rear = row["load_rear_caster"] - rest["load_rear_caster"]
+    # +-T / (2 L_c) up to the first-order geometry of the pitch alpha = T / (2 k L_c^2): the
+    # balls (r - r_c below P) roll by (r - r_c) alpha, lengthening the springs' lever by
+    # (r - r_c) F0 / (k L_c^2) = 0.84 % of the shift; both springs lengthen by O(alpha^2)
+    alpha = mjcf.caster_pitch(torque)
+    drop = robot.wheel_radius - mjcf.CASTER_RADIUS
+    lever = drop * mjcf.CASTER_PRELOAD / (mjcf.CASTER_STIFFNESS * mjcf.CASTER_ARM**2)
+    assert front == pytest.approx(shift, rel=lever + 4 * drop * abs(alpha) / mjcf.CASTER_ARM)
+    assert rear == pytest.approx(-shift, rel=lever + 4 * drop * abs(alpha) / mjcf.CASTER_ARM)
+    assert (front - rear) / 2 == pytest.approx(shift * (1 + lever), rel=1e-3)
+    assert front + rear == pytest.approx(-mjcf.CASTER_STIFFNESS * drop * alpha**2, rel=0.15)
+    expected = mjcf.caster_loads(robot, torque, gravity=g)  # the same, as the helper states it
+    rest_expected = mjcf.caster_loads(robot, 0.0, gravity=g)
+    for measured, value, value0, name in ((front, expected[0], rest_expected[0], "front"),
+                                          (rear, expected[1], rest_expected[1], "rear")):
+        assert measured == pytest.approx(value - value0, rel=2e-3, abs=2e-3), name
+    for wheel in ("tractor_right", "tractor_left"):  # the wheels carry the sum's O(alpha^2)
+        assert row[f"load_{wheel}"] - rest[f"load_{wheel}"] == pytest.approx(
+            -(front + rear) / 2, rel=0.02, abs=1e-4)
+    # the tractor's pitch (from its quaternion, nose-down positive) is T / (2 k L_c^2)
+    w, qy = float(plant.data.qpos[3]), float(plant.data.qpos[5])
+    assert 2 * math.atan2(qy, w) == pytest.approx(alpha, rel=0.02)
+
+
+def test_driving_torque_unloads_the_front_caster_by_its_reaction():
+    # Constant T_r + T_l = 4 N m (the cycloid's start) on a straight run: the motors' reaction
+    # -(T_r + T_l) pitches the tractor nose-up and moves the caster loads as a pitch torque of
+    # -4 N m would (mjcf.caster_loads). With the COM at P the acceleration itself adds no pitch
+    # moment but for the casters' 20 g, r - r_c below P: 2 m_c a (r - r_c) = 2.5e-3 N m nose-down
+    # at a = 1.7 m/s^2, i.e. +-5e-3 N.
+    plant = MujocoPlant(RobotParams(mu=0.0))
+    g = -float(plant.model.opt.gravity[2])
+    rest = dict(zip(plant.columns, plant.row(), strict=True))
+    front_min = math.inf
+    for i in range(500):
+        plant.advance(2.0, 2.0)
+        if i % 5 == 0:
+            front_min = min(front_min, dict(zip(plant.columns, plant.row(), strict=True))[
+                "load_caster"])
+    row = dict(zip(plant.columns, plant.row(), strict=True))
+    assert plant.failure() is None and row["v"] > 1.0
+    accel = row["v"] / row["t"]  # constant torque: about constant acceleration
+    drop = plant.robot.wheel_radius - mjcf.CASTER_RADIUS
+    inertial = 2 * mjcf.CASTER_MASS * accel * drop
+    front, rear = mjcf.caster_loads(plant.robot, -4.0 + inertial, gravity=g)
+    front0, rear0 = mjcf.caster_loads(plant.robot, 0.0, gravity=g)
+    assert row["load_caster"] - rest["load_caster"] == pytest.approx(front - front0, abs=2e-3)
+    assert row["load_rear_caster"] - rest["load_rear_caster"] == pytest.approx(rear - rear0,
+                                                                               abs=2e-3)
+    assert front - front0 == pytest.approx(-4.0 / (2 * mjcf.CASTER_ARM), rel=0.015)
+    # the step response at t = 0 undershoots (zeta = 0.5): the front caster still stays loaded
+    assert 3.5 < front_min < front - 0.5  # measured 4.9 N (static 5.9 N)
 
 
 # ------------------------------------------------------------------------------ gear
@@ -185,7 +313,7 @@ def test_gear_equality_holds_after_driving(mu):
     np.testing.assert_allclose(eq.data[:5], [0.0, coef, 0.0, 0.0, 0.0], rtol=1e-15)
     plant.reset(0.0, 0.0, 0.0, 0.05)
     worst = 0.0
-    for i in range(1500):  # 1.5 s of a gentle open-loop left turn
+    for i in range(round(1.5 / plant.control_period)):  # 1.5 s of an open-loop left turn
         plant.advance(0.45, 0.35)
         if i % 10 == 0:
             worst = max(worst, plant.row()[plant.columns.index("gear_residual")])
@@ -222,8 +350,6 @@ def test_builder_refuses_arguments_of_the_wrong_type():
         mjcf.build_model(RobotParams(), {"friction": 1.0})
     with pytest.raises(ParameterError, match="must be a RobotParams"):
         mjcf.build_model(MujocoSettings())
-    with pytest.raises(ParameterError, match="tractor_yaw_inertia"):  # I_fd <= M_f e^2
-        mjcf.build_model(replace(RobotParams(), tractor_yaw_inertia=0.005))
 
 
 def _copy_models_without(tmp_path: Path, tag: str, name: str) -> Path:
@@ -241,6 +367,8 @@ def _copy_models_without(tmp_path: Path, tag: str, name: str) -> Path:
     ("body", names.TRAILER_BODY, "body"),
     ("joint", names.GEAR_EQUALITY, "equality"),  # <equality><joint name="gear">
     ("geom", names.CASTER_GEOM, "geom"),
+    ("joint", names.REAR_CASTER_JOINT, "joint"),
+    ("body", names.REAR_CASTER_BODY, "body"),
     ("key", names.HOME_KEY, "key"),
 ])
 def test_a_model_lacking_an_element_raises_model_error_naming_it(tmp_path, tag, name, kind):

@@ -1,15 +1,17 @@
 """Stories of the MuJoCo plant: placement, straight driving, determinism, no aliasing, the
-slip floor of the soft contacts, Theorem 1 on a curve, and failures that are reported.
+slip floor of the soft contacts, Theorem 1 on a curve, failures that are reported, and the
+issue's closed-loop acceptance with the paper's controller.
 
-The curve runs use a PI speed / yaw-rate controller of this file only (not the paper's):
-a ramp to 1 m/s in 2 s on a circle of radius 1.41 m, steady from t = 8 s.
+The slip-floor runs use a PI speed / yaw-rate controller of this file only (not the paper's):
+a ramp to 1 m/s in 2 s on a circle of radius 1.41 m, steady from t = 8 s. The acceptance runs
+(last section) use the paper's controller on the three presets (``run_scenario``).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 
 import mujoco
@@ -18,9 +20,12 @@ import pytest
 
 from ttwr_mj import mjcf
 from ttwr_mj.errors import ParameterError
+from ttwr_mj.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.mujoco_plant import MujocoPlant, wrap
 from ttwr_mj.params import MujocoSettings, RobotParams
-from ttwr_mj.trajectory import BASE_COLUMNS, Status
+from ttwr_mj.scenario import Scenario, preset
+from ttwr_mj.simulate import make_controller, make_plant, run_scenario
+from ttwr_mj.trajectory import BASE_COLUMNS, Status, Trajectory
 
 RADIUS = 1.41  # [m]
 SPEED = 1.0  # [m/s]
@@ -77,7 +82,7 @@ def test_columns_are_the_base_columns_then_the_contact_columns():
             assert f"{q}_{w}" in plant.columns
     assert plant.columns[-3:] == ("load_caster", "load_rear_caster", "gear_residual")
     assert len(set(plant.columns)) == len(plant.columns) == len(plant.row())
-    assert plant.control_period == 0.001
+    assert plant.control_period == MujocoSettings().control_period == 0.002
     assert MujocoPlant(RobotParams(), MujocoSettings(control_substeps=4)).control_period == 0.004
     meta = plant.meta()
     json.dumps(meta)  # JSON-ready
@@ -121,7 +126,7 @@ def test_reset_refuses_bad_poses():
 def test_equal_torques_drive_straight(mu):
     plant = MujocoPlant(RobotParams(mu=mu))
     plant.reset(1.0, 2.0, 0.3, 0.0)
-    for _ in range(2000):
+    for _ in range(round(2.0 / plant.control_period)):
         plant.advance(0.4, 0.4)
     t, s, v, omega, phi = plant.measure()
     row = _row(plant)
@@ -130,10 +135,13 @@ def test_equal_torques_drive_straight(mu):
     assert row["theta"] == pytest.approx(0.3, abs=1e-9)
     travelled = math.hypot(row["x"] - 1.0, row["y"] - 2.0)
     assert math.atan2(row["y"] - 2.0, row["x"] - 1.0) == pytest.approx(0.3, abs=1e-9)
-    # s integrates v by the trapezoid rule. MuJoCo's semi-implicit Euler moves P by
-    # dt * v(end of step), so the discrete path is sum(v_n+1) dt and the trapezoid trails it
-    # by (v(T) - v(0)) dt / 2: a fixed lag of half a step, not a drift.
-    assert s == pytest.approx(travelled - v * plant.control_period / 2, abs=1e-9)
+    # s integrates v by the trapezoid rule over each control period. MuJoCo's semi-implicit
+    # Euler moves P by dt * v(end of step), dt the physics step, so the discrete path is
+    # sum(v_n+1) dt over the steps and the trapezoid trails it by (v(T) - v(0)) dt / 2: a fixed
+    # lag of half a physics step, not a drift (exact for one step per control period; with
+    # two, up to the curvature of v within a period: 1.1e-9 m here).
+    dt = plant.settings.timestep
+    assert s == pytest.approx(travelled - v * dt / 2, abs=1e-8)
     assert plant.failure() is None
 
 
@@ -239,26 +247,34 @@ def test_trailer_lateral_load_transfer_is_determinate():
 
 
 # ------------------------------------------------------------------------------ Theorem 1
-@pytest.mark.parametrize("mu", [0.0, 0.6, -4.0])
-def test_theorem_1_kinematics_hold_on_a_curve_within_the_slip_floor(mu):
-    run = circle(mu)
-    d, a = run.data, run.plant.robot.link_length
+def _check_theorem_1(run: Run, use: slice) -> float:
+    """Theorem 1 on a MuJoCo run within the bounds its measured lateral slips allow.
+
+    Lateral slips u_P (of P, = either tractor wheel: a rigid axle) and u_Q break Eq. 6.
+    Redoing Eq. 7-9 with them (link rigid, P - Q = a (cos(theta0+beta), sin(theta0+beta))):
+      v0 cos(beta) = v cos(phi - beta) + u_P sin(beta - phi) - u_Q sin(beta)
+      (1 - mu) phi_dot = omega - v sin(phi)/(a cos beta) - (u_P cos(phi) - u_Q)/(a cos beta)
+    so with |u| <= u_max the residuals of Theorem 1 are bounded by
+      |dv0| <= u_max (|sin(beta - phi)| + |sin(beta)|) / cos(beta)
+      |dphi_dot| <= 2 u_max / (a cos(beta) |1 - mu|)
+    plus what the slip-free relations cannot see at all: equality softness (|beta - mu phi|,
+    checked < 2e-5) and the finite difference of phi (O(dt^2 d3phi/dt3)), both < 1e-3 rad/s.
+    u_max itself is the slip floor (README step 13) of the run's largest v omega: to 2 % for
+    the tractor axle, to 8 % for the trailer's (v0 and its own yaw rate omega0; the formula is
+    off by up to +7 % with a steering angle). Returns u_max.
+    """
+    d, a, mu = run.data, run.plant.robot.link_length, run.plant.robot.mu
+    dt, model = run.plant.control_period, run.plant.model
     phi, beta, v, omega = d["phi"], d["beta"], d["v"], d["omega"]
-    phi_dot = np.gradient(phi, run.plant.control_period)
-    use = slice(500, -2)  # after the first 0.5 s of the ramp; gradient ends dropped
-    # Lateral slips u_P (of P, = either tractor wheel: a rigid axle) and u_Q break Eq. 6.
-    # Redoing Eq. 7-9 with them (link rigid, P - Q = a (cos(theta0+beta), sin(theta0+beta))):
-    #   v0 cos(beta) = v cos(phi - beta) + u_P sin(beta - phi) - u_Q sin(beta)
-    #   (1 - mu) phi_dot = omega - v sin(phi)/(a cos beta) - (u_P cos(phi) - u_Q)/(a cos beta)
-    # so with |u| <= u_max (the measured slip floor) the residuals of Theorem 1 are bounded by
-    #   |dv0| <= u_max (|sin(beta - phi)| + |sin(beta)|) / cos(beta)
-    #   |dphi_dot| <= 2 u_max / (a cos(beta) |1 - mu|)
-    # plus what the slip-free relations cannot see at all: equality softness (|beta - mu phi|
-    # < 1e-5) and the finite difference of phi (O(dt^2 phi''')), both < 1e-3 rad/s here.
+    phi_dot = np.gradient(phi, dt)
+    omega0 = np.gradient(d["theta0"], dt)
     u_p = (d["lat_slip_tractor_right"] + d["lat_slip_tractor_left"]) / 2
     u_q = (d["lat_slip_trailer_right"] + d["lat_slip_trailer_left"]) / 2
+    floor_p = mjcf.slip_floor(model, 1.0, float(np.abs(v * omega)[use].max()))
+    floor_q = mjcf.slip_floor(model, 1.0, float(np.abs(run.v0 * omega0)[use].max()))
+    assert np.abs(u_p[use]).max() <= 1.02 * floor_p
+    assert np.abs(u_q[use]).max() <= 1.08 * floor_q
     u_max = float(max(np.abs(u_p[use]).max(), np.abs(u_q[use]).max()))
-    assert u_max < 1.02 * mjcf.slip_floor(run.plant.model, 1.03 * SPEED, 1.03 * SPEED / RADIUS)
     v0_theorem = v * np.cos(phi - beta) / np.cos(beta)
     bound_v0 = u_max * (np.abs(np.sin(beta - phi)) + np.abs(np.sin(beta))) / np.cos(beta)
     assert np.all(np.abs(run.v0 - v0_theorem)[use] <= bound_v0[use] + 1e-6)
@@ -269,8 +285,17 @@ def test_theorem_1_kinematics_hold_on_a_curve_within_the_slip_floor(mu):
     v0_slip = v0_theorem + (u_p * np.sin(beta - phi) - u_q * np.sin(beta)) / np.cos(beta)
     assert np.abs(run.v0 - v0_slip)[use].max() < 2e-6
     assert np.abs(phi_dot)[use].max() > 0.05  # the hitch angle really moved
-    assert d["gear_residual"].max() < 1e-5
-    assert max(abs(wrap(float(b - mu * p))) for b, p in zip(beta, phi, strict=True)) < 1e-5
+    # measured at most 1.3e-5 rad (mu = -4, the PI loop's kink at the end of its ramp)
+    assert d["gear_residual"].max() < 2e-5
+    assert max(abs(wrap(float(b - mu * p))) for b, p in zip(beta, phi, strict=True)) < 2e-5
+    return u_max
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.6, -4.0])
+def test_theorem_1_kinematics_hold_on_a_curve_within_the_slip_floor(mu):
+    run = circle(mu)
+    u_max = _check_theorem_1(run, slice(250, -2))  # after the first 0.5 s of the ramp
+    assert u_max < 1.1 * mjcf.slip_floor(run.plant.model, SPEED, SPEED / RADIUS)
 
 
 # ------------------------------------------------------------------------------ failures
@@ -307,7 +332,8 @@ def test_a_state_mujoco_resets_is_reported_not_hidden():
         plant.advance(0.3, 0.3)
     plant.data.qvel[0] = math.inf  # MuJoCo will reset the state to qpos0 at the next step
     plant.advance(0.3, 0.3)
-    assert plant.measure()[0] == 0.0  # MuJoCo did reset it (the clock is back at 0) ...
+    # MuJoCo did reset it: the clock is back at 0 (plus the control period's later substeps)
+    assert plant.measure()[0] < plant.control_period
     status, message = plant.failure()  # ... and the plant says so
     assert status is Status.DIVERGED and ("mjWARN_BADQPOS" in message
                                           or "mjWARN_BADQVEL" in message)
@@ -323,3 +349,86 @@ def test_an_absurd_torque_tips_the_robot_and_is_reported():
     status, message = plant.failure()
     assert status is Status.DIVERGED
     assert "tipped over" in message or "left the ground" in message or "mjWARN" in message
+
+
+# ------------------------------------------------------------------------------ acceptance
+# The issue's closed-loop acceptance: the paper's controller (computed from the slip-free model)
+# drives the MuJoCo plant on the three presets at friction 1. Runs are cached: the twelve
+# (preset, mu) runs take about 12 s in all on the development machine.
+ACCEPTANCE_MUS = (0.0, 0.5, 0.6, -4.0)
+
+
+def _scenario(name: str, mu: float | None = None) -> Scenario:
+    scenario = preset(name)
+    assert scenario.mujoco.friction == 1.0
+    if mu is not None:
+        scenario = replace(scenario, robot=replace(scenario.robot, mu=mu))
+    return scenario
+
+
+@cache
+def paper_run(name: str, mu: float | None = None, engine: str = "mujoco") -> Trajectory:
+    traj = run_scenario(_scenario(name, mu), engine)
+    assert traj.status is Status.OK, traj.message
+    return traj
+
+
+@pytest.mark.parametrize(("mu", "slip_free"), [
+    (0.0, math.sqrt(2.0 - 1.0)),  # trailer inside: sqrt(R^2 - a^2) with R = sqrt(2), a = 1
+    (0.5, math.sqrt(2.0)),  # mu = 1/2 puts the trailer on the tractor's circle (Fig. 9b)
+])
+def test_paper_circle_trailer_radius_is_the_slip_free_one(mu, slip_free):
+    scenario = _scenario("circle", mu)
+    assert scenario.path.radius == pytest.approx(math.sqrt(2.0))
+    assert scenario.robot.link_length == 1.0
+    analytic = path_metrics(scenario.path, paper_run("circle", mu, "analytic"))["circle"]
+    assert analytic["trailer_radius_m"] == pytest.approx(slip_free, abs=1e-4)  # the reference
+    steady = path_metrics(scenario.path, paper_run("circle", mu))["circle"]
+    assert abs(steady["trailer_radius_m"] - slip_free) < 5e-3  # measured 0.2 mm
+    assert abs(steady["tractor_radius_m"] - scenario.path.radius) < 5e-3
+
+
+@pytest.mark.parametrize("name", ["cycloid", "polynomial"])
+def test_paper_paths_on_mujoco_are_the_analytic_ones(name):
+    dev = deviation(paper_run(name), paper_run(name, engine="analytic"))
+    assert dev["tractor_max_m"] < 0.02 and dev["trailer_max_m"] < 0.02  # measured < 2 mm
+
+
+def test_gear_residual_and_caster_loads_on_every_preset():
+    # 12 MuJoCo runs: |beta - mu phi| < 1e-4 rad (measured <= 2.1e-5, cycloid at mu = -4), and
+    # both spring casters stay on the floor (measured >= 4.3 N, at the cycloid's torque step)
+    for name in ("cycloid", "polynomial", "circle"):
+        for mu in ACCEPTANCE_MUS:
+            traj = paper_run(name, mu)
+            assert contact_metrics(traj)["max_gear_residual_rad"] < 1e-4, (name, mu)
+            assert traj["load_caster"].min() > 0.0 and traj["load_rear_caster"].min() > 0.0
+
+
+def test_the_same_closed_loop_run_twice_gives_identical_trajectories():
+    first = paper_run("cycloid")  # cached
+    again = run_scenario(_scenario("cycloid"), "mujoco")
+    assert again.columns == first.columns
+    for column in first.columns:
+        np.testing.assert_array_equal(again[column], first[column], err_msg=column)
+
+
+@pytest.mark.parametrize("mu", [0.5, 0.0])
+def test_theorem_1_holds_in_closed_loop_on_the_paper_circle(mu):
+    # The paper's controller on the circle preset (0.5 m/s, R = sqrt(2), a = 1) for 20 s: the
+    # same relations and slip-derived bounds as the PI circle above.
+    scenario = _scenario("circle", mu)
+    plant = make_plant(scenario, "mujoco")
+    controller = make_controller(scenario)
+    x, y, heading = scenario.path.start_pose()
+    plant.reset(x, y, heading, scenario.phi0)
+    controller.reset()
+    rows, v0 = [], []
+    for _ in range(round(20.0 / plant.control_period)):
+        plant.advance(*controller(*plant.measure()))
+        assert plant.failure() is None
+        rows.append(plant.row())
+        v0.append(plant.trailer_speed())
+    table = np.array(rows)
+    run = Run(plant, {c: table[:, i] for i, c in enumerate(plant.columns)}, np.array(v0))
+    u_max = _check_theorem_1(run, slice(250, -2))  # from t = 0.5 s
+    assert u_max < 2e-4  # 0.5 m/s on R = 1.41 m: a quarter of the 1 m/s circle's floor

@@ -6,7 +6,7 @@ and the spec is compiled. Nothing is written into the compiled :class:`mujoco.Mj
 (derived fields would go stale). ``models/README.md`` derives every number.
 
 Modelling choices that are not parameters of the paper are the module constants below
-(``COM_AHEAD``, ``CASTER_AHEAD``, ...); the static XML holds the same values, so compiling
+(``CASTER_ARM``, ``CASTER_PRELOAD``, ...); the static XML holds the same values, so compiling
 ``scene.xml`` directly gives the model of the default parameters.
 """
 
@@ -23,11 +23,13 @@ from .errors import ModelError, ParameterError
 from .params import MujocoSettings, RobotParams
 
 # ---------------------------------------------------------------- choices (README, steps 4-9)
-COM_AHEAD = 0.03  # e [m]: tractor body COM ahead of P, so that the caster carries a load
-CASTER_AHEAD = 0.15  # L_c [m]: caster contact ahead of P
-CASTER_RADIUS = 0.025  # [m], both casters
-REAR_CASTER_BEHIND = 0.12  # [m]: anti-tip caster behind P ...
-REAR_CASTER_CLEARANCE = 0.005  # [m] ... this far above the floor at rest (touches when tipping)
+CASTER_ARM = 0.25  # L_c [m]: the two spring casters touch the floor this far ahead of / behind P
+CASTER_RADIUS = 0.025  # r_c [m], both casters
+CASTER_PRELOAD = 14.0  # F0 [N]: each caster spring's force at the rest pose
+CASTER_STIFFNESS = 2000.0  # k [N/m] of each caster spring
+CASTER_MASS = 0.01  # m_c [kg] of each caster body (fork and ball)
+CASTER_ARMATURE = 0.1  # a [kg]: inertia of each caster's stroke only (a geared rotary damper)
+CASTER_DAMPING_RATIO = 0.5  # of the tractor's pitch mode on the two caster springs
 BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch inertias
 LINK_MASS = 1e-3  # [kg]: Section 3.3 neglects it; conditioning does not depend on it (README)
 LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll inertia)
@@ -153,16 +155,25 @@ def box_inertia(mass: float, yaw_inertia: float, height: float = BODY_HEIGHT):
     return (side, side, yaw_inertia)
 
 
-def tractor_com_inertia(robot: RobotParams) -> float:
-    """Yaw inertia of the tractor body about its COM: I_fd - M_f e^2 (I_fd about P)."""
-    izz = robot.tractor_yaw_inertia - robot.tractor_mass * COM_AHEAD**2
-    if izz <= 0.0:
-        raise ParameterError(
-            f"RobotParams.tractor_yaw_inertia = {robot.tractor_yaw_inertia!r} is out of range: "
-            f"must be > M_f e^2 = {robot.tractor_mass * COM_AHEAD**2!r} (COM offset e = "
-            f"{COM_AHEAD} m, see models/README.md)"
-        )
-    return izz
+def caster_pitch_inertia(robot: RobotParams) -> float:
+    """I' [kg m^2]: inertia of the tractor's pitch about its axle with both casters down.
+
+    The body's pitch inertia about P (box rule) plus the two strokes' armature, 2 a L_c^2 (the
+    casters stay on the floor, so their masses hardly move: m_c (r - r_c)^2 each, neglected).
+    """
+    body = box_inertia(robot.tractor_mass, robot.tractor_yaw_inertia)[1]
+    return body + 2.0 * CASTER_ARMATURE * CASTER_ARM**2
+
+
+def caster_damping(robot: RobotParams) -> float:
+    """Damping c [N s/m] of each caster slide: ``CASTER_DAMPING_RATIO`` of the pitch mode.
+
+    With both casters on the floor the tractor pitches about its axle on the two springs:
+    I' alpha'' + 2 c L_c^2 alpha' + 2 k L_c^2 alpha = tau (:func:`caster_pitch_inertia`), so
+    the damping ratio is zeta = c L_c / sqrt(2 k I') (README, step 5).
+    """
+    return (CASTER_DAMPING_RATIO * math.sqrt(2.0 * CASTER_STIFFNESS * caster_pitch_inertia(robot))
+            / CASTER_ARM)
 
 
 def link_inertia(length: float) -> tuple[float, float, float]:
@@ -213,27 +224,47 @@ def build_spec(
     opt.iterations = settings.solver_iterations
     opt.tolerance = settings.solver_tolerance
 
-    # -- tractor: frame at P, z = r; COM e ahead of P; yaw inertia I_fd about P
+    # -- tractor: frame and COM at P, z = r; yaw inertia I_fd about P
     tractor = el.body(names.TRACTOR_BODY)
     tractor.pos = (0.0, 0.0, r)
     tractor.mass = robot.tractor_mass
-    tractor.ipos = (COM_AHEAD, 0.0, 0.0)
-    tractor.inertia = box_inertia(robot.tractor_mass, tractor_com_inertia(robot))
-    side = math.sqrt(6.0 * tractor.inertia[2] / robot.tractor_mass) / 2.0
-    el.geom(names.TRACTOR_CHASSIS_GEOM).pos = (COM_AHEAD, 0.0, 0.0)
-    el.geom(names.TRACTOR_CHASSIS_GEOM).size = (side, side, BODY_HEIGHT / 2.0)
-    caster_pos = (CASTER_AHEAD, 0.0, -(r - CASTER_RADIUS))
-    caster = el.geom(names.CASTER_GEOM)
-    caster.pos = caster_pos
-    caster.size = (CASTER_RADIUS, 0.0, 0.0)
-    caster.solref = tc
-    el.geom(names.CASTER_STRUT_GEOM).fromto = (COM_AHEAD, 0.0, 0.0, *caster_pos)
-    rear = el.geom(names.REAR_CASTER_GEOM)
-    rear.pos = (-REAR_CASTER_BEHIND, 0.0, -(r - CASTER_RADIUS) + REAR_CASTER_CLEARANCE)
-    rear.size = (CASTER_RADIUS, 0.0, 0.0)
-    rear.solref = tc
-    for ball, like in ((names.CASTER_BALL_GEOM, caster), (names.REAR_CASTER_BALL_GEOM, rear)):
-        el.geom(ball).pos, el.geom(ball).size = like.pos, like.size
+    tractor.ipos = (0.0, 0.0, 0.0)
+    tractor.inertia = box_inertia(robot.tractor_mass, robot.tractor_yaw_inertia)
+    side = math.sqrt(6.0 * robot.tractor_yaw_inertia / robot.tractor_mass) / 2.0
+    chassis = el.geom(names.TRACTOR_CHASSIS_GEOM)
+    chassis.pos, chassis.size = (0.0, 0.0, 0.0), (side, side, BODY_HEIGHT / 2.0)
+
+    # -- spring casters at +-L_c: ball centre r - r_c below P at q = 0 (touching the floor);
+    #    spring push k (q - springref) = F0 down on the caster at q = 0
+    damping = caster_damping(robot)
+    casters = []
+    for sign, body_name, joint_name, geom_name, ball_name, strut_name in (
+            (1.0, names.CASTER_BODY, names.CASTER_JOINT, names.CASTER_GEOM,
+             names.CASTER_BALL_GEOM, names.CASTER_STRUT_GEOM),
+            (-1.0, names.REAR_CASTER_BODY, names.REAR_CASTER_JOINT, names.REAR_CASTER_GEOM,
+             names.REAR_CASTER_BALL_GEOM, names.REAR_CASTER_STRUT_GEOM)):
+        body = el.body(body_name)
+        body.pos = (sign * CASTER_ARM, 0.0, -(r - CASTER_RADIUS))
+        body.mass = CASTER_MASS
+        body.ipos = (0.0, 0.0, 0.0)
+        body.inertia = (0.4 * CASTER_MASS * CASTER_RADIUS**2,) * 3  # solid sphere
+        joint = el.joint(joint_name)
+        if joint.type != mujoco.mjtJoint.mjJNT_SLIDE or tuple(joint.axis) != (0.0, 0.0, 1.0):
+            raise ModelError(f"joint {joint_name!r} in {path} must slide along the body z axis")
+        joint.stiffness = [CASTER_STIFFNESS] + [0.0] * (len(joint.stiffness) - 1)  # linear
+        joint.springref = -CASTER_PRELOAD / CASTER_STIFFNESS
+        joint.damping = [damping] + [0.0] * (len(joint.damping) - 1)
+        joint.armature = CASTER_ARMATURE
+        joint.ref = 0.0
+        geom = el.geom(geom_name)
+        geom.pos = (0.0, 0.0, 0.0)
+        geom.size = (CASTER_RADIUS, 0.0, 0.0)
+        geom.solref = tc
+        ball = el.geom(ball_name)
+        ball.pos, ball.size = geom.pos, geom.size
+        el.geom(strut_name).fromto = (0.0, 0.0, 0.0, sign * CASTER_ARM, 0.0,
+                                      -(r - 2.0 * CASTER_RADIUS))
+        casters.append(geom)
 
     # -- link: frame at P, COM halfway to Q
     link = el.body(names.LINK_BODY)
@@ -282,7 +313,7 @@ def build_spec(
                 f"({geom.priority} <= {floor.priority}): else the contact friction is the max "
                 "of the two geoms' values"
             )
-    for geom in (caster, rear):
+    for geom in casters:
         if geom.priority <= floor.priority or geom.condim != 1:
             raise ModelError(f"geom {geom.name!r} in {path} must be condim 1 with priority "
                              "above the floor's (a frictionless caster)")
@@ -359,18 +390,51 @@ def effective_timeconst(timeconst: float, timestep: float, refsafe: bool = True)
 def static_loads(robot: RobotParams, gravity: float = 9.81) -> dict[str, float]:
     """Analytic normal forces [N] at rest on a level floor, straight pose (README, step 10).
 
-    The pitch and roll hinges at P make the five contacts statically determinate: the link
+    The pitch and roll hinges at P make the trailer's loads statically determinate: the link
     and trailer hang on P and the trailer wheels; the link weight splits half to P and half
-    to Q. The tractor (COM e ahead of P) stands on its two wheels and the caster at L_c.
+    to Q. The tractor (COM at P) stands on its two wheels and on the two spring casters at
+    +-L_c: pitch balance gives both springs the same force, the preload F0 at the rest pose,
+    and each caster ball carries F0 + m_c g. The tractor wheels carry the rest.
     """
     g = gravity
     link_at_p = LINK_MASS * g / 2.0
-    caster = robot.tractor_mass * g * COM_AHEAD / CASTER_AHEAD
-    tractor_wheel = (robot.tractor_mass * g * (1.0 - COM_AHEAD / CASTER_AHEAD)
-                     + 2.0 * robot.wheel_mass * g + link_at_p) / 2.0
+    caster = CASTER_PRELOAD + CASTER_MASS * g
+    tractor_wheel = ((robot.tractor_mass + 2.0 * robot.wheel_mass) * g + link_at_p
+                     - 2.0 * CASTER_PRELOAD) / 2.0
     trailer_wheel = ((robot.trailer_mass + 2.0 * robot.wheel_mass) * g + link_at_p) / 2.0
     return {"tractor_right": tractor_wheel, "tractor_left": tractor_wheel,
-            "trailer_right": trailer_wheel, "trailer_left": trailer_wheel, "caster": caster}
+            "trailer_right": trailer_wheel, "trailer_left": trailer_wheel,
+            "caster": caster, "rear_caster": caster}
+
+
+def caster_pitch(pitch_torque: float) -> float:
+    """Pitch [rad] of the tractor on its caster springs under ``pitch_torque`` [N m] at rest.
+
+    alpha = T / (2 k L_c^2), positive nose-down like the torque (README, step 5).
+    """
+    return pitch_torque / (2.0 * CASTER_STIFFNESS * CASTER_ARM**2)
+
+
+def caster_loads(robot: RobotParams, pitch_torque: float,
+                 gravity: float = 9.81) -> tuple[float, float]:
+    """Front and rear caster loads [N] at rest under a pitch torque [N m] on the tractor body.
+
+    ``pitch_torque`` T is about the body y axis, positive nose-down; a driving torque T_r + T_l
+    reacts on the body as -(T_r + T_l). Pitch balance about the axle moves the loads by
+    -+ T / (2 L_c) (front, rear) while their sum stays 2 (F0 + m_c g): the wheels fix the height
+    of P. Two small geometric terms of the pitch alpha (:func:`caster_pitch`) are included: the
+    balls, r - r_c below P, move by (r - r_c) alpha along the floor, which lengthens the lever
+    of the springs' 2 F0 (relative (r - r_c) F0 / (k L_c^2), 0.8 %); and both springs lengthen
+    by (r - r_c) alpha^2 / 2. Statically the front caster unloads at T = -2 L_c (F0 + m_c g)
+    (README, step 10).
+    """
+    drop = robot.wheel_radius - CASTER_RADIUS
+    alpha = caster_pitch(pitch_torque)
+    rest = CASTER_PRELOAD + CASTER_MASS * gravity
+    shift = pitch_torque / (2.0 * CASTER_ARM) * (
+        1.0 + drop * CASTER_PRELOAD / (CASTER_STIFFNESS * CASTER_ARM**2))
+    longer = CASTER_STIFFNESS * drop * alpha**2 / 2.0
+    return rest + shift - longer, rest - shift - longer
 
 
 def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
@@ -408,6 +472,19 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
             "margin": float(model.geom_margin[gid]),
         }
 
+    def caster_joint(name: str) -> dict[str, Any]:
+        jid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        dof = int(model.jnt_dofadr[jid])
+        body = int(model.jnt_bodyid[jid])
+        return {
+            "stiffness": float(model.jnt_stiffness[jid]),
+            "springref": float(model.qpos_spring[model.jnt_qposadr[jid]]),
+            "damping": float(model.dof_damping[dof]),
+            "armature": float(model.dof_armature[dof]),
+            "body_mass": float(model.body_mass[body]),
+            "body_pos": model.body_pos[body].tolist(),
+        }
+
     opt = model.opt
     eid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, names.GEAR_EQUALITY)
     refsafe = not opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
@@ -433,6 +510,7 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
         "wheels": {w: geom(names.WHEEL_GEOMS[w]) for w in names.WHEELS},
         "caster": geom(names.CASTER_GEOM),
         "rear_caster": geom(names.REAR_CASTER_GEOM),
+        "caster_springs": {j: caster_joint(j) for j in names.CASTER_JOINTS},
         "floor": geom(names.FLOOR_GEOM),
         "gear": {
             "joint1": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[eid]),
@@ -441,9 +519,9 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
             "solref": model.eq_solref[eid].tolist(),
             "solimp": model.eq_solimp[eid].tolist(),
         },
-        "choices": {"com_ahead": COM_AHEAD, "caster_ahead": CASTER_AHEAD,
-                    "caster_radius": CASTER_RADIUS,
-                    "rear_caster_behind": REAR_CASTER_BEHIND,
-                    "rear_caster_clearance": REAR_CASTER_CLEARANCE, "body_height": BODY_HEIGHT,
+        "choices": {"caster_arm": CASTER_ARM, "caster_radius": CASTER_RADIUS,
+                    "caster_preload": CASTER_PRELOAD, "caster_stiffness": CASTER_STIFFNESS,
+                    "caster_mass": CASTER_MASS, "caster_armature": CASTER_ARMATURE,
+                    "caster_damping_ratio": CASTER_DAMPING_RATIO, "body_height": BODY_HEIGHT,
                     "link_mass": LINK_MASS, "link_radius": LINK_RADIUS},
     }

@@ -212,8 +212,11 @@ class SlipFreeModel:
         def residual(phi: float) -> float:
             return math.sin(phi) - a / radius * math.cos(mu * phi)
 
-        # residual(0) < 0; the first root lies where sin(phi) grows past a/R cos(mu phi).
+        # residual(0) < 0; the first root lies where sin(phi) grows past a/R cos(mu phi),
+        # below pi (jackknife) and below the singularity |mu phi| = pi/2.
         upper = min(math.pi / 2.0, BETA_LIMIT / abs(mu)) if mu else math.pi / 2.0
+        if residual(upper) <= 0.0 and mu:
+            upper = min(math.pi, BETA_LIMIT / abs(mu))
         if residual(upper) <= 0.0:
             raise ValueError(
                 f"no steady hitch angle on a circle of radius {radius!r} m for a = {a!r} m, "

@@ -6,7 +6,8 @@ resets the state silently on a NaN).
 
 Hot path (:meth:`MujocoPlant.advance`, :meth:`MujocoPlant.measure`,
 :meth:`MujocoPlant.failure`): one ``data.sensordata.tolist()`` per control period and
-plain-float math. Contact forces are computed only in :meth:`MujocoPlant.row`.
+plain-float math. Contact forces are computed only in :meth:`MujocoPlant.row`, on a probe copy
+of the data (see :meth:`MujocoPlant.contact_state`).
 
 Synchronised sensors: after ``mj_step`` the derived fields (``xpos``, ``sensordata``) describe
 the state *before* the last step. To report the state at ``data.time``, each physics step is
@@ -132,6 +133,7 @@ class MujocoPlant:
         self._warnings = self.data.warning.number
         self._force = np.zeros(6)
         self._vel = np.zeros(6)
+        self._probe = mujoco.MjData(m)  # contact forces of the current state (contact_state)
         self.reset(0.0, 0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ Plant interface
@@ -268,8 +270,16 @@ class MujocoPlant:
         wheel heading as rim speed minus ground speed (> 0 when spinning). ``load`` is the
         total normal force [N], ``friction_use`` = sum |F_t| / (friction * sum F_n), in [0, 1]
         inside the friction cone, 0 without contact.
+
+        The forces are those of the constraint solve at the current state (the one the next
+        step applies), computed by ``mj_forward`` on a probe copy of the data so that the
+        simulation itself is untouched. The data's own ``efc_force`` after ``mj_step1`` belongs
+        to the previous step's contacts and is not aligned with ``data.contact`` once the
+        contact set changes (a caster or wheel touching down or lifting off).
         """
-        m, d = self.model, self.data
+        m, d = self.model, self._probe
+        mujoco.mj_copyData(d, m, self.data)
+        mujoco.mj_forward(m, d)
         nw = len(names.WHEELS)
         load = [0.0] * nw
         tang = [0.0] * nw

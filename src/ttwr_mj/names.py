@@ -19,6 +19,8 @@ DEFAULT_MODEL = SCENE_XML
 TRACTOR_BODY = "tractor"  # free body, frame origin at P (tractor axle midpoint)
 LINK_BODY = "link"  # intermediate link, frame at P, points from Q to P along +x
 TRAILER_BODY = "trailer"  # frame origin at Q (trailer axle midpoint)
+CASTER_BODY = "caster_fork"  # front spring caster, L_c ahead of P, on a vertical slide
+REAR_CASTER_BODY = "rear_caster_fork"  # rear spring caster, L_c behind P, on a vertical slide
 
 # The four wheels, in the order of the contact columns. "right" is at y = -d/2 of its axle.
 WHEELS = ("tractor_right", "tractor_left", "trailer_right", "trailer_left")
@@ -34,15 +36,18 @@ HITCH_JOINT = "hitch"  # vertical hinge at P, link relative to tractor: psi1 = b
 LINK_PITCH_JOINT = "link_pitch"  # lateral hinge at P (no load through the link in pitch)
 LINK_ROLL_JOINT = "link_roll"  # longitudinal hinge at P (no load through the link in roll)
 TRAILER_JOINT = "trailer_hinge"  # vertical hinge at Q, trailer relative to link: psi2 = -beta
+CASTER_JOINT = "caster_slide"  # vertical slide of the front caster, preloaded spring + damper
+REAR_CASTER_JOINT = "rear_caster_slide"  # the same for the rear caster
 
 # ---------------------------------------------------------------------------- geoms
 FLOOR_GEOM = "floor"  # in scene.xml
-CASTER_GEOM = "caster"  # frictionless ball caster ahead of P
-REAR_CASTER_GEOM = "rear_caster"  # frictionless anti-tip caster behind P, clear of the floor
-CASTER_BALL_GEOM = "caster_ball"  # visual of the caster
-REAR_CASTER_BALL_GEOM = "rear_caster_ball"  # visual of the anti-tip caster
+CASTER_GEOM = "caster"  # frictionless ball of the front spring caster (column load_caster)
+REAR_CASTER_GEOM = "rear_caster"  # frictionless ball of the rear spring caster (load_rear_caster)
+CASTER_BALL_GEOM = "caster_ball"  # visual of the front caster
+REAR_CASTER_BALL_GEOM = "rear_caster_ball"  # visual of the rear caster
 TRACTOR_CHASSIS_GEOM = "tractor_chassis"  # visual
-CASTER_STRUT_GEOM = "caster_strut"  # visual
+CASTER_STRUT_GEOM = "caster_strut"  # visual, P to the front caster
+REAR_CASTER_STRUT_GEOM = "rear_caster_strut"  # visual, P to the rear caster
 LINK_GEOM = "link_rod"  # visual capsule from P to Q
 TRAILER_CHASSIS_GEOM = "trailer_chassis"  # visual
 
@@ -78,12 +83,16 @@ OVERVIEW_CAMERA = "overview"  # fixed, in scene.xml
 TRACK_CAMERA = "track"  # mode="trackcom" on the tractor (follows the whole robot's COM)
 HOME_KEY = "home"  # straight pose at rest at the origin
 
-BODIES = (TRACTOR_BODY, LINK_BODY, TRAILER_BODY, *WHEEL_BODIES.values())
+CASTER_BODIES = (CASTER_BODY, REAR_CASTER_BODY)  # front, rear
+CASTER_JOINTS = (CASTER_JOINT, REAR_CASTER_JOINT)
+CASTER_GEOMS = (CASTER_GEOM, REAR_CASTER_GEOM)
+
+BODIES = (TRACTOR_BODY, LINK_BODY, TRAILER_BODY, *CASTER_BODIES, *WHEEL_BODIES.values())
 JOINTS = (ROOT_JOINT, HITCH_JOINT, LINK_PITCH_JOINT, LINK_ROLL_JOINT, TRAILER_JOINT,
-          *WHEEL_JOINTS.values())
+          *CASTER_JOINTS, *WHEEL_JOINTS.values())
 GEOMS = (FLOOR_GEOM, CASTER_GEOM, REAR_CASTER_GEOM, TRACTOR_CHASSIS_GEOM, CASTER_STRUT_GEOM,
-         LINK_GEOM, TRAILER_CHASSIS_GEOM, CASTER_BALL_GEOM, REAR_CASTER_BALL_GEOM,
-         *WHEEL_GEOMS.values(), *WHEEL_RIM_GEOMS.values())
+         REAR_CASTER_STRUT_GEOM, LINK_GEOM, TRAILER_CHASSIS_GEOM, CASTER_BALL_GEOM,
+         REAR_CASTER_BALL_GEOM, *WHEEL_GEOMS.values(), *WHEEL_RIM_GEOMS.values())
 SITES = (TRACTOR_SITE, TRAILER_SITE)
 EQUALITIES = (GEAR_EQUALITY,)
 CAMERAS = (OVERVIEW_CAMERA, TRACK_CAMERA)

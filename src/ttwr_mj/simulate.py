@@ -98,10 +98,11 @@ def make_plant(scenario: Scenario, engine: str) -> Plant:
     raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
 
 
-def make_controller(scenario: Scenario) -> Controller:
-    """The paper's controller for the scenario, computed from the slip-free model."""
+def make_controller(scenario: Scenario, model: SlipFreeModel | None = None) -> Controller:
+    """The paper's controller for the scenario, computed from the slip-free model of its robot
+    (or from ``model``, e.g. a :meth:`SlipFreeModel.batch` model for many robots at once)."""
     return Controller(
-        SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
+        model or SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
         scenario.controller, target=scenario.target, disturbance=scenario.disturbance,
         horizon=scenario.duration,
     )
