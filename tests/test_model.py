@@ -333,3 +333,11 @@ def test_substituting_eq_8_into_the_lagrangian_gives_wrong_dynamics_unless_mu_is
     state = (0.3, 0.2, 1.0, 0.2, 1.0, 0.5)
     assert printed_lagrangian_accelerations(half, state, (0.3, -0.1)) == pytest.approx(
         FullCoordinates(half).accelerations(state, (0.3, -0.1)), rel=1e-6)
+
+
+def test_circle_steady_state_beyond_a_right_hitch_angle() -> None:
+    # mu = 1/2 keeps Q on the tractor's circle for any a < 2R, even when phi = 2 beta passes
+    # pi/2 (here a = 1.6 m on R = 1 m: beta = asin(a / 2R) = 0.927 rad, phi = 1.85 rad).
+    phi, r0 = SlipFreeModel(RobotParams(link_length=1.6, mu=0.5)).circle_steady_state(1.0)
+    assert r0 == pytest.approx(1.0, abs=1e-12)
+    assert phi == pytest.approx(2 * math.asin(0.8), abs=1e-12)

@@ -85,4 +85,6 @@ def machine() -> dict[str, Any]:
 
 def registry() -> dict[str, Callable[[bool], dict[str, float]]]:
     """Every benchmark by name (modules imported lazily)."""
-    return {"analytic": analytic, "mujoco": mujoco_closed_loop}
+    from . import grid
+
+    return {"analytic": analytic, "mujoco": mujoco_closed_loop, "grid": grid.benchmark}
