@@ -198,10 +198,9 @@ class SlipFreeModel:
         """Steady hitch angle phi [rad] and trailer radius R0 [m] for P on a circle.
 
         A tractor on a circle of radius R turning left at constant speed has phi_dot = 0 when
-        sin(phi) / cos(mu phi) = a / R (Eq. 10 with omega = v / R). Q then moves on a circle of
-        radius R0 with R^2 = R0^2 - 2 a R0 sin(beta) + a^2 (the law of cosines in the
-        triangle centre-Q-P, QP making the angle pi/2 + beta with the radius at Q), so
-        R0 = a sin(beta) + sqrt(R^2 - a^2 cos^2(beta)).
+        sin(phi) / cos(mu phi) = a / R (Eq. 10 with omega = v / R). Both bodies then turn at
+        the same rate about the centre, so R0 / R = v0 / v = cos(phi - beta) / cos(beta)
+        (Eq. 8), i.e. R0 = a cos(phi - beta) / sin(phi).
         """
         from scipy.optimize import brentq
 
@@ -224,5 +223,4 @@ class SlipFreeModel:
             )
         phi = brentq(residual, 0.0, upper, xtol=1e-15, rtol=1e-15)
         beta = mu * phi
-        r0 = a * math.sin(beta) + math.sqrt(radius**2 - (a * math.cos(beta)) ** 2)
-        return phi, r0
+        return phi, a * math.cos(phi - beta) / math.sin(phi)
