@@ -11,8 +11,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: the render benchmark
 
 from ttwr_mj.bench import machine, registry
 from ttwr_mj.cli import RESULTS

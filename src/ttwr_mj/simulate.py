@@ -108,9 +108,17 @@ def make_controller(scenario: Scenario, model: SlipFreeModel | None = None) -> C
     )
 
 
-def run_scenario(scenario: Scenario, engine: str = "analytic") -> Trajectory:
-    """Run the scenario on one plant and return its trajectory (with full metadata)."""
-    plant = make_plant(scenario, engine)
+def run_scenario(
+    scenario: Scenario, engine: str = "analytic", *, plant: Plant | None = None,
+    t_end: float | None = None,
+) -> Trajectory:
+    """Run the scenario on one plant and return its trajectory (with full metadata).
+
+    ``plant`` replaces the plant of ``engine`` (e.g. a wrapper that records frames), and
+    ``t_end`` [s] the scenario's time limit (the controller's preview still spans the
+    scenario's duration).
+    """
+    plant = plant or make_plant(scenario, engine)
     controller = make_controller(scenario)
     x, y, heading = scenario.path.start_pose()
     plant.reset(x, y, heading, scenario.phi0)
@@ -121,6 +129,7 @@ def run_scenario(scenario: Scenario, engine: str = "analytic") -> Trajectory:
         "versions": versions(),
     }
     return run_closed_loop(
-        plant, controller, t_end=scenario.duration, s_end=scenario.path.length,
+        plant, controller, t_end=scenario.duration if t_end is None else t_end,
+        s_end=scenario.path.length,
         record_period=scenario.record_period, meta=meta,
     )
