@@ -21,6 +21,7 @@ from dataclasses import replace
 import numpy as np
 
 from ttwr_mj.cli import BOUNDARY_ERRORS
+from ttwr_mj.config import load_scenario
 from ttwr_mj.optimal import METRICS, MU_BOUNDS, circle_mu, optimal_mu, trailer_error_at
 from ttwr_mj.paper import paper_mu
 from ttwr_mj.paths import Circle
@@ -33,9 +34,12 @@ UNITS = {"rms": "m", "jr": "m^2"}
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario", required=True, choices=list(PRESETS),
-                        help="paper scenario")
-    parser.add_argument("--link", type=float, required=True, help="link length a > 0 [m]")
+    parser.add_argument("--scenario", choices=list(PRESETS), default="cycloid",
+                        help="paper scenario (default cycloid)")
+    parser.add_argument("--config", metavar="FILE",
+                        help="scenario file (TOML) instead of --scenario")
+    parser.add_argument("--link", type=float,
+                        help="link length a > 0 [m] (default: the scenario's)")
     parser.add_argument("--metric", choices=METRICS, default="rms",
                         help="trailer error: RMS cross-track (default) or J_r of Eq. 38")
     parser.add_argument("--engine", choices=ENGINES, default="analytic",
@@ -50,28 +54,30 @@ def main(argv: list[str] | None = None) -> int:
     if args.settle < 0.0:
         parser.error(f"--settle {args.settle} must be >= 0")
     try:
-        sc = preset(args.scenario)
-        sc = replace(sc, robot=replace(sc.robot, link_length=args.link))
+        sc = load_scenario(args.config) if args.config else preset(args.scenario)
+        if args.link is not None:
+            sc = replace(sc, robot=replace(sc.robot, link_length=args.link))
         opt = optimal_mu(sc, args.metric, scan=np.linspace(*MU_BOUNDS, args.scan),
                          settle=args.settle)
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
     unit = UNITS[args.metric]
-    print(f"scenario {args.scenario}, a = {args.link:g} m, metric {args.metric}, "
+    link = sc.robot.link_length
+    print(f"scenario {sc.name}, a = {link:g} m, metric {args.metric}, "
           f"{opt.evaluations} refinement runs after a {len(opt.scan_mu)}-point scan")
     print(f"mu_opt = {opt.mu:.6g}")
     print(f"  analytic error at mu_opt: {opt.error:.6g} {unit}")
     if args.engine != "analytic":
         err = trailer_error_at(sc, opt.mu, args.metric, args.engine, args.settle)
         print(f"  {args.engine} error at mu_opt: {err:.6g} {unit}")
-    reference = paper_mu(args.scenario, args.link)
+    reference = paper_mu(sc.name, link)
     if reference is None:
-        print(f"  the paper gives no best mu for {args.scenario} at a = {args.link:g} m")
+        print(f"  the paper gives no best mu for {sc.name} at a = {link:g} m")
     else:
         err = trailer_error_at(sc, reference, args.metric, args.engine, args.settle)
         print(f"  {args.engine} error at the paper's mu = {reference:g}: {err:.6g} {unit}")
     if isinstance(sc.path, Circle):
-        print(f"  closed form on a circle (a < 2R): mu = {circle_mu(sc.path.radius, args.link)}")
+        print(f"  closed form on a circle (a < 2R): mu = {circle_mu(sc.path.radius, link)}")
     return 0
 
 
