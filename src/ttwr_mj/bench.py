@@ -85,7 +85,7 @@ def machine() -> dict[str, Any]:
 
 def registry() -> dict[str, Callable[[bool], dict[str, float]]]:
     """Every benchmark by name (modules imported lazily)."""
-    from . import grid, render
+    from . import friction, grid, render
 
     return {"analytic": analytic, "mujoco": mujoco_closed_loop, "grid": grid.benchmark,
-            "render": render.benchmark}
+            "batch": friction.benchmark, "render": render.benchmark}

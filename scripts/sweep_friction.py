@@ -1,0 +1,111 @@
+"""Friction x speed sweep on MuJoCo: where the slip-free regime of Assumption 1 ends, beside a
+first-principles Coulomb estimate of where it should end.
+
+Each case runs one paper scenario at one speed scale and one ground friction coefficient on the
+MuJoCo plant (batched with the other frictions of its scenario and speed scale) and compares
+it with its analytic twin (the same scenario on the slip-free plant). Writes, under --out:
+cases/<key>.json (one file per case, written atomically; git-ignored), cases.csv (one row per
+case), onset.json (measured and predicted onset per scenario and speed scale), summary.md,
+slip_<scenario>.png and heatmap.png. An interrupted sweep continues with --resume.
+
+A LIST is comma-separated values (0.05,0.1,1) or START:STOP:N: N values from START to STOP,
+log-spaced for --friction, linearly spaced for --speed-scale.
+
+Example: python scripts/sweep_friction.py --scenario circle --friction 0.01:1.5:8 \\
+    --speed-scale 1,2 --out results/tmp-friction
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from ttwr_mj.cli import BOUNDARY_ERRORS, RESULTS
+from ttwr_mj.friction import (
+    DEFAULT_FRICTIONS,
+    DEFAULT_SPEED_SCALES,
+    FRICTION_SWEEP,
+    case_rows,
+    friction_configs,
+    heatmap_figure,
+    onset_table,
+    parse_grid,
+    slip_figure,
+    summary_markdown,
+    sweep_aggregate,
+)
+from ttwr_mj.io import atomic_write_json, atomic_write_text
+from ttwr_mj.report import save_figure
+from ttwr_mj.scenario import PRESETS
+from ttwr_mj.sweep import run_sweep
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
+                        help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
+    parser.add_argument("--friction", default=",".join(f"{f:g}" for f in DEFAULT_FRICTIONS),
+                        metavar="LIST",
+                        help="ground friction coefficients > 0; START:STOP:N is log-spaced "
+                             "(default 18 values log-spaced from 0.01 to 1.5)")
+    parser.add_argument("--speed-scale", default=",".join(f"{k:g}" for k in DEFAULT_SPEED_SCALES),
+                        metavar="LIST",
+                        help="speed scales > 0 (same path, kappa times faster); START:STOP:N "
+                             "is linearly spaced (default 0.5,1,2,3)")
+    parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 for every case "
+                                                 "(default: each scenario's)")
+    parser.add_argument("--link", type=float, help="link length a > 0 [m] for every case "
+                                                   "(default: each scenario's)")
+    parser.add_argument("--t-end", type=float,
+                        help="time limit [s] at speed scale 1 (default: each scenario's)")
+    parser.add_argument("--out", default=str(RESULTS / "friction"),
+                        help="output folder (default results/friction)")
+    parser.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="run on Dask: 'local' (a LocalCluster of --workers processes) or "
+                             "the address of a running scheduler, tcp://HOST:8786")
+    parser.add_argument("--resume", action="store_true",
+                        help="skip finished cases, retry failed ones (error, timeout)")
+    parser.add_argument("--batch", type=int, default=FRICTION_SWEEP.batch_size,
+                        help="most cases per MuJoCo batch (default %(default)s)")
+    args = parser.parse_args(argv)
+    try:
+        frictions = parse_grid(args.friction, "--friction", log=True)
+        speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
+        configs = friction_configs(args.scenario, frictions, speeds, mu=args.mu,
+                                   link=args.link, t_end=args.t_end)
+        sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
+        result = run_sweep(sweep, configs, args.out, workers=args.workers,
+                           scheduler=args.scheduler, resume=args.resume)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(str(exc))
+    out = Path(args.out)
+    table, onset = sweep_aggregate(result.records)
+    atomic_write_text(out / "cases.csv", table)
+    atomic_write_json(out / "onset.json", onset)
+    rows = case_rows(result.records)
+    for scenario in args.scenario:
+        save_figure(slip_figure(rows, onset["onsets"], scenario), out / f"slip_{scenario}.png")
+    save_figure(heatmap_figure(rows, onset["onsets"], args.scenario), out / "heatmap.png")
+    command = shlex.join(["python", "scripts/sweep_friction.py",
+                          *(sys.argv[1:] if argv is None else argv)])
+    atomic_write_text(out / "summary.md",
+                      summary_markdown(onset, rows, command, args.scenario))
+    print(f"{len(configs)} cases: {result.ran} run, {result.skipped} already finished, "
+          f"{result.corrupt} corrupt case files rerun")
+    print(onset_table(onset))
+    failed = [r for r in result.records if r["status"] in ("error", "timeout")]
+    for rec in failed:
+        where = {k: rec["config"][k] for k in ("scenario", "friction", "speed_scale")}
+        print(f"  {rec['status']}: {json.dumps(where)} {rec['message']}")
+    print(f"wrote {out}/")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
