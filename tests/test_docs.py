@@ -46,9 +46,11 @@ def commands() -> list[tuple[str, str]]:
 @pytest.mark.slow
 @pytest.mark.parametrize(("page", "command"), commands())
 def test_a_documented_command_runs(page: str, command: str, tmp_path: Path) -> None:
-    env = {**os.environ, "TTWR_RESULTS": str(tmp_path / "results"), "MUJOCO_GL": "egl"}
+    bin_dir = str(Path(sys.executable).parent)  # the environment's console scripts (dask)
+    env = {**os.environ, "TTWR_RESULTS": str(tmp_path / "results"), "MUJOCO_GL": "egl",
+           "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "")}
     command = command.replace("/tmp/ttwr-doc", str(tmp_path / "doc"))
-    command = re.sub(r"^python ", f"{sys.executable} ", command)
+    command = re.sub(r"(^|; )python ", rf"\1{sys.executable} ", command)
     proc = subprocess.run(command, shell=True, cwd=ROOT, env=env, capture_output=True,
                           text=True, timeout=600)
     assert proc.returncode == 0, f"{page}: `{command}` failed:\n{proc.stdout}\n{proc.stderr}"
