@@ -328,17 +328,11 @@ class _SemicubicalParabola(Path):
     def __init__(self) -> None:
         super().__init__(-1.0, 1.0)
 
-    def _r(self, t):
-        return np.stack([t**3, t**2], axis=-1)
-
-    def _dr(self, t):
-        return np.stack([3 * t**2, 2 * t], axis=-1)
-
-    def _ddr(self, t):
-        return np.stack([6 * t, 2 + 0 * t], axis=-1)
-
-    def _dddr(self, t):
-        return np.stack([6 + 0 * t, 0 * t], axis=-1)
+    def _derivative(self, t, order):
+        t = np.asarray(t, dtype=float)
+        x = (t**3, 3 * t**2, 6 * t, 6 + 0 * t)[order]
+        y = (t**2, 2 * t, 2 + 0 * t, 0 * t)[order]
+        return np.stack([x, y], axis=-1)
 
     def _params(self):
         return {}

@@ -56,7 +56,7 @@ from .errors import ModelError, ParameterError
 from .grid import run_batch_closed_loop
 from .mjcf import build_spec, find_model_file
 from .model import SlipFreeModel
-from .mujoco_plant import MAX_HEIGHT_ERROR, MAX_TILT, MujocoPlant
+from .mujoco_plant import MAX_HEIGHT_ERROR, MAX_TILT, MujocoPlant, state_failure
 from .params import MujocoSettings, RobotParams
 from .scenario import Scenario
 from .trajectory import Status, Trajectory
@@ -443,20 +443,8 @@ class BatchMujocoPlant:
             self._failures[case] = (status, message)
 
     def _state_message(self, case: int) -> str:
-        sd, t = self._sd[case], float(self._time[case])
-        if not np.isfinite(sd).all():
-            return f"non-finite sensor values at t = {t:.6g} s"
-        a, b = self._pquat, self._qquat
-        up = 1.0 - 2.0 * (sd[a + 1] ** 2 + sd[a + 2] ** 2)  # world z of the tractor z axis
-        up0 = 1.0 - 2.0 * (sd[b + 1] ** 2 + sd[b + 2] ** 2)
-        if min(up, up0) <= math.cos(MAX_TILT):
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, min(up, up0)))))
-            body = "tractor" if up <= up0 else "trailer"
-            return (f"the {body} tipped over at t = {t:.6g} s: tilt {tilt:.1f} deg > "
-                    f"{math.degrees(MAX_TILT):.1f} deg")
-        zp, zq, r = sd[self._ppos + 2], sd[self._qpos + 2], self._r[case]
-        return (f"the robot left the ground at t = {t:.6g} s: height of P {zp:.4g} m, of Q "
-                f"{zq:.4g} m, expected {r:.4g} +- {MAX_HEIGHT_ERROR * r:.3g} m")
+        return state_failure(self._sd[case].tolist(), float(self._time[case]), self._pquat,
+                             self._qquat, self._ppos, self._qpos, float(self._r[case]))
 
     def _warning_message(self, case: int) -> str:
         counts = self._warnings[case].tolist()

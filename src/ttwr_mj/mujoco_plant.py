@@ -20,6 +20,7 @@ runs ``mj_step`` then one ``mj_step1``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +51,26 @@ def wrap(angle: float) -> float:
 def _yaw(qw: float, qx: float, qy: float, qz: float) -> float:
     """Heading of the body x axis projected on the floor, from a unit quaternion."""
     return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def state_failure(sd: Sequence[float], t: float, pquat: int, qquat: int, ppos: int, qpos: int,
+                  wheel_radius: float) -> str:
+    """Why a sensor reading ``sd`` is not a valid state: non-finite values, a body tipped over
+    (tilt > MAX_TILT) or the robot off the ground (P or Q more than MAX_HEIGHT_ERROR r from
+    height r). ``pquat`` etc. are the sensor addresses of the tractor/trailer orientation and
+    position."""
+    if not math.isfinite(sum(sd)):
+        return f"non-finite sensor values at t = {t:.6g} s"
+    up = 1.0 - 2.0 * (sd[pquat + 1] ** 2 + sd[pquat + 2] ** 2)  # world z of the tractor z axis
+    up0 = 1.0 - 2.0 * (sd[qquat + 1] ** 2 + sd[qquat + 2] ** 2)
+    if min(up, up0) <= math.cos(MAX_TILT):
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, min(up, up0)))))
+        body = "tractor" if up <= up0 else "trailer"
+        return (f"the {body} tipped over at t = {t:.6g} s: tilt {tilt:.1f} deg > "
+                f"{math.degrees(MAX_TILT):.1f} deg")
+    r = wheel_radius
+    return (f"the robot left the ground at t = {t:.6g} s: height of P {sd[ppos + 2]:.4g} m, "
+            f"of Q {sd[qpos + 2]:.4g} m, expected {r:.4g} +- {MAX_HEIGHT_ERROR * r:.3g} m")
 
 
 class MujocoPlant:
@@ -378,20 +399,8 @@ class MujocoPlant:
             self._bad = self._state_message(sd)
 
     def _state_message(self, sd: list[float]) -> str:
-        t = self.data.time
-        if not math.isfinite(sum(sd)):
-            return f"non-finite sensor values at t = {t:.6g} s"
-        a, b = self._s_pquat, self._s_qquat
-        up = 1.0 - 2.0 * (sd[a + 1] ** 2 + sd[a + 2] ** 2)  # world z of the tractor z axis
-        up0 = 1.0 - 2.0 * (sd[b + 1] ** 2 + sd[b + 2] ** 2)
-        if min(up, up0) <= math.cos(MAX_TILT):
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, min(up, up0)))))
-            body = "tractor" if up <= up0 else "trailer"
-            return (f"the {body} tipped over at t = {t:.6g} s: tilt {tilt:.1f} deg > "
-                    f"{math.degrees(MAX_TILT):.1f} deg")
-        zp, zq = sd[self._s_ppos + 2], sd[self._s_qpos + 2]
-        return (f"the robot left the ground at t = {t:.6g} s: height of P {zp:.4g} m, of Q "
-                f"{zq:.4g} m, expected {self._r:.4g} +- {MAX_HEIGHT_ERROR * self._r:.3g} m")
+        return state_failure(sd, self.data.time, self._s_pquat, self._s_qquat, self._s_ppos,
+                             self._s_qpos, self._r)
 
     def _warning_message(self) -> str:
         counts = self._warnings.tolist()

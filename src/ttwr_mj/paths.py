@@ -90,9 +90,9 @@ class Path(abc.ABC):
     """A regular planar curve r(t), t in [t0, t1], re-parametrised by arc length s.
 
     Subclasses call ``super().__init__(t0, t1)`` once their parameters are set and implement
-    :meth:`_r`, :meth:`_dr`, :meth:`_ddr`, :meth:`_dddr` (r and its first three derivatives
-    with respect to t, analytic, vectorised: t of shape (...) -> array of shape (..., 2)) and
-    :meth:`_params` (the constructor parameters, for :meth:`describe`).
+    :meth:`_derivative` (r and its first three derivatives with respect to t, analytic,
+    vectorised: t of shape (...) -> array of shape (..., 2)) and :meth:`_params` (the
+    constructor parameters, for :meth:`describe`).
 
     At construction the base class
 
@@ -119,20 +119,20 @@ class Path(abc.ABC):
     # -- what a concrete curve provides ------------------------------------------------------
 
     @abc.abstractmethod
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        """d^order r / dt^order for order 0..3 ([m] for order 0), shape t.shape + (2,)."""
+
     def _r(self, t: np.ndarray) -> np.ndarray:
-        """r(t) [m], shape t.shape + (2,)."""
+        return self._derivative(t, 0)
 
-    @abc.abstractmethod
     def _dr(self, t: np.ndarray) -> np.ndarray:
-        """dr/dt, shape t.shape + (2,)."""
+        return self._derivative(t, 1)
 
-    @abc.abstractmethod
     def _ddr(self, t: np.ndarray) -> np.ndarray:
-        """d^2r/dt^2, shape t.shape + (2,)."""
+        return self._derivative(t, 2)
 
-    @abc.abstractmethod
     def _dddr(self, t: np.ndarray) -> np.ndarray:
-        """d^3r/dt^3, shape t.shape + (2,)."""
+        return self._derivative(t, 3)
 
     @abc.abstractmethod
     def _params(self) -> dict[str, Any]:
@@ -525,21 +525,16 @@ class Cycloid(Path):
     def _tau(self, t: np.ndarray) -> np.ndarray:
         return self.c2 * np.asarray(t, dtype=float) + self.c3
 
-    def _r(self, t: np.ndarray) -> np.ndarray:
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        # r = c1 (tau - sin tau, 1 - cos tau), tau = c2 t + c3; the k-th derivative of sin
+        # and cos is a shift of the argument by k pi/2.
         tau = self._tau(t)
-        return self.c1 * np.stack([tau - np.sin(tau), 1.0 - np.cos(tau)], axis=-1)
-
-    def _dr(self, t: np.ndarray) -> np.ndarray:
-        tau = self._tau(t)
-        return self.c1 * self.c2 * np.stack([1.0 - np.cos(tau), np.sin(tau)], axis=-1)
-
-    def _ddr(self, t: np.ndarray) -> np.ndarray:
-        tau = self._tau(t)
-        return self.c1 * self.c2**2 * np.stack([np.sin(tau), np.cos(tau)], axis=-1)
-
-    def _dddr(self, t: np.ndarray) -> np.ndarray:
-        tau = self._tau(t)
-        return self.c1 * self.c2**3 * np.stack([np.cos(tau), -np.sin(tau)], axis=-1)
+        if order == 0:
+            return self.c1 * np.stack([tau - np.sin(tau), 1.0 - np.cos(tau)], axis=-1)
+        shifted = tau + order * math.pi / 2.0
+        line = 1.0 if order == 1 else 0.0
+        return self.c1 * self.c2**order * np.stack(
+            [line - np.sin(shifted), -np.cos(shifted)], axis=-1)
 
     def _params(self) -> dict[str, Any]:
         return {"c1": self.c1, "c2": self.c2, "c3": self.c3}
@@ -585,22 +580,10 @@ class Polynomial(Path):
             self._c.append(npoly.polyder(self._c[-1]))
         super().__init__(t0, t1)
 
-    def _xy(self, t: np.ndarray, order: int) -> np.ndarray:
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
         t = np.asarray(t, dtype=float)
         x = t if order == 0 else np.full_like(t, 1.0 if order == 1 else 0.0)
         return np.stack([x, npoly.polyval(t, self._c[order])], axis=-1)
-
-    def _r(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 0)
-
-    def _dr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 1)
-
-    def _ddr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 2)
-
-    def _dddr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 3)
 
     def _params(self) -> dict[str, Any]:
         return {"coefficients": list(self.coefficients), "t_range": [self._t0, self._t1]}
@@ -643,7 +626,7 @@ class Circle(Path):
         """Centre (x, y) [m]: (0, R) turning left, (0, -R) turning right."""
         return 0.0, self._sign * self.radius
 
-    def _xy(self, t: np.ndarray, order: int) -> np.ndarray:
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
         """d^order/dt^order of (R sin(t/R), sign R (1 - cos(t/R)))."""
         phase = np.asarray(t, dtype=float) / self.radius + 0.5 * math.pi * order
         scale = self.radius ** (1 - order)
@@ -652,18 +635,6 @@ class Circle(Path):
         if order == 0:
             y = y + self._sign * self.radius
         return np.stack([x, y], axis=-1)
-
-    def _r(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 0)
-
-    def _dr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 1)
-
-    def _ddr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 2)
-
-    def _dddr(self, t: np.ndarray) -> np.ndarray:
-        return self._xy(t, 3)
 
     def _params(self) -> dict[str, Any]:
         return {"radius": self.radius, "laps": self.laps, "turn": self.turn}
@@ -750,17 +721,8 @@ class WaypointSpline(Path):
     def _breakpoints(self) -> np.ndarray:
         return self._knots[1:-1]
 
-    def _r(self, t: np.ndarray) -> np.ndarray:
-        return self._spline(t)
-
-    def _dr(self, t: np.ndarray) -> np.ndarray:
-        return self._spline(t, 1)
-
-    def _ddr(self, t: np.ndarray) -> np.ndarray:
-        return self._spline(t, 2)
-
-    def _dddr(self, t: np.ndarray) -> np.ndarray:
-        return self._spline(t, 3)
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        return self._spline(t, order)
 
     def _params(self) -> dict[str, Any]:
         return {"points": self.points.tolist(), "closed": self.closed}
@@ -809,7 +771,7 @@ class CompositePath(Path):
         self._rots, self._shifts = rots, shifts
         super().__init__(0.0, float(self._bounds[-1]))
 
-    def _piece(self, t: np.ndarray, order: int) -> np.ndarray:
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
         """d^order r / dt^order of the composite at t (any shape) -> t.shape + (2,)."""
         t = np.asarray(t, dtype=float)
         j = np.searchsorted(self._bounds[1:-1], t, side="right")
@@ -820,22 +782,10 @@ class CompositePath(Path):
                 continue
             local = seg._t0 + (t[mask] - self._bounds[k]) * self._scale[k]
             local = np.clip(local, seg._t0, seg._t1)
-            deriv = (seg._r, seg._dr, seg._ddr, seg._dddr)[order](local)
+            deriv = seg._derivative(local, order)
             value = (deriv @ self._rots[k].T) * self._scale[k] ** order
             out[mask] = value + self._shifts[k] if order == 0 else value
         return out
-
-    def _r(self, t: np.ndarray) -> np.ndarray:
-        return self._piece(t, 0)
-
-    def _dr(self, t: np.ndarray) -> np.ndarray:
-        return self._piece(t, 1)
-
-    def _ddr(self, t: np.ndarray) -> np.ndarray:
-        return self._piece(t, 2)
-
-    def _dddr(self, t: np.ndarray) -> np.ndarray:
-        return self._piece(t, 3)
 
     def _breakpoints(self) -> np.ndarray:
         inner = [
