@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
                         help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
+    parser.add_argument("--config", nargs="+", metavar="FILE",
+                        help="scenario files (TOML) to sweep instead of --scenario")
     parser.add_argument("--friction", default=",".join(f"{f:g}" for f in DEFAULT_FRICTIONS),
                         metavar="LIST",
                         help="ground friction coefficients > 0; START:STOP:N is log-spaced "
@@ -77,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         frictions = parse_grid(args.friction, "--friction", log=True)
         speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
-        configs = friction_configs(args.scenario, frictions, speeds, mu=args.mu,
+        configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end)
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         result = run_sweep(sweep, configs, args.out, workers=args.workers,
@@ -89,13 +91,14 @@ def main(argv: list[str] | None = None) -> int:
     atomic_write_text(out / "cases.csv", table)
     atomic_write_json(out / "onset.json", onset)
     rows = case_rows(result.records)
-    for scenario in args.scenario:
+    names = list(dict.fromkeys(c["scenario"] for c in configs))
+    for scenario in names:
         save_figure(slip_figure(rows, onset["onsets"], scenario), out / f"slip_{scenario}.png")
-    save_figure(heatmap_figure(rows, onset["onsets"], args.scenario), out / "heatmap.png")
+    save_figure(heatmap_figure(rows, onset["onsets"], names), out / "heatmap.png")
     command = shlex.join(["python", "scripts/sweep_friction.py",
                           *(sys.argv[1:] if argv is None else argv)])
     atomic_write_text(out / "summary.md",
-                      summary_markdown(onset, rows, command, args.scenario))
+                      summary_markdown(onset, rows, command, names))
     print(f"{len(configs)} cases: {result.ran} run, {result.skipped} already finished, "
           f"{result.corrupt} corrupt case files rerun")
     print(onset_table(onset))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -175,3 +176,13 @@ def test_a_list_is_values_or_a_range_log_spaced_for_friction(text: str, log: boo
 def test_a_bad_list_is_rejected_naming_the_option(text: str, match: str) -> None:
     with pytest.raises(ParameterError, match=match):
         parse_grid(text, "--x", log=True)
+
+
+def test_a_sweep_can_take_a_scenario_file(tmp_path: Path) -> None:
+    file = tmp_path / "wide.toml"
+    file.write_text('name = "wide"\n[robot]\ntrack = 0.3\n[path]\nkind = "circle"\n'
+                    'radius = 2.0\n[speed]\nkind = "ramp_cruise"\n')
+    configs = friction_configs([str(file)], [0.1, 1.0], [1.0])
+    assert [c["scenario"] for c in configs] == ["wide", "wide"]
+    sc = scenario_of(configs[1])
+    assert (sc.name, sc.robot.track, sc.mujoco.friction) == ("wide", 0.3, 1.0)

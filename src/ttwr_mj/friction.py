@@ -50,6 +50,7 @@ import mujoco
 import numpy as np
 
 from . import names
+from .config import load_scenario
 from .errors import ParameterError
 from .grid import run_batch_closed_loop
 from .metrics import contact_metrics, deviation
@@ -73,16 +74,23 @@ GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end")
 # ---------------------------------------------------------------------------- cases
 def case_scenario(scenario: str, friction: float, speed_scale: float, *, mu: float | None = None,
                   link: float | None = None, t_end: float | None = None) -> Scenario:
-    """The preset ``scenario`` with the friction, speed scale and the given overrides.
+    """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
+    friction, speed scale and the given overrides.
 
     Raises
     ------
     ParameterError
         Unknown scenario, friction or speed scale not > 0, mu >= 1, link <= 0, t_end <= 0.
+    ConfigError
+        A bad scenario file.
     """
-    if scenario not in PRESETS:
-        raise ParameterError(f"scenario = {scenario!r} is not one of {', '.join(PRESETS)}")
-    sc = preset(scenario)
+    if scenario.endswith(".toml"):
+        sc = load_scenario(scenario)
+    elif scenario not in PRESETS:
+        raise ParameterError(f"scenario = {scenario!r} is not one of {', '.join(PRESETS)} "
+                             "(or a scenario file NAME.toml)")
+    else:
+        sc = preset(scenario)
     robot = sc.robot
     if mu is not None:
         robot = replace(robot, mu=mu)
@@ -119,7 +127,8 @@ def friction_configs(
             for f in frictions:
                 sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end)
                 configs.append({
-                    "scenario": name, "friction": sc.mujoco.friction, "speed_scale": kappa,
+                    "scenario": sc.name, "source": name,
+                    "friction": sc.mujoco.friction, "speed_scale": kappa,
                     "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
                     "setup": json.loads(json.dumps(sc.describe())),
                 })
@@ -129,7 +138,7 @@ def friction_configs(
 def scenario_of(config: Mapping[str, Any]) -> Scenario:
     """Rebuild a case's scenario; raises ParameterError if it no longer matches ``setup``
     (the preset changed since the sweep was planned)."""
-    sc = case_scenario(config["scenario"], config["friction"], config["speed_scale"],
+    sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
                        mu=config["mu"], link=config["link"], t_end=config["t_end"])
     if json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "

@@ -59,6 +59,7 @@ from .model import SlipFreeModel
 from .mujoco_plant import MAX_HEIGHT_ERROR, MAX_TILT, MujocoPlant, state_failure
 from .params import MujocoSettings, RobotParams
 from .scenario import Scenario
+from .simulate import make_controller
 from .trajectory import Status, Trajectory
 
 #: Contacts a wheel sensor reports (an ellipsoid or sphere wheel has one, a cylinder two).
@@ -455,9 +456,7 @@ class BatchMujocoPlant:
 def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Controller:
     """The paper's controller of ``scenario`` on arrays: the torque map of each case's robot
     (:meth:`SlipFreeModel.batch`), the scenario's path, speed target and gains."""
-    return Controller(SlipFreeModel.batch(list(robots)), scenario.path, scenario.speed_target,
-                      scenario.controller, target=scenario.target,
-                      disturbance=scenario.disturbance, horizon=scenario.duration)
+    return make_controller(scenario, SlipFreeModel.batch(list(robots)))
 
 
 def _shared(scenario: Scenario) -> dict[str, Any]:
