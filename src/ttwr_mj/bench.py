@@ -39,9 +39,13 @@ def analytic(quick: bool) -> dict[str, float]:
 def mujoco_closed_loop(quick: bool) -> dict[str, float]:
     """Raw mj_step rate of the scene against the closed loop with the paper's controller.
 
-    Both on the cycloid preset's model, setup (compiling, the preview table) excluded: the
-    closed loop (measure, controller, advance, a recorded row every 10 ms) is timed first;
-    then raw stepping replays its torques open loop, so the contacts see the same motion.
+    On the cycloid preset's model, setup (compiling, the preview table) excluded.
+    ``closed_loop_steps_per_s``: measure, controller and advance every control period
+    (2 physics steps), recording only the first and last samples: the controller's cost
+    against the physics. ``closed_loop_recorded_steps_per_s``: the same with a recorded row
+    every 10 ms (the default; a row computes the contact forces on a probe copy of the data).
+    ``mj_step_raw_steps_per_s``: the recorded run's torques replayed open loop with mj_step
+    (the same motion, no Python in the loop): the ceiling. Ratios are closed / raw.
     """
     import mujoco
 
@@ -50,12 +54,13 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
     plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
     x, y, heading = sc.path.start_pose()
 
-    def closed_loop() -> Trajectory:
+    def closed_loop(record_period: float) -> Trajectory:
         plant.reset(x, y, heading, sc.phi0)
         return run_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
-                               record_period=sc.record_period)
+                               record_period=record_period)
 
-    seconds, traj = timed(closed_loop, repeat)
+    bare_s, _ = timed(lambda: closed_loop(sc.duration), repeat)
+    recorded_s, traj = timed(lambda: closed_loop(sc.record_period), repeat)
     steps = round(traj["t"][-1] / sc.mujoco.timestep)
     per_sample = round(sc.record_period / sc.mujoco.timestep)
     torques = list(zip(traj["T_r"].tolist(), traj["T_l"].tolist(), strict=True))
@@ -69,11 +74,12 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
             mujoco.mj_step(model, data, nstep=per_sample)
         return time.perf_counter() - t0
 
-    raw_seconds = statistics.median(raw() for _ in range(repeat))
-    raw_rate = len(torques) * per_sample / raw_seconds
-    closed = steps / seconds
-    return {"mj_step_raw_steps_per_s": raw_rate, "closed_loop_steps_per_s": closed,
-            "closed_loop_ratio": closed / raw_rate}
+    raw_rate = len(torques) * per_sample / statistics.median(raw() for _ in range(repeat))
+    bare, recorded = steps / bare_s, steps / recorded_s
+    return {"mj_step_raw_steps_per_s": raw_rate, "closed_loop_steps_per_s": bare,
+            "closed_loop_ratio": bare / raw_rate,
+            "closed_loop_recorded_steps_per_s": recorded,
+            "closed_loop_recorded_ratio": recorded / raw_rate}
 
 
 def machine() -> dict[str, Any]:

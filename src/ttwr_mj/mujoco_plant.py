@@ -293,14 +293,19 @@ class MujocoPlant:
         inside the friction cone, 0 without contact.
 
         The forces are those of the constraint solve at the current state (the one the next
-        step applies), computed by ``mj_forward`` on a probe copy of the data so that the
-        simulation itself is untouched. The data's own ``efc_force`` after ``mj_step1`` belongs
-        to the previous step's contacts and is not aligned with ``data.contact`` once the
-        contact set changes (a caster or wheel touching down or lifting off).
+        step applies), computed by the acceleration and constraint stages of ``mj_forward`` on
+        a probe copy of the data so that the simulation itself is untouched. The data's own
+        ``efc_force`` after ``mj_step1`` belongs to the previous step's contacts and is not
+        aligned with ``data.contact`` once the contact set changes (a caster or wheel touching
+        down or lifting off).
         """
         m, d = self.model, self._probe
         mujoco.mj_copyData(d, m, self.data)
-        mujoco.mj_forward(m, d)
+        # The live data is at the position and velocity stages (mj_step1 ran): the probe
+        # needs only the remaining stages of mj_forward to solve for the current forces.
+        mujoco.mj_fwdActuation(m, d)
+        mujoco.mj_fwdAcceleration(m, d)
+        mujoco.mj_fwdConstraint(m, d)
         nw = len(names.WHEELS)
         load = [0.0] * nw
         tang = [0.0] * nw
