@@ -7,6 +7,7 @@ names the parameter, the value it got and the valid range.
 from __future__ import annotations
 
 import math
+import numbers
 
 
 class ParameterError(ValueError):
@@ -25,20 +26,21 @@ class ConfigError(ValueError):
     """A scenario file is malformed: syntax, unknown key, wrong type, missing key."""
 
 
-def require_finite(owner: str, name: str, value: float) -> float:
-    """Return ``float(value)`` or raise :class:`ParameterError` if it is not a finite number."""
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ParameterError(f"{owner}.{name} = {value!r} must be a finite number")
-    if not math.isfinite(value):
-        raise ParameterError(f"{owner}.{name} = {value!r} must be a finite number")
+def require_finite(owner: str, name: str, value: float,
+                   error: type[ValueError] = ParameterError) -> float:
+    """Return ``float(value)`` or raise ``error`` if it is not a finite real number."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value):
+        raise error(f"{owner}.{name} = {value!r} must be a finite number")
     return float(value)
 
 
-def require_positive(owner: str, name: str, value: float) -> float:
-    """Return ``value`` if it is finite and > 0, else raise :class:`ParameterError`."""
-    value = require_finite(owner, name, value)
+def require_positive(owner: str, name: str, value: float,
+                     error: type[ValueError] = ParameterError) -> float:
+    """Return ``value`` if it is finite and > 0, else raise ``error``."""
+    value = require_finite(owner, name, value, error)
     if value <= 0.0:
-        raise ParameterError(f"{owner}.{name} = {value!r} is out of range: must be > 0")
+        raise error(f"{owner}.{name} = {value!r} is out of range: must be > 0")
     return value
 
 

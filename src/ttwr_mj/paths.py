@@ -34,7 +34,7 @@ from scipy.interpolate import CubicSpline
 from scipy.optimize import brentq, minimize_scalar
 from scipy.spatial import cKDTree
 
-from .errors import PathError
+from .errors import PathError, require_finite, require_positive
 
 __all__ = ["Circle", "CompositePath", "Cycloid", "Path", "Polynomial", "WaypointSpline"]
 
@@ -43,20 +43,11 @@ _TURNS = ("left", "right")
 
 
 def _finite(owner: str, name: str, value: Any) -> float:
-    """Return ``float(value)`` or raise :class:`PathError` if it is not a finite number."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise PathError(f"{owner}.{name} = {value!r} must be a finite number")
-    if not math.isfinite(value):
-        raise PathError(f"{owner}.{name} = {value!r} must be a finite number")
-    return float(value)
+    return require_finite(owner, name, value, PathError)
 
 
 def _positive(owner: str, name: str, value: Any) -> float:
-    """Return ``value`` as a float if it is finite and > 0, else raise :class:`PathError`."""
-    value = _finite(owner, name, value)
-    if value <= 0.0:
-        raise PathError(f"{owner}.{name} = {value!r} is out of range: must be > 0")
-    return value
+    return require_positive(owner, name, value, PathError)
 
 
 def _solve_increasing(
