@@ -73,9 +73,10 @@ class BatchPlant(Protocol):
         ...
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
-                active: np.ndarray) -> None:
+                active: np.ndarray, record_next: bool = False) -> None:
         """Hold the wheel torques T_r, T_l [N m] for one control period on the cases where
-        the boolean mask ``active`` is true; the others keep their state."""
+        the boolean mask ``active`` is true; the others keep their state. ``record_next``
+        says that :meth:`rows` follows (a plant may prepare the sample in the step)."""
         ...
 
     def failed(self) -> np.ndarray:
@@ -157,7 +158,7 @@ class BatchAnalyticPlant:
         return [v * np.cos(th), v * np.sin(th), om, dphi, dv, dom, v]
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
-                active: np.ndarray) -> None:
+                active: np.ndarray, record_next: bool = False) -> None:
         moving = active & ~self._failed
         self.clock += self.control_period
         if not moving.any():
@@ -282,7 +283,8 @@ def run_batch_closed_loop(
             active &= ~bad
             if not active.any():
                 break
-            plant.advance(torque_right, torque_left, active)
+            plant.advance(torque_right, torque_left, active,
+                          record_next=(step + 1) % n_record == 0)
             newly = active & plant.failed()
             if newly.any():
                 rows = plant.rows()

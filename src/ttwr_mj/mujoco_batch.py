@@ -76,6 +76,7 @@ _FORCE_SLOT = 4  # found (1), force (3)
 _MOTION_SLOT = 10  # found (1), normal (3), tangent (3), linvel (3)
 _TWO_PI = 2.0 * math.pi
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
+_STAGE_ACC = int(mujoco.mjtStage.mjSTAGE_ACC)
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 _WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING))]
 
@@ -274,14 +275,18 @@ class BatchMujocoPlant:
         self._raw = np.stack([theta, theta - phi])  # last wrapped yaws of tractor, trailer
         self._yaw = self._raw.copy()  # continuous yaws theta, theta0
         self._update(np.ones(n, dtype=bool))
+        self._forces_current = False  # the last step ended with mj_forward (see advance)
 
     def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]); arrays (N,), views: do not edit."""
         return float(self._time.max()), self._s, self._v, self._omega, self._phi
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
-                active: np.ndarray) -> None:
+                active: np.ndarray, record_next: bool = False) -> None:
         """Hold T_r, T_l [N m] for one control period on the active cases that have not failed.
+
+        With ``record_next`` the step ends with all of mj_forward at the new state (stage
+        ACC), so that :meth:`rows` has the current contact forces without a separate forward.
 
         Raises
         ------
@@ -301,8 +306,10 @@ class BatchMujocoPlant:
         rows = slice(None) if everyone else ids
         self._ctrl[rows, self._act_r] = torque_right[rows]
         self._ctrl[rows, self._act_l] = torque_left[rows]
+        self._forces_current = record_next and everyone
         try:
-            self.batch.step(ids, nstep=self._nsub, stage=_STAGE_VEL)
+            self.batch.step(ids, nstep=self._nsub,
+                            stage=_STAGE_ACC if self._forces_current else _STAGE_VEL)
         except mujoco.batch.SimulationError as exc:
             self._raised(exc)
         v_prev = self._v
@@ -332,7 +339,7 @@ class BatchMujocoPlant:
         the step before).
         """
         live = ~self._failed
-        if live.any():
+        if live.any() and not (self._forces_current and live.all()):
             self._forward(None if live.all() else np.flatnonzero(live))
         sd = self._sd
         px, py = sd[:, self._ppos], sd[:, self._ppos + 1]
