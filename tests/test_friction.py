@@ -12,10 +12,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ttwr_mj.errors import ParameterError
+from ttwr_mj import mujoco_batch
+from ttwr_mj.errors import ModelError, ParameterError
 from ttwr_mj.friction import (
     SLIP_FACTOR,
     axle_forces,
+    benchmark,
     case_rows,
     coulomb_estimate,
     friction_configs,
@@ -25,7 +27,7 @@ from ttwr_mj.friction import (
 )
 from ttwr_mj.mjcf import static_loads
 from ttwr_mj.model import SlipFreeModel
-from ttwr_mj.mujoco_batch import run_batch
+from ttwr_mj.mujoco_batch import BatchMujocoPlant, run_batch
 from ttwr_mj.scenario import preset
 from ttwr_mj.simulate import run_scenario
 from ttwr_mj.trajectory import BASE_COLUMNS, Trajectory
@@ -48,6 +50,46 @@ def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone() -> Non
         for col in a.columns:
             np.testing.assert_allclose(b[col], a[col], rtol=1e-9, atol=1e-9, err_msg=col)
     assert batched[0].meta["plant"]["batch"]["size"] == 3
+
+
+def test_a_wheel_touching_at_more_points_than_its_sensor_holds_is_an_error(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # A cylinder wheel stands on two rim points. With sensors of one slot the second contact
+    # would be dropped from the loads and slips without a word: decoding must refuse.
+    sc = preset("cycloid")
+    settings = replace(sc.mujoco, wheel_shape="cylinder")
+    plant = BatchMujocoPlant([sc.robot], [settings])
+    assert plant.decode(plant.sample()).shape == (1, len(plant.columns))
+    monkeypatch.setitem(mujoco_batch.CONTACT_SLOTS, "cylinder", 1)
+    narrow = BatchMujocoPlant([sc.robot], [settings])
+    with pytest.raises(ModelError, match="more than the 1 contact point"):
+        narrow.decode(narrow.sample())
+
+
+def test_a_reset_batch_forgets_the_warnings_of_its_last_run() -> None:
+    sc = preset("cycloid")
+    plant = BatchMujocoPlant([sc.robot] * 2, [sc.mujoco] * 2)
+    plant.batch.warning[0, 0, 1] = 3  # as if case 0 had warned in an earlier run
+    plant.reset(*sc.path.start_pose(), 0.0)
+    torque = np.full(2, 0.1)
+    plant.advance(torque, torque, np.ones(2, dtype=bool))
+    assert not plant.failed().any()
+    plant.batch.warning[1, 0, 1] = 1  # a warning in this run fails its case, and only it
+    plant.advance(torque, torque, np.ones(2, dtype=bool))
+    assert plant.failed().tolist() == [False, True]
+    assert plant.failure(1)[1].startswith("MuJoCo warning at t = ")
+
+
+def test_the_batch_benchmark_times_the_sweeps_configuration_against_the_faster_ceiling(
+) -> None:
+    out = benchmark(quick=True)
+    assert out["batch_sims"] == out["batch_workers"] * out["batch_size"]
+    assert out["batch_raw_steps_per_s"] == max(out["batch_raw_processes_steps_per_s"],
+                                               out["batch_raw_threads_steps_per_s"])
+    assert out["batch_ratio"] == pytest.approx(
+        out["batch_closed_loop_steps_per_s"] / out["batch_raw_steps_per_s"], rel=1e-12)
+    assert 0.0 < out["batch_ratio"] < 1.5
+    assert out["sweep_cases_per_min_1_worker"] > 0.0
 
 
 @pytest.mark.parametrize("name", ["cycloid", "polynomial", "circle"])

@@ -52,6 +52,11 @@ def toy_cases(configs: list[dict]) -> list[Outcome]:
 TOY = Sweep(name="toy", run=toy_cases)
 
 
+def batch_sizes(configs: list[dict]) -> list[Outcome]:
+    """Each case reports how many cases shared its call."""
+    return [Outcome(Status.OK, {"batch": len(configs)}) for _ in configs]
+
+
 def _files(out: Path) -> list[Path]:
     return sorted((out / CASES_DIR).glob("*.json"))
 
@@ -71,6 +76,15 @@ def test_each_case_is_one_file_named_by_its_hash_and_the_aggregate_reads_them(
     # the key covers the whole configuration and the versions
     assert case_key({"x": 1}, versions) != case_key({"x": 1, "extra": 0}, versions)
     assert case_key({"x": 1}, versions) != case_key({"x": 1}, {**versions, "mujoco": "0"})
+
+
+def test_a_group_larger_than_a_batch_is_split_into_calls_of_even_size(tmp_path: Path) -> None:
+    # 40 cases of one group at most 32 a call: two calls of 20, not 32 + 8; the 3 cases of
+    # the other group share one call.
+    sweep = Sweep(name="sizes", run=batch_sizes, group=lambda c: c["g"], batch_size=32)
+    configs = [{"g": 0, "x": x} for x in range(40)] + [{"g": 1, "x": x} for x in range(3)]
+    records = run_sweep(sweep, configs, tmp_path, workers=1).records
+    assert [r["metrics"]["batch"] for r in records] == [20] * 40 + [3] * 3
 
 
 def test_resume_skips_finished_cases_and_retries_failed_ones_a_bounded_number_of_times(

@@ -130,11 +130,14 @@ class Controller:
         self.disturbance = check_disturbance(disturbance)
         self.gain, self.riccati = lqr_gain(params)
         self.preview = Preview.solve(speed, self.gain, self.riccati, horizon)
-        self._p10 = float(self.riccati[1, 0])
-        self._p11 = float(self.riccati[1, 1])
+        self._k10 = -float(self.riccati[1, 0]) / params.w_c
+        self._k11 = -float(self.riccati[1, 1]) / params.w_c
+        self._gamma_zeta = params.gamma / params.zeta
         ds, k_tab, dk_tab = path.curvature_table()
-        self._ds, self._k_tab, self._dk_tab = ds, k_tab, dk_tab
         self._s_grid = np.arange(len(k_tab)) * ds
+        # k + i dk/ds: np.interp interpolates the real and imaginary parts with the same
+        # weights, so one call gives both on the array path
+        self._kdk_tab = k_tab + 1j * dk_tab
         self._vectorised = False
         self.reset()
 
@@ -148,8 +151,8 @@ class Controller:
 
     def _curvature(self, s: Any) -> tuple[Any, Any]:
         if self._vectorised:
-            return (np.interp(s, self._s_grid, self._k_tab),
-                    np.interp(s, self._s_grid, self._dk_tab))
+            kdk = np.interp(s, self._s_grid, self._kdk_tab)
+            return kdk.real, kdk.imag
         return self.path.curvature_at(s)
 
     def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
@@ -168,17 +171,18 @@ class Controller:
         # Arc-length state of the LQR: drifts by the integral of d_s (Eq. 37, first row).
         self._s_offset = self._s_offset + self._d_s * (t - self._t_prev)
         self._t_prev = t
-        ds_err = s + self._s_offset - st
+        ds_err = s - (st - self._s_offset)
         dv_err = v - vt
-        # Eq. 24: h1 = -(1/w_c) B^T (P dX + b).
-        h1 = -(self._p10 * ds_err + self._p11 * dv_err + self.preview.at(t)) / p.w_c
+        # Eq. 24: h1 = -(1/w_c) B^T (P dX + b), with k = -P[1, :] / w_c.
+        h1 = self._k10 * ds_err + self._k11 * dv_err - self.preview.at(t) / p.w_c
         if self.disturbance == "d1":
             self._d_s, d_v = 5.0 * ds_err, 10.5 * dv_err
+            accel = h1 + d_v
         elif self.disturbance == "d2":
             self._d_s, d_v = 0.2 * math.sin(t), 0.4 * math.cos(t)
+            accel = h1 + d_v
         else:
-            d_v = 0.0
-        accel = h1 + d_v
+            accel = h1
         # Yaw-rate target and its derivative (Eq. 17/36 dynamic, Eq. 35 static).
         if self.target == "dynamic":
             k, dk = self._curvature(s)
@@ -191,8 +195,10 @@ class Controller:
         e = omega - w_t
         if first:
             self._e0 = e  # S(omega(0)) = 0: the sliding surface starts through the initial state
-        surface = p.zeta * (e - self._e0)  # S(omega) of Eq. 26 with omega~(0) := omega(0)
+        # S(omega) of Eq. 26 with omega~(0) := omega(0) is zeta (e - e0); zeta > 0, so its
+        # sign is that of e - e0.
+        surface = e - self._e0
         sign = np.sign(surface) if self._vectorised else (surface > 0.0) - (surface < 0.0)
-        h2 = -p.lam * e + dw_t + (-p.gamma / p.zeta - p.epsilon * abs(e)) * sign  # Eq. 25-27
+        h2 = dw_t - p.lam * e - (self._gamma_zeta + p.epsilon * abs(e)) * sign  # Eq. 25-27
         lib = np if self._vectorised else math
         return self.model.torques(phi, v, omega, accel, h2, lib)

@@ -60,7 +60,7 @@ from .mujoco_batch import BatchMujocoPlant, batch_controller, run_batch
 from .params import RobotParams
 from .scenario import PRESETS, Scenario, preset
 from .simulate import run_scenario
-from .sweep import Outcome, Sweep, deadline, run_sweep
+from .sweep import Outcome, Sweep, deadline, run_sweep, worker_context
 from .trajectory import Status, Trajectory
 
 SLIP_FACTOR = 5.0  # criterion 2: lateral slip above this many floors
@@ -168,7 +168,7 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
                     metrics=case_metrics(tr, twin, estimate, floor)) for tr in trajs]
 
 
-FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, batch_size=16,
+FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, batch_size=32,
                        timeout_s=600.0)
 
 
@@ -515,65 +515,152 @@ class _TorqueLog:
 
     def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
         right, left = self.controller(t, s, v, omega, phi)
-        self.torques.append((np.array(right), np.array(left)))
+        self.torques.append((right, left))  # new arrays each call: no copy needed
         return right, left
 
 
-def benchmark(quick: bool) -> dict[str, float]:
-    """Batched MuJoCo stepping, closed loop against its open-loop ceiling, and friction-sweep
-    throughput.
+class _BatchTimer:
+    """One batch of the benchmark: N cycloid cases at the given frictions, timed in closed
+    loop and as an open-loop replay of the closed loop's torques (the same physics)."""
 
-    One batch, measured in one call after its setup (model compilation, settling, the
-    controller's preview): N cycloid cases at speed scale 1 with frictions log-spaced from
-    0.7 to 1.5 (all slip-free), ``nthread = os.cpu_count()``, t_end shorter than the path so
-    that all stop together. ``batch_closed_loop_steps_per_s``: the paper's controller on
-    arrays through :func:`ttwr_mj.grid.run_batch_closed_loop`, recording every 10 ms (with
-    the contact columns and their ``mj_forward``); ``batch_raw_steps_per_s``: the same batch
-    reset and stepped open loop with the torques the closed loop applied (the same physics,
-    no Python controller or recording): the ceiling. Both in physics steps per second summed
-    over the N simulations; ``batch_ratio`` = closed / raw. Then a small friction sweep
-    (circle, 4 frictions x 2 speed scales; a case is a MuJoCo run and its analytic twin, setup
+    def __init__(self, frictions: Sequence[float], t_end: float, nthread: int) -> None:
+        self.scenario = sc = replace(preset("cycloid"), t_end=t_end)
+        settings = [replace(sc.mujoco, friction=float(f)) for f in frictions]
+        robots = [sc.robot] * len(settings)
+        self.plant = BatchMujocoPlant(robots, settings, nthread=nthread)
+        self.controller = _TorqueLog(batch_controller(sc, robots))
+        self.steps = 0  # physics steps of one closed loop, summed over the simulations
+
+    def closed(self) -> float:
+        """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
+        sc, plant = self.scenario, self.plant
+        plant.reset(*sc.path.start_pose(), sc.phi0)
+        start = time.perf_counter()
+        trajs = run_batch_closed_loop(plant, self.controller, t_end=sc.duration,
+                                      s_end=sc.path.length, record_period=sc.record_period)
+        seconds = time.perf_counter() - start
+        if any(tr.status != Status.OK or tr["t"][-1] < sc.duration - 1e-9 for tr in trajs):
+            raise RuntimeError("benchmark: a case stopped early; the open-loop replay would "
+                               "differ")
+        periods = len(self.controller.torques) - 1  # the last call is after the last period
+        self.steps = plant.size * periods * sc.mujoco.control_substeps
+        return seconds
+
+    def raw(self) -> float:
+        """Wall time [s] of the last closed loop's torques replayed open loop: ``Batch.step``
+        alone, no Python controller, no recording."""
+        plant, nsub = self.plant, self.scenario.mujoco.control_substeps
+        plant.reset(*self.scenario.path.start_pose(), self.scenario.phi0)
+        ctrl = plant.batch.bind("ctrl")
+        act_r, act_l = (mujoco.mj_name2id(plant.models[0], mujoco.mjtObj.mjOBJ_ACTUATOR, a)
+                        for a in (names.MOTOR_RIGHT, names.MOTOR_LEFT))
+        stage = int(mujoco.mjtStage.mjSTAGE_VEL)
+        start = time.perf_counter()
+        for right, left in self.controller.torques[:-1]:
+            ctrl[:, act_r] = right
+            ctrl[:, act_l] = left
+            plant.batch.step(nstep=nsub, stage=stage)
+        return time.perf_counter() - start
+
+
+#: Seconds a benchmark process waits for the others at a barrier before giving up.
+_BARRIER_TIMEOUT_S = 600.0
+
+
+def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: Any,
+                  results: Any) -> None:
+    """A worker process of :func:`benchmark`: its shard as one batch on one thread, timed
+    closed loop then open loop in step with the other workers (three barriers a round: the
+    third lets the parent time its own batch while the workers wait)."""
+    timer = _BatchTimer(frictions, t_end, nthread=1)
+    times = []
+    for _ in range(rounds):
+        barrier.wait()
+        closed = timer.closed()
+        barrier.wait()
+        raw = timer.raw()
+        barrier.wait()
+        times.append((closed, raw, timer.steps))
+    results.put(times)
+
+
+def benchmark(quick: bool) -> dict[str, Any]:
+    """Batched MuJoCo stepping: a closed-loop sweep against its open-loop ceiling, and
+    friction-sweep throughput.
+
+    The cases: ``cores`` x ``FRICTION_SWEEP.batch_size`` cycloid cases at speed scale 1 with
+    frictions log-spaced from 0.7 to 1.5 (all slip-free), t_end shorter than the path so that
+    all stop together; setup (compiling, settling, the controller's preview) is not timed.
+
+    - ``batch_closed_loop_steps_per_s``: the closed loop as a sweep runs it: one worker
+      process per core, each a batch of ``batch_size`` cases on one thread, driven by the
+      paper's controller on arrays through :func:`ttwr_mj.grid.run_batch_closed_loop`,
+      recording every 10 ms (with the contact columns and their ``mj_forward``).
+    - ``batch_raw_steps_per_s``, the ceiling: the same motion stepped open loop with the
+      torques the closed loop applied (``Batch.step`` only), the faster of the same worker
+      processes (``batch_raw_processes_steps_per_s``) and one batch of all the cases on
+      ``cores`` native threads (``batch_raw_threads_steps_per_s``).
+    - ``batch_ratio`` = closed / raw.
+    - ``batch_closed_loop_threads_steps_per_s``: for comparison, the closed loop of the one
+      batch on ``cores`` threads (:func:`run_batch` with ``nthread = cores``).
+
+    Physics steps per second are summed over the simulations; each configuration is timed in
+    ``rounds`` interleaved rounds and its median taken. Then a small friction sweep (circle,
+    4 frictions x 2 speed scales; a case is a MuJoCo run and its analytic twin, setup
     included) with 1 worker process and with one per core: ``sweep_cases_per_min_*``.
     """
     import tempfile
 
     cores = os.cpu_count() or 1
-    nsim, t_end = (16, 1.0) if quick else (64, 4.0)
-    sc = replace(preset("cycloid"), t_end=t_end)
-    settings = [replace(sc.mujoco, friction=float(f)) for f in np.geomspace(0.7, 1.5, nsim)]
-    plant = BatchMujocoPlant([sc.robot] * nsim, settings, nthread=cores)
-    controller = _TorqueLog(batch_controller(sc, [sc.robot] * nsim))
-    x, y, heading = sc.path.start_pose()
-    plant.reset(x, y, heading, 0.0)
-    start = time.perf_counter()
-    trajs = run_batch_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
-                                  record_period=sc.record_period)
-    closed_s = time.perf_counter() - start
-    if any(tr.status != Status.OK or tr["t"][-1] < t_end - 1e-9 for tr in trajs):
-        raise RuntimeError("benchmark: a case stopped early; the open-loop replay would differ")
-    periods = len(controller.torques) - 1  # the last call is after the last period
-    steps = nsim * periods * sc.mujoco.control_substeps
-    plant.reset(x, y, heading, 0.0)
-    ctrl = plant.batch.bind("ctrl")
-    act_r = mujoco.mj_name2id(plant.models[0], mujoco.mjtObj.mjOBJ_ACTUATOR, names.MOTOR_RIGHT)
-    act_l = mujoco.mj_name2id(plant.models[0], mujoco.mjtObj.mjOBJ_ACTUATOR, names.MOTOR_LEFT)
-    stage = int(mujoco.mjtStage.mjSTAGE_VEL)
-    start = time.perf_counter()
-    for right, left in controller.torques[:periods]:
-        ctrl[:, act_r] = right
-        ctrl[:, act_l] = left
-        plant.batch.step(nstep=sc.mujoco.control_substeps, stage=stage)
-    raw_s = time.perf_counter() - start
-    out: dict[str, float] = {"batch_sims": nsim, "batch_threads": cores,
-                             "batch_raw_steps_per_s": steps / raw_s,
-                             "batch_closed_loop_steps_per_s": steps / closed_s,
-                             "batch_ratio": raw_s / closed_s}
+    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 4.0, 5)
+    frictions = np.geomspace(0.7, 1.5, cores * size).tolist()
+    context = worker_context([__name__])  # the sweep's, so its fork server serves both
+    barrier = context.Barrier(cores + 1, timeout=_BARRIER_TIMEOUT_S)
+    results = context.Queue()
+    workers = [context.Process(target=_bench_worker,
+                               args=(frictions[w::cores], t_end, rounds, barrier, results))
+               for w in range(cores)]
+    for worker in workers:
+        worker.start()
+    try:
+        whole = _BatchTimer(frictions, t_end, nthread=cores)
+        one: list[tuple[float, float]] = []
+        for _ in range(rounds):
+            for _ in range(3):  # the workers' closed loop, open loop, then this batch
+                barrier.wait()
+            one.append((whole.closed(), whole.raw()))
+        shards = [results.get(timeout=_BARRIER_TIMEOUT_S) for _ in workers]
+    finally:
+        barrier.abort()
+        for worker in workers:
+            worker.join(timeout=_BARRIER_TIMEOUT_S)
+    steps = sum(shard[0][2] for shard in shards)
+    if steps != whole.steps:
+        raise RuntimeError(f"benchmark: the workers stepped {steps} times, the one batch "
+                           f"{whole.steps}")
+    del whole  # its batch's threads, before the sweeps below use the cores
+
+    def rate(times: Sequence[float]) -> float:
+        return steps / float(np.median(times))
+
+    closed = rate([max(shard[r][0] for shard in shards) for r in range(rounds)])
+    raw_processes = rate([max(shard[r][1] for shard in shards) for r in range(rounds)])
+    raw_threads = rate([c[1] for c in one])
+    raw = max(raw_processes, raw_threads)
+    out: dict[str, Any] = {
+        "batch_sims": cores * size, "batch_workers": cores, "batch_size": size,
+        "batch_rounds": rounds, "batch_raw_steps_per_s": raw,
+        "batch_raw_processes_steps_per_s": raw_processes,
+        "batch_raw_threads_steps_per_s": raw_threads,
+        "batch_closed_loop_steps_per_s": closed, "batch_ratio": closed / raw,
+        "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
+    }
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03], [1.0, 2.0],
                                t_end=4.0 if quick else 20.0)
-    for label, workers in (("1_worker", 1), ("all_cores", cores)):
+    for label, n in (("1_worker", 1), ("all_cores", cores)):
         with tempfile.TemporaryDirectory() as tmp:
             start = time.perf_counter()
-            run_sweep(FRICTION_SWEEP, configs, tmp, workers=workers, progress=False)
+            run_sweep(FRICTION_SWEEP, configs, tmp, workers=n, progress=False)
             out[f"sweep_cases_per_min_{label}"] = 60.0 * len(configs) \
                 / (time.perf_counter() - start)
     out["sweep_cases"] = len(configs)

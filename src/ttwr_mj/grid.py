@@ -55,7 +55,7 @@ class BatchPlant(Protocol):
     control_period:
         Time [s] one :meth:`advance` call moves the active cases forward (torques held).
     columns:
-        Names of the values of each row of :meth:`rows`: those of
+        Names of the values of each row of :meth:`decode`: those of
         :attr:`ttwr_mj.plant.Plant.columns`.
     """
 
@@ -76,7 +76,7 @@ class BatchPlant(Protocol):
                 active: np.ndarray, record_next: bool = False) -> None:
         """Hold the wheel torques T_r, T_l [N m] for one control period on the cases where
         the boolean mask ``active`` is true; the others keep their state. ``record_next``
-        says that :meth:`rows` follows (a plant may prepare the sample in the step)."""
+        says that :meth:`sample` follows (a plant may prepare the sample in the step)."""
         ...
 
     def failed(self) -> np.ndarray:
@@ -87,8 +87,14 @@ class BatchPlant(Protocol):
         """None while case ``case`` is valid, else its status and a message."""
         ...
 
-    def rows(self) -> np.ndarray:
-        """The current sample of every case, shape (N, len(columns))."""
+    def sample(self) -> np.ndarray:
+        """The current sample of every case in the plant's raw form, shape (N, K): a new
+        array, cheap to take. :meth:`decode` turns it into rows."""
+        ...
+
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        """Rows (..., N, len(columns)) from samples (..., N, K) of :meth:`sample`, stacked
+        along any leading axes (the runner decodes many control periods in one call)."""
         ...
 
     def meta(self, case: int) -> dict[str, Any]:
@@ -203,12 +209,16 @@ class BatchAnalyticPlant:
     def failure(self, case: int) -> tuple[Status, str] | None:
         return self._failures.get(case)
 
-    def rows(self) -> np.ndarray:
-        x, y, th, phi, v, om, s = self.state
+    def sample(self) -> np.ndarray:
+        """(N, 8): per case t, then the state x, y, theta, phi, v, omega, s."""
+        return np.column_stack([self._t, *self.state])
+
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        t, x, y, th, phi, v, om, s = np.moveaxis(samples, -1, 0)
         with np.errstate(invalid="ignore"):
             x0, y0, th0 = self.model.trailer_pose(x, y, th, phi, np)
             beta = self.model.mu * phi
-        return np.column_stack([self._t, x, y, th, x0, y0, th0, phi, beta, v, om, s])
+        return np.stack([t, x, y, th, x0, y0, th0, phi, beta, v, om, s], axis=-1)
 
     def meta(self, case: int) -> dict[str, Any]:
         return {
@@ -222,23 +232,43 @@ class BatchAnalyticPlant:
 
 
 class _Recorder:
-    """Per-case sample tables in one preallocated block (columns, cases, samples)."""
+    """Per-case sample tables in one preallocated block (columns, cases, samples).
 
-    def __init__(self, columns: Sequence[str], cases: int, capacity: int) -> None:
-        self.columns = list(columns)
+    Samples are kept raw (:meth:`BatchPlant.sample`) and decoded ``chunk`` control periods at
+    a time, so that the per-period cost of recording is one copy of the raw sample.
+    """
+
+    def __init__(self, plant: BatchPlant, cases: int, capacity: int, chunk: int = 64) -> None:
+        self.plant = plant
+        self.columns = [*plant.columns, "T_r", "T_l"]
         self.store = np.empty((len(self.columns), cases, capacity))
         self.count = np.zeros(cases, dtype=int)
+        self.chunk = chunk
+        self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
-    def add(self, mask: np.ndarray, rows: np.ndarray, tr: np.ndarray, tl: np.ndarray) -> None:
-        idx = np.flatnonzero(mask)
-        if len(idx) == 0:
+    def add(self, mask: np.ndarray, sample: np.ndarray, tr: np.ndarray,
+            tl: np.ndarray) -> None:
+        """Record ``sample`` (N, K) with torques (N,) for the cases where ``mask`` is true."""
+        self._pending.append((mask.copy(), sample, np.array(tr, dtype=float),
+                              np.array(tl, dtype=float)))
+        if len(self._pending) >= self.chunk:
+            self.flush()
+
+    def flush(self) -> None:
+        """Decode the pending samples and append them to each case's table, in order."""
+        if not self._pending:
             return
-        at = self.count[idx]
-        table = np.column_stack([rows, tr, tl])[idx]  # (k, columns)
-        self.store[:, idx, at] = table.T
-        self.count[idx] += 1
+        masks, samples, tr, tl = (np.stack(p) for p in zip(*self._pending, strict=True))
+        self._pending = []
+        table = np.concatenate([self.plant.decode(samples), tr[..., None], tl[..., None]],
+                               axis=-1)  # (periods, N, columns)
+        at = self.count + np.cumsum(masks, axis=0) - 1  # slot of each recorded sample
+        period, case = np.nonzero(masks)
+        self.store[:, case, at[period, case]] = table[period, case].T
+        self.count += masks.sum(axis=0)
 
     def data(self, case: int) -> dict[str, np.ndarray]:
+        self.flush()
         k = self.count[case]
         return {name: self.store[c, case, :k] for c, name in enumerate(self.columns)}
 
@@ -262,7 +292,7 @@ def run_batch_closed_loop(
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
     controller.reset()
-    recorder = _Recorder([*plant.columns, "T_r", "T_l"], n, n_steps // n_record + 3)
+    recorder = _Recorder(plant, n, n_steps // n_record + 3)
     status = [Status.OK] * n
     message = [""] * n
     active = np.ones(n, dtype=bool)
@@ -271,25 +301,30 @@ def run_batch_closed_loop(
         t, s, v, omega, phi = plant.measure()
         while True:
             torque_right, torque_left = controller(t, s, v, omega, phi)
-            done = active & ((step >= n_steps) | (s >= s_end))
-            record = active if step % n_record == 0 else done
-            if record.any():
-                recorder.add(record, plant.rows(), torque_right, torque_left)
-            active &= ~done
-            bad = active & ~(np.isfinite(torque_right) & np.isfinite(torque_left))
-            for i in np.flatnonzero(bad):
-                status[i] = Status.DIVERGED
-                message[i] = f"t = {t:.4f} s: the controller returned non-finite torques"
-            active &= ~bad
-            if not active.any():
+            done = active.copy() if step >= n_steps else active & (s >= s_end)
+            ending = bool(done.any())
+            if step % n_record == 0:
+                recorder.add(active, plant.sample(), torque_right, torque_left)
+            elif ending:
+                recorder.add(done, plant.sample(), torque_right, torque_left)
+            if ending:
+                active &= ~done
+            if not math.isfinite(torque_right.sum() + torque_left.sum()):  # find the cases
+                bad = active & ~(np.isfinite(torque_right) & np.isfinite(torque_left))
+                for i in np.flatnonzero(bad):
+                    status[i] = Status.DIVERGED
+                    message[i] = f"t = {t:.4f} s: the controller returned non-finite torques"
+                active &= ~bad
+                ending = True
+            if ending and not active.any():
                 break
             plant.advance(torque_right, torque_left, active,
                           record_next=(step + 1) % n_record == 0)
             newly = active & plant.failed()
             if newly.any():
-                rows = plant.rows()
-                recorder.add(newly & np.isfinite(rows).all(axis=1), rows, torque_right,
-                             torque_left)
+                sample = plant.sample()
+                finite = np.isfinite(plant.decode(sample)).all(axis=1)
+                recorder.add(newly & finite, sample, torque_right, torque_left)
                 for i in np.flatnonzero(newly):
                     status[i], message[i] = plant.failure(int(i))
                 active &= ~newly

@@ -31,7 +31,10 @@ batch gets MuJoCo ``contact`` sensors between the floor and each tire and caster
 spec here, after the model's own sensors; they do not act on the dynamics; see
 :func:`build_batch_model`). When a sample is recorded the live cases are brought to
 ``mj_forward`` (which changes no state), so that the forces are those of the current state
-under the last torques, as the plant's are. The columns mean what
+under the last torques, as the plant's are (the step before a recorded sample ends with
+``mj_forward``, stage ACC, so no separate call is needed). A sample is the raw sensor and
+frame values, gathered in one copy; the columns are computed from many samples at once
+(:meth:`BatchMujocoPlant.decode`, called by the runner's recorder). The columns mean what
 :meth:`MujocoPlant.contact_state` says: the slip is the tire's velocity at the contact point
 (the rim point below the centre when not in contact), ``lat_slip`` along the axle (body y),
 ``long_slip`` rim speed minus ground speed along the heading; ``load`` the normal force,
@@ -62,8 +65,12 @@ from .scenario import Scenario
 from .simulate import make_controller
 from .trajectory import Status, Trajectory
 
-#: Contacts a wheel sensor reports (an ellipsoid or sphere wheel has one, a cylinder two).
-CONTACT_SLOTS = 4
+#: Contact slots of a wheel's sensors, by wheel shape: an ellipsoid or sphere touches a plane
+#: at one point; a cylinder at two on its rim edges (measured), four allowed. A sensor reports
+#: how many contacts matched, so :meth:`BatchMujocoPlant.decode` detects an overflow.
+CONTACT_SLOTS = {"ellipsoid": 1, "sphere": 1, "cylinder": 4}
+#: Contact slots of a caster's sensor (a sphere: one point).
+CASTER_SLOTS = 1
 #: Sensors added by :func:`build_batch_model`: per wheel a force and a motion sensor, then one
 #: force sensor per caster.
 FORCE_SENSORS = {w: f"{w}_contact_force" for w in names.WHEELS}
@@ -114,7 +121,8 @@ def build_batch_model(
 ) -> mujoco.MjModel:
     """The model of :func:`ttwr_mj.mjcf.build_model` plus the contact sensors of a batch.
 
-    Between the floor (first) and each tire (second), ``CONTACT_SLOTS`` slots each of:
+    Between the floor (first) and each tire (second), ``CONTACT_SLOTS[wheel_shape]`` slots
+    each of:
 
     - ``{wheel}_contact_force``: ``data="found force"``, ``reduce="maxforce"``, evaluated with
       the accelerations: the forces of the last constraint solve (``mj_step`` or
@@ -123,19 +131,20 @@ def build_batch_model(
       ``reduce="mindist"``, evaluated with the velocities: the contact frame of the current
       collision and the tire's velocity at the contact point relative to the floor.
 
-    and ``data="found force"`` (2 slots) for each caster. They are appended after the model's
-    own sensors, which keep their addresses, and add no state: the state vector
+    and ``data="found force"`` (``CASTER_SLOTS``) for each caster. They are appended after
+    the model's own sensors, which keep their addresses, and add no state: the state vector
     (``mjSTATE_INTEGRATION``) is that of the plant's model.
     """
     spec = build_spec(robot, settings, scene)
+    slots = CONTACT_SLOTS[settings.wheel_shape]
     for wheel in names.WHEELS:
         geom = names.WHEEL_GEOMS[wheel]
-        _add_contact_sensor(spec, FORCE_SENSORS[wheel], geom, _FOUND | _FORCE, _MAXFORCE,
-                            CONTACT_SLOTS)
+        _add_contact_sensor(spec, FORCE_SENSORS[wheel], geom, _FOUND | _FORCE, _MAXFORCE, slots)
         _add_contact_sensor(spec, MOTION_SENSORS[wheel], geom,
-                            _FOUND | _NORMAL | _TANGENT | _LINVEL, _MINDIST, CONTACT_SLOTS)
+                            _FOUND | _NORMAL | _TANGENT | _LINVEL, _MINDIST, slots)
     for caster, geom in (("caster", names.CASTER_GEOM), ("rear_caster", names.REAR_CASTER_GEOM)):
-        _add_contact_sensor(spec, CASTER_SENSORS[caster], geom, _FOUND | _FORCE, _MAXFORCE, 2)
+        _add_contact_sensor(spec, CASTER_SENSORS[caster], geom, _FOUND | _FORCE, _MAXFORCE,
+                            CASTER_SLOTS)
     try:
         return spec.compile()
     except ValueError as exc:
@@ -176,10 +185,10 @@ class BatchMujocoPlant:
         if n < 1 or len(settings) != n:
             raise ParameterError(f"BatchMujocoPlant needs one settings per robot and at least "
                                  f"one case: got {n} robots, {len(settings)} settings")
-        periods = {(s.timestep, s.control_substeps) for s in settings}
-        if len(periods) > 1:
-            raise ParameterError(f"BatchMujocoPlant: the cases must share timestep and "
-                                 f"control_substeps, got {sorted(periods)}")
+        shared = {(s.timestep, s.control_substeps, s.wheel_shape) for s in settings}
+        if len(shared) > 1:
+            raise ParameterError(f"BatchMujocoPlant: the cases must share timestep, "
+                                 f"control_substeps and wheel_shape, got {sorted(shared)}")
         scene = names.DEFAULT_MODEL if scene is None else scene
         self.size = n
         self.robots = tuple(robots)
@@ -225,20 +234,40 @@ class BatchMujocoPlant:
         self._ppos, self._pquat = adr(names.TRACTOR_POS_SENSOR), adr(names.TRACTOR_QUAT_SENSOR)
         self._pvel, self._pang = adr(names.TRACTOR_LINVEL_SENSOR), adr(names.TRACTOR_ANGVEL_SENSOR)
         self._qpos, self._qquat = adr(names.TRAILER_POS_SENSOR), adr(names.TRAILER_QUAT_SENSOR)
+        self._slots = k = CONTACT_SLOTS[settings[0].wheel_shape]
         self._force_cols = np.concatenate(
-            [np.arange(adr(FORCE_SENSORS[w]), adr(FORCE_SENSORS[w]) + CONTACT_SLOTS * _FORCE_SLOT)
+            [np.arange(adr(FORCE_SENSORS[w]), adr(FORCE_SENSORS[w]) + k * _FORCE_SLOT)
              for w in names.WHEELS])
         self._motion_cols = np.concatenate(
             [np.arange(adr(MOTION_SENSORS[w]),
-                       adr(MOTION_SENSORS[w]) + CONTACT_SLOTS * _MOTION_SLOT)
+                       adr(MOTION_SENSORS[w]) + k * _MOTION_SLOT)
              for w in names.WHEELS])
-        self._caster_adr = [adr(c) for c in CASTER_SENSORS.values()]
+        caster_cols = np.concatenate([np.arange(adr(c), adr(c) + CASTER_SLOTS * _FORCE_SLOT)
+                                      for c in CASTER_SENSORS.values()])
         self._hot = np.array([*range(self._pquat, self._pquat + 4),
                               *range(self._qquat, self._qquat + 4), self._pvel,
                               self._pvel + 1, self._pang + 2, self._ppos + 2, self._qpos + 2])
         self._wheel_body = np.array([oid(obj.mjOBJ_BODY, names.WHEEL_BODIES[w])
                                      for w in names.WHEELS])
-        self._wheel_root = np.array([int(m.body_rootid[b]) for b in self._wheel_body])
+        wheel_root = np.array([int(m.body_rootid[b]) for b in self._wheel_body])
+        # what sample() gathers, and where decode() finds it (after the 8 plant values)
+        pq = np.array([self._ppos, self._ppos + 1, self._qpos, self._qpos + 1])
+        blocks = {"pq": pq, "force": self._force_cols, "motion": self._motion_cols,
+                  "casters": caster_cols}
+        self._sample_sensors = np.concatenate(list(blocks.values()))
+        wb = self._wheel_body[:, None]
+        self._axle_idx = (9 * wb + [1, 4, 7]).ravel()  # column y of xmat (row-major 3 x 3)
+        self._centre_idx = (3 * wb + np.arange(3)).ravel()
+        self._cvel_idx = (6 * wb + np.arange(6)).ravel()
+        self._com_idx = (3 * wheel_root[:, None] + np.arange(3)).ravel()
+        sizes = {**{k: len(v) for k, v in blocks.items()}, "axle": len(self._axle_idx),
+                 "centre": len(self._centre_idx), "cvel": len(self._cvel_idx),
+                 "com": len(self._com_idx)}
+        start = 8
+        self._layout: dict[str, slice] = {}
+        for key, size in sizes.items():
+            self._layout[key] = slice(start, start + size)
+            start += size
         gids = [oid(obj.mjOBJ_GEOM, names.WHEEL_GEOMS[w]) for w in names.WHEELS]
         self._friction = np.array([[mod.geom_friction[g, 0] for g in gids]
                                    for mod in self.models])  # (N, 4)
@@ -261,7 +290,9 @@ class BatchMujocoPlant:
         x, y, theta, phi = (np.broadcast_to(np.asarray(c, dtype=float), (n,))
                             for c in (x, y, theta, phi))
         self._failed = np.zeros(n, dtype=bool)
-        self._failures: dict[int, tuple[Status, str]] = {}
+        self._failures: dict[int, tuple[Status, str]] = {}  # in the order they failed
+        self._everyone = np.ones(n, dtype=bool)
+        self._warning_count = 0  # sum of the warning counters at the last look
         row = np.empty(self._state.shape[1])
         for i, plant in enumerate(self.plants):
             plant.reset(float(x[i]), float(y[i]), float(theta[i]), float(phi[i]))
@@ -270,6 +301,7 @@ class BatchMujocoPlant:
             failure = plant.failure()
             if failure is not None:
                 self._fail(i, *failure)
+        self._warnings[...] = 0  # the counters of an earlier run
         self.batch.forward()  # mj_forward, as the plant's reset ends: contact sensors current
         self._s = np.zeros(n)
         self._raw = np.stack([theta, theta - phi])  # last wrapped yaws of tractor, trailer
@@ -297,13 +329,16 @@ class BatchMujocoPlant:
         if self.deadline is not None and self._calls % 256 == 0 \
                 and time.monotonic() > self.deadline:
             raise TimeoutError("the batch ran past its wall-clock deadline")
-        moving = active & ~self._failed
-        failed_before = self._failed.copy()
-        everyone = bool(moving.all())
-        if not everyone and not moving.any():
-            return
-        ids = None if everyone else np.flatnonzero(moving)
-        rows = slice(None) if everyone else ids
+        n_failed = len(self._failures)
+        everyone = not n_failed and bool(active.all())
+        if everyone:
+            moving, ids, rows = self._everyone, None, slice(None)
+        else:
+            moving = active & ~self._failed
+            if not moving.any():
+                return
+            ids = np.flatnonzero(moving)
+            rows = ids
         self._ctrl[rows, self._act_r] = torque_right[rows]
         self._ctrl[rows, self._act_l] = torque_left[rows]
         self._forces_current = record_next and everyone
@@ -316,13 +351,14 @@ class BatchMujocoPlant:
         self._update(moving)
         ds = 0.5 * (v_prev + self._v) * self.control_period
         self._s = self._s + (ds if everyone else np.where(moving, ds, 0.0))
-        warned = moving & self._warnings.any(axis=1)
-        if warned.any():
+        warnings = int(self._warnings.sum())
+        if warnings != self._warning_count:  # find the cases
+            self._warning_count = warnings
+            warned = moving & self._warnings.any(axis=1)
             for i in np.flatnonzero(warned & ~self._failed).tolist():
                 self._fail(i, Status.DIVERGED, self._warning_message(i))
-        newly = self._failed & ~failed_before
-        if newly.any():  # their last sample: forces of the state they failed in
-            self._forward(np.flatnonzero(newly))
+        if len(self._failures) > n_failed:  # their last sample: forces of the failed state
+            self._forward(np.array(list(self._failures)[n_failed:]))
 
     def failed(self) -> np.ndarray:
         return self._failed.copy()
@@ -330,36 +366,54 @@ class BatchMujocoPlant:
     def failure(self, case: int) -> tuple[Status, str] | None:
         return self._failures.get(case)
 
-    def rows(self) -> np.ndarray:
-        """The current sample of every case in the order of :attr:`columns`, shape (N, C).
+    def sample(self) -> np.ndarray:
+        """The raw sample of every case, shape (N, K) (see :meth:`decode`).
 
-        Runs ``mj_forward`` on the cases that have not failed first (a failed case had it when
-        it failed), so that the contact forces are those of the current state under the last
-        torques, as the plant reports them (after a step the force sensors hold the solve of
-        the step before).
+        Runs ``mj_forward`` on the cases that have not failed first, unless the last step
+        ended with it (``record_next``; a failed case had it when it failed), so that the
+        contact forces are those of the current state under the last torques, as the plant
+        reports them (after a step the force sensors hold the solve of the step before).
         """
         live = ~self._failed
         if live.any() and not (self._forces_current and live.all()):
             self._forward(None if live.all() else np.flatnonzero(live))
-        sd = self._sd
-        px, py = sd[:, self._ppos], sd[:, self._ppos + 1]
-        qx, qy = sd[:, self._qpos], sd[:, self._qpos + 1]
-        beta = remainder(np.arctan2(py - qy, px - qx) - self._raw[1])
-        gear = np.abs(remainder(beta - self._mu * self._phi))
-        return np.column_stack([
-            self._time, px, py, self._yaw[0], qx, qy, self._yaw[1], self._phi, beta, self._v,
-            self._omega, self._s, self.contact_state(), gear,
-        ])
+        n = self.size
+        return np.concatenate([
+            np.column_stack([self._time, self._yaw[0], self._yaw[1], self._raw[1], self._phi,
+                             self._v, self._omega, self._s]),
+            self._sd[:, self._sample_sensors],
+            self._xmat.reshape(n, -1)[:, self._axle_idx],
+            self._xpos.reshape(n, -1)[:, self._centre_idx],
+            self._cvel.reshape(n, -1)[:, self._cvel_idx],
+            self._com.reshape(n, -1)[:, self._com_idx],
+        ], axis=1)
 
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        """Rows (..., N, C) in the order of :attr:`columns` from samples (..., N, K).
+
+        A sample holds, per case: t, the continuous yaws theta and theta0, the last wrapped
+        trailer yaw, phi, v, omega, s; the positions of P and Q; the contact sensors; and,
+        per wheel, the world axle (body y axis), centre, ``cvel`` and the subtree centre of
+        mass of its root body.
+        """
+        lay = self._layout
+        t, th, th0, raw0, phi, v, om, s = np.moveaxis(samples[..., :8], -1, 0)
+        px, py, qx, qy = np.moveaxis(samples[..., lay["pq"]], -1, 0)
+        beta = remainder(np.arctan2(py - qy, px - qx) - raw0)
+        gear = np.abs(remainder(beta - self._mu * phi))
+        return np.concatenate([
+            np.stack([t, px, py, th, qx, qy, th0, phi, beta, v, om, s], axis=-1),
+            self._contact_columns(samples), gear[..., None],
+        ], axis=-1)
     def meta(self, case: int) -> dict[str, Any]:
         """The metadata of the case's own plant, and how it was batched."""
         return {**self.plants[case].meta(),
                 "batch": {"size": self.size, "case": case, "nthread": self.nthread,
                           "contact_columns": "contact sensors (mujoco_batch.build_batch_model)"}}
 
-    # ------------------------------------------------------------------ named accessors
-    def contact_state(self) -> np.ndarray:
-        """Contact columns of every case, shape (N, 18): lat_slip, long_slip, load,
+    # ------------------------------------------------------------------ contact columns
+    def _contact_columns(self, samples: np.ndarray) -> np.ndarray:
+        """Contact columns (..., N, 18) of samples (..., N, K): lat_slip, long_slip, load,
         friction_use (4 wheels each), then the loads of the caster and the rear caster [N].
 
         The slip velocity of a wheel is the mean over its contact points of the tire's
@@ -367,43 +421,48 @@ class BatchMujocoPlant:
         one-point contact (ellipsoid, sphere) is the plant's force-weighted point exactly.
         Without contact it is the velocity of the rim point below the wheel centre.
         """
-        n, sd = self.size, self._sd
-        nw, k = len(names.WHEELS), CONTACT_SLOTS
-        force = sd[:, self._force_cols].reshape(n, nw, k, _FORCE_SLOT)
+        lay = self._layout
+        lead = samples.shape[:-1]  # (..., N)
+        nw, k = len(names.WHEELS), self._slots
+        force = samples[..., lay["force"]].reshape(*lead, nw, k, _FORCE_SLOT)
+        if force[..., 0, 0].max(initial=0.0) > k:
+            raise ModelError(f"a wheel touched the floor at more than the {k} contact point(s) "
+                             f"its sensors hold (wheel shape {self.settings[0].wheel_shape!r}): "
+                             "raise CONTACT_SLOTS")
         on = force[..., 0] > 0.0
-        load = np.where(on, force[..., 1], 0.0).sum(axis=2)  # (N, 4)
-        tang = np.where(on, np.hypot(force[..., 2], force[..., 3]), 0.0).sum(axis=2)
-        motion = sd[:, self._motion_cols].reshape(n, nw, k, _MOTION_SLOT)
+        load = np.where(on, force[..., 1], 0.0).sum(axis=-1)  # (..., N, 4)
+        tang = np.where(on, np.hypot(force[..., 2], force[..., 3]), 0.0).sum(axis=-1)
+        motion = samples[..., lay["motion"]].reshape(*lead, nw, k, _MOTION_SLOT)
         found = motion[..., 0] > 0.0
         normal, tangent, rel = motion[..., 1:4], motion[..., 4:7], motion[..., 7:10]
         world = (rel[..., :1] * normal + rel[..., 1:2] * tangent
-                 + rel[..., 2:3] * _cross(normal, tangent))  # (N, 4, k, 3)
-        count = found.sum(axis=2)
-        u = (world * found[..., None]).sum(axis=2) / np.maximum(count, 1)[..., None]
+                 + rel[..., 2:3] * _cross(normal, tangent))  # (..., N, 4, k, 3)
+        count = found.sum(axis=-1)
+        u = (world * found[..., None]).sum(axis=-2) / np.maximum(count, 1)[..., None]
         if not count.all():
-            u = np.where((count > 0)[..., None], u, self._rim_velocity())
-        mat = self._xmat[:, self._wheel_body]
-        ax, ay, az = mat[..., 1], mat[..., 4], mat[..., 7]  # axle = body y axis in world
+            u = np.where((count > 0)[..., None], u, self._rim_velocity(samples))
+        axle = samples[..., lay["axle"]].reshape(*lead, nw, 3)
+        ax, ay, az = axle[..., 0], axle[..., 1], axle[..., 2]
         lat = u[..., 0] * ax + u[..., 1] * ay + u[..., 2] * az
         lon = -(u[..., 0] * ay - u[..., 1] * ax) / np.hypot(ax, ay)
         in_contact = load > 0.0
         use = np.where(in_contact, tang / (self._friction * np.where(in_contact, load, 1.0)),
                        0.0)
-        casters = []
-        for a in self._caster_adr:
-            c = sd[:, a:a + 2 * _FORCE_SLOT].reshape(n, 2, _FORCE_SLOT)
-            casters.append(np.where(c[..., 0] > 0.0, c[..., 1], 0.0).sum(axis=1))
-        return np.column_stack([lat, lon, load, use, *casters])
+        casters = samples[..., lay["casters"]].reshape(*lead, 2, CASTER_SLOTS, _FORCE_SLOT)
+        caster_load = np.where(casters[..., 0] > 0.0, casters[..., 1], 0.0).sum(axis=-1)
+        return np.concatenate([lat, lon, load, use, caster_load], axis=-1)
 
-    def _rim_velocity(self) -> np.ndarray:
-        """World velocity (N, 4, 3) of each wheel's rim point below its centre:
+    def _rim_velocity(self, samples: np.ndarray) -> np.ndarray:
+        """World velocity (..., N, 4, 3) of each wheel's rim point below its centre:
         v_c + omega x (p - c), from ``cvel`` (angular, linear at c, the subtree centre of
         mass of the root body)."""
-        centre = self._xpos[:, self._wheel_body]  # (N, 4, 3)
-        p = centre.copy()
+        lay = self._layout
+        lead = samples.shape[:-1]
+        p = samples[..., lay["centre"]].reshape(*lead, -1, 3).copy()
         p[..., 2] -= self._r[:, None]
-        cvel = self._cvel[:, self._wheel_body]
-        return cvel[..., 3:] + _cross(cvel[..., :3], p - self._com[:, self._wheel_root])
+        cvel = samples[..., lay["cvel"]].reshape(*lead, -1, 6)
+        com = samples[..., lay["com"]].reshape(*lead, -1, 3)
+        return cvel[..., 3:] + _cross(cvel[..., :3], p - com)
 
     # ------------------------------------------------------------------ internals
     def _update(self, cases: np.ndarray) -> None:
@@ -418,7 +477,7 @@ class BatchMujocoPlant:
         yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))  # (2, N)
         theta = yaw[0]
         self._v = vals[8] * np.cos(theta) + vals[9] * np.sin(theta)
-        self._omega = vals[10].copy()
+        self._omega = vals[10]  # a row of the new array vals
         turn = remainder(np.concatenate([yaw[:1] - yaw[1:], yaw - self._raw]))
         self._phi = turn[0]
         self._yaw = self._yaw + turn[1:]

@@ -46,6 +46,7 @@ before anything is written.
 from __future__ import annotations
 
 import hashlib
+import itertools
 import json
 import math
 import multiprocessing
@@ -305,6 +306,15 @@ class Executor(Protocol):
     def close(self) -> None: ...
 
 
+def worker_context(preload: Sequence[str] = ()) -> Any:
+    """The multiprocessing context of the local workers: the ``forkserver`` context, whose
+    server imports ``PRELOAD`` and ``preload`` when it starts (the first call in a process
+    decides what the server holds)."""
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload([*PRELOAD, *preload])
+    return context
+
+
 class LocalExecutor:
     """A pool of ``workers`` processes, each call on a worker's main thread.
 
@@ -314,9 +324,7 @@ class LocalExecutor:
     """
 
     def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
-        context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(list(preload))
-        self._pool = ProcessPoolExecutor(workers, mp_context=context)
+        self._pool = ProcessPoolExecutor(workers, mp_context=worker_context(preload))
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
         return self._pool.submit(fn, *args)
@@ -413,14 +421,19 @@ def _pending(out: Path, cases: Sequence[Case], resume: bool,
 
 
 def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep) -> list[list[tuple[Case, int]]]:
-    """The pending cases in calls: by group (in order of first appearance), at most
-    ``batch_size`` cases each."""
+    """The pending cases in calls: by group (in order of first appearance), a group split
+    into the fewest calls of at most ``batch_size`` cases, of sizes that differ by at most
+    one (40 cases at 32 a call: 20 + 20, not 32 + 8)."""
     groups: dict[Hashable, list[tuple[Case, int]]] = {}
     for i, item in enumerate(todo):
         groups.setdefault(i if sweep.group is None else sweep.group(item[0].config),
                           []).append(item)
-    return [members[i:i + sweep.batch_size] for members in groups.values()
-            for i in range(0, len(members), sweep.batch_size)]
+    calls = []
+    for members in groups.values():
+        parts = -(-len(members) // sweep.batch_size)
+        bounds = [len(members) * k // parts for k in range(parts + 1)]
+        calls += [members[a:b] for a, b in itertools.pairwise(bounds)]
+    return calls
 
 
 def run_sweep(
@@ -461,7 +474,7 @@ def run_sweep(
     cases = plan(configs, versions)
     workers = check_workers(workers)
     out = Path(out)
-    executor = open_executor(workers, scheduler, preload=[*PRELOAD, sweep.run.__module__])
+    executor = open_executor(workers, scheduler, preload=[sweep.run.__module__])
     try:
         todo, skipped, corrupt = _pending(out, cases, resume, sweep.max_attempts)
         (out / CASES_DIR).mkdir(parents=True, exist_ok=True)
