@@ -87,6 +87,16 @@ def test_a_group_larger_than_a_batch_is_split_into_calls_of_even_size(tmp_path: 
     assert [r["metrics"]["batch"] for r in records] == [20] * 40 + [3] * 3
 
 
+def test_a_sweep_of_fewer_groups_than_workers_still_gives_every_worker_a_call(
+        tmp_path: Path) -> None:
+    sweep = Sweep(name="sizes", run=batch_sizes, group=lambda c: c["g"], batch_size=32)
+    one_group = [{"g": 0, "x": x} for x in range(18)]
+    records = run_sweep(sweep, one_group, tmp_path / "a", workers=2).records
+    assert [r["metrics"]["batch"] for r in records] == [9] * 18
+    records = run_sweep(sweep, one_group[:1], tmp_path / "b", workers=2).records
+    assert [r["metrics"]["batch"] for r in records] == [1]  # a call holds at least one case
+
+
 def test_resume_skips_finished_cases_and_retries_failed_ones_a_bounded_number_of_times(
         tmp_path: Path) -> None:
     sweep = replace(TOY, max_attempts=2)

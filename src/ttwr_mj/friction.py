@@ -606,13 +606,15 @@ def benchmark(quick: bool) -> dict[str, Any]:
 
     Physics steps per second are summed over the simulations; each configuration is timed in
     ``rounds`` interleaved rounds and its median taken. Then a small friction sweep (circle,
-    4 frictions x 2 speed scales; a case is a MuJoCo run and its analytic twin, setup
-    included) with 1 worker process and with one per core: ``sweep_cases_per_min_*``.
+    4 frictions x 4 speed scales, 2 with ``quick``: one call of 4 cases per speed scale; a
+    case is a MuJoCo run and its analytic twin, setup included) with 1 worker process and
+    with one per core: ``sweep_cases_per_min_*``. The start of the worker pool is part of
+    what it measures, as in any sweep.
     """
     import tempfile
 
     cores = os.cpu_count() or 1
-    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 4.0, 5)
+    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 4.0, 7)
     frictions = np.geomspace(0.7, 1.5, cores * size).tolist()
     context = worker_context([__name__])  # the sweep's, so its fork server serves both
     barrier = context.Barrier(cores + 1, timeout=_BARRIER_TIMEOUT_S)
@@ -655,7 +657,8 @@ def benchmark(quick: bool) -> dict[str, Any]:
         "batch_closed_loop_steps_per_s": closed, "batch_ratio": closed / raw,
         "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
     }
-    configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03], [1.0, 2.0],
+    configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
+                               [1.0, 2.0] if quick else [0.5, 1.0, 2.0, 3.0],
                                t_end=4.0 if quick else 20.0)
     for label, n in (("1_worker", 1), ("all_cores", cores)):
         with tempfile.TemporaryDirectory() as tmp:

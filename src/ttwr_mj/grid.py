@@ -301,15 +301,20 @@ def run_batch_closed_loop(
         t, s, v, omega, phi = plant.measure()
         while True:
             torque_right, torque_left = controller(t, s, v, omega, phi)
-            done = active.copy() if step >= n_steps else active & (s >= s_end)
-            ending = bool(done.any())
+            if step >= n_steps:
+                done = active.copy()
+            elif s.max() >= s_end:  # some case is at the end of the path (or frozen there)
+                done = active & (s >= s_end)
+            else:
+                done = None
+            ending = done is not None and bool(done.any())
             if step % n_record == 0:
                 recorder.add(active, plant.sample(), torque_right, torque_left)
             elif ending:
                 recorder.add(done, plant.sample(), torque_right, torque_left)
             if ending:
                 active &= ~done
-            if not math.isfinite(torque_right.sum() + torque_left.sum()):  # find the cases
+            if not math.isfinite((torque_right + torque_left).sum()):  # find the cases
                 bad = active & ~(np.isfinite(torque_right) & np.isfinite(torque_left))
                 for i in np.flatnonzero(bad):
                     status[i] = Status.DIVERGED

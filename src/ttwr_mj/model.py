@@ -80,6 +80,12 @@ class SlipFreeModel:
         self.h = -robot.mu / (1.0 - robot.mu)
         self.r = r
         self.d = d
+        self._derive()
+
+    def _derive(self) -> None:
+        """Products of the parameters that the per-step formulas use (floats or arrays)."""
+        self.a_one_minus_mu = self.a * self.one_minus_mu  # a (1 - mu) [m]
+        self.m22 = self.j_tractor + self.j_trailer * self.h * self.h  # Mbar[1, 1] [kg m^2]
 
     @classmethod
     def batch(cls, robots: list[RobotParams]) -> SlipFreeModel:
@@ -91,6 +97,7 @@ class SlipFreeModel:
         for name in ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu",
                      "one_minus_mu", "h", "r", "d"):
             setattr(out, name, np.array([getattr(m, name) for m in models]))
+        out._derive()
         return out
 
     # -- kinematics ---------------------------------------------------------------------------
@@ -154,12 +161,13 @@ class SlipFreeModel:
         cb2 = cb * cb
         c = cd / cb
         c_p = (mu * sp - sd * cb) / cb2  # dc/dphi
-        g = sp / (a * om * cb)
-        g_p = (cp * cb + mu * sp * sb) / (a * om * cb2)  # dg/dphi
+        a_om = self.a_one_minus_mu
+        g = sp / (a_om * cb)
+        g_p = (cp * cb + mu * sp * sb) / (a_om * cb2)  # dg/dphi
         mr, jr = self.m_trailer, self.j_trailer
         m11 = self.m_tractor + mr * c * c + jr * g * g
         m12 = jr * g * h
-        m22 = self.j_tractor + jr * h * h
+        m22 = self.m22
         phi_dot = (omega - v * sp / (a * cb)) / om
         pv = phi_dot * v
         c1 = pv * (mr * c * c_p + jr * g * g_p)

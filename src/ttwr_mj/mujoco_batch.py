@@ -307,11 +307,12 @@ class BatchMujocoPlant:
         self._raw = np.stack([theta, theta - phi])  # last wrapped yaws of tractor, trailer
         self._yaw = self._raw.copy()  # continuous yaws theta, theta0
         self._update(np.ones(n, dtype=bool))
+        self._clock = float(self._time.max())
         self._forces_current = False  # the last step ended with mj_forward (see advance)
 
     def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]); arrays (N,), views: do not edit."""
-        return float(self._time.max()), self._s, self._v, self._omega, self._phi
+        return self._clock, self._s, self._v, self._omega, self._phi
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
                 active: np.ndarray, record_next: bool = False) -> None:
@@ -359,6 +360,9 @@ class BatchMujocoPlant:
                 self._fail(i, Status.DIVERGED, self._warning_message(i))
         if len(self._failures) > n_failed:  # their last sample: forces of the failed state
             self._forward(np.array(list(self._failures)[n_failed:]))
+            self._clock = float(self._time.max())
+        else:  # every case that moved is at the same time
+            self._clock = float(self._time[0 if ids is None else ids[0]])
 
     def failed(self) -> np.ndarray:
         return self._failed.copy()

@@ -420,17 +420,20 @@ def _pending(out: Path, cases: Sequence[Case], resume: bool,
     return todo, skipped, corrupt
 
 
-def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep) -> list[list[tuple[Case, int]]]:
-    """The pending cases in calls: by group (in order of first appearance), a group split
-    into the fewest calls of at most ``batch_size`` cases, of sizes that differ by at most
-    one (40 cases at 32 a call: 20 + 20, not 32 + 8)."""
+def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep,
+           workers: int) -> list[list[tuple[Case, int]]]:
+    """The pending cases in calls: by group (in order of first appearance), each group split
+    into calls of at most ``batch_size`` cases and of sizes that differ by at most one (40
+    cases at 32 a call: 20 + 20, not 32 + 8). A sweep of fewer groups than ``workers`` splits
+    them further, so that every worker gets a call (one group of 18 on 2 workers: 9 + 9)."""
     groups: dict[Hashable, list[tuple[Case, int]]] = {}
     for i, item in enumerate(todo):
         groups.setdefault(i if sweep.group is None else sweep.group(item[0].config),
                           []).append(item)
+    share = -(-workers // max(len(groups), 1))  # calls per group that occupy every worker
     calls = []
     for members in groups.values():
-        parts = -(-len(members) // sweep.batch_size)
+        parts = min(len(members), max(-(-len(members) // sweep.batch_size), share))
         bounds = [len(members) * k // parts for k in range(parts + 1)]
         calls += [members[a:b] for a, b in itertools.pairwise(bounds)]
     return calls
@@ -481,7 +484,7 @@ def run_sweep(
         with tqdm(total=len(todo), desc=sweep.name, unit="case", file=sys.stderr,
                   disable=None if progress is None else not progress, smoothing=0.1) as bar:
             futures = {}
-            for call in _calls(todo, sweep):
+            for call in _calls(todo, sweep, workers):
                 limit = sweep.timeout_s * len(call)
                 future = executor.submit(execute, sweep.run, [c.config for c, _ in call], limit)
                 futures[future] = call
