@@ -319,7 +319,7 @@ class BatchMujocoPlant:
         """Hold T_r, T_l [N m] for one control period on the active cases that have not failed.
 
         With ``record_next`` the step ends with all of mj_forward at the new state (stage
-        ACC), so that :meth:`rows` has the current contact forces without a separate forward.
+        ACC), so that :meth:`sample` has the current contact forces without a separate forward.
 
         Raises
         ------
