@@ -393,3 +393,36 @@ def test_settings_record_reports_what_was_compiled():
     assert wheel["solref"] == [0.0005, 1.0]
     assert record["gear"]["joint1"] == names.HITCH_JOINT
     assert record["gear"]["polycoef"][1] == pytest.approx(0.1 / 0.9)
+
+
+class _ReleaseWithout:
+    """A compiled model as a MuJoCo release that lacks some fields would present it."""
+
+    def __init__(self, model, hidden):
+        self._model, self._hidden = model, set(hidden)
+
+    def __getattr__(self, name):
+        if name in self._hidden:
+            raise AttributeError(name)
+        return getattr(self._model, name)
+
+
+def test_a_field_a_release_lacks_reads_as_absent_instead_of_crashing():
+    # MuJoCo 4.1.0 dropped geom_solmix, and reading it crashed every run of 4.0.1's code
+    model = mjcf.build_model(RobotParams())
+    release = _ReleaseWithout(model, {"geom_margin"})
+    release.opt = _ReleaseWithout(model.opt, {"ls_iterations"})
+    read = mjcf.CompiledFields(release)
+    assert read.field("geom_margin", 0) is None
+    assert read.option("ls_iterations", int) is None
+    assert read.field("geom_friction", 0) == model.geom_friction[0].tolist()
+    assert read.option("impratio") == model.opt.impratio
+    assert read.absent == ["geom_margin", "opt.ls_iterations"]
+
+
+def test_settings_record_lists_exactly_the_fields_this_release_lacks():
+    model = mjcf.build_model(RobotParams())
+    record = mjcf.settings_record(model)
+    lacking = [f for f in ("geom_solmix",) if not hasattr(model, f)]  # absent from 4.1.0 on
+    assert record["absent_fields"] == lacking
+    assert (record["wheels"]["tractor_left"]["solmix"] is None) == bool(lacking)

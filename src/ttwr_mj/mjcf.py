@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import mujoco
+import numpy as np
 
 from . import names
 from .errors import ModelError, ParameterError
@@ -456,20 +457,61 @@ def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
     return dmax * tc / 2.0 * abs(speed * yaw_rate) * (1.0 + eps)
 
 
+class CompiledFields:
+    """Reads fields of a compiled model by name, where this MuJoCo release has them.
+
+    MuJoCo renames and drops compiled fields between releases (4.1.0 dropped
+    ``geom_solmix``); a record of the settings must never crash a run for that. A field this
+    release lacks reads as None and its name is kept in :attr:`absent`.
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.absent: list[str] = []
+
+    def _read(self, owner: Any, label: str, name: str, index: int | None, kind: type) -> Any:
+        value = getattr(owner, name, None)
+        if value is None:
+            if label not in self.absent:
+                self.absent.append(label)
+            return None
+        if index is not None:
+            value = value[index]
+        return value.tolist() if isinstance(value, np.ndarray) and value.ndim else kind(value)
+
+    def field(self, name: str, index: int | None = None, kind: type = float) -> Any:
+        """``kind(model.name[index])`` (a list for an array), or None if this release lacks
+        the field."""
+        return self._read(self.model, name, name, index, kind)
+
+    def option(self, name: str, kind: type = float) -> Any:
+        """``kind(model.opt.name)`` (a list for an array), or None if absent (recorded as
+        ``opt.name``)."""
+        return self._read(self.model.opt, f"opt.{name}", name, None, kind)
+
+
 def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
-    """Every solver and contact setting as compiled, for the results metadata (JSON-ready)."""
+    """Every solver and contact setting as compiled, for the results metadata (JSON-ready).
+
+    What the project sets comes from its own constants (``choices``; the settings
+    dataclass is recorded beside this record); each compiled field is read only where this
+    MuJoCo release has it (:class:`CompiledFields`), and ``absent_fields`` lists those it
+    lacks.
+    """
+    read = CompiledFields(model)
+
     def geom(name: str) -> dict[str, Any]:
         gid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
         return {
             "type": mujoco.mjtGeom(model.geom_type[gid]).name.removeprefix("mjGEOM_").lower(),
-            "size": model.geom_size[gid].tolist(),
-            "friction": model.geom_friction[gid].tolist(),
-            "priority": int(model.geom_priority[gid]),
-            "condim": int(model.geom_condim[gid]),
-            "solref": model.geom_solref[gid].tolist(),
-            "solimp": model.geom_solimp[gid].tolist(),
-            "solmix": float(model.geom_solmix[gid]),
-            "margin": float(model.geom_margin[gid]),
+            "size": read.field("geom_size", gid),
+            "friction": read.field("geom_friction", gid),
+            "priority": read.field("geom_priority", gid, int),
+            "condim": read.field("geom_condim", gid, int),
+            "solref": read.field("geom_solref", gid),
+            "solimp": read.field("geom_solimp", gid),
+            "solmix": read.field("geom_solmix", gid),
+            "margin": read.field("geom_margin", gid),
         }
 
     def caster_joint(name: str) -> dict[str, Any]:
@@ -477,31 +519,31 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
         dof = int(model.jnt_dofadr[jid])
         body = int(model.jnt_bodyid[jid])
         return {
-            "stiffness": float(model.jnt_stiffness[jid]),
-            "springref": float(model.qpos_spring[model.jnt_qposadr[jid]]),
-            "damping": float(model.dof_damping[dof]),
-            "armature": float(model.dof_armature[dof]),
-            "body_mass": float(model.body_mass[body]),
-            "body_pos": model.body_pos[body].tolist(),
+            "stiffness": read.field("jnt_stiffness", jid),
+            "springref": read.field("qpos_spring", int(model.jnt_qposadr[jid])),
+            "damping": read.field("dof_damping", dof),
+            "armature": read.field("dof_armature", dof),
+            "body_mass": read.field("body_mass", body),
+            "body_pos": read.field("body_pos", body),
         }
 
     opt = model.opt
     eid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, names.GEAR_EQUALITY)
     refsafe = not opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
     wheel = geom(names.WHEEL_GEOMS["tractor_right"])
-    return {
+    record = {
         "mujoco_version": mujoco.__version__,
         "timestep": float(opt.timestep),
         "integrator": {int(v): k for k, v in _INTEGRATORS.items()}[int(opt.integrator)],
         "cone": {int(v): k for k, v in _CONES.items()}[int(opt.cone)],
         "solver": mujoco.mjtSolver(opt.solver).name.removeprefix("mjSOL_"),
-        "impratio": float(opt.impratio),
-        "iterations": int(opt.iterations),
-        "tolerance": float(opt.tolerance),
-        "ls_iterations": int(opt.ls_iterations),
-        "ls_tolerance": float(opt.ls_tolerance),
-        "noslip_iterations": int(opt.noslip_iterations),
-        "gravity": opt.gravity.tolist(),
+        "impratio": read.option("impratio"),
+        "iterations": read.option("iterations", int),
+        "tolerance": read.option("tolerance"),
+        "ls_iterations": read.option("ls_iterations", int),
+        "ls_tolerance": read.option("ls_tolerance"),
+        "noslip_iterations": read.option("noslip_iterations", int),
+        "gravity": read.option("gravity"),
         "disableflags": int(opt.disableflags),
         "enableflags": int(opt.enableflags),
         "refsafe": bool(refsafe),
@@ -516,8 +558,8 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
             "joint1": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[eid]),
             "joint2": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj2id[eid]),
             "polycoef": model.eq_data[eid, :5].tolist(),
-            "solref": model.eq_solref[eid].tolist(),
-            "solimp": model.eq_solimp[eid].tolist(),
+            "solref": read.field("eq_solref", eid),
+            "solimp": read.field("eq_solimp", eid),
         },
         "choices": {"caster_arm": CASTER_ARM, "caster_radius": CASTER_RADIUS,
                     "caster_preload": CASTER_PRELOAD, "caster_stiffness": CASTER_STIFFNESS,
@@ -525,3 +567,5 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
                     "caster_damping_ratio": CASTER_DAMPING_RATIO, "body_height": BODY_HEIGHT,
                     "link_mass": LINK_MASS, "link_radius": LINK_RADIUS},
     }
+    record["absent_fields"] = read.absent
+    return record
