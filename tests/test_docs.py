@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from ttwr_mj.config import load_scenario
+from ttwr_mj.sim.config import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]

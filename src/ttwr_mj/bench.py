@@ -1,4 +1,5 @@
-"""Benchmarks behind ``scripts/bench.py``: each returns a dict of named measurements.
+"""Every benchmark of the package (``ttwr-mj bench``): each returns a dict of named
+measurements.
 
 Ratios are formed from numbers measured in the same call, on the same machine, one after the
 other. ``quick`` gives a smoke-sized measurement in seconds; the default repeats more.
@@ -9,13 +10,33 @@ from __future__ import annotations
 import os
 import platform
 import statistics
+import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from functools import partial
+from pathlib import Path
 from typing import Any
 
-from .scenario import preset
-from .simulate import make_controller, make_plant, run_closed_loop, run_scenario
-from .trajectory import Trajectory
+import mujoco
+import numpy as np
+
+from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.output.video import RunView, open_renderer, record, video_frames, write_video
+from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.loop import run_batch_closed_loop, run_closed_loop
+from ttwr_mj.sim.run import (
+    batch_controller,
+    make_controller,
+    make_plant,
+    run_batch_scenario,
+    run_scenario,
+)
+from ttwr_mj.sim.sweep import run_sweep, worker_context
+from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs
+from ttwr_mj.studies.paper.figures import FIG7_LINK, FIG7_MU, grid_robots
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -47,8 +68,6 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
     ``mj_step_raw_steps_per_s``: the recorded run's torques replayed open loop with mj_step
     (the same motion, no Python in the loop): the ceiling. Ratios are closed / raw.
     """
-    import mujoco
-
     sc = preset("cycloid")
     repeat = 1 if quick else 3
     plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
@@ -82,6 +101,246 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
             "closed_loop_recorded_ratio": recorded / raw_rate}
 
 
+def grid(quick: bool = False, loop_cases: int | None = None) -> dict[str, Any]:
+    """Time the Fig. 7 grid (cycloid, mu x a, full closed-loop runs) vectorised and as a loop
+    of scalar runs (:func:`ttwr_mj.sim.run.run_scenario`), in one process.
+
+    ``quick`` uses a 9 x 5 grid and runs of 5 s instead of 45 x 31 and 20 s. ``loop_cases``
+    times the loop on the first cases only and extrapolates per case to the grid
+    (``grid_loop_cases`` says how many were run, ``grid_loop_extrapolated`` whether); the
+    default runs the whole loop. Times are wall-clock seconds.
+    """
+    sc = preset("cycloid")
+    mus, links = FIG7_MU, FIG7_LINK
+    if quick:
+        sc = replace(sc, t_end=5.0)
+        mus, links = tuple(np.linspace(-8.0, 0.8, 9)), tuple(np.linspace(0.2, 0.8, 5))
+    robots = grid_robots(sc.robot, mus, links)
+    n_loop = len(robots) if loop_cases is None else max(1, min(loop_cases, len(robots)))
+    start = time.perf_counter()
+    run_batch_scenario(sc, robots)
+    vectorised = time.perf_counter() - start
+    start = time.perf_counter()
+    for robot in robots[:n_loop]:
+        run_scenario(replace(sc, robot=robot))
+    loop = (time.perf_counter() - start) * len(robots) / n_loop
+    return {
+        "grid_cases": len(robots),
+        "grid_shape": [len(links), len(mus)],
+        "grid_run_s": sc.duration,
+        "grid_vectorised_s": vectorised,
+        "grid_loop_s": loop,
+        "grid_loop_cases": n_loop,
+        "grid_loop_extrapolated": n_loop < len(robots),
+        "grid_speedup": loop / vectorised,
+    }
+
+
+class _TorqueLog:
+    """A controller that also keeps every torque it returns (for an open-loop replay)."""
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+        self.torques: list[tuple[np.ndarray, np.ndarray]] = []
+
+    def reset(self) -> None:
+        self.controller.reset()
+        self.torques = []
+
+    def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
+        right, left = self.controller(t, s, v, omega, phi)
+        self.torques.append((right, left))  # new arrays each call: no copy needed
+        return right, left
+
+
+class _BatchTimer:
+    """One batch of the benchmark: N cycloid cases at the given frictions, timed in closed
+    loop and as an open-loop replay of the closed loop's torques (the same physics)."""
+
+    def __init__(self, frictions: Sequence[float], t_end: float, nthread: int) -> None:
+        self.scenario = sc = replace(preset("cycloid"), t_end=t_end)
+        settings = [replace(sc.mujoco, friction=float(f)) for f in frictions]
+        robots = [sc.robot] * len(settings)
+        self.plant = BatchMujocoPlant(robots, settings, nthread=nthread)
+        self.controller = _TorqueLog(batch_controller(sc, robots))
+        self.steps = 0  # physics steps of one closed loop, summed over the simulations
+
+    def closed(self) -> float:
+        """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
+        sc, plant = self.scenario, self.plant
+        plant.reset(*sc.path.start_pose(), sc.phi0)
+        start = time.perf_counter()
+        trajs = run_batch_closed_loop(plant, self.controller, t_end=sc.duration,
+                                      s_end=sc.path.length, record_period=sc.record_period)
+        seconds = time.perf_counter() - start
+        if any(tr.status != Status.OK or tr["t"][-1] < sc.duration - 1e-9 for tr in trajs):
+            raise RuntimeError("benchmark: a case stopped early; the open-loop replay would "
+                               "differ")
+        periods = len(self.controller.torques) - 1  # the last call is after the last period
+        self.steps = plant.size * periods * sc.mujoco.control_substeps
+        return seconds
+
+    def raw(self) -> float:
+        """Wall time [s] of the last closed loop's torques replayed open loop: ``Batch.step``
+        alone, no Python controller, no recording."""
+        plant, nsub = self.plant, self.scenario.mujoco.control_substeps
+        plant.reset(*self.scenario.path.start_pose(), self.scenario.phi0)
+        ctrl = plant.batch.bind("ctrl")
+        act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
+        stage = int(mujoco.mjtStage.mjSTAGE_VEL)
+        start = time.perf_counter()
+        for right, left in self.controller.torques[:-1]:
+            ctrl[:, act_r] = right
+            ctrl[:, act_l] = left
+            plant.batch.step(nstep=nsub, stage=stage)
+        return time.perf_counter() - start
+
+
+#: Seconds a benchmark process waits for the others at a barrier before giving up.
+_BARRIER_TIMEOUT_S = 600.0
+
+
+def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: Any,
+                  results: Any) -> None:
+    """A worker process of :func:`benchmark`: its shard as one batch on one thread, timed
+    closed loop then open loop in step with the other workers (three barriers a round: the
+    third lets the parent time its own batch while the workers wait)."""
+    timer = _BatchTimer(frictions, t_end, nthread=1)
+    times = []
+    for _ in range(rounds):
+        barrier.wait()
+        closed = timer.closed()
+        barrier.wait()
+        raw = timer.raw()
+        barrier.wait()
+        times.append((closed, raw, timer.steps))
+    results.put(times)
+
+
+def batch(quick: bool) -> dict[str, Any]:
+    """Batched MuJoCo stepping: a closed-loop sweep against its open-loop ceiling, and
+    friction-sweep throughput.
+
+    The cases: ``cores`` x ``FRICTION_SWEEP.batch_size`` cycloid cases at speed scale 1 with
+    frictions log-spaced from 0.7 to 1.5 (all slip-free), t_end shorter than the path so that
+    all stop together; setup (compiling, settling, the controller's preview) is not timed.
+
+    - ``batch_closed_loop_steps_per_s``: the closed loop as a sweep runs it: one worker
+      process per core, each a batch of ``batch_size`` cases on one thread, driven by the
+      paper's controller on arrays through :func:`ttwr_mj.sim.loop.run_batch_closed_loop`,
+      recording every 10 ms (with the contact columns and their ``mj_forward``).
+    - ``batch_raw_steps_per_s``, the ceiling: the same motion stepped open loop with the
+      torques the closed loop applied (``Batch.step`` only), the faster of the same worker
+      processes (``batch_raw_processes_steps_per_s``) and one batch of all the cases on
+      ``cores`` native threads (``batch_raw_threads_steps_per_s``).
+    - ``batch_ratio`` = closed / raw.
+    - ``batch_closed_loop_threads_steps_per_s``: for comparison, the closed loop of the one
+      batch on ``cores`` threads (:func:`run_batch` with ``nthread = cores``).
+
+    Physics steps per second are summed over the simulations; each configuration is timed in
+    ``rounds`` interleaved rounds and its median taken. Then a small friction sweep (circle,
+    4 frictions x 4 speed scales, 2 with ``quick``: one call of 4 cases per speed scale; a
+    case is a MuJoCo run and its analytic twin, setup included) with 1 worker process and
+    with one per core: ``sweep_cases_per_min_*``. The start of the worker pool is part of
+    what it measures, as in any sweep.
+    """
+    cores = os.cpu_count() or 1
+    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 4.0, 7)
+    frictions = np.geomspace(0.7, 1.5, cores * size).tolist()
+    context = worker_context([__name__])  # the sweep's, so its fork server serves both
+    barrier = context.Barrier(cores + 1, timeout=_BARRIER_TIMEOUT_S)
+    results = context.Queue()
+    workers = [context.Process(target=_bench_worker,
+                               args=(frictions[w::cores], t_end, rounds, barrier, results))
+               for w in range(cores)]
+    for worker in workers:
+        worker.start()
+    try:
+        whole = _BatchTimer(frictions, t_end, nthread=cores)
+        one: list[tuple[float, float]] = []
+        for _ in range(rounds):
+            for _ in range(3):  # the workers' closed loop, open loop, then this batch
+                barrier.wait()
+            one.append((whole.closed(), whole.raw()))
+        shards = [results.get(timeout=_BARRIER_TIMEOUT_S) for _ in workers]
+    finally:
+        barrier.abort()
+        for worker in workers:
+            worker.join(timeout=_BARRIER_TIMEOUT_S)
+    steps = sum(shard[0][2] for shard in shards)
+    if steps != whole.steps:
+        raise RuntimeError(f"benchmark: the workers stepped {steps} times, the one batch "
+                           f"{whole.steps}")
+    del whole  # its batch's threads, before the sweeps below use the cores
+
+    def rate(times: Sequence[float]) -> float:
+        return steps / float(np.median(times))
+
+    closed = rate([max(shard[r][0] for shard in shards) for r in range(rounds)])
+    raw_processes = rate([max(shard[r][1] for shard in shards) for r in range(rounds)])
+    raw_threads = rate([c[1] for c in one])
+    raw = max(raw_processes, raw_threads)
+    out: dict[str, Any] = {
+        "batch_sims": cores * size, "batch_workers": cores, "batch_size": size,
+        "batch_rounds": rounds, "batch_raw_steps_per_s": raw,
+        "batch_raw_processes_steps_per_s": raw_processes,
+        "batch_raw_threads_steps_per_s": raw_threads,
+        "batch_closed_loop_steps_per_s": closed, "batch_ratio": closed / raw,
+        "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
+    }
+    configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
+                               [1.0, 2.0] if quick else [0.5, 1.0, 2.0, 3.0],
+                               t_end=4.0 if quick else 20.0)
+    for label, n in (("1_worker", 1), ("all_cores", cores)):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            run_sweep(FRICTION_SWEEP, configs, tmp, workers=n, progress=False)
+            out[f"sweep_cases_per_min_{label}"] = 60.0 * len(configs) \
+                / (time.perf_counter() - start)
+    out["sweep_cases"] = len(configs)
+    return out
+
+
+def render(quick: bool) -> dict[str, float]:
+    """Frames rendered (follow camera, every overlay) and encoded per second at 640x480.
+
+    ``render_fps_640x480`` in the default quality (fast) and ``render_fps_640x480_full``
+    (shadows, reflections, skybox, multisampling): N frames at 30 frames/s of the circle
+    (N = 30 quick, else 150; median of 3 repeats), the simulation not timed. Next to each,
+    ``render_cpu_ms_per_frame_640x480[_full]``: CPU time [ms] per frame of this process (with
+    the renderer's llvmpipe threads) and of ffmpeg, a figure that other load on a shared
+    machine changes less than the frame rate.
+    """
+    n, fps = (30, 30.0) if quick else (150, 30.0)
+    scenario = preset("circle")
+    t_end = (n - 1) / fps
+    plant = make_plant(scenario, "mujoco")
+    recording = record(plant, scenario, fps, t_end)
+    ghost = run_scenario(scenario, "analytic", t_end=t_end)
+    repeat = 1 if quick else 3
+    out = {}
+    for quality, suffix in (("fast", ""), ("full", "_full")):
+        with (open_renderer(plant.model, 640, 480, quality) as renderer,
+              tempfile.TemporaryDirectory() as tmp):
+            view = RunView(renderer, recording, scenario.path, ghost, "follow")
+            cpu = _cpu_seconds()
+            seconds, _ = timed(partial(_encode, view, Path(tmp) / "bench.mp4", fps), repeat)
+            cpu = _cpu_seconds() - cpu
+        out[f"render_fps_640x480{suffix}"] = len(view) / seconds
+        out[f"render_cpu_ms_per_frame_640x480{suffix}"] = 1e3 * cpu / (repeat * len(view))
+    return out
+
+
+def _encode(view: RunView, path: Path, fps: float) -> None:
+    write_video(path, video_frames([view]), fps)
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU time [s] of this process and of its finished children."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def machine() -> dict[str, Any]:
     """Where the numbers were measured."""
     return {"cpu_count": os.cpu_count(), "machine": platform.machine(),
@@ -89,9 +348,7 @@ def machine() -> dict[str, Any]:
             "python": platform.python_version()}
 
 
-def registry() -> dict[str, Callable[[bool], dict[str, float]]]:
-    """Every benchmark by name (modules imported lazily)."""
-    from . import friction, grid, render
-
-    return {"analytic": analytic, "mujoco": mujoco_closed_loop, "grid": grid.benchmark,
-            "batch": friction.benchmark, "render": render.benchmark}
+def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
+    """Every benchmark by name."""
+    return {"analytic": analytic, "mujoco": mujoco_closed_loop, "grid": grid, "batch": batch,
+            "render": render}

@@ -1,0 +1,197 @@
+"""Every argparse helper of the command line: scenario options, video options and grid
+lists, validated at parse time.
+
+Every bad value becomes ``parser.error`` (exit status 2, a one-line message naming the option,
+the value and the valid range) before any simulation starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathError
+from ttwr_mj.sim.config import PRESETS, load_scenario, preset
+from ttwr_mj.sim.run import ENGINES
+from ttwr_mj.sim.scenario import Scenario
+
+#: Where commands write by default: ``results/`` of the working directory, or
+#: ``$TTWR_RESULTS``.
+RESULTS = Path(os.environ.get("TTWR_RESULTS", "results"))
+BOUNDARY_ERRORS = (ParameterError, PathError, ModelError, ConfigError)
+
+
+def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True) -> None:
+    """Options that pick and modify one scenario (shared by simulate.py and render.py)."""
+    if engine:
+        parser.add_argument("--engine", choices=ENGINES, default="analytic",
+                            help="plant: slip-free analytic model or MuJoCo (default analytic)")
+    parser.add_argument("--scenario", default="cycloid",
+                        help=f"paper scenario: {', '.join(PRESETS)} (default cycloid)")
+    parser.add_argument("--config", metavar="FILE",
+                        help="scenario file (TOML, see docs/scenario-files.md); replaces "
+                             "--scenario, and the options below override it")
+    parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 (beta = mu phi)")
+    parser.add_argument("--link", type=float, help="link length a > 0 [m]")
+    parser.add_argument("--target", choices=("dynamic", "static"),
+                        help="tracking target: dynamic (Eq. 36) or static (Eq. 35)")
+    parser.add_argument("--disturbance", choices=("none", "d1", "d2"),
+                        help="disturbance of Eq. 37 (Section 6.1)")
+    parser.add_argument("--speed-scale", type=float,
+                        help="multiplies the tangential speed target (same path, faster)")
+    parser.add_argument("--t-end", type=float, help="time limit [s] at speed scale 1")
+    parser.add_argument("--friction", type=float,
+                        help="ground friction coefficient of the MuJoCo plant (> 0)")
+
+
+def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Scenario:
+    """Build the scenario the options describe, or exit through ``parser.error``."""
+    try:
+        if args.config:
+            sc = load_scenario(args.config)
+        elif args.scenario not in PRESETS:
+            raise ParameterError(
+                f"--scenario {args.scenario!r} is not one of {', '.join(PRESETS)}")
+        else:
+            sc = preset(args.scenario)
+        robot = sc.robot
+        if args.mu is not None:
+            robot = replace(robot, mu=args.mu)
+        if args.link is not None:
+            robot = replace(robot, link_length=args.link)
+        changes: dict = {"robot": robot}
+        for name in ("target", "disturbance", "speed_scale", "t_end"):
+            value = getattr(args, name)
+            if value is not None:
+                changes[name] = value
+        if args.friction is not None:
+            changes["mujoco"] = replace(sc.mujoco, friction=args.friction)
+        return replace(sc, **changes)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(str(exc))
+        raise  # unreachable: parser.error exits
+
+
+#: Smallest frame side of a video [px].
+MIN_PIXELS = 16
+
+
+def _parse_pixels(limit: int) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not (MIN_PIXELS <= value <= limit and value % 2 == 0):
+            raise argparse.ArgumentTypeError(
+                f"{value} is out of range: must be an even integer in [{MIN_PIXELS}, {limit}] "
+                f"(the offscreen buffer of the scene is {limit} px; H.264 needs even sizes)")
+        return value
+    return parse
+
+
+def _parse_positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be > 0")
+    return value
+
+
+def _parse_frictions(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a comma-separated list of numbers") from None
+    bad = [v for v in values if not (math.isfinite(v) and v > 0.0)]
+    if bad:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: {bad[0]!r} is out of range: each friction must be > 0")
+    return values
+
+
+def add_video_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of ``ttwr-mj render`` beyond the scenario's; sizes are checked against
+    the offscreen buffer of the default scene."""
+    from ttwr_mj.output.video import CAMERAS, QUALITIES, offscreen_buffer
+
+    max_width, max_height = offscreen_buffer()
+    parser.add_argument("--camera", choices=CAMERAS, default="follow",
+                        help="follow: a camera tracking the robot; overview: the scene's "
+                             "fixed camera (default follow)")
+    parser.add_argument("--width", type=_parse_pixels(max_width), default=640,
+                        help=f"frame (montage: panel) width, even, <= {max_width} px "
+                             "(default 640)")
+    parser.add_argument("--height", type=_parse_pixels(max_height), default=480,
+                        help=f"frame (montage: panel) height, even, <= {max_height} px "
+                             "(default 480)")
+    parser.add_argument("--fps", type=_parse_positive, default=30.0,
+                        help="video frame rate: a frame at each t_k = k / fps of simulated "
+                             "time (default 30)")
+    parser.add_argument("--quality", choices=QUALITIES, default="fast",
+                        help="fast: no shadows, reflections, skybox or multisampling (about "
+                             "4x faster on a CPU); full: all four (default fast)")
+    parser.add_argument("--duration", type=_parse_positive, metavar="SECONDS",
+                        help="render the first SECONDS of the run (default the whole run; "
+                             "unlike --t-end the controller is unchanged)")
+    parser.add_argument("--montage-friction", type=_parse_frictions, metavar="F1,F2,...",
+                        help="one panel per ground friction, side by side (e.g. "
+                             "1.0,0.3,0.1,0.03: a 2 x 2 grid)")
+    parser.add_argument("--out", type=Path, help="video file (default "
+                        "results/videos/SCENARIO-CAMERA[-montage].mp4)")
+    parser.add_argument("--poster", type=Path,
+                        help="PNG of the last frame (default the video's name with .png)")
+
+
+def frictions_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
+                        scenario: Scenario) -> tuple[float, ...]:
+    """The frictions to render (one, or the montage's), after the checks that need the
+    scenario; a bad combination exits through ``parser.error``."""
+    if args.fps > 1.0 / scenario.control_period:
+        parser.error(f"--fps {args.fps!r} is out of range: must be <= 1 / control period = "
+                     f"{1.0 / scenario.control_period:g} (one frame per control step)")
+    if args.montage_friction is None:
+        return (scenario.mujoco.friction,)
+    if args.friction is not None:
+        parser.error("--friction and --montage-friction exclude each other")
+    return args.montage_friction
+
+
+def parse_grid(text: str, option: str, *, log: bool) -> list[float]:
+    """Values of a LIST option: comma-separated numbers, or ``START:STOP:N``, N values from
+    START to STOP inclusive, log-spaced if ``log`` else linearly spaced.
+
+    Raises
+    ------
+    ParameterError
+        Naming the option: empty, not a number, N not an integer >= 1, or (log) START or
+        STOP not > 0.
+    """
+    text = text.strip()
+    if not text:
+        raise ParameterError(f"{option} is empty: give comma-separated values or START:STOP:N")
+    try:
+        if ":" in text:
+            parts = text.split(":")
+            if len(parts) != 3:
+                raise ValueError("a range is START:STOP:N")
+            start, stop, count = float(parts[0]), float(parts[1]), parts[2]
+            if not count.strip().isdigit() or int(count) < 1:
+                raise ValueError(f"N = {count!r} must be an integer >= 1")
+            n = int(count)
+            if log and (start <= 0.0 or stop <= 0.0):
+                raise ValueError("a log-spaced range needs START and STOP > 0")
+            values = np.geomspace(start, stop, n) if log else np.linspace(start, stop, n)
+            return [float(f"{v:.6g}") for v in values]
+        return [float(v) for v in text.split(",")]
+    except ValueError as exc:
+        raise ParameterError(f"{option} {text!r} is not a LIST: {exc}") from None

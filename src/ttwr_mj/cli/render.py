@@ -1,0 +1,80 @@
+"""Render a MuJoCo run offscreen to an MP4 video, with a poster PNG and a JSON record.
+
+The picture: the robot, the target path on the floor, the traces of P (orange) and Q (blue)
+so far, a translucent ghost of the slip-free analytic robot at the same time, a sphere at
+each wheel contact (green: rolls, red: slips, grey: off the ground) and the time, speed,
+hitch and steering angles, largest slip speed and friction. Frames are the MuJoCo state at
+t_k = k / fps of simulated time, whatever the physics step. --montage-friction runs the
+scenario at several ground frictions and tiles the runs in one video.
+
+Writes OUT (default results/videos/SCENARIO-CAMERA[-montage].mp4), the poster (the last
+frame, with the full traces) and OUT with .json (options, scenario, run statuses, versions).
+Offscreen rendering uses MUJOCO_GL (default here: egl, which also runs on Mesa's llvmpipe).
+
+Examples:
+  ttwr-mj render --scenario circle --duration 20
+  ttwr-mj render --scenario circle --montage-friction 1.0,0.05,0.04,0.03 \\
+      --width 320 --height 240
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import mediapy
+
+from ttwr_mj.cli.args import (
+    RESULTS,
+    add_scenario_arguments,
+    add_video_arguments,
+    frictions_from_args,
+    scenario_from_args,
+)
+from ttwr_mj.core.files import atomic_write_json
+from ttwr_mj.output import video
+from ttwr_mj.sim.run import versions
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    add_scenario_arguments(parser, engine=False)
+    add_video_arguments(parser)
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    scenario = scenario_from_args(args, parser)
+    frictions = frictions_from_args(args, parser, scenario)
+    montage = args.montage_friction is not None
+    out = args.out or RESULTS / "videos" / (
+        f"{scenario.name}-{args.camera}{'-montage' if montage else ''}.mp4")
+    out = Path(out)
+    poster = args.poster or out.with_suffix(".png")
+    start = time.perf_counter()
+    try:
+        recordings, last = video.render_frictions(
+            scenario, frictions, out, camera=args.camera, width=args.width, height=args.height,
+            fps=args.fps, quality=args.quality, t_end=args.duration)
+    except video.GLUnavailableError as exc:
+        print(f"ttwr-mj render: error: {exc}", file=sys.stderr)
+        return 1
+    wall = time.perf_counter() - start
+    poster.parent.mkdir(parents=True, exist_ok=True)
+    mediapy.write_image(poster, last)
+    frames = max(len(r) for r in recordings)
+    atomic_write_json(out.with_suffix(".json"), {
+        "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,
+        "frame_size": [int(last.shape[1]), int(last.shape[0])], "camera": args.camera,
+        "quality": args.quality, "duration_s": args.duration,
+        "slip_threshold_m_per_s": video.slip_threshold(recordings[0].model),
+        "runs": [{"friction": r.friction, "frames": len(r), "status": str(r.status),
+                  "message": r.message} for r in recordings],
+        "scenario": scenario.describe(), "versions": versions(),
+        "command": args.command_line,
+    })
+    for r in recordings:
+        print(f"friction {r.friction:g}: {len(r)} frames, status {r.status} {r.message}")
+    print(f"wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB) and {poster} "
+          f"in {wall:.1f} s")
+    return 0

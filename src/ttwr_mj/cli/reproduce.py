@@ -1,0 +1,45 @@
+"""Reproduce the paper's Fig. 3-9 on the analytic plant (and MuJoCo beside it where the MuJoCo
+plant works) and judge each of the paper's claims.
+
+Writes into OUT (default results/paper/): fig3.png ... fig9.png, the data behind each figure
+as fig3.json ... fig9.json (and checks.json: initial hitch angle scan), meta.json (versions,
+engines, MuJoCo status, timings) and REPRODUCTION.md, generated from the JSON data: one row
+per claim with the paper's value, ours and the verdict, and the checks made before calling
+anything a disagreement.
+
+Examples:
+  ttwr-mj reproduce                  # everything (MuJoCo if it works)
+  ttwr-mj reproduce --no-mujoco      # analytic only
+  ttwr-mj reproduce --only fig7      # recompute Fig. 7, reuse the other JSON
+  ttwr-mj reproduce --replot         # redraw figures and REPRODUCTION.md
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ttwr_mj.cli.args import RESULTS
+from ttwr_mj.studies import paper
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", type=Path, default=RESULTS / "paper",
+                        help="output folder (default %(default)s)")
+    parser.add_argument("--no-mujoco", action="store_true", help="analytic plant only")
+    parser.add_argument("--only", nargs="+", choices=paper.FIGURES,
+                        help="recompute only these; the others are read from OUT")
+    parser.add_argument("--replot", action="store_true",
+                        help="recompute nothing: redraw and rewrite REPRODUCTION.md from OUT")
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    if args.replot and not (args.out / "meta.json").exists():
+        parser.error(f"--replot needs {args.out / 'meta.json'}: run without --replot first")
+    rows = paper.reproduce(args.out, command=args.command_line, mujoco=not args.no_mujoco,
+                           only=args.only, replot=args.replot,
+                           log=lambda line: print(line, flush=True))
+    for row in rows:
+        print(f"  [{row['verdict']}] {row['source']}: {row['claim']} -> {row['analytic']}")
+    print(f"wrote {args.out}/")
+    return 0

@@ -1,0 +1,89 @@
+"""Friction x speed sweep on MuJoCo: where the slip-free regime of Assumption 1 ends, beside a
+first-principles Coulomb estimate of where it should end.
+
+Each case runs one paper scenario at one speed scale and one ground friction coefficient on the
+MuJoCo plant (batched with the other frictions of its scenario and speed scale) and compares
+it with its analytic twin (the same scenario on the slip-free plant). Writes, under --out:
+cases/<key>.json (one file per case, written atomically; git-ignored), cases.csv (one row per
+case), onset.json (measured and predicted onset per scenario and speed scale), summary.md,
+slip_<scenario>.png and heatmap.png. An interrupted sweep continues with --resume.
+
+A LIST is comma-separated values (0.05,0.1,1) or START:STOP:N: N values from START to STOP,
+log-spaced for --friction, linearly spaced for --speed-scale.
+
+Example: ttwr-mj sweep --scenario circle --friction 0.01:1.5:8 --speed-scale 1,2 \\
+    --out results/tmp-friction
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import replace
+
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, parse_grid
+from ttwr_mj.sim.config import PRESETS
+from ttwr_mj.sim.sweep import run_sweep
+from ttwr_mj.studies import friction
+from ttwr_mj.studies.friction.cases import (
+    DEFAULT_FRICTIONS,
+    DEFAULT_SPEED_SCALES,
+    FRICTION_SWEEP,
+    friction_configs,
+)
+from ttwr_mj.studies.friction.report import onset_table
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
+                        help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
+    parser.add_argument("--config", nargs="+", metavar="FILE",
+                        help="scenario files (TOML) to sweep instead of --scenario")
+    parser.add_argument("--friction", default=",".join(f"{f:g}" for f in DEFAULT_FRICTIONS),
+                        metavar="LIST",
+                        help="ground friction coefficients > 0; START:STOP:N is log-spaced "
+                             "(default 18 values log-spaced from 0.01 to 1.5)")
+    parser.add_argument("--speed-scale", default=",".join(f"{k:g}" for k in DEFAULT_SPEED_SCALES),
+                        metavar="LIST",
+                        help="speed scales > 0 (same path, kappa times faster); START:STOP:N "
+                             "is linearly spaced (default 0.5,1,2,3)")
+    parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 for every case "
+                                                 "(default: each scenario's)")
+    parser.add_argument("--link", type=float, help="link length a > 0 [m] for every case "
+                                                   "(default: each scenario's)")
+    parser.add_argument("--t-end", type=float,
+                        help="time limit [s] at speed scale 1 (default: each scenario's)")
+    parser.add_argument("--out", default=str(RESULTS / "friction"),
+                        help="output folder (default %(default)s)")
+    parser.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="run on Dask: 'local' (a LocalCluster of --workers processes) or "
+                             "the address of a running scheduler, tcp://HOST:8786")
+    parser.add_argument("--resume", action="store_true",
+                        help="skip finished cases, retry failed ones (error, timeout)")
+    parser.add_argument("--batch", type=int, default=FRICTION_SWEEP.batch_size,
+                        help="most cases per MuJoCo batch (default %(default)s)")
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        frictions = parse_grid(args.friction, "--friction", log=True)
+        speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
+        configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
+                                   link=args.link, t_end=args.t_end)
+        sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
+        result = run_sweep(sweep, configs, args.out, workers=args.workers,
+                           scheduler=args.scheduler, resume=args.resume)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(str(exc))
+    names = list(dict.fromkeys(c["scenario"] for c in configs))
+    onset = friction.write(args.out, result.records, names, args.command_line)
+    print(f"{len(configs)} cases: {result.ran} run, {result.skipped} already finished, "
+          f"{result.corrupt} corrupt case files rerun")
+    print(onset_table(onset))
+    failed = [r for r in result.records if r["status"] in ("error", "timeout")]
+    for rec in failed:
+        where = {k: rec["config"][k] for k in ("scenario", "friction", "speed_scale")}
+        print(f"  {rec['status']}: {json.dumps(where)} {rec['message']}")
+    print(f"wrote {args.out}/")
+    return 1 if failed else 0

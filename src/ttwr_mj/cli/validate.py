@@ -1,0 +1,43 @@
+"""The main job: the paper's three scenarios (cycloid, polynomial, circle) on the slip-free
+analytic plant and on the MuJoCo plant, driven by the same controller, and compared.
+
+Writes OUT/summary.json (per scenario: each plant's metrics under "analytic" and "mujoco",
+their deviation, the largest lateral slip and gear residual), summary.md (the table),
+<scenario>_paths.png (target, analytic and MuJoCo paths) and <scenario>_slip.png (slip and
+gear residual over time), and prints the table.
+
+Example: ttwr-mj validate --scenario circle --engine analytic
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS
+from ttwr_mj.sim.config import PRESETS, load_scenario, preset
+from ttwr_mj.sim.run import ENGINES
+from ttwr_mj.studies.validation import summary_markdown, validate
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", nargs="+", choices=list(PRESETS), default=list(PRESETS),
+                        help="scenarios to run (default: all three)")
+    parser.add_argument("--config", nargs="+", metavar="FILE",
+                        help="scenario files (TOML) to validate instead of the presets")
+    parser.add_argument("--engine", nargs="+", choices=ENGINES, default=list(ENGINES),
+                        help="plants (default: both)")
+    parser.add_argument("--out", default=str(RESULTS / "validate"),
+                        help="output folder (default %(default)s)")
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        scenarios = ([load_scenario(f) for f in args.config] if args.config
+                     else [preset(name) for name in args.scenario])
+    except BOUNDARY_ERRORS as exc:
+        parser.error(str(exc))
+    summary = validate(scenarios, args.engine, args.out)
+    print(summary_markdown(summary))
+    print(f"wrote {args.out}/")
+    bad = [n for n, e in summary.items() for eng in args.engine if e[eng]["status"] != "ok"]
+    return 1 if bad else 0

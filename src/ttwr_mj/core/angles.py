@@ -1,0 +1,41 @@
+"""Angles: the one wrap and the one yaw-from-quaternion of the package, each with a float form
+(plain :mod:`math`, for per-step code) and a numpy form (elementwise, for batches) that give
+bit-identical results.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap(angle: float) -> float:
+    """``angle`` [rad] wrapped into [-pi, pi]: the IEEE remainder by 2 pi."""
+    return math.remainder(angle, TWO_PI)
+
+
+def wrap_array(angle: np.ndarray) -> np.ndarray:
+    """:func:`wrap` elementwise, bit-identical to ``math.remainder(x, 2 pi)``.
+
+    ``np.fmod`` is exact (truncated quotient); shifting a result in (pi, 2 pi) by 2 pi is
+    exact too (Sterbenz), which turns it into the round-to-nearest remainder in [-pi, pi].
+    """
+    r = np.fmod(angle, TWO_PI)
+    if np.abs(r).max(initial=0.0) > math.pi:  # rare: only where an angle crosses +-pi
+        r = np.where(r > math.pi, r - TWO_PI, r)
+        r = np.where(r < -math.pi, r + TWO_PI, r)
+    return r
+
+
+def yaw(qw: float, qx: float, qy: float, qz: float) -> float:
+    """Heading [rad] of a body's x axis projected on the floor, from its unit quaternion
+    (w, x, y, z)."""
+    return math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+
+
+def yaw_array(qw: np.ndarray, qx: np.ndarray, qy: np.ndarray, qz: np.ndarray) -> np.ndarray:
+    """:func:`yaw` elementwise (arrays of one shape)."""
+    return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))

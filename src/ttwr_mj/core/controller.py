@@ -1,0 +1,205 @@
+"""The paper's torque controller (Section 5): LQR on the tangential motion with a preview
+term, integral sliding mode on the yaw rate, and the torque map of Eq. 28.
+
+The controller sees only the measured state (t, s, v, omega, phi) and returns the wheel
+torques (T_r, T_l); it does not know which plant it drives. It works on plain floats (one
+robot, the per-step path of a simulation) or on numpy arrays of states (many cases sharing the
+path, the speed profile and the gains: the vectorised grids and batched sweeps).
+
+Disturbances (Eq. 37) enter the tangential error system Delta X = (s - s~, v - v~) exactly as
+Eq. 37 writes them, at the controller-plant interface so that they act on any plant:
+the first component d_s drifts the arc-length state of the LQR (d/dt s_c = v + d_s, an
+odometry error), the second d_v adds to the tangential acceleration the torque map realises
+(V_dot = (h1 + d_v, h2), an actuation error). The curvature lookup k(s) of the dynamic target
+uses the plant's arc length s. See ``docs/choices.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import ControllerParams
+from ttwr_mj.core.target import SpeedProfile, check_target
+
+DISTURBANCES = ("none", "d1", "d2")
+
+
+def check_disturbance(name: str) -> str:
+    """Return ``name`` if it is a known disturbance (Eq. 37), else raise ParameterError."""
+    if name not in DISTURBANCES:
+        raise ParameterError(f"disturbance = {name!r} is not one of {', '.join(DISTURBANCES)}")
+    return name
+
+
+def lqr_gain(params: ControllerParams) -> tuple[np.ndarray, np.ndarray]:
+    """LQR of the tangential subsystem (Eq. 20, 23-24) through python-control.
+
+    Returns the gain K = B^T P / w_c, shape (1, 2), and the Riccati solution P, shape (2, 2),
+    of -PA - A^T P + P B B^T P / w_c - Q = 0 for A = [[0, 1], [0, 0]], B = [0, 1]^T.
+    """
+    import control  # imported here: python-control imports matplotlib, which the core may lack
+
+    a = np.array([[0.0, 1.0], [0.0, 0.0]])
+    b = np.array([[0.0], [1.0]])
+    q = np.diag([params.q_s, params.q_v])
+    k, p, _ = control.lqr(a, b, q, np.array([[params.w_c]]))
+    return np.asarray(k), np.asarray(p)
+
+
+@dataclass(frozen=True)
+class Preview:
+    """The preview term b(t) of Eq. 24 tabulated on a uniform time grid.
+
+    b solves db/dt = -(A - B B^T P / w_c)^T b - P eta, b(+inf) = 0, with eta = A X~ - dX~/dt
+    = (0, -dv~/dt). Only B^T b = b[1] enters h1; it is tabulated from t = 0 to ``horizon`` and
+    taken as 0 beyond (where dv~/dt has died out).
+    """
+
+    dt: float
+    table: tuple[float, ...]  # b[1](i dt), plain floats for the per-step path
+
+    @classmethod
+    def solve(
+        cls, speed: SpeedProfile, gain: np.ndarray, riccati: np.ndarray, horizon: float,
+        dt: float = 1e-3,
+    ) -> Preview:
+        a_cl = np.array([[0.0, 1.0], [0.0, 0.0]]) - np.array([[0.0], [1.0]]) @ gain
+        # Integrate backward from well past the horizon, where b has forgotten b(+inf) = 0.
+        slowest = float(np.min(np.abs(np.linalg.eigvals(a_cl).real)))
+        t_far = horizon + 30.0 / slowest
+        m = -a_cl.T
+
+        def rhs(t: float, b: np.ndarray) -> np.ndarray:
+            eta1 = -speed(t)[1]
+            return m @ b - riccati[:, 1] * eta1
+
+        times = np.arange(0.0, horizon + 2.0 * dt, dt)
+        sol = solve_ivp(rhs, (t_far, 0.0), [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
+                        dense_output=True)
+        return cls(dt=dt, table=tuple(sol.sol(times)[1].tolist()))
+
+    def at(self, t: float) -> float:
+        """b[1](t) by linear interpolation (plain float; 0 past the table)."""
+        x = t / self.dt
+        i = int(x)
+        tab = self.table
+        if i >= len(tab) - 1:
+            return 0.0
+        f = x - i
+        return tab[i] + f * (tab[i + 1] - tab[i])
+
+
+class Controller:
+    """LQR + integral sliding mode torque controller (Eq. 17-28).
+
+    Parameters
+    ----------
+    model:
+        The slip-free model whose torque map (Eq. 28) turns (h1, h2) into torques. For many
+        cases at once, a model built by :meth:`SlipFreeModel.batch`.
+    path:
+        The reference curve: its curvature k(s) and dk/ds.
+    speed:
+        The tangential speed target v~(t) (Eq. 22 or Eq. 35).
+    params:
+        Gains (gamma, epsilon, lambda, zeta, Q, w_c).
+    target:
+        ``"dynamic"`` (Eq. 17/36: omega~ = k(s) v) or ``"static"`` (Eq. 35: omega~ = k(s~) v~).
+    disturbance:
+        ``"none"``, ``"d1"`` or ``"d2"`` (Eq. 37, Section 6.1).
+    horizon:
+        Time [s] up to which the preview b(t) is tabulated (the run's t_end).
+    """
+
+    def __init__(
+        self, model: SlipFreeModel, path: Curve, speed: SpeedProfile, params: ControllerParams,
+        *, target: str = "dynamic", disturbance: str = "none", horizon: float = 30.0,
+    ) -> None:
+        self.model = model
+        self.path = path
+        self.speed = speed
+        self.params = params
+        self.target = check_target(target)
+        self.disturbance = check_disturbance(disturbance)
+        self.gain, self.riccati = lqr_gain(params)
+        self.preview = Preview.solve(speed, self.gain, self.riccati, horizon)
+        self._k10 = -float(self.riccati[1, 0]) / params.w_c
+        self._k11 = -float(self.riccati[1, 1]) / params.w_c
+        self._gamma_zeta = params.gamma / params.zeta
+        ds, k_tab, dk_tab = path.curvature_table()
+        self._s_grid = np.arange(len(k_tab)) * ds
+        # k + i dk/ds: np.interp interpolates the real and imaginary parts with the same
+        # weights, so one call gives both on the array path
+        self._kdk_tab = k_tab + 1j * dk_tab
+        self._vectorised = False
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the run: the next call starts a new one (omega(0), e(0), odometry)."""
+        self._started = False
+        self._e0: Any = 0.0
+        self._s_offset: Any = 0.0
+        self._d_s: Any = 0.0
+        self._t_prev = 0.0
+
+    def _curvature(self, s: Any) -> tuple[Any, Any]:
+        if self._vectorised:
+            kdk = np.interp(s, self._s_grid, self._kdk_tab)
+            return kdk.real, kdk.imag
+        return self.path.curvature_at(s)
+
+    def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
+        """Wheel torques (T_r, T_l) [N m] for the measured state at time t [s].
+
+        ``s`` [m], ``v`` [m/s], ``omega`` [rad/s], ``phi`` [rad] are floats, or arrays of the
+        same shape for many cases (then the torques are arrays too).
+        """
+        p = self.params
+        vt, dvt, st = self.speed(t)
+        first = not self._started
+        if first:
+            self._vectorised = isinstance(v, np.ndarray)
+            self._started = True
+            self._t_prev = t
+        # Arc-length state of the LQR: drifts by the integral of d_s (Eq. 37, first row).
+        self._s_offset = self._s_offset + self._d_s * (t - self._t_prev)
+        self._t_prev = t
+        ds_err = s - (st - self._s_offset)
+        dv_err = v - vt
+        # Eq. 24: h1 = -(1/w_c) B^T (P dX + b), with k = -P[1, :] / w_c.
+        h1 = self._k10 * ds_err + self._k11 * dv_err - self.preview.at(t) / p.w_c
+        if self.disturbance == "d1":
+            self._d_s, d_v = 5.0 * ds_err, 10.5 * dv_err
+            accel = h1 + d_v
+        elif self.disturbance == "d2":
+            self._d_s, d_v = 0.2 * math.sin(t), 0.4 * math.cos(t)
+            accel = h1 + d_v
+        else:
+            accel = h1
+        # Yaw-rate target and its derivative (Eq. 17/36 dynamic, Eq. 35 static).
+        if self.target == "dynamic":
+            k, dk = self._curvature(s)
+            w_t = k * v
+            dw_t = dk * v * v + k * accel
+        else:
+            k, dk = self._curvature(st)
+            w_t = k * vt
+            dw_t = dk * vt * vt + k * dvt
+        e = omega - w_t
+        if first:
+            self._e0 = e  # S(omega(0)) = 0: the sliding surface starts through the initial state
+        # S(omega) of Eq. 26 with omega~(0) := omega(0) is zeta (e - e0); zeta > 0, so its
+        # sign is that of e - e0.
+        surface = e - self._e0
+        sign = np.sign(surface) if self._vectorised else (surface > 0.0) - (surface < 0.0)
+        h2 = dw_t - p.lam * e - (self._gamma_zeta + p.epsilon * abs(e)) * sign  # Eq. 25-27
+        lib = np if self._vectorised else math
+        return self.model.torques(phi, v, omega, accel, h2, lib)

@@ -1,0 +1,179 @@
+"""The friction a slip-free motion needs: a first-principles Coulomb estimate of where
+Assumption 1 (rolling without slip) must break down.
+
+:func:`axle_forces` derives, by Newton-Euler on each body of the slip-free model, the
+horizontal force every wheel must receive along a slip-free trajectory; divided by the
+wheel's normal load it is the friction coefficient that motion requires
+(:func:`wheel_demand`), and its largest value over the run is the predicted onset
+(:func:`coulomb_estimate`). Pure numpy: the loads come from the caller.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import WHEELS, RobotParams
+from ttwr_mj.core.trajectory import Trajectory
+
+
+def axle_forces(robot: RobotParams, traj: Trajectory) -> dict[str, np.ndarray]:
+    """Horizontal contact forces [N] the slip-free motion ``traj`` needs at each wheel.
+
+    Newton-Euler on each body of the slip-free model (the paper's Section 3.3 mass
+    distribution: each body's centre of mass on its axle midpoint, P or Q; the link
+    massless), along a trajectory with the columns phi, v, omega, T_r, T_l.
+
+    Frames: t_T = (cos theta, sin theta), n_T = (-sin theta, cos theta) for the tractor,
+    t_R, n_R likewise with theta0 for the trailer; the link points from Q to P along
+    e_L = cos(beta) t_R + sin(beta) n_R (P = Q + a e_L). Masses m'_T = M_f + 2 M_w and
+    m'_R = M_r + 2 M_w; effective m_R = m'_R + 2 I_w / r^2 and J_R, J_T of
+    :class:`SlipFreeModel`; J'_T = I_fd + 2 I_wd + M_w d^2 / 2 (without the spin term).
+
+    1. Accelerations. (v_dot, omega_dot, phi_dot) from the model's forward dynamics under
+       the recorded torques; with v0 = c(phi) v and omega0 = g(phi) v + h omega
+       (Theorem 1, h = -mu/(1 - mu)): v0_dot = c' phi_dot v + c v_dot and
+       omega0_dot = g' phi_dot v + g v_dot + h omega_dot (c', g' by central differences
+       of :meth:`SlipFreeModel.trailer_velocity` in phi, step 1e-6 rad). Slip-free, P and Q
+       accelerate by a_P = v_dot t_T + v omega n_T and a_Q = v0_dot t_R + v0 omega0 n_R.
+    2. Hitch and gear. The link carries the force F_P (on the tractor at P; -F_P on the
+       trailer at Q) and the gear equality psi2 = k psi1 (hinge angles psi1 = beta - phi at
+       P, psi2 = -beta at Q) carries joint torques tau1 (on the link, -tau1 on the tractor)
+       and tau2 = tau (on the trailer, -tau on the link). An ideal gear does no work,
+       tau1 psi1_dot + tau2 psi2_dot = 0, so tau1 = h tau. The massless link is in
+       equilibrium: its moment about Q gives a (e_L x F_P) = tau1 - tau2 = -tau / (1 - mu):
+       with a gear the link force is *not* along the link. (mu = 0: the trailer is fixed to
+       the link, tau is the torque of that rigid joint, tau1 = 0: a free pin at P.)
+    3. Trailer, passive wheels: a wheel's longitudinal force only spins it,
+       f0_{r,l} = -I_w (v0_dot +- d/2 omega0_dot) / r^2. Along t_R, about Q and along n_R:
+       F_P . t_R = p_t = -m_R v0_dot;  tau = J_R omega0_dot;
+       p_n = F_P . n_R = (sin(beta) p_t - tau / (a (1 - mu))) / cos(beta);
+       lateral force of the trailer axle G = m'_R v0 omega0 + p_n (the trailer axle carries
+       the link's pull perpendicular to the trailer, plus its own centripetal force).
+    4. Tractor: driven wheels f_{r,l} = (T_{r,l} - I_w (v_dot +- d/2 omega_dot) / r) / r;
+       along n_T: lateral force of the tractor axle
+       F_T = m'_T v omega - F_P . n_T = m'_T v omega + p_t sin(phi) - p_n cos(phi). The
+       caster is frictionless: no horizontal force.
+    5. Checks. The tractor's equations along t_T, m'_T v_dot = f_r + f_l + F_P . t_T with
+       F_P . t_T = p_t cos(phi) + p_n sin(phi), and about P,
+       J'_T omega_dot = d/2 (f_r - f_l) - h tau, are not used above: they are the reduced
+       dynamics (Eq. 16) and their residuals vanish on a slip-free trajectory
+       (``residual_long_n``, ``residual_yaw_nm``).
+
+    Returns
+    -------
+    dict of arrays (N,)
+        ``tractor_lateral`` F_T and ``trailer_lateral`` G [N] (along n_T, n_R: left
+        positive), ``long_<wheel>`` [N] for the four wheels, ``hitch_t``, ``hitch_n`` (p_t,
+        p_n) [N], ``gear_torque`` tau [N m], ``v0``, ``omega0``, the two residuals.
+    """
+    model = SlipFreeModel(robot)
+    phi, v, om = traj["phi"], traj["v"], traj["omega"]
+    v_dot, om_dot, phi_dot = model.accelerations(phi, v, om, traj["T_r"], traj["T_l"], np)
+    c, g, _ = model.trailer_velocity(phi, 1.0, 0.0, np)
+    step = 1e-6
+    c_hi, g_hi, _ = model.trailer_velocity(phi + step, 1.0, 0.0, np)
+    c_lo, g_lo, _ = model.trailer_velocity(phi - step, 1.0, 0.0, np)
+    c_p, g_p = (c_hi - c_lo) / (2.0 * step), (g_hi - g_lo) / (2.0 * step)
+    h, mu, a = model.h, robot.mu, robot.link_length
+    r, d, iw = robot.wheel_radius, robot.track, robot.wheel_spin_inertia
+    v0, om0 = c * v, g * v + h * om
+    v0_dot = c_p * phi_dot * v + c * v_dot
+    om0_dot = g_p * phi_dot * v + g * v_dot + h * om_dot
+    beta = mu * phi
+    p_t = -model.m_trailer * v0_dot
+    tau = model.j_trailer * om0_dot
+    p_n = (np.sin(beta) * p_t - tau / (a * (1.0 - mu))) / np.cos(beta)
+    m_tractor = robot.tractor_mass + 2.0 * robot.wheel_mass
+    m_trailer = robot.trailer_mass + 2.0 * robot.wheel_mass
+    trailer_lat = m_trailer * v0 * om0 + p_n
+    tractor_lat = m_tractor * v * om + p_t * np.sin(phi) - p_n * np.cos(phi)
+    f_r = (traj["T_r"] - iw * (v_dot + 0.5 * d * om_dot) / r) / r
+    f_l = (traj["T_l"] - iw * (v_dot - 0.5 * d * om_dot) / r) / r
+    f0_r = -iw * (v0_dot + 0.5 * d * om0_dot) / r**2
+    f0_l = -iw * (v0_dot - 0.5 * d * om0_dot) / r**2
+    j_tractor = robot.tractor_yaw_inertia + 2.0 * robot.wheel_yaw_inertia \
+        + robot.wheel_mass * d * d / 2.0
+    return {
+        "tractor_lateral": tractor_lat, "trailer_lateral": trailer_lat,
+        "long_tractor_right": f_r, "long_tractor_left": f_l,
+        "long_trailer_right": f0_r, "long_trailer_left": f0_l,
+        "hitch_t": p_t, "hitch_n": p_n, "gear_torque": tau, "v0": v0, "omega0": om0,
+        "residual_long_n": m_tractor * v_dot - (f_r + f_l + p_t * np.cos(phi)
+                                                + p_n * np.sin(phi)),
+        "residual_yaw_nm": j_tractor * om_dot - (0.5 * d * (f_r - f_l) - h * tau),
+    }
+
+
+@dataclass(frozen=True)
+class CoulombEstimate:
+    """The friction coefficient a slip-free run needs (see :func:`coulomb_estimate`).
+
+    ``mu_required``: largest |F_wheel| / N_wheel over the run and the four wheels, F_wheel
+    the whole horizontal force (lateral share and longitudinal force: the Coulomb cone);
+    ``mu_lateral``: the same with the lateral share only; ``wheel`` and ``time_s`` where
+    ``mu_required`` is reached; ``peak_speed_mps`` the largest tractor speed;
+    ``peak_turn_rate`` the largest |v omega| or |v0 omega0| [m/s^2]; ``residual`` the
+    largest residual of the two unused tractor equations (:func:`axle_forces`, step 5) [N,
+    N m].
+    """
+
+    mu_required: float
+    mu_lateral: float
+    wheel: str
+    time_s: float
+    peak_speed_mps: float
+    peak_turn_rate: float
+    residual: float
+
+    def summary(self) -> dict[str, Any]:
+        return {"mu_required": self.mu_required, "mu_required_lateral": self.mu_lateral,
+                "mu_required_wheel": self.wheel, "mu_required_t_s": self.time_s,
+                "peak_speed_mps": self.peak_speed_mps,
+                "newton_euler_residual": self.residual}
+
+
+def wheel_demand(forces: Mapping[str, np.ndarray], loads: Mapping[str, float]
+                 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Per wheel, (|F| / N, |F_lateral| / N) for the forces of :func:`axle_forces`: the
+    friction coefficients the slip-free motion needs (arrays (N,)).
+
+    Each axle's lateral force (:func:`axle_forces`) is shared equally by its two wheels
+    (equal static loads); F combines it with the wheel's longitudinal force. N is the
+    wheel's static normal load [N] from ``loads`` (for the MuJoCo model:
+    :func:`ttwr_mj.plants.mujoco.mjcf.static_loads`, where tractor wheels and casters share
+    the tractor's weight and the frictionless casters take no horizontal force). Load
+    transfer under acceleration and in turns is neglected.
+    """
+    total, lateral = {}, {}
+    for wheel in WHEELS:
+        lat = 0.5 * forces["tractor_lateral" if wheel.startswith("tractor")
+                           else "trailer_lateral"]
+        lateral[wheel] = np.abs(lat) / loads[wheel]
+        total[wheel] = np.hypot(lat, forces[f"long_{wheel}"]) / loads[wheel]
+    return total, lateral
+
+
+def coulomb_estimate(robot: RobotParams, traj: Trajectory,
+                     loads: Mapping[str, float]) -> CoulombEstimate:
+    """The predicted onset friction of a slip-free run: mu_required = max over the run and
+    the wheels of |F_wheel| / N_wheel (:func:`wheel_demand`); below it Coulomb friction
+    cannot hold the motion of Assumption 1."""
+    forces = axle_forces(robot, traj)
+    total, lateral = wheel_demand(forces, loads)
+    wheel = max(total, key=lambda w: float(total[w].max()))
+    k = int(np.argmax(total[wheel]))
+    turn = np.maximum(np.abs(traj["v"] * traj["omega"]),
+                      np.abs(forces["v0"] * forces["omega0"]))
+    return CoulombEstimate(
+        mu_required=float(total[wheel][k]),
+        mu_lateral=float(max(x.max() for x in lateral.values())),
+        wheel=wheel, time_s=float(traj["t"][k]), peak_speed_mps=float(traj["v"].max()),
+        peak_turn_rate=float(turn.max()),
+        residual=float(max(np.abs(forces["residual_long_n"]).max(),
+                           np.abs(forces["residual_yaw_nm"]).max())),
+    )

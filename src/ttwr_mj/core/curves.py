@@ -1,0 +1,802 @@
+"""Planar reference curves parametrised by arc length s in [0, length] (Sections 4 and 6).
+
+The tractor tracks the curvature k(s) of a target curve through the dynamic tracking target of
+Eq. 17, so every curve offers k(s) and dk/ds on a uniform table (fast lookup once per control
+step) besides accurate position, heading and a nearest-point query (the cross-track error).
+
+:class:`Curve` does all the numerics once from a parametric curve r(t), t in [t0, t1], given
+with its first three derivatives; the concrete curves only provide r, r', r'', r''':
+
+* :class:`Cycloid` -- Eq. 32-36 (Section 6.1), with :meth:`Cycloid.from_span` solving Eq. 33;
+* :class:`Polynomial` -- the graph (t, p(t)), Section 6.2;
+* :class:`Circle` -- Section 6.3, and circular arcs (:meth:`Circle.arc`);
+* :class:`WaypointSpline` -- a C2 cubic spline through user waypoints (or a CSV file);
+* :class:`CompositeCurve` -- segments placed end to end, rigidly moved so that position and
+  heading are continuous (curvature may jump at the joints).
+
+Units are m and rad throughout. Curvature is signed, positive when turning left
+(counter-clockwise). A curve that cannot be used (cusp, zero speed, bad parameter) raises
+:class:`~ttwr_mj.errors.PathError` naming the parameter, the value and the reason.
+"""
+
+from __future__ import annotations
+
+import abc
+import csv
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.polynomial import polynomial as npoly
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq, minimize_scalar
+from scipy.spatial import cKDTree
+
+from ttwr_mj.core.errors import PathError, require_finite, require_positive
+
+__all__ = ["Circle", "CompositeCurve", "Curve", "Cycloid", "Polynomial", "WaypointSpline"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)  # 8-point Gauss-Legendre on [-1, 1]
+_TURNS = ("left", "right")
+
+
+def _finite(owner: str, name: str, value: Any) -> float:
+    return require_finite(owner, name, value, PathError)
+
+
+def _positive(owner: str, name: str, value: Any) -> float:
+    return require_positive(owner, name, value, PathError)
+
+
+def _solve_increasing(
+    func: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+    lo: np.ndarray, hi: np.ndarray, x: np.ndarray, tol: float, max_iter: int = 80,
+) -> np.ndarray:
+    """Vectorised safeguarded Newton iteration for f(x) = 0 with f increasing on [lo, hi].
+
+    ``func(x)`` returns (f, df/dx), arrays of the shape of ``x``. The bracket shrinks with the
+    sign of f; a Newton step that leaves it (or a non-positive slope) is replaced by bisection.
+    Where f has no root in [lo, hi] the iterate goes to the end nearest to one (the clamped
+    solution). Stops when every step is below ``tol``.
+    """
+    lo, hi, x = lo.copy(), hi.copy(), x.copy()
+    for _ in range(max_iter):
+        f, df = func(x)
+        lo = np.where(f < 0.0, x, lo)
+        hi = np.where(f > 0.0, x, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x_new = x - f / df
+        bad = ~(df > 0.0) | ~(x_new >= lo) | ~(x_new <= hi)
+        x_new = np.where(bad, 0.5 * (lo + hi), x_new)
+        step = np.max(np.abs(x_new - x), initial=0.0)
+        x = x_new
+        if step <= tol:
+            break
+    return x
+
+
+class Curve(abc.ABC):
+    """A regular planar curve r(t), t in [t0, t1], re-parametrised by arc length s.
+
+    Subclasses call ``super().__init__(t0, t1)`` once their parameters are set and implement
+    :meth:`_derivative` (r and its first three derivatives with respect to t, analytic,
+    vectorised: t of shape (...) -> array of shape (..., 2)) and :meth:`_params` (the
+    constructor parameters, for :meth:`describe`).
+
+    At construction the base class
+
+    * integrates the speed |r'(t)| with 8-point Gauss-Legendre on panels (at least
+      ``QUAD_PANELS``, at most ``QUAD_MAX_PANEL_ARC`` m of arc each, breaking at the
+      :meth:`_breakpoints` where the curve is only piecewise smooth): s(t) to ~1e-15 relative;
+    * rejects a curve whose speed falls below ``MIN_SPEED_RATIO`` times its mean speed
+      anywhere on [t0, t1] (a cusp or a stop), naming the t where it happens;
+    * builds a uniform table in s (``TABLE_MIN_SAMPLES`` samples or more, spacing at most
+      ``TABLE_MAX_SPACING`` m) of t, position, unwrapped heading, curvature
+      k = (x'y'' - x''y') / |r'|^3 (Section 4) and dk/ds = (dk/dt) / |r'| with
+      dk/dt = ((x'y''' - x'''y') |r'|^2 - 3 (x'y'' - x''y') (r'.r'')) / |r'|^5.
+
+    Position, heading, curvature and curvature rate at arbitrary s are evaluated exactly at
+    t(s), found by Newton's method on s(t) (to ~1e-13 relative), not interpolated.
+    """
+
+    TABLE_MIN_SAMPLES = 20001
+    TABLE_MAX_SPACING = 1e-3  # [m]
+    QUAD_PANELS = 4096
+    QUAD_MAX_PANEL_ARC = 0.05  # [m]
+    MIN_SPEED_RATIO = 1e-6
+
+    # -- what a concrete curve provides ------------------------------------------------------
+
+    @abc.abstractmethod
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        """d^order r / dt^order for order 0..3 ([m] for order 0), shape t.shape + (2,)."""
+
+    def _r(self, t: np.ndarray) -> np.ndarray:
+        return self._derivative(t, 0)
+
+    def _dr(self, t: np.ndarray) -> np.ndarray:
+        return self._derivative(t, 1)
+
+    def _ddr(self, t: np.ndarray) -> np.ndarray:
+        return self._derivative(t, 2)
+
+    def _dddr(self, t: np.ndarray) -> np.ndarray:
+        return self._derivative(t, 3)
+
+    @abc.abstractmethod
+    def _params(self) -> dict[str, Any]:
+        """The constructor parameters as JSON-serialisable values."""
+
+    def _breakpoints(self) -> np.ndarray:
+        """Parameters in (t0, t1) where r is only piecewise smooth (quadrature panel edges)."""
+        return np.empty(0)
+
+    # -- construction -----------------------------------------------------------------------
+
+    def __init__(self, t0: float, t1: float) -> None:
+        name = type(self).__name__
+        if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
+            raise PathError(f"{name}: parameter range [{t0!r}, {t1!r}] must be finite, t0 < t1")
+        self._t0, self._t1 = float(t0), float(t1)
+        self._build_quadrature()
+        self._check_regular()
+        self._build_table()
+        self._tree: cKDTree | None = None
+        self._is_graph: bool | None = None
+
+    def _panel_speeds(self, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Gauss-Legendre nodes (P, 8) of the panels between ``edges`` and the speed there."""
+        a, h = edges[:-1, None], np.diff(edges)[:, None]
+        nodes = a + 0.5 * h * (_GL_X + 1.0)
+        return nodes, np.linalg.norm(self._dr(nodes), axis=-1)
+
+    def _build_quadrature(self) -> None:
+        t0, t1 = self._t0, self._t1
+        bp = np.asarray(self._breakpoints(), dtype=float).ravel()
+        bp = bp[(bp > t0) & (bp < t1)]
+        n_panels = self.QUAD_PANELS
+        for _ in range(2):  # a second pass only for long curves
+            edges = np.unique(np.concatenate([np.linspace(t0, t1, n_panels + 1), bp]))
+            nodes, speed = self._panel_speeds(edges)
+            if not np.all(np.isfinite(speed)):
+                bad = nodes[~np.isfinite(speed)][0]
+                raise PathError(f"{type(self).__name__}: r'(t) is not finite at t = {bad:.9g}")
+            arc = 0.5 * np.diff(edges) * (speed @ _GL_W)
+            length = math.fsum(arc)
+            wanted = math.ceil(length / self.QUAD_MAX_PANEL_ARC)
+            if wanted <= n_panels:
+                break
+            n_panels = wanted
+        self._edges = edges
+        self._s_edges = np.concatenate([[0.0], np.cumsum(arc)])
+        self._length = length
+        self._s_edges[-1] = length
+        self._check_nodes = np.concatenate([edges, nodes.ravel()])
+        self._check_speed = np.concatenate(
+            [np.linalg.norm(self._dr(edges), axis=-1), speed.ravel()])
+
+    def _check_regular(self) -> None:
+        """Raise :class:`PathError` where |r'(t)| gets (near) zero on [t0, t1]."""
+        name = type(self).__name__
+        order = np.argsort(self._check_nodes, kind="stable")
+        t, v = self._check_nodes[order], self._check_speed[order]
+        mean = self._length / (self._t1 - self._t0)
+        if not mean > 0.0:
+            raise PathError(f"{name}: the curve has zero length")
+        floor = self.MIN_SPEED_RATIO * mean
+        # local minima of the sampled speed that come near zero, refined by bounded Brent
+        vp = np.concatenate([[np.inf], v, [np.inf]])
+        is_min = (v <= vp[:-2]) & (v <= vp[2:]) & (v < 0.05 * mean)
+        candidates = np.flatnonzero(is_min)
+        candidates = candidates[np.argsort(v[candidates])][:64]
+
+        def speed2(x: float) -> float:
+            d = self._dr(np.asarray(x, dtype=float))
+            return float(d @ d)
+
+        for i in candidates:
+            t_min, v_min = t[i], v[i]
+            a, b = t[max(i - 1, 0)], t[min(i + 1, len(t) - 1)]
+            if b > a:
+                res = minimize_scalar(speed2, bounds=(a, b), method="bounded",
+                                      options={"xatol": 1e-13 * (self._t1 - self._t0)})
+                if math.sqrt(res.fun) < v_min:
+                    t_min, v_min = float(res.x), math.sqrt(res.fun)
+            if v_min <= floor:
+                raise PathError(
+                    f"{name}: the speed |r'(t)| = {v_min:.3g} vanishes at t = {t_min:.9g} "
+                    f"(cusp or zero speed; must stay > {self.MIN_SPEED_RATIO:g} x mean speed "
+                    f"{mean:.6g} on [{self._t0:.9g}, {self._t1:.9g}])"
+                )
+
+    def _build_table(self) -> None:
+        n = max(self.TABLE_MIN_SAMPLES, math.ceil(self._length / self.TABLE_MAX_SPACING) + 1)
+        s = np.linspace(0.0, self._length, n)
+        t = self._t_of_s(s)
+        t[0], t[-1] = self._t0, self._t1
+        k, dk = self._curvature_t(t)
+        d1 = self._dr(t)
+        self._ds = self._length / (n - 1)
+        self._s_tab, self._t_tab = s, t
+        self._xy_tab = self._r(t)
+        self._heading_tab = np.unwrap(np.arctan2(d1[:, 1], d1[:, 0]))
+        self._k_tab, self._dk_tab = k, dk
+        for a in (s, t, self._xy_tab, self._heading_tab, k, dk):
+            a.setflags(write=False)
+        # pure-Python copies for curvature_at (one call per control step)
+        self._k_list, self._dk_list = k.tolist(), dk.tolist()
+        self._inv_ds = 1.0 / self._ds
+        self._x_last = float(n - 1)
+        self._start_kd = (self._k_list[0], self._dk_list[0])
+        self._end_kd = (self._k_list[-1], self._dk_list[-1])
+
+    # -- arc length <-> parameter -----------------------------------------------------------
+
+    def _panel_of(self, t: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self._edges, t, side="right") - 1, 0, len(self._edges) - 2)
+
+    def _arc_in_panel(self, i: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """s(t) for t in panel i (Gauss-Legendre from the panel start) and the speed at t."""
+        a = self._edges[i]
+        h = (t - a)[..., None]
+        nodes = a[..., None] + 0.5 * h * (_GL_X + 1.0)
+        speed = np.linalg.norm(self._dr(nodes), axis=-1)
+        s = self._s_edges[i] + 0.5 * h[..., 0] * (speed @ _GL_W)
+        return s, np.linalg.norm(self._dr(t), axis=-1)
+
+    def _s_of_t(self, t: np.ndarray) -> np.ndarray:
+        """Arc length s(t) [m] for parameters t (any shape), clamped to [t0, t1]."""
+        t = np.clip(np.asarray(t, dtype=float), self._t0, self._t1)
+        return self._arc_in_panel(self._panel_of(t), t)[0]
+
+    def _t_of_s(self, s: np.ndarray) -> np.ndarray:
+        """Parameter t(s) for arc lengths s (any shape), clamped to [0, length]."""
+        s = np.asarray(s, dtype=float)
+        if not np.all(np.isfinite(s)):
+            raise PathError(f"{type(self).__name__}: arc length s must be finite, got {s!r}")
+        flat = np.clip(s.ravel(), 0.0, self._length)
+        i = np.clip(np.searchsorted(self._s_edges, flat, side="right") - 1,
+                    0, len(self._edges) - 2)
+        lo, hi = self._edges[i], self._edges[i + 1]
+        s_lo, s_hi = self._s_edges[i], self._s_edges[i + 1]
+        guess = lo + (hi - lo) * np.clip((flat - s_lo) / (s_hi - s_lo), 0.0, 1.0)
+
+        def residual(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            st, speed = self._arc_in_panel(i, t)
+            return st - flat, speed
+
+        tol = 1e-14 * max(self._t1 - self._t0, abs(self._t0), abs(self._t1))
+        return _solve_increasing(residual, lo, hi, guess, tol).reshape(s.shape)
+
+    def _curvature_t(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Curvature k [1/m] and dk/ds [1/m^2] at parameters t (Section 4)."""
+        d1, d2, d3 = self._dr(t), self._ddr(t), self._dddr(t)
+        v2 = np.sum(d1 * d1, axis=-1)
+        v = np.sqrt(v2)
+        cross = d1[..., 0] * d2[..., 1] - d2[..., 0] * d1[..., 1]
+        dcross = d1[..., 0] * d3[..., 1] - d3[..., 0] * d1[..., 1]
+        dot = np.sum(d1 * d2, axis=-1)
+        k = cross / (v2 * v)
+        dk_dt = (dcross * v2 - 3.0 * cross * dot) / (v2 * v2 * v)
+        return k, dk_dt / v
+
+    # -- public API -------------------------------------------------------------------------
+
+    @property
+    def length(self) -> float:
+        """Total arc length [m]."""
+        return self._length
+
+    @property
+    def t_range(self) -> tuple[float, float]:
+        """The parameter interval [t0, t1] of the underlying parametric curve."""
+        return self._t0, self._t1
+
+    def position(self, s: np.ndarray | float) -> np.ndarray:
+        """Point r(s) [m], shape s.shape + (2,); s is clamped to [0, length]."""
+        return self._r(self._t_of_s(s))
+
+    def heading(self, s: np.ndarray | float) -> np.ndarray:
+        """Tangent direction theta(s) [rad], continuous (unwrapped from theta(0) in (-pi, pi]).
+
+        Shape of ``s``; s is clamped to [0, length].
+        """
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self._length)
+        d1 = self._dr(self._t_of_s(s))
+        approx = np.interp(s, self._s_tab, self._heading_tab)
+        exact = np.arctan2(d1[..., 1], d1[..., 0])
+        out = approx + (np.remainder(exact - approx + math.pi, 2.0 * math.pi) - math.pi)
+        return out[()]
+
+    def curvature(self, s: np.ndarray | float) -> np.ndarray:
+        """Signed curvature k(s) [1/m] (positive turning left), evaluated exactly at t(s)."""
+        return self._curvature_t(self._t_of_s(s))[0][()]
+
+    def curvature_rate(self, s: np.ndarray | float) -> np.ndarray:
+        """dk/ds [1/m^2], analytic (from r'''), evaluated exactly at t(s)."""
+        return self._curvature_t(self._t_of_s(s))[1][()]
+
+    def curvature_at(self, s: float) -> tuple[float, float]:
+        """(k, dk/ds) at arc length s [m] as Python floats, linear in the uniform table.
+
+        Pure Python (about a microsecond): meant for one call per control step. s is clamped
+        to [0, length]; a NaN raises :class:`PathError`. The interpolation error is about
+        ds^2 / 8 |k''| with the table spacing ds (see :meth:`curvature_table`).
+        """
+        x = float(s) * self._inv_ds
+        if 0.0 < x < self._x_last:
+            i = int(x)
+            f = x - i
+            k, dk = self._k_list, self._dk_list
+            k0, dk0 = k[i], dk[i]
+            return k0 + f * (k[i + 1] - k0), dk0 + f * (dk[i + 1] - dk0)
+        if x >= self._x_last:
+            return self._end_kd
+        if x <= 0.0:
+            return self._start_kd
+        raise PathError(f"{type(self).__name__}.curvature_at: s = {s!r} must be a finite number")
+
+    def curvature_table(self) -> tuple[float, np.ndarray, np.ndarray]:
+        """(ds, k_table, dk_table): k and dk/ds at s = i ds, i = 0..N-1 (read-only, (N,)).
+
+        For vectorised controllers: ``np.interp(s, ds * np.arange(N), k_table)``.
+        """
+        return self._ds, self._k_tab, self._dk_tab
+
+    def start_pose(self) -> tuple[float, float, float]:
+        """(x [m], y [m], heading [rad]) at s = 0."""
+        x, y = self._xy_tab[0]
+        return float(x), float(y), float(self._heading_tab[0])
+
+    def sample(self, ds: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+        """Uniform s grid (N,) with spacing at most ``ds`` [m], both ends included, and the
+        points (N, 2) there."""
+        ds = _positive(f"{type(self).__name__}.sample", "ds", ds)
+        s = np.linspace(0.0, self._length, max(2, math.ceil(self._length / ds) + 1))
+        return s, self.position(s)
+
+    def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Distance [m] from each point to the curve and the arc length s [m] of the foot.
+
+        ``points`` has shape (N, 2) (or (..., 2)); both results have shape (N,) (or (...)).
+        The table point nearest to each query (k-d tree) seeds a projection on the adjacent
+        chords, refined by Newton's method on (r(t) - p).r'(t) = 0 within the two adjacent
+        table intervals: accurate to ~1e-10 m. This is the cross-track error metric.
+        """
+        p = np.asarray(points, dtype=float)
+        if p.ndim == 0 or p.shape[-1] != 2 or not np.all(np.isfinite(p)):
+            raise PathError(
+                f"{type(self).__name__}.nearest: points must be finite with shape (N, 2), "
+                f"got shape {p.shape}"
+            )
+        flat = p.reshape(-1, 2)
+        if self._tree is None:
+            self._tree = cKDTree(self._xy_tab)
+        _, idx = self._tree.query(flat)
+        xy, tt, n = self._xy_tab, self._t_tab, len(self._t_tab)
+        best_t, best_d = np.empty(len(flat)), np.full(len(flat), np.inf)
+        for a in (np.clip(idx - 1, 0, n - 2), np.clip(idx, 0, n - 2)):
+            seg = xy[a + 1] - xy[a]
+            u = np.clip(np.sum((flat - xy[a]) * seg, axis=1) / np.sum(seg * seg, axis=1), 0, 1)
+            d = np.linalg.norm(flat - (xy[a] + u[:, None] * seg), axis=1)
+            better = d < best_d
+            best_t = np.where(better, tt[a] + u * (tt[a + 1] - tt[a]), best_t)
+            best_d = np.where(better, d, best_d)
+        lo, hi = tt[np.maximum(idx - 1, 0)], tt[np.minimum(idx + 1, n - 1)]
+
+        def gradient(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            e, d1, d2 = self._r(t) - flat, self._dr(t), self._ddr(t)
+            return np.sum(e * d1, axis=1), np.sum(d1 * d1, axis=1) + np.sum(e * d2, axis=1)
+
+        tol = 1e-14 * max(self._t1 - self._t0, abs(self._t0), abs(self._t1))
+        t_ref = _solve_increasing(gradient, lo, hi, best_t, tol)
+        d_ref = np.linalg.norm(self._r(t_ref) - flat, axis=1)
+        d_seed = np.linalg.norm(self._r(best_t) - flat, axis=1)
+        t = np.where(d_ref <= d_seed, t_ref, best_t)
+        dist = np.minimum(d_ref, d_seed)
+        return dist.reshape(p.shape[:-1]), self._s_of_t(t).reshape(p.shape[:-1])
+
+    def graph(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Dense samples (x, y), each (N,), if x(s) is strictly increasing along the whole
+        curve (usable as y(x) by ``np.interp``); None otherwise."""
+        if self._is_graph is None:
+            self._is_graph = bool(np.all(np.diff(self._xy_tab[:, 0]) > 0.0))
+        if not self._is_graph:
+            return None
+        return self._xy_tab[:, 0].copy(), self._xy_tab[:, 1].copy()
+
+    def y_of_x(self, x: np.ndarray | float) -> np.ndarray:
+        """y [m] of the curve at abscissae x [m] (x clamped to the curve's x range).
+
+        Exact (Newton on x(t) = x within a table interval). Raises :class:`PathError` if the
+        curve is not a graph y(x) (see :meth:`graph`).
+        """
+        if self._is_graph is None:
+            self.graph()
+        if not self._is_graph:
+            raise PathError(
+                f"{type(self).__name__}.y_of_x: the curve is not a graph y(x) "
+                "(x(s) is not strictly increasing)"
+            )
+        x = np.asarray(x, dtype=float)
+        if not np.all(np.isfinite(x)):
+            raise PathError(f"{type(self).__name__}.y_of_x: x must be finite, got {x!r}")
+        xs, tt = self._xy_tab[:, 0], self._t_tab
+        flat = np.clip(x.ravel(), xs[0], xs[-1])
+        i = np.clip(np.searchsorted(xs, flat), 1, len(xs) - 1)
+        lo, hi = tt[i - 1], tt[i]
+        guess = lo + (hi - lo) * (flat - xs[i - 1]) / (xs[i] - xs[i - 1])
+
+        def residual(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return self._r(t)[:, 0] - flat, self._dr(t)[:, 0]
+
+        tol = 1e-14 * max(self._t1 - self._t0, abs(self._t0), abs(self._t1))
+        t = _solve_increasing(residual, lo, hi, guess, tol)
+        return self._r(t)[:, 1].reshape(x.shape)[()]
+
+    def curvature_jumps(self) -> list[tuple[float, float]]:
+        """(s [m], k_after - k_before [1/m]) at each joint; empty for a smooth curve."""
+        return []
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-serialisable description: kind, constructor parameters and length [m]."""
+        return {"kind": type(self).__name__, **self._params(), "length": self._length}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self._params().items())
+        return f"{type(self).__name__}({args}) [length {self._length:.6g} m]"
+
+
+class Cycloid(Curve):
+    """The cycloid of Eq. 32, Section 6.1.
+
+    r(t) = (c1 [tau - sin tau], c1 [1 - cos tau]), tau = c2 t + c3, t in [0, (2 pi - 2 c3)/c2]
+    (the paper prints the upper end as (2 pi - 2 c3)/c3, a typo: with c2 = 1, c3 = pi/4 it
+    is 3 pi/2 as in Eq. 34). The curve is not moved: it starts at
+    (c1 (c3 - sin c3), c1 (1 - cos c3)) with heading pi/2 - c3/2 (3 pi/8 for c3 = pi/4).
+    Its length is 8 c1 cos(c3/2) and its curvature k = -1/(4 c1 sin(tau/2)); for c1 = 1,
+    c3 = pi/4, k(s) = -1/sqrt(16 - (4 cos(pi/8) - s)^2) (the paper's k(s) after Eq. 35 lacks
+    the factor s in the term 8 s cos(pi/8)).
+
+    Parameters
+    ----------
+    c1 : float
+        Scale [m], > 0.
+    c2 : float
+        Parameter rate [1/unit of t], > 0 (affects the speed in t only, not the shape).
+    c3 : float
+        Starting phase [rad], in (0, pi).
+    """
+
+    def __init__(self, c1: float = 1.0, c2: float = 1.0, c3: float = math.pi / 4) -> None:
+        self.c1 = _positive("Cycloid", "c1", c1)
+        self.c2 = _positive("Cycloid", "c2", c2)
+        self.c3 = _finite("Cycloid", "c3", c3)
+        if not 0.0 < self.c3 < math.pi:
+            raise PathError(f"Cycloid.c3 = {c3!r} is out of range: must be in (0, pi)")
+        super().__init__(0.0, (2.0 * math.pi - 2.0 * self.c3) / self.c2)
+
+    @classmethod
+    def from_span(cls, D: float, H: float, c2: float = 1.0) -> Cycloid:
+        """The cycloid with half horizontal span D [m] and height H [m] (Eq. 33).
+
+        Solves c1 (pi - c3 + sin c3) = D, c1 (1 + cos c3) = H for c1 > 0, c3 in (0, pi).
+        The ratio D/H = (pi - c3 + sin c3)/(1 + cos c3) increases strictly with c3
+        (its derivative is sin c3 (pi - c3)/(1 + cos c3)^2) from pi/2 (c3 -> 0) to infinity
+        (c3 -> pi), so a solution exists iff D/H > pi/2. D is the horizontal and H the
+        vertical distance from the start to the apex (tau = pi, s = length/2).
+        """
+        D = _positive("Cycloid.from_span", "D", D)
+        H = _positive("Cycloid.from_span", "H", H)
+        ratio = D / H
+        if not ratio > math.pi / 2:
+            raise PathError(
+                f"Cycloid.from_span: D/H = {ratio!r} (D = {D!r}, H = {H!r}) is not reachable: "
+                f"Eq. 33 has a solution with c1 > 0, c3 in (0, pi) only for D/H > pi/2 "
+                f"= {math.pi / 2:.6f}"
+            )
+
+        # in u = pi - c3: (u + sin u) - ratio (1 - cos u) = 0, divided by u (finite at u = 0)
+        def g(u: float) -> float:
+            sinc_u = math.sin(u) / u if u else 1.0
+            sinc_h = math.sin(u / 2) / (u / 2) if u else 1.0
+            return 1.0 + sinc_u - ratio * 0.5 * u * sinc_h * sinc_h
+
+        u = brentq(g, 0.0, math.pi, xtol=1e-15, rtol=4 * np.finfo(float).eps)
+        c3 = math.pi - u
+        if not 0.0 < c3 < math.pi:
+            raise PathError(
+                f"Cycloid.from_span: D/H = {ratio!r} needs c3 = {c3!r}, not representable in "
+                "(0, pi): choose D/H further from pi/2"
+            )
+        return cls(c1=H / (1.0 + math.cos(c3)), c2=c2, c3=c3)
+
+    def _tau(self, t: np.ndarray) -> np.ndarray:
+        return self.c2 * np.asarray(t, dtype=float) + self.c3
+
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        # r = c1 (tau - sin tau, 1 - cos tau), tau = c2 t + c3; the k-th derivative of sin
+        # and cos is a shift of the argument by k pi/2.
+        tau = self._tau(t)
+        if order == 0:
+            return self.c1 * np.stack([tau - np.sin(tau), 1.0 - np.cos(tau)], axis=-1)
+        shifted = tau + order * math.pi / 2.0
+        line = 1.0 if order == 1 else 0.0
+        return self.c1 * self.c2**order * np.stack(
+            [line - np.sin(shifted), -np.cos(shifted)], axis=-1)
+
+    def _params(self) -> dict[str, Any]:
+        return {"c1": self.c1, "c2": self.c2, "c3": self.c3}
+
+
+class Polynomial(Curve):
+    """The graph r(t) = (t, sum_i c_i t^i), t in t_range (Section 6.2).
+
+    Parameters
+    ----------
+    coefficients : sequence of float
+        c_0, c_1, ... in increasing degree (at least one); the default is the paper's
+        y = 0.3 t^2 - 0.02 t^3.
+    t_range : (float, float)
+        [t0, t1] [m], finite, t0 < t1; the default is [0, 10].
+    """
+
+    def __init__(
+        self,
+        coefficients: Sequence[float] = (0.0, 0.0, 0.3, -0.02),
+        t_range: tuple[float, float] = (0.0, 10.0),
+    ) -> None:
+        try:
+            coeffs = tuple(coefficients)
+        except TypeError:
+            raise PathError(
+                f"Polynomial.coefficients = {coefficients!r} must be a sequence of numbers"
+            ) from None
+        if not coeffs:
+            raise PathError("Polynomial.coefficients = () must hold at least one coefficient")
+        self.coefficients = tuple(
+            _finite("Polynomial", f"coefficients[{i}]", c) for i, c in enumerate(coeffs))
+        try:
+            t0, t1 = t_range
+        except (TypeError, ValueError):
+            raise PathError(f"Polynomial.t_range = {t_range!r} must be a pair (t0, t1)") from None
+        t0 = _finite("Polynomial", "t_range[0]", t0)
+        t1 = _finite("Polynomial", "t_range[1]", t1)
+        if not t0 < t1:
+            raise PathError(f"Polynomial.t_range = {t_range!r} must be increasing: t0 < t1")
+        self._c = [np.asarray(self.coefficients)]
+        for _ in range(3):
+            self._c.append(npoly.polyder(self._c[-1]))
+        super().__init__(t0, t1)
+
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        x = t if order == 0 else np.full_like(t, 1.0 if order == 1 else 0.0)
+        return np.stack([x, npoly.polyval(t, self._c[order])], axis=-1)
+
+    def _params(self) -> dict[str, Any]:
+        return {"coefficients": list(self.coefficients), "t_range": [self._t0, self._t1]}
+
+
+class Circle(Curve):
+    """A circle (or arc) starting at the origin with heading +x (Section 6.3).
+
+    Parametrised by arc length t in [0, laps 2 pi R]: turning left (counter-clockwise) the
+    centre is (0, R) and k = 1/R; turning right the centre is (0, -R) and k = -1/R.
+
+    Parameters
+    ----------
+    radius : float
+        R [m], > 0 (the paper's example uses sqrt(2)).
+    laps : float
+        Number of turns, > 0 (less than 1 for an arc).
+    turn : {"left", "right"}
+        Direction of travel.
+    """
+
+    def __init__(self, radius: float = math.sqrt(2.0), laps: float = 1.0,
+                 turn: str = "left") -> None:
+        self.radius = _positive("Circle", "radius", radius)
+        self.laps = _positive("Circle", "laps", laps)
+        if turn not in _TURNS:
+            raise PathError(f"Circle.turn = {turn!r} is not one of {', '.join(_TURNS)}")
+        self.turn = turn
+        self._sign = 1.0 if turn == "left" else -1.0
+        super().__init__(0.0, self.laps * 2.0 * math.pi * self.radius)
+
+    @classmethod
+    def arc(cls, radius: float, angle: float, turn: str = "left") -> Circle:
+        """The arc of radius R [m] through ``angle`` [rad] (> 0) of heading change."""
+        angle = _positive("Circle.arc", "angle", angle)
+        return cls(radius=radius, laps=angle / (2.0 * math.pi), turn=turn)
+
+    @property
+    def center(self) -> tuple[float, float]:
+        """Centre (x, y) [m]: (0, R) turning left, (0, -R) turning right."""
+        return 0.0, self._sign * self.radius
+
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        """d^order/dt^order of (R sin(t/R), sign R (1 - cos(t/R)))."""
+        phase = np.asarray(t, dtype=float) / self.radius + 0.5 * math.pi * order
+        scale = self.radius ** (1 - order)
+        x = scale * np.sin(phase)
+        y = -self._sign * scale * np.cos(phase)
+        if order == 0:
+            y = y + self._sign * self.radius
+        return np.stack([x, y], axis=-1)
+
+    def _params(self) -> dict[str, Any]:
+        return {"radius": self.radius, "laps": self.laps, "turn": self.turn}
+
+
+class WaypointSpline(Curve):
+    """A C2 cubic spline through waypoints, parametrised by cumulative chord length.
+
+    Uses :class:`scipy.interpolate.CubicSpline` with natural end conditions (periodic when
+    ``closed``); r', r'', r''' come from the spline (r''' is piecewise constant, so dk/ds is
+    only piecewise continuous). Consecutive duplicate points and a spline whose speed vanishes
+    (e.g. waypoints that reverse direction along a line) raise :class:`PathError`.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2)
+        Waypoints [m], N >= 3, finite. For ``closed``, a last point equal to the first one
+        is dropped and the curve returns to the first point with C2 continuity.
+    closed : bool
+        Build a closed (periodic) curve.
+    """
+
+    def __init__(self, points: np.ndarray | Sequence[Sequence[float]],
+                 closed: bool = False) -> None:
+        try:
+            pts = np.array(points, dtype=float)
+        except (TypeError, ValueError):
+            raise PathError("WaypointSpline.points must be an (N, 2) array of numbers") from None
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise PathError(
+                f"WaypointSpline.points has shape {pts.shape}: must be (N, 2) with N >= 3")
+        if not np.all(np.isfinite(pts)):
+            raise PathError("WaypointSpline.points must be finite")
+        self.closed = bool(closed)
+        if self.closed and len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
+            pts = pts[:-1]
+        if len(pts) < 3:
+            raise PathError(
+                f"WaypointSpline.points has {len(pts)} point(s): at least 3 are needed")
+        self.points = pts
+        self.points.setflags(write=False)
+        knots_xy = np.vstack([pts, pts[:1]]) if self.closed else pts
+        chord = np.linalg.norm(np.diff(knots_xy, axis=0), axis=1)
+        tiny = 1e-12 * max(float(np.sum(chord)), 1e-300)
+        if np.any(chord <= tiny):
+            i = int(np.argmax(chord <= tiny))
+            j = (i + 1) % len(pts)
+            raise PathError(
+                f"WaypointSpline.points[{i}] and points[{j}] coincide at {pts[i].tolist()}: "
+                "consecutive waypoints must be distinct"
+            )
+        self._knots = np.concatenate([[0.0], np.cumsum(chord)])
+        self._spline = CubicSpline(self._knots, knots_xy, axis=0,
+                                   bc_type="periodic" if self.closed else "natural")
+        super().__init__(0.0, float(self._knots[-1]))
+
+    @classmethod
+    def from_csv(cls, file: str | Path, closed: bool = False) -> WaypointSpline:
+        """Read waypoints from a CSV file with header ``x,y`` (or two columns, no header)."""
+        name = str(file)
+        try:
+            with open(file, newline="", encoding="utf-8") as fh:
+                rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
+        except OSError as exc:
+            raise PathError(f"WaypointSpline.from_csv: cannot read {name!r}: {exc}") from None
+        if rows and [c.strip().lower() for c in rows[0]] == ["x", "y"]:
+            rows = rows[1:]
+        values = []
+        for line, row in enumerate(rows, start=1):
+            try:
+                if len(row) != 2:
+                    raise ValueError
+                values.append((float(row[0]), float(row[1])))
+            except ValueError:
+                raise PathError(
+                    f"WaypointSpline.from_csv: {name!r} data row {line} = {row!r} is not two "
+                    "numbers x,y"
+                ) from None
+        try:
+            return cls(np.array(values, dtype=float).reshape(-1, 2), closed=closed)
+        except PathError as exc:
+            raise PathError(f"WaypointSpline.from_csv: {name!r}: {exc}") from None
+
+    def _breakpoints(self) -> np.ndarray:
+        return self._knots[1:-1]
+
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        return self._spline(t, order)
+
+    def _params(self) -> dict[str, Any]:
+        return {"points": self.points.tolist(), "closed": self.closed}
+
+
+class CompositeCurve(Curve):
+    """Segments placed end to end, each rigidly moved (rotation + translation) so that it
+    starts at the previous segment's end point with the previous end heading.
+
+    Position and heading are continuous; curvature may jump at the joints
+    (:meth:`curvature_jumps`). The first segment keeps its own placement. The composite is a
+    parametric :class:`Curve` whose parameter t runs over [S_j, S_j + L_j] on segment j (S_j the
+    arc length before it, L_j its length), mapped linearly to the segment's own parameter;
+    the joints are quadrature breakpoints, so the length is the sum of the lengths. At a
+    joint itself the evaluation functions give one side or the other; the table interpolates
+    the jump over one table interval.
+
+    Parameters
+    ----------
+    segments : sequence of Curve
+        At least one.
+    """
+
+    def __init__(self, segments: Sequence[Curve]) -> None:
+        segs = tuple(segments)
+        if not segs:
+            raise PathError("CompositeCurve.segments = () is empty: need at least one Curve")
+        for i, seg in enumerate(segs):
+            if not isinstance(seg, Curve):
+                raise PathError(f"CompositeCurve.segments[{i}] = {seg!r} is not a Curve")
+        self.segments = segs
+        lengths = np.array([seg.length for seg in segs])
+        self._bounds = np.concatenate([[0.0], np.cumsum(lengths)])
+        self._scale = np.array([(seg._t1 - seg._t0) / seg.length for seg in segs])
+        rots, shifts = [], []
+        end, end_heading = np.array(segs[0].start_pose()[:2]), segs[0].start_pose()[2]
+        for seg in segs:
+            x0, y0, h0 = seg.start_pose()
+            phi = end_heading - h0
+            rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+            shift = end - rot @ np.array([x0, y0])
+            rots.append(rot)
+            shifts.append(shift)
+            end = rot @ seg.position(seg.length) + shift
+            end_heading = float(seg.heading(seg.length)) + phi
+        self._rots, self._shifts = rots, shifts
+        super().__init__(0.0, float(self._bounds[-1]))
+
+    def _derivative(self, t: np.ndarray, order: int) -> np.ndarray:
+        """d^order r / dt^order of the composite at t (any shape) -> t.shape + (2,)."""
+        t = np.asarray(t, dtype=float)
+        j = np.searchsorted(self._bounds[1:-1], t, side="right")
+        out = np.empty((*t.shape, 2))
+        for k, seg in enumerate(self.segments):
+            mask = j == k
+            if not np.any(mask):
+                continue
+            local = seg._t0 + (t[mask] - self._bounds[k]) * self._scale[k]
+            local = np.clip(local, seg._t0, seg._t1)
+            deriv = seg._derivative(local, order)
+            value = (deriv @ self._rots[k].T) * self._scale[k] ** order
+            out[mask] = value + self._shifts[k] if order == 0 else value
+        return out
+
+    def _breakpoints(self) -> np.ndarray:
+        inner = [
+            self._bounds[k] + (np.asarray(seg._breakpoints(), dtype=float) - seg._t0)
+            / self._scale[k]
+            for k, seg in enumerate(self.segments)
+        ]
+        return np.concatenate([self._bounds[1:-1], *inner])
+
+    def curvature_jumps(self) -> list[tuple[float, float]]:
+        """(s [m], k_after - k_before [1/m]) at each joint (and inside nested composites)."""
+        jumps = []
+        for k, seg in enumerate(self.segments):
+            jumps += [(float(self._bounds[k] + s), dk) for s, dk in seg.curvature_jumps()]
+            if k:
+                prev = self.segments[k - 1]
+                k_before = float(prev.curvature(prev.length))
+                k_after = float(seg.curvature(0.0))
+                jumps.append((float(self._bounds[k]), k_after - k_before))
+        return sorted(jumps)
+
+    def _params(self) -> dict[str, Any]:
+        return {"segments": [seg.describe() for seg in self.segments]}

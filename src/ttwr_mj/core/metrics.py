@@ -1,0 +1,171 @@
+"""Metrics of a trajectory: cross-track errors, the paper's J_r, curvature and speed errors,
+the deviation between two runs, and the steady state on a circle.
+
+Pure numpy: works on trajectories of either plant.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj.core.curves import Circle, Curve
+from ttwr_mj.core.errors import PathError
+from ttwr_mj.core.target import SpeedProfile
+from ttwr_mj.core.trajectory import Trajectory
+
+#: Step of the J_r sum (Eq. 38); the paper uses h = 1e-4 m.
+JR_STEP = 1e-4
+#: Speeds below this [m/s] are left out of the curvature error |K_e| = |omega/v - k(s)|.
+KE_MIN_SPEED = 0.05
+
+
+def cross_track(path: Curve, points: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point (N, 2) to the path extended by its end tangents.
+
+    Before its start and after its end the curve continues as straight half-lines along the
+    end headings, so a trailer that has not yet reached the start of the path (it starts a
+    distance a behind the tractor, on the start tangent when phi(0) = 0) is measured against
+    where it is meant to come from, not against the start point. See ``docs/choices.md``.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    dist, s_near = path.nearest(points)
+    dist = dist.copy()
+    for s_end, sign in ((0.0, -1.0), (path.length, 1.0)):
+        end = np.isclose(s_near, s_end, atol=1e-9)
+        if not end.any():
+            continue
+        origin = path.position(s_end)
+        heading = float(path.heading(s_end))
+        tangent = np.array([math.cos(heading), math.sin(heading)])
+        normal = np.array([-tangent[1], tangent[0]])
+        rel = points[end] - origin
+        beyond = sign * (rel @ tangent) > 0.0
+        lateral = np.abs(rel @ normal)
+        dist[np.flatnonzero(end)[beyond]] = lateral[beyond]
+    return dist
+
+
+def _rms(x: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
+
+
+def j_r(path: Curve, points: np.ndarray, step: float = JR_STEP) -> float:
+    """The paper's J_r (Eq. 38): sum over x_k = k h of (y_r(x_k) - y^(x_k))^2 [m^2].
+
+    y_r is the trailer's path read as a graph y(x), y^ the target's. The window is the x
+    range both cover: from max(x where each starts) to min(x where each ends), so the part
+    of the trailer's path before the target curve starts (a metres behind it) is left out.
+    Raises PathError when the target or the trailer path is not a graph y(x).
+    """
+    graph = path.graph()
+    if graph is None:
+        raise PathError("J_r (Eq. 38) needs a target curve that is a graph y(x)")
+    gx, gy = graph
+    points = np.asarray(points, dtype=float)
+    px, py = points[:, 0], points[:, 1]
+    if len(px) < 2 or np.any(np.diff(px) <= 0.0):
+        raise PathError("J_r (Eq. 38) needs a trailer path whose x increases monotonically")
+    lo, hi = max(gx[0], px[0]), min(gx[-1], px[-1])
+    xs = np.arange(math.ceil(lo / step), math.floor(hi / step) + 1) * step
+    return float(np.sum((np.interp(xs, px, py) - np.interp(xs, gx, gy)) ** 2))
+
+
+def curvature_error(path: Curve, traj: Trajectory) -> np.ndarray:
+    """|K_e| = |omega / v - k(s)| [1/m] (Eq. 31) at the samples with v > KE_MIN_SPEED."""
+    v, om, s = traj["v"], traj["omega"], traj["s"]
+    moving = v > KE_MIN_SPEED
+    return np.abs(om[moving] / v[moving] - path.curvature(s[moving]))
+
+
+def speed_error(speed: SpeedProfile, traj: Trajectory) -> np.ndarray:
+    """v - v~(t) [m/s] at every sample."""
+    target = np.array([speed(t)[0] for t in traj["t"]])
+    return traj["v"] - target
+
+
+def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = None) -> dict:
+    """The metrics every run reports (keys of ``results/*/summary.json``)."""
+    tractor = cross_track(path, traj.tractor_xy())
+    trailer = cross_track(path, traj.trailer_xy())
+    out: dict[str, Any] = {
+        "status": str(traj.status),
+        "t_end_s": float(traj["t"][-1]),
+        "s_end_m": float(traj["s"][-1]),
+        "path_length_m": path.length,
+        "tractor": {"cross_track_rms_m": _rms(tractor), "cross_track_max_m": float(tractor.max())},
+        "trailer": {"cross_track_rms_m": _rms(trailer), "cross_track_max_m": float(trailer.max())},
+    }
+    try:
+        out["trailer"]["J_r"] = j_r(path, traj.trailer_xy())
+    except PathError:
+        out["trailer"]["J_r"] = None
+    ke = curvature_error(path, traj)
+    out["curvature_error_max_per_m"] = float(ke.max()) if len(ke) else None
+    if speed is not None:
+        dv = speed_error(speed, traj)
+        out["speed_error_rms_mps"] = _rms(dv)
+        out["speed_error_max_mps"] = float(np.abs(dv).max())
+    if isinstance(path, Circle):
+        out["circle"] = circle_steady_state(path, traj)
+    return out
+
+
+def circle_steady_state(path: Circle, traj: Trajectory) -> dict[str, float]:
+    """Mean radii [m] of P and Q about the circle's centre over the last lap of the run."""
+    cx, cy = path.center
+    lap = 2.0 * math.pi * path.radius
+    last = traj["s"] >= traj["s"][-1] - lap
+    r_p = np.hypot(traj["x"][last] - cx, traj["y"][last] - cy)
+    r_q = np.hypot(traj["x0"][last] - cx, traj["y0"][last] - cy)
+    return {
+        "tractor_radius_m": float(r_p.mean()),
+        "trailer_radius_m": float(r_q.mean()),
+        "trailer_radius_spread_m": float(r_q.max() - r_q.min()),
+        "hitch_angle_rad": float(np.mean(traj["phi"][last])),
+    }
+
+
+def deviation(a: Trajectory, b: Trajectory) -> dict[str, float]:
+    """Largest distance [m] between two runs' tractor and trailer paths at equal tractor arc
+    length s, over the arc-length range both runs cover."""
+    sa, sb = a["s"], b["s"]
+    if np.any(np.diff(sa) < 0) or np.any(np.diff(sb) < 0):
+        raise ValueError("deviation needs runs whose arc length s never decreases")
+    hi = min(sa[-1], sb[-1])
+    grid = np.linspace(0.0, hi, max(2, int(hi / 1e-3)))
+    out = {}
+    for label, cx, cy in (("tractor", "x", "y"), ("trailer", "x0", "y0")):
+        dx = np.interp(grid, sa, a[cx]) - np.interp(grid, sb, b[cx])
+        dy = np.interp(grid, sa, a[cy]) - np.interp(grid, sb, b[cy])
+        out[f"{label}_max_m"] = float(np.hypot(dx, dy).max())
+    return out
+
+
+def _columns(traj: Trajectory, prefix: str) -> list[str]:
+    return [c for c in traj.columns if c.startswith(prefix)]
+
+
+def contact_metrics(traj: Trajectory) -> dict[str, float]:
+    """Slip, friction use and gear residual of a MuJoCo run (empty for the analytic plant).
+
+    ``max_lateral_slip_mps`` is the largest |lateral slip speed| over all wheels and samples,
+    ``rms_lateral_slip_mps`` the RMS over wheels and samples, and so on.
+    """
+    out: dict[str, float] = {}
+    for key, prefix in (("lateral_slip_mps", "lat_slip_"), ("longitudinal_slip_mps", "long_slip_")):
+        cols = _columns(traj, prefix)
+        if cols:
+            values = np.abs(np.column_stack([traj[c] for c in cols]))
+            out[f"max_{key}"] = float(values.max())
+            out[f"rms_{key}"] = _rms(values.ravel())
+            for c in cols:
+                out[f"max_{c}"] = float(np.abs(traj[c]).max())
+    cols = _columns(traj, "friction_use_")
+    if cols:
+        out["max_friction_use"] = float(max(traj[c].max() for c in cols))
+    if "gear_residual" in traj.columns:
+        out["max_gear_residual_rad"] = float(np.abs(traj["gear_residual"]).max())
+    return out

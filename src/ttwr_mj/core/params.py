@@ -1,0 +1,158 @@
+"""Parameters of the robot, the controller and the MuJoCo simulation.
+
+Frozen dataclasses in SI units (m, kg, kg m^2, s, rad), validated on construction: a bad value
+raises :class:`~ttwr_mj.errors.ParameterError` naming the parameter, the value and the valid
+range. Change one with :func:`dataclasses.replace`, which validates again.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from ttwr_mj.core.errors import ParameterError, require_finite, require_positive, require_range
+
+#: The robot's four wheels; "right" is at y = -d/2 of its axle. Per-wheel trajectory columns
+#: (``lat_slip_<wheel>`` ...) and MJCF names follow this order.
+WHEELS = ("tractor_right", "tractor_left", "trailer_right", "trailer_left")
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Physical parameters of the TTWR (Table 1 and Table 2 of the paper).
+
+    The steering coefficient ``mu`` realises beta = mu * phi (Eq. 4) with the gear ratio
+    m = 1 - mu > 0, hence mu < 1. Masses and inertias are those of the slip-free model: each
+    body's centre of mass lies on its axle midpoint (P for the tractor, Q for the trailer).
+    """
+
+    wheel_mass: float = 2.0  # M_w [kg], Table 2
+    tractor_mass: float = 6.0  # M_f [kg], tractor without wheels, Table 2
+    trailer_mass: float = 6.0  # M_r [kg], trailer without wheels, Table 2
+    wheel_radius: float = 0.1  # r [m], Table 2
+    track: float = 0.2  # d [m], distance between the two wheels of an axle, Table 2
+    wheel_spin_inertia: float = 0.010  # I_w [kg m^2], about the wheel axis, Table 2
+    wheel_yaw_inertia: float = 0.005  # I_wd [kg m^2], about the vertical through the wheel, Table 2
+    tractor_yaw_inertia: float = 0.020  # I_fd [kg m^2], about the vertical through P, Table 2
+    trailer_yaw_inertia: float = 0.020  # I_rd [kg m^2], about the vertical through Q, Table 2
+    link_length: float = 0.2  # a [m], |PQ|, Section 6.1
+    mu: float = 0.0  # steering angle coefficient, beta = mu * phi, Eq. 4
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for f in fields(self):
+            if f.name == "mu":
+                continue
+            require_positive(owner, f.name, getattr(self, f.name))
+        mu = require_finite(owner, "mu", self.mu)
+        if mu >= 1.0:
+            raise ParameterError(
+                f"{owner}.mu = {self.mu!r} is out of range: must be < 1 "
+                "(mu = 1 - m with the gear ratio m > 0, Eq. 4)"
+            )
+
+    @property
+    def gear_ratio(self) -> float:
+        """The gear ratio m = 1 - mu of Fig. 1(c) (dimensionless, > 0)."""
+        return 1.0 - self.mu
+
+    @classmethod
+    def from_gear_ratio(cls, m: float, **kwargs: Any) -> RobotParams:
+        """Build from the gear ratio m > 0 instead of mu (mu = 1 - m, Eq. 4)."""
+        m = require_finite(cls.__name__, "gear_ratio", m)
+        if m <= 0.0:
+            raise ParameterError(
+                f"{cls.__name__}.gear_ratio = {m!r} is out of range: must be > 0 (Eq. 4)"
+            )
+        return cls(mu=1.0 - m, **kwargs)
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Gains of the LQR tangential controller and the integral sliding mode yaw controller.
+
+    ``q_s``, ``q_v`` are the diagonal of Q and ``w_c`` the control weight in Eq. 23;
+    ``gamma``, ``epsilon``, ``lam`` (lambda), ``zeta`` are those of Eq. 25-26 (Table 2).
+    Q and w_c are not given in the paper: see ``docs/choices.md``.
+    """
+
+    gamma: float = 0.1  # Eq. 26, Table 2
+    epsilon: float = 0.3  # Eq. 26, Table 2
+    lam: float = 40.0  # lambda of Eq. 25, Table 2
+    zeta: float = 1.0  # Eq. 26, Table 2
+    q_s: float = 1.0  # Q[0, 0] of Eq. 23 [1/m^2 weight on the arc-length error], our choice
+    q_v: float = 100.0  # Q[1, 1] of Eq. 23, weight on the speed error, our choice
+    w_c: float = 1.0  # w_c of Eq. 23, weight on h_1, our choice
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for f in fields(self):
+            require_positive(owner, f.name, getattr(self, f.name))
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+INTEGRATORS = ("Euler", "implicitfast", "implicit", "RK4")
+CONES = ("elliptic", "pyramidal")
+WHEEL_SHAPES = ("ellipsoid", "sphere", "cylinder")
+
+
+@dataclass(frozen=True)
+class MujocoSettings:
+    """Every setting of the MuJoCo plant; recorded with the results it produced.
+
+    ``friction`` is the ground-wheel sliding friction coefficient actually used by the contacts
+    (the model gives the wheels contact priority so the combined value is exactly this one).
+    ``contact_timeconst`` and ``equality_timeconst`` are the first element of solref.
+    """
+
+    friction: float = 1.0  # ground-wheel sliding friction coefficient
+    timestep: float = 0.001  # [s]
+    integrator: str = "implicitfast"
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    contact_timeconst: float = 0.002  # [s] solref[0] of the wheel contacts
+    contact_dampratio: float = 1.0  # solref[1] of the wheel contacts
+    equality_timeconst: float = 0.002  # [s] solref[0] of the gear equality
+    equality_dampratio: float = 1.0
+    wheel_shape: str = "ellipsoid"
+    wheel_width: float = 0.02  # [m] thickness of a wheel (visual, and the ellipsoid's thin axis)
+    control_substeps: int = 2  # physics steps per control period (2 ms: docs/choices.md)
+    solver_iterations: int = 100
+    solver_tolerance: float = 1e-10
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for name in ("friction", "timestep", "impratio", "contact_timeconst",
+                     "contact_dampratio", "equality_timeconst", "equality_dampratio",
+                     "wheel_width", "solver_tolerance"):
+            require_positive(owner, name, getattr(self, name))
+        require_range(owner, "impratio", self.impratio, 1.0)
+        for name, allowed in (("integrator", INTEGRATORS), ("cone", CONES),
+                              ("wheel_shape", WHEEL_SHAPES)):
+            value = getattr(self, name)
+            if value not in allowed:
+                raise ParameterError(
+                    f"{owner}.{name} = {value!r} is not one of {', '.join(allowed)}"
+                )
+        for name in ("control_substeps", "solver_iterations"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise ParameterError(f"{owner}.{name} = {value!r} must be an integer >= 1")
+        if self.timestep > 0.01:
+            raise ParameterError(
+                f"{owner}.timestep = {self.timestep!r} is out of range: must be in (0, 0.01] s"
+            )
+
+    @property
+    def control_period(self) -> float:
+        """Control period [s]: ``control_substeps`` physics steps."""
+        return self.timestep * self.control_substeps
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+

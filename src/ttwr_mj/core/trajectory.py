@@ -1,0 +1,107 @@
+"""The trajectory record every plant returns, and its files.
+
+A trajectory is a table of samples (one row per record time) with the columns of
+:data:`BASE_COLUMNS` (SI units, angles in radians) plus any plant-specific columns (the MuJoCo
+plant adds contact columns), and a metadata dict (parameters, settings, versions, status).
+It is saved as ``trajectory.csv`` with a header and ``trajectory.json`` beside it.
+"""
+
+from __future__ import annotations
+
+import csv
+import enum
+import io
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj.core.files import atomic_write_json, atomic_write_text
+
+# t [s]; P = (x, y) [m] and tractor yaw theta; Q = (x0, y0) and trailer yaw theta0;
+# hitch angle phi = theta - theta0 and steering angle beta; tractor speed v [m/s] and yaw rate
+# omega [rad/s]; arc length s [m] travelled by P; wheel torques T_r, T_l [N m].
+BASE_COLUMNS = (
+    "t", "x", "y", "theta", "x0", "y0", "theta0", "phi", "beta", "v", "omega", "s", "T_r", "T_l",
+)
+
+
+class Status(enum.StrEnum):
+    """How a run ended."""
+
+    OK = "ok"  # reached the end of the path or t_end
+    SINGULAR = "singular"  # |beta| reached pi/2, the singularity of the slip-free model
+    DIVERGED = "diverged"  # non-finite state, MuJoCo warning, or the robot left the ground
+    ERROR = "error"  # an exception in the run
+    TIMEOUT = "timeout"  # the run exceeded its wall-clock budget
+
+
+@dataclass
+class Trajectory:
+    """Samples of one closed-loop run.
+
+    ``data`` maps each column name to a 1-D float array; all arrays have the same length.
+    ``meta`` is JSON-serialisable (parameters, settings, versions, engine).
+    """
+
+    data: dict[str, np.ndarray]
+    meta: dict[str, Any] = field(default_factory=dict)
+    status: Status = Status.OK
+    message: str = ""
+
+    def __post_init__(self) -> None:
+        missing = [c for c in BASE_COLUMNS if c not in self.data]
+        if missing:
+            raise ValueError(f"trajectory lacks the columns {missing}")
+        lengths = {len(v) for v in self.data.values()}
+        if len(lengths) > 1:
+            raise ValueError(f"trajectory columns differ in length: {sorted(lengths)}")
+
+    def __getitem__(self, column: str) -> np.ndarray:
+        return self.data[column]
+
+    def __len__(self) -> int:
+        return len(self.data["t"])
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self.data)
+
+    def tractor_xy(self) -> np.ndarray:
+        """Positions of P, shape (N, 2) [m]."""
+        return np.column_stack([self.data["x"], self.data["y"]])
+
+    def trailer_xy(self) -> np.ndarray:
+        """Positions of Q, shape (N, 2) [m]."""
+        return np.column_stack([self.data["x0"], self.data["y0"]])
+
+    def save(self, directory: str | Path) -> None:
+        """Write ``trajectory.csv`` and ``trajectory.json`` atomically into ``directory``."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        cols = self.columns
+        writer.writerow(cols)
+        table = np.column_stack([self.data[c] for c in cols]) if len(self) else []
+        for row in table:
+            writer.writerow([repr(float(v)) for v in row])
+        atomic_write_text(directory / "trajectory.csv", buf.getvalue())
+        meta = {**self.meta, "status": str(self.status), "message": self.message}
+        atomic_write_json(directory / "trajectory.json", meta)
+
+    @classmethod
+    def load(cls, directory: str | Path) -> Trajectory:
+        """Read a trajectory written by :meth:`save`."""
+        directory = Path(directory)
+        with open(directory / "trajectory.csv", newline="") as fh:
+            rows = list(csv.reader(fh))
+        header, body = rows[0], rows[1:]
+        arr = np.array(body, dtype=float).reshape(len(body), len(header))
+        data = {name: arr[:, i].copy() for i, name in enumerate(header)}
+        meta = json.loads((directory / "trajectory.json").read_text())
+        status = Status(meta.pop("status"))
+        message = meta.pop("message", "")
+        return cls(data=data, meta=meta, status=status, message=message)

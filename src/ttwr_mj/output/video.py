@@ -1,0 +1,512 @@
+"""Offscreen videos of MuJoCo runs: the robot with its target path, the traces of P and Q, a
+ghost of the slip-free analytic robot, contacts coloured by slip, and a text overlay.
+
+Simulation and picture are separate steps. :func:`record` runs the closed loop once
+(:func:`~ttwr_mj.sim.loop.run_closed_loop`, the same controller as ``ttwr-mj simulate``)
+through a :class:`FrameRecorder`, a plant proxy that keeps the MuJoCo state ``qpos`` and the
+plant's :meth:`~ttwr_mj.plants.mujoco.plant.MujocoPlant.sample` at the frame times
+t_k = k / fps (at the control step nearest to each, within half a control period), so the
+frame rate does not depend on the physics step. :class:`RunView` then replays a recording:
+``qpos`` into its own ``MjData``, ``mj_forward``, ``Renderer.update_scene``, the overlays
+appended to ``scene.geoms`` (``mjv_initGeom`` / ``mjv_connector``), ``render``, and the text
+drawn onto the pixels with Pillow (the Python ``Renderer`` has no overlay API). :func:`video_frames`
+tiles several views (a montage over frictions) and :func:`write_video` encodes H.264 through
+mediapy.
+
+Replaying ``qpos`` rather than re-running the loop inside the renderer keeps the run
+identical to ``ttwr-mj simulate`` (one ``run_closed_loop``, no second loop) and lets one
+recording be drawn at any size, from any camera and in any quality.
+
+A contact *slips* when the speed of the wheel's material point at the contact,
+hypot(lat_slip, long_slip), exceeds :func:`slip_threshold`: ``DRAWN_SLIP_FACTOR`` times the
+slip floor of a rolling wheel (``models/README.md``, step 13) at the reference turn v = 1 m/s,
+omega = 1 rad/s, about 9.6e-3 m/s with the default contact settings. The paper's scenarios
+roll at 1e-4 to 7e-4 m/s.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+import os
+import shutil
+import textwrap
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import imageio_ffmpeg
+import mediapy
+import mujoco
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.params import WHEELS, RobotParams
+from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.index import ModelIndex
+from ttwr_mj.plants.mujoco.mjcf import slip_floor
+from ttwr_mj.plants.mujoco.plant import MujocoPlant
+from ttwr_mj.sim.run import make_plant, run_scenario
+from ttwr_mj.sim.scenario import Scenario
+
+#: ``--camera`` choices: ``follow`` tracks the robot (:func:`follow_camera`), ``overview`` is
+#: the fixed MJCF camera of the scene.
+CAMERAS = ("follow", "overview")
+FOLLOW_DISTANCE = (1.2, 1.5)  # follow camera distance [m] = 1.2 + 1.5 x link length a
+GHOST_SCALE = 1.15  # the ghost's boxes are this much larger than the chassis, to show as a shell
+#: ``fast``: no shadows, reflections, skybox or multisampling (30 frames/s at 640x480 on two
+#: CPU cores with llvmpipe); ``full``: all four, multisampling as the model sets it.
+QUALITIES = ("fast", "full")
+DRAWN_SLIP_FACTOR = 10.0  # a contact slips above this multiple of the reference slip floor
+REFERENCE_TURN = (1.0, 1.0)  # (v [m/s], omega [rad/s]) of the reference slip floor
+LINE_TOLERANCE = 0.005  # [m] polylines drawn within this distance of the true curves
+CRF = 30  # H.264 constant rate factor: small files, the scene is mostly flat colour
+X264_PRESET = "veryfast"  # a third of the encoding time of the default (medium)
+
+_RGBA = {
+    "path": (0.95, 0.95, 0.95, 1.0),
+    "P": (1.0, 0.55, 0.1, 1.0),
+    "Q": (0.3, 0.75, 1.0, 1.0),
+    "ghost": (0.85, 1.0, 0.85, 0.35),
+    "rolls": (0.1, 0.9, 0.2, 1.0),
+    "slips": (1.0, 0.1, 0.1, 1.0),
+    "lifted": (0.5, 0.5, 0.5, 1.0),
+}
+_LEGEND = (("path", "target path"), ("P", "P"), ("Q", "Q"), ("ghost", "slip-free"),
+           ("rolls", "rolls"), ("slips", "slips"), ("lifted", "no contact"))
+_Z_PATH, _Z_TRACE = 0.002, 0.004  # [m] heights of the floor lines above the floor
+_EYE = np.eye(3).ravel()
+_ZERO = np.zeros(3)
+
+
+class GLUnavailableError(RuntimeError):
+    """No offscreen OpenGL context could be created (see ``MUJOCO_GL``)."""
+
+
+def offscreen_buffer(scene: str | Path = names.DEFAULT_MODEL) -> tuple[int, int]:
+    """(offwidth, offheight) [px] of the scene's offscreen buffer, read without compiling."""
+    spec = mujoco.MjSpec.from_file(str(scene))
+    return int(spec.visual.global_.offwidth), int(spec.visual.global_.offheight)
+
+
+def open_renderer(model: mujoco.MjModel, width: int, height: int,
+                  quality: str = "fast") -> mujoco.Renderer:
+    """An offscreen renderer of ``width`` x ``height`` px in ``quality`` (see
+    :data:`QUALITIES`); a failure to create the OpenGL context raises
+    :class:`GLUnavailableError`.
+
+    The renderer draws a copy of ``model``: the multisampling of the offscreen buffer
+    (``vis.quality.offsamples``, 4 in MuJoCo's default, about 60 % of the drawing time on
+    llvmpipe) is read from the model when the context is made, and ``fast`` turns it off.
+    """
+    if quality not in QUALITIES:
+        raise ValueError(f"quality = {quality!r} is not one of {', '.join(QUALITIES)}")
+    full = quality == "full"
+    view_model = copy.copy(model)
+    if not full:
+        view_model.vis.quality.offsamples = 0
+    try:
+        renderer = mujoco.Renderer(view_model, height=height, width=width)
+    except Exception as exc:  # the GL backends fail in many ways (FatalError, ImportError, ...)
+        backend = os.environ.get("MUJOCO_GL", "")
+        raise GLUnavailableError(
+            f"no offscreen OpenGL context with MUJOCO_GL={backend!r} "
+            f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl (a GPU driver or Mesa's "
+            "llvmpipe) or MUJOCO_GL=osmesa"
+        ) from exc
+    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX"):
+        renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = full
+    return renderer
+
+
+def follow_camera(model: mujoco.MjModel, link_length: float) -> mujoco.MjvCamera:
+    """MuJoCo's tracking camera on the tractor: it follows the COM of the whole robot (the
+    tractor's subtree) from the scene's default azimuth and elevation
+    (``<visual><global azimuth elevation>``), at a distance that frames the tractor and the
+    trailer ``link_length`` [m] behind it (``FOLLOW_DISTANCE``).
+
+    The MJCF camera ``track`` keeps the offset from the COM that it has in the model's
+    reference pose and is framed for a = 0.2 m: at a = 1 m (the circle) the trailer is out
+    of its picture.
+    """
+    camera = mujoco.MjvCamera()
+    camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+    camera.trackbodyid = ModelIndex(model).body(names.TRACTOR_BODY)
+    camera.distance = FOLLOW_DISTANCE[0] + FOLLOW_DISTANCE[1] * link_length
+    camera.azimuth = model.vis.global_.azimuth
+    camera.elevation = model.vis.global_.elevation
+    return camera
+
+
+def slip_threshold(model: mujoco.MjModel) -> float:
+    """Slip speed [m/s] above which a contact is drawn as slipping: ``DRAWN_SLIP_FACTOR`` x the
+    slip floor (:func:`ttwr_mj.mjcf.slip_floor`) at ``REFERENCE_TURN``."""
+    return DRAWN_SLIP_FACTOR * slip_floor(model, *REFERENCE_TURN)
+
+
+def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
+    """Indices of the vertices of ``points`` (N, 2) kept by Ramer-Douglas-Peucker: the
+    polyline through them stays within ``tolerance`` [m] of every point; first and last kept.
+    """
+    n = len(points)
+    keep = np.zeros(n, dtype=bool)
+    keep[[0, n - 1]] = True
+    spans = [(0, n - 1)]
+    while spans:
+        i, j = spans.pop()
+        if j - i < 2:
+            continue
+        chord = points[j] - points[i]
+        rel = points[i + 1:j] - points[i]
+        length = math.hypot(*chord)
+        if length > 0.0:
+            dist = np.abs(chord[0] * rel[:, 1] - chord[1] * rel[:, 0]) / length
+        else:  # a closed loop: distance to the common end point
+            dist = np.hypot(rel[:, 0], rel[:, 1])
+        m = int(np.argmax(dist))
+        if dist[m] > tolerance:
+            k = i + 1 + m
+            keep[k] = True
+            spans += [(i, k), (k, j)]
+    return np.flatnonzero(keep)
+
+
+# ---------------------------------------------------------------------------- recording
+@dataclass(frozen=True)
+class Recording:
+    """The MuJoCo state at the frame times of one closed-loop run.
+
+    Attributes
+    ----------
+    model:
+        The compiled model the run used (replay ``qpos`` on it).
+    robot:
+        Its parameters.
+    qpos:
+        (N, nq) generalised positions at the frame times.
+    data:
+        The plant's columns (``MujocoPlant.columns``: t, x, y, ..., lat_slip_*, long_slip_*,
+        load_*) at the frame times, each (N,).
+    friction:
+        Ground friction coefficient of the run.
+    status, message:
+        How the run ended (:class:`~ttwr_mj.trajectory.Status`).
+    """
+
+    model: mujoco.MjModel
+    robot: RobotParams
+    qpos: np.ndarray
+    data: dict[str, np.ndarray]
+    friction: float
+    status: Status
+    message: str
+
+    def __len__(self) -> int:
+        return len(self.qpos)
+
+
+class FrameRecorder:
+    """A plant proxy for :func:`run_closed_loop` that snapshots the MuJoCo plant at the frame
+    times t_k = k / fps.
+
+    Every attribute and method is the wrapped plant's; :meth:`reset` and :meth:`advance` also
+    keep ``(qpos, row)`` at t = 0 and after the first control step with t >= t_k - dt / 2
+    (the step nearest to t_k) while the plant is valid.
+    """
+
+    def __init__(self, plant: MujocoPlant, fps: float) -> None:
+        self.plant = plant
+        self.frame_period = 1.0 / fps
+        self.qpos: list[np.ndarray] = []
+        self.samples: list[np.ndarray] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.plant, name)
+
+    def reset(self, x: float, y: float, theta: float, phi: float) -> None:
+        self.plant.reset(x, y, theta, phi)
+        self.qpos.clear()
+        self.samples.clear()
+        self._snapshot()
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> None:
+        self.plant.advance(torque_right, torque_left, record_next)
+        due = len(self.samples) * self.frame_period - 0.5 * self.plant.control_period
+        if self.plant.measure()[0] >= due and self.plant.failure() is None:
+            self._snapshot()
+
+    def _snapshot(self) -> None:
+        self.qpos.append(self.plant.data.qpos.copy())
+        self.samples.append(self.plant.sample())
+
+
+def record(plant: MujocoPlant, scenario: Scenario, fps: float, t_end: float) -> Recording:
+    """Run the scenario on the MuJoCo ``plant`` until ``t_end`` [s] and keep its state at the
+    frame times k / fps (see :class:`FrameRecorder`)."""
+    recorder = FrameRecorder(plant, fps)
+    traj = run_scenario(scenario, "mujoco", plant=recorder, t_end=t_end)
+    table = plant.decode(recorder.samples)
+    data = {c: table[:, i].copy() for i, c in enumerate(plant.columns)}
+    return Recording(model=plant.model, robot=plant.robot, qpos=np.array(recorder.qpos), data=data,
+                     friction=plant.settings.friction, status=traj.status,
+                     message=traj.message)
+
+
+# ---------------------------------------------------------------------------- pictures
+def _rgba(key: str) -> np.ndarray:
+    return np.array(_RGBA[key], dtype=np.float32)
+
+
+def _yaw_matrix(theta: float) -> np.ndarray:
+    c, s = math.cos(theta), math.sin(theta)
+    return np.array([c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0])
+
+
+class RunView:
+    """Draws the frames of one recording: the robot, the overlays and the text.
+
+    Parameters
+    ----------
+    renderer:
+        From :func:`open_renderer` for ``recording.model``.
+    recording:
+        What to draw.
+    path:
+        The target path, drawn on the floor.
+    ghost:
+        The slip-free analytic run of the same scenario: its tractor and trailer are drawn
+        as translucent boxes at its poses interpolated to the frame times.
+    camera:
+        One of :data:`CAMERAS`.
+    """
+
+    def __init__(self, renderer: mujoco.Renderer, recording: Recording, path: Curve,
+                 ghost: Trajectory, camera: str) -> None:
+        self.renderer = renderer
+        self.recording = recording
+        m = recording.model
+        robot = recording.robot
+        self.camera = (follow_camera(m, robot.link_length) if camera == "follow"
+                       else names.OVERVIEW_CAMERA)
+        self._data = mujoco.MjData(m)
+        self.threshold = slip_threshold(m)
+        height = renderer.height
+        self._line_px = max(1.0, height / 240.0)
+        self._font = ImageFont.load_default(size=max(8, round(height / 26)))
+
+        index = ModelIndex(m)
+        gid = index.geom
+        self._wheels = [index.body(names.WHEEL_BODIES[w]) for w in WHEELS]
+        tractor, trailer = gid(names.TRACTOR_CHASSIS_GEOM), gid(names.TRAILER_CHASSIS_GEOM)
+        self._boxes = [(GHOST_SCALE * m.geom_size[g], m.geom_pos[g].copy())
+                       for g in (tractor, trailer)]
+        self._link_width = GHOST_SCALE * float(m.geom_size[gid(names.LINK_GEOM)][0])
+        self._marker = 0.3 * robot.wheel_radius
+
+        d = recording.data
+        _, points = path.sample(ds=LINE_TOLERANCE)
+        self._path = self._lift(points[simplify(points, LINE_TOLERANCE)], _Z_PATH)
+        self._traces = []
+        for xs, ys in (("x", "y"), ("x0", "y0")):
+            xy = np.column_stack([d[xs], d[ys]])
+            self._traces.append((self._lift(xy, _Z_TRACE), simplify(xy, LINE_TOLERANCE)))
+        self._ghost = {c: np.interp(d["t"], ghost["t"], ghost[c])
+                       for c in ("x", "y", "theta", "x0", "y0", "theta0")}
+        self._slip = np.max([np.hypot(d[f"lat_slip_{w}"], d[f"long_slip_{w}"])
+                             for w in WHEELS], axis=0)
+        self._last: tuple[int, np.ndarray] | None = None
+
+    @staticmethod
+    def _lift(xy: np.ndarray, z: float) -> np.ndarray:
+        return np.column_stack([xy, np.full(len(xy), z)])
+
+    def __len__(self) -> int:
+        return len(self.recording)
+
+    def frame(self, k: int) -> np.ndarray:
+        """Frame ``k`` (clamped to the last): an (H, W, 3) uint8 image."""
+        k = min(k, len(self) - 1)
+        if self._last is not None and self._last[0] == k:
+            return self._last[1]
+        m, d = self.recording.model, self._data
+        d.qpos[:] = self.recording.qpos[k]
+        mujoco.mj_forward(m, d)
+        self.renderer.update_scene(d, self.camera)
+        scene = self.renderer.scene
+        self._polyline(scene, self._path, "path")
+        for (points, kept), key in zip(self._traces, ("P", "Q"), strict=True):
+            self._polyline(scene, points[[*kept[kept < k], k]], key)
+        self._draw_ghost(scene, k)
+        self._draw_contacts(scene, k)
+        image = self._annotate(self.renderer.render(), k)
+        self._last = (k, image)
+        return image
+
+    def _new_geom(self, scene: mujoco.MjvScene) -> mujoco.MjvGeom:
+        if scene.ngeom >= scene.maxgeom:
+            raise RuntimeError(f"the scene is full ({scene.maxgeom} geoms)")
+        geom = scene.geoms[scene.ngeom]
+        scene.ngeom += 1
+        return geom
+
+    def _polyline(self, scene: mujoco.MjvScene, points: np.ndarray, key: str) -> None:
+        rgba = _rgba(key)
+        line = mujoco.mjtGeom.mjGEOM_LINE
+        for a, b in itertools.pairwise(points):
+            geom = self._new_geom(scene)
+            mujoco.mjv_initGeom(geom, line, _ZERO, _ZERO, _EYE, rgba)
+            mujoco.mjv_connector(geom, line, self._line_px, a, b)
+            geom.castshadow = False
+
+    def _draw_ghost(self, scene: mujoco.MjvScene, k: int) -> None:
+        g, z, rgba = self._ghost, self.recording.robot.wheel_radius, _rgba("ghost")
+        ends = []
+        for (size, offset), (xs, ys, ths) in zip(
+                self._boxes, (("x", "y", "theta"), ("x0", "y0", "theta0")), strict=True):
+            x, y, theta = g[xs][k], g[ys][k], g[ths][k]
+            c, s = math.cos(theta), math.sin(theta)
+            pos = np.array([x + c * offset[0] - s * offset[1],
+                            y + s * offset[0] + c * offset[1], z + offset[2]])
+            geom = self._new_geom(scene)
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_BOX, size, pos, _yaw_matrix(theta),
+                                rgba)
+            geom.castshadow = False
+            ends.append(np.array([x, y, z]))
+        geom = self._new_geom(scene)
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _ZERO, _ZERO, _EYE, rgba)
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, self._link_width, *ends)
+        geom.castshadow = False
+
+    def _draw_contacts(self, scene: mujoco.MjvScene, k: int) -> None:
+        d = self.recording.data
+        size = np.full(3, self._marker)
+        for w, body in zip(WHEELS, self._wheels, strict=True):
+            slip = math.hypot(d[f"lat_slip_{w}"][k], d[f"long_slip_{w}"][k])
+            key = ("lifted" if d[f"load_{w}"][k] <= 0.0
+                   else "slips" if slip > self.threshold else "rolls")
+            x, y, _ = self._data.xpos[body]
+            geom = self._new_geom(scene)
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_SPHERE, size,
+                                np.array([x, y, self._marker]), _EYE, _rgba(key))
+            geom.castshadow = False
+
+    def _annotate(self, pixels: np.ndarray, k: int) -> np.ndarray:
+        rec, d = self.recording, self.recording.data
+        lines = [
+            f"friction {rec.friction:g}",
+            f"t {d['t'][k]:6.2f} s   v {d['v'][k]:+.2f} m/s",
+            f"phi {math.degrees(d['phi'][k]):+6.1f} deg  beta {math.degrees(d['beta'][k]):+6.1f}"
+            " deg",
+            f"max slip {self._slip[k]:.2g} m/s (slips > {self.threshold:.2g})",
+        ]
+        font = self._font
+        if k == len(self) - 1 and rec.status != Status.OK:
+            chars = max(10, int(pixels.shape[1] / (0.55 * font.size)))
+            lines += textwrap.wrap(f"{rec.status}: {rec.message}", chars)
+        pad = max(2, font.size // 4)
+        step = font.size + pad
+        width = max(font.getlength(line) for line in lines)
+        pixels[:step * len(lines) + pad, :int(width) + 2 * pad] //= 2  # shade under the text
+        pixels[-step - pad:] //= 2
+        image = Image.fromarray(pixels)
+        draw = ImageDraw.Draw(image)
+        for i, line in enumerate(lines):
+            draw.text((pad, pad + i * step), line, font=font, fill=(255, 255, 255))
+        x, y = pad, image.height - step
+        for key, label in _LEGEND:
+            colour = tuple(round(255 * c) for c in _RGBA[key][:3])
+            draw.rectangle((x, y + pad, x + font.size - 2 * pad, y + font.size - pad),
+                           fill=colour)
+            x += font.size
+            draw.text((x, y), label, font=font, fill=(255, 255, 255))
+            x += font.getlength(label) + 2 * pad
+        return np.asarray(image)
+
+
+def grid_columns(n: int) -> int:
+    """Columns of the montage grid for n panels: ceil(sqrt(n)) (2 x 2 for four)."""
+    return math.ceil(math.sqrt(n))
+
+
+def video_frames(views: Sequence[RunView]) -> Iterator[np.ndarray]:
+    """The frames of ``views`` side by side, in a grid of :func:`grid_columns` columns, for
+    the longest recording; a view whose run has ended holds its last frame."""
+    cols = grid_columns(len(views))
+    rows = math.ceil(len(views) / cols)
+    for k in range(max(len(v) for v in views)):
+        panels = [v.frame(k) for v in views]
+        if len(panels) == 1:
+            yield panels[0]
+            continue
+        h, w, _ = panels[0].shape
+        out = np.zeros((rows * h, cols * w, 3), dtype=np.uint8)
+        for i, panel in enumerate(panels):
+            r, c = divmod(i, cols)
+            out[r * h:(r + 1) * h, c * w:(c + 1) * w] = panel
+        yield out
+
+
+def use_ffmpeg() -> None:
+    """Point mediapy at the system ffmpeg, or at the one imageio-ffmpeg ships."""
+    mediapy.set_ffmpeg(shutil.which("ffmpeg") or imageio_ffmpeg.get_ffmpeg_exe())
+
+
+def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> np.ndarray:
+    """Encode ``frames`` (all the same size) to an H.264 MP4 at ``fps``; returns the last
+    frame. The file is written whole or not at all (a temporary name, then renamed)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    use_ffmpeg()
+    frames = iter(frames)
+    last = next(frames)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    try:
+        with mediapy.VideoWriter(tmp, shape=last.shape[:2], fps=fps, crf=CRF,
+                                 ffmpeg_args=["-preset", X264_PRESET]) as writer:
+            writer.add_image(last)
+            for last in frames:  # the last one is returned
+                writer.add_image(last)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return last
+
+
+def render_frictions(scenario: Scenario, frictions: Sequence[float], out: str | Path, *,
+                     camera: str = "follow", width: int = 640, height: int = 480,
+                     fps: float = 30.0, quality: str = "fast",
+                     t_end: float | None = None) -> tuple[list[Recording], np.ndarray]:
+    """Run the scenario on MuJoCo at each ground friction and write one video of the runs side
+    by side (one run: a plain video) to ``out``.
+
+    Every renderer is opened before the first simulation, so a missing OpenGL backend
+    (:class:`GLUnavailableError`) fails at once. Each panel has ``width`` x ``height`` px and
+    shows the analytic ghost (friction plays no part in it: one analytic run for all). The run
+    stops at ``t_end`` [s] (default: the scenario's duration) or at the end of the path.
+
+    Returns
+    -------
+    The recordings, one per friction, and the last frame of the video (for a poster).
+    """
+    t_end = scenario.duration if t_end is None else min(t_end, scenario.duration)
+    runs = [replace(scenario, mujoco=replace(scenario.mujoco, friction=f)) for f in frictions]
+    plants = [make_plant(run, "mujoco") for run in runs]
+    renderers: list[mujoco.Renderer] = []
+    try:
+        for plant in plants:
+            renderers.append(open_renderer(plant.model, width, height, quality))
+        recordings = [record(plant, run, fps, t_end)
+                      for plant, run in zip(plants, runs, strict=True)]
+        ghost = run_scenario(scenario, "analytic", t_end=t_end)
+        views = [RunView(r, rec, scenario.path, ghost, camera)
+                 for r, rec in zip(renderers, recordings, strict=True)]
+        last = write_video(out, video_frames(views), fps)
+    finally:
+        for renderer in renderers:
+            renderer.close()
+    return recordings, last

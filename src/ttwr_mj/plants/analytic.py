@@ -1,0 +1,267 @@
+"""The slip-free analytic plants: the reduced dynamics (Eq. 16) integrated under the torques,
+for one robot (:class:`AnalyticPlant`) and for N robots at once (:class:`BatchAnalyticPlant`,
+parameter grids such as Fig. 7 in one integration).
+
+They integrate Mbar V_dot + C = B T together with the kinematics (Eq. 13), with the torques
+held constant over each control period (zero-order hold, as a digital controller and the
+MuJoCo plant do), by classical Runge-Kutta with ``substeps`` stages per period. They do not
+take the shortcut V_dot = H: the torques computed by the controller are fed back through the
+forward dynamics, so model and controller are checked together.
+
+The batch integrates the state of every case as arrays of shape (N,) with the dynamics of
+:meth:`~ttwr_mj.core.model.SlipFreeModel.batch` and the same :func:`rk4_step`, so case i does
+the arithmetic of the scalar plant of case i and their trajectories agree to rounding
+(``tests/plants/test_analytic.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj import __version__
+from ttwr_mj.core.errors import ParameterError, require_positive
+from ttwr_mj.core.model import BETA_LIMIT, SlipFreeModel
+from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
+
+STATE_COLUMNS = tuple(c for c in BASE_COLUMNS if c not in ("T_r", "T_l"))
+
+
+def rk4_step(rhs: Callable[[list], list], state: list, h: float) -> list:
+    """One classical Runge-Kutta step of dx/dt = rhs(x) for a state given as a list of
+    floats or of equally shaped arrays (elementwise arithmetic only)."""
+    k1 = rhs(state)
+    k2 = rhs([a + 0.5 * h * b for a, b in zip(state, k1, strict=True)])
+    k3 = rhs([a + 0.5 * h * b for a, b in zip(state, k2, strict=True)])
+    k4 = rhs([a + h * b for a, b in zip(state, k3, strict=True)])
+    return [a + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+            for a, b1, b2, b3, b4 in zip(state, k1, k2, k3, k4, strict=True)]
+
+
+class AnalyticPlant:
+    """Slip-free plant implementing :class:`ttwr_mj.plants.base.Plant`.
+
+    Parameters
+    ----------
+    robot:
+        Robot parameters.
+    control_period:
+        Time [s] advanced per :meth:`advance` (torques held), default 1 ms.
+    substeps:
+        Runge-Kutta steps per control period.
+    """
+
+    columns = STATE_COLUMNS
+
+    def __init__(self, robot: RobotParams, control_period: float = 1e-3, substeps: int = 1) -> None:
+        self.robot = robot
+        self.model = SlipFreeModel(robot)
+        self.control_period = require_positive("AnalyticPlant", "control_period", control_period)
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"AnalyticPlant.substeps = {substeps!r} must be an integer >= 1")
+        self.substeps = substeps
+        self._failure: tuple[Status, str] | None = None
+        self.reset(0.0, 0.0, 0.0, 0.0)
+
+    def reset(self, x: float, y: float, theta: float, phi: float) -> None:
+        self.t = 0.0
+        self.state = [float(x), float(y), float(theta), float(phi), 0.0, 0.0, 0.0]
+        self._failure = None
+        self._check()
+
+    def measure(self) -> tuple[float, float, float, float, float]:
+        _, _, _, phi, v, om, s = self.state
+        return self.t, s, v, om, phi
+
+    def _rhs(self, st: list[float], tr: float, tl: float) -> list[float]:
+        _, _, th, phi, v, om, _ = st
+        if abs(self.model.mu * phi) >= BETA_LIMIT:
+            raise ArithmeticError("beta reached the singularity pi/2")
+        dv, dom, dphi = self.model.accelerations(phi, v, om, tr, tl)
+        return [v * math.cos(th), v * math.sin(th), om, dphi, dv, dom, v]
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> None:
+        if self._failure is not None:
+            return
+        h = self.control_period / self.substeps
+        st = self.state
+        try:
+            for _ in range(self.substeps):
+                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, h)
+        except (ArithmeticError, ValueError) as exc:
+            self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
+            return
+        self.state = st
+        self.t += self.control_period
+        self._check()
+
+    def _check(self) -> None:
+        if not all(math.isfinite(v) for v in self.state):
+            self._failure = (Status.DIVERGED, f"t = {self.t:.4f} s: non-finite state {self.state}")
+        elif abs(self.model.mu * self.state[3]) >= BETA_LIMIT:
+            beta = self.model.mu * self.state[3]
+            self._failure = (
+                Status.SINGULAR,
+                f"t = {self.t:.4f} s: |beta| = {abs(beta):.4f} rad reached the singularity "
+                f"pi/2 of the slip-free model (cos beta = {math.cos(beta):.2e})",
+            )
+
+    def failure(self) -> tuple[Status, str] | None:
+        return self._failure
+
+    def sample(self) -> list[float]:
+        """[t, x, y, theta, phi, v, omega, s]: the time and the state."""
+        return [self.t, *self.state]
+
+    def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
+        return _rows(self.model, np.asarray(samples, dtype=float).reshape(len(samples), 8))
+
+    def meta(self) -> dict[str, Any]:
+        return {
+            "engine": "analytic",
+            "robot": self.robot.to_dict(),
+            "control_period": self.control_period,
+            "integrator": f"RK4, {self.substeps} step(s) per control period, torques held",
+            "ttwr_mj": __version__,
+        }
+
+
+class BatchAnalyticPlant:
+    """The slip-free plant of :class:`AnalyticPlant` for N robots at once (implements
+    :class:`~ttwr_mj.plants.base.BatchPlant`).
+
+    Parameters
+    ----------
+    robots:
+        One parameter set per case (length N >= 1).
+    control_period:
+        Time [s] advanced per :meth:`advance`, default 1 ms.
+    substeps:
+        Runge-Kutta steps per control period.
+
+    Notes
+    -----
+    A case is singular when |beta| = |mu phi| reaches ``BETA_LIMIT`` at any Runge-Kutta stage
+    of a period (that period is then not committed, as in the scalar plant) or after it; it
+    has diverged when its state is not finite. Where the scalar plant gets a math domain
+    error from a non-finite stage and calls it singular, numpy gives NaN and the case is
+    called diverged.
+    """
+
+    columns = STATE_COLUMNS
+
+    def __init__(self, robots: Sequence[RobotParams], control_period: float = 1e-3,
+                 substeps: int = 1) -> None:
+        if len(robots) < 1:
+            raise ParameterError("BatchAnalyticPlant.robots must hold at least one robot")
+        self.robots = tuple(robots)
+        self.size = len(self.robots)
+        self.model = SlipFreeModel.batch(list(self.robots))
+        self.control_period = require_positive("BatchAnalyticPlant", "control_period",
+                                               control_period)
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError(f"BatchAnalyticPlant.substeps = {substeps!r} must be an "
+                                 "integer >= 1")
+        self.substeps = substeps
+        self.reset(0.0, 0.0, 0.0, 0.0)
+
+    def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
+        n = self.size
+        zero = np.zeros(n)
+        self.clock = 0.0
+        self._t = zero.copy()  # per-case time [s]: frozen cases keep theirs
+        self.state = [np.broadcast_to(np.asarray(c, dtype=float), (n,)).copy()
+                      for c in (x, y, theta, phi)] + [zero.copy(), zero.copy(), zero.copy()]
+        self._failed = np.zeros(n, dtype=bool)
+        self._failures: dict[int, tuple[Status, str]] = {}
+        self._check(np.ones(n, dtype=bool))
+
+    def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        _, _, _, phi, v, om, s = self.state
+        return self.clock, s, v, om, phi
+
+    def _rhs(self, st: list[np.ndarray], tr: np.ndarray, tl: np.ndarray,
+             singular: np.ndarray) -> list[np.ndarray]:
+        _, _, th, phi, v, om, _ = st
+        singular |= np.abs(self.model.mu * phi) >= BETA_LIMIT
+        dv, dom, dphi = self.model.accelerations(phi, v, om, tr, tl, np)
+        return [v * np.cos(th), v * np.sin(th), om, dphi, dv, dom, v]
+
+    def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
+                active: np.ndarray, record_next: bool = False) -> None:
+        moving = active & ~self._failed
+        self.clock += self.control_period
+        if not moving.any():
+            return
+        h = self.control_period / self.substeps
+        singular = np.zeros(self.size, dtype=bool)
+        st = self.state
+        with np.errstate(all="ignore"):  # frozen or failing cases: checked below, per case
+            for _ in range(self.substeps):
+                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left, singular), st, h)
+        stage_singular = moving & singular
+        commit = moving & ~singular
+        for i in np.flatnonzero(stage_singular):
+            self._fail(int(i), Status.SINGULAR,
+                       f"t = {self._t[i]:.4f} s: beta reached the singularity pi/2")
+        self.state = [np.where(commit, new, old) for new, old in zip(st, self.state, strict=True)]
+        self._t = np.where(commit, self._t + self.control_period, self._t)
+        self._check(commit)
+
+    def _fail(self, case: int, status: Status, message: str) -> None:
+        self._failed[case] = True
+        self._failures[case] = (status, message)
+
+    def _check(self, cases: np.ndarray) -> None:
+        state = np.array(self.state)  # (7, N)
+        finite = np.isfinite(state).all(axis=0)
+        with np.errstate(invalid="ignore"):
+            beta = self.model.mu * state[3]
+            singular = finite & (np.abs(beta) >= BETA_LIMIT)
+        for i in np.flatnonzero(cases & ~finite):
+            self._fail(int(i), Status.DIVERGED,
+                       f"t = {self._t[i]:.4f} s: non-finite state {state[:, i].tolist()}")
+        for i in np.flatnonzero(cases & singular):
+            b = float(beta[i])
+            self._fail(int(i), Status.SINGULAR,
+                       f"t = {self._t[i]:.4f} s: |beta| = {abs(b):.4f} rad reached the "
+                       f"singularity pi/2 of the slip-free model (cos beta = {math.cos(b):.2e})")
+
+    def failed(self) -> np.ndarray:
+        return self._failed.copy()
+
+    def failure(self, case: int) -> tuple[Status, str] | None:
+        return self._failures.get(case)
+
+    def sample(self) -> np.ndarray:
+        """(N, 8): per case t, then the state x, y, theta, phi, v, omega, s."""
+        return np.column_stack([self._t, *self.state])
+
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        return _rows(self.model, samples)
+
+    def meta(self, case: int) -> dict[str, Any]:
+        return {
+            "engine": "analytic",
+            "robot": self.robots[case].to_dict(),
+            "control_period": self.control_period,
+            "integrator": f"RK4, {self.substeps} step(s) per control period, torques held; "
+                          f"vectorised over {self.size} cases",
+            "ttwr_mj": __version__,
+        }
+
+
+def _rows(model: SlipFreeModel, samples: np.ndarray) -> np.ndarray:
+    """Rows (..., len(STATE_COLUMNS)) from samples (..., 8) of [t, x, y, theta, phi, v,
+    omega, s]: the trailer pose from Theorem 1's geometry (:meth:`SlipFreeModel.trailer_pose`)
+    and beta = mu phi (Eq. 4); the model's parameters broadcast over the case axis."""
+    t, x, y, th, phi, v, om, s = np.moveaxis(samples, -1, 0)
+    with np.errstate(invalid="ignore"):  # a failed case's NaN state
+        x0, y0, th0 = model.trailer_pose(x, y, th, phi, np)
+        beta = model.mu * phi
+    return np.stack([t, x, y, th, x0, y0, th0, phi, beta, v, om, s], axis=-1)

@@ -1,0 +1,130 @@
+"""The plant interfaces: one simulated robot (:class:`Plant`) and N robots advanced together
+(:class:`BatchPlant`), shared by the slip-free analytic plants and the MuJoCo plants.
+
+A plant is a simulated robot advanced under the two wheel torques. The closed-loop runners
+(:func:`ttwr_mj.sim.loop.run_closed_loop` and :func:`ttwr_mj.sim.loop.run_batch_closed_loop`)
+only use these interfaces, so every study and metric works on every plant.
+
+Recording is in two steps on both: :meth:`Plant.sample` copies the raw state cheaply once per
+recorded period, and :meth:`Plant.decode` turns many samples into trajectory rows at once,
+so that recording costs little on the per-step path.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+import numpy as np
+
+from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.trajectory import Status
+
+
+class Plant(Protocol):
+    """A simulated TTWR.
+
+    Attributes
+    ----------
+    robot:
+        The robot parameters the plant was built from.
+    control_period:
+        Time [s] one :meth:`advance` call moves the plant forward (torques held constant).
+    columns:
+        Names of the values of each row of :meth:`decode`: every column of
+        :data:`ttwr_mj.core.trajectory.BASE_COLUMNS` except ``T_r`` and ``T_l``, then the
+        plant's own (contact columns on MuJoCo).
+    """
+
+    robot: RobotParams
+    control_period: float
+    columns: tuple[str, ...]
+
+    def reset(self, x: float, y: float, theta: float, phi: float) -> None:
+        """Place the robot at rest: P at (x, y) [m], tractor yaw theta, hitch angle phi [rad]."""
+        ...
+
+    def measure(self) -> tuple[float, float, float, float, float]:
+        """Return what the controller sees: (t [s], s [m], v [m/s], omega [rad/s], phi [rad])."""
+        ...
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> None:
+        """Hold the wheel torques T_r, T_l [N m] for one control period. ``record_next`` says
+        that :meth:`sample` follows (a plant may prepare the sample in the step)."""
+        ...
+
+    def failure(self) -> tuple[Status, str] | None:
+        """None while the state is valid, else the status and a message (run must stop)."""
+        ...
+
+    def sample(self) -> Any:
+        """The current state in the plant's raw form: a new object, cheap to take."""
+        ...
+
+    def decode(self, samples: Sequence[Any]) -> np.ndarray:
+        """Rows (len(samples), len(columns)) in the order of :attr:`columns`."""
+        ...
+
+    def meta(self) -> dict[str, Any]:
+        """Everything needed to reproduce the plant (parameters, settings, versions)."""
+        ...
+
+
+class BatchPlant(Protocol):
+    """N simulated TTWRs advanced together, one control period at a time.
+
+    All cases share one clock and one control period; a case that has failed (or that the
+    runner has frozen) keeps its state. Arrays are of shape (N,) unless stated.
+
+    Attributes
+    ----------
+    size:
+        The number of cases N.
+    control_period:
+        Time [s] one :meth:`advance` call moves the active cases forward (torques held).
+    columns:
+        Names of the values of each row of :meth:`decode`: those of :attr:`Plant.columns`.
+    """
+
+    size: int
+    control_period: float
+    columns: tuple[str, ...]
+
+    def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
+        """Place every robot at rest: P at (x, y) [m], yaw theta, hitch angle phi [rad]
+        (floats for all cases or arrays (N,))."""
+        ...
+
+    def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(t [s] of the active cases, s [m], v [m/s], omega [rad/s], phi [rad])."""
+        ...
+
+    def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
+                active: np.ndarray, record_next: bool = False) -> None:
+        """Hold the wheel torques T_r, T_l [N m] for one control period on the cases where
+        the boolean mask ``active`` is true; the others keep their state. ``record_next``
+        says that :meth:`sample` follows (a plant may prepare the sample in the step)."""
+        ...
+
+    def failed(self) -> np.ndarray:
+        """Boolean mask of the cases that have failed (a failed case stays failed)."""
+        ...
+
+    def failure(self, case: int) -> tuple[Status, str] | None:
+        """None while case ``case`` is valid, else its status and a message."""
+        ...
+
+    def sample(self) -> np.ndarray:
+        """The current sample of every case in the plant's raw form, shape (N, K): a new
+        array, cheap to take. :meth:`decode` turns it into rows."""
+        ...
+
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        """Rows (..., N, len(columns)) from samples (..., N, K) of :meth:`sample`, stacked
+        along any leading axes (the runner decodes many control periods in one call)."""
+        ...
+
+    def meta(self, case: int) -> dict[str, Any]:
+        """Everything needed to reproduce case ``case`` on its own."""
+        ...

@@ -1,0 +1,238 @@
+"""Contact columns from MuJoCo contact sensors, and the raw sample both MuJoCo plants record.
+
+The model gets ``contact`` sensors between the floor and each tire and caster
+(:func:`add_contact_sensors`, called by :func:`ttwr_mj.plants.mujoco.mjcf.build_spec`); they
+do not act on the dynamics. A recorded sample of either plant is one copy of raw values
+(:class:`Sampler`): the plant's own state (time, continuous yaws, phi, v, omega, s), the
+positions of P and Q, the contact sensors and, per wheel, the world axle, the centre, ``cvel``
+and the centre of mass of the tree (for the rim velocity of a wheel without contact).
+:meth:`Sampler.decode` turns many samples into trajectory rows at once.
+
+What the contact columns mean (per wheel, in the order of ``WHEELS``):
+
+- ``lat_slip``: the velocity of the tire's material point at the contact along the axle
+  (body y, pointing left) [m/s]: the mean over the wheel's contact points of the motion
+  sensor's relative velocity, rotated from the contact frame to the world; without contact,
+  the velocity of the rim point below the centre;
+- ``long_slip``: the same velocity along the wheel's heading, rim speed minus ground speed
+  (> 0 when the wheel spins) [m/s];
+- ``load``: the total normal force [N]; ``friction_use`` = sum |F_t| / (friction * sum F_n),
+  in [0, 1] inside the friction cone, 0 without contact;
+- then the loads of the front and the rear caster [N].
+
+The forces are those of the last constraint solve, so the plants run the acceleration stage
+at the current state (``mj_forward``, which changes no state) before a sample is taken:
+they are the forces of the current state under the last torques.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ttwr_mj.core.angles import wrap_array
+from ttwr_mj.core.errors import ModelError
+from ttwr_mj.core.params import WHEELS
+from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses
+
+#: Contact slots of a wheel's sensors, by wheel shape: an ellipsoid or sphere touches a plane
+#: at one point; a cylinder at two on its rim edges (measured), four allowed. A sensor reports
+#: how many contacts matched, so :meth:`Sampler.decode` detects an overflow.
+CONTACT_SLOTS = {"ellipsoid": 1, "sphere": 1, "cylinder": 4}
+#: Contact slots of a caster's sensor (a sphere: one point).
+CASTER_SLOTS = 1
+#: The contact sensors: per wheel a force and a motion sensor, then one force sensor per
+#: caster (front, rear).
+FORCE_SENSORS = {w: f"{w}_contact_force" for w in WHEELS}
+MOTION_SENSORS = {w: f"{w}_contact_motion" for w in WHEELS}
+CASTER_SENSORS = {"caster": "caster_contact_force", "rear_caster": "rear_caster_contact_force"}
+#: Columns of the contact block of a row, in order.
+CONTACT_COLUMNS = (
+    *[f"lat_slip_{w}" for w in WHEELS],
+    *[f"long_slip_{w}" for w in WHEELS],
+    *[f"load_{w}" for w in WHEELS],
+    *[f"friction_use_{w}" for w in WHEELS],
+    "load_caster",
+    "load_rear_caster",
+)
+# data bits of a contact sensor (XML data="found force normal tangent linvel") and reductions
+_FOUND, _FORCE, _NORMAL, _TANGENT, _LINVEL = 1, 2, 32, 64, 128
+_MINDIST, _MAXFORCE = 1, 2
+_FORCE_SLOT = 4  # found (1), force (3)
+_MOTION_SLOT = 10  # found (1), normal (3), tangent (3), linvel (3)
+#: The plant's own values at the head of a sample.
+HEAD = ("t", "theta", "theta0", "theta0_wrapped", "phi", "v", "omega", "s")
+
+
+def _add_sensor(spec: mujoco.MjSpec, name: str, geom: str, data: int, reduce: int,
+                slots: int) -> None:
+    spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT,
+                    objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=names.FLOOR_GEOM,
+                    reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
+                    intprm=[data, reduce, slots])
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str) -> None:
+    """Append the contact sensors to ``spec``, after the model's own sensors (which keep
+    their addresses).
+
+    Between the floor (first) and each tire (second), ``CONTACT_SLOTS[wheel_shape]`` slots
+    each of ``{wheel}_contact_force`` (``data="found force"``, ``reduce="maxforce"``,
+    evaluated with the accelerations: the forces of the last constraint solve in the contact
+    frame, normal first) and ``{wheel}_contact_motion`` (``data="found normal tangent
+    linvel"``, ``reduce="mindist"``, evaluated with the velocities: the contact frame of the
+    current collision and the tire's velocity at the contact point relative to the floor);
+    ``data="found force"`` (``CASTER_SLOTS``) for each caster. They add no state.
+    """
+    slots = CONTACT_SLOTS[wheel_shape]
+    for wheel in WHEELS:
+        geom = names.WHEEL_GEOMS[wheel]
+        _add_sensor(spec, FORCE_SENSORS[wheel], geom, _FOUND | _FORCE, _MAXFORCE, slots)
+        _add_sensor(spec, MOTION_SENSORS[wheel], geom, _FOUND | _NORMAL | _TANGENT | _LINVEL,
+                    _MINDIST, slots)
+    for caster, geom in (("caster", names.CASTER_GEOM), ("rear_caster", names.REAR_CASTER_GEOM)):
+        _add_sensor(spec, CASTER_SENSORS[caster], geom, _FOUND | _FORCE, _MAXFORCE,
+                    CASTER_SLOTS)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (of size 3); ``np.cross`` costs several times more."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+@dataclass(frozen=True)
+class CaseConstants:
+    """What decoding needs of each case: mu, the wheel radius r [m] and the friction of
+    each wheel's contact; floats for one plant, arrays (N,) and (N, 4) for a batch."""
+
+    mu: float | np.ndarray
+    wheel_radius: float | np.ndarray
+    friction: np.ndarray
+
+
+class Sampler:
+    """The raw sample of a MuJoCo TTWR and its decoding into rows (see the module notes).
+
+    Parameters
+    ----------
+    index:
+        The compiled model's index (its model has the contact sensors).
+    wheel_shape:
+        The wheels' geom shape (sets the contact slots).
+    constants:
+        mu, r and the contact friction of the case(s).
+    """
+
+    def __init__(self, index: ModelIndex, wheel_shape: str, constants: CaseConstants) -> None:
+        m = index.model
+        self.shape = wheel_shape
+        self.slots = k = CONTACT_SLOTS[wheel_shape]
+        self.constants = constants
+        sensors = SensorAddresses.of(index)
+        force = [np.arange(index.sensor(FORCE_SENSORS[w]),
+                           index.sensor(FORCE_SENSORS[w]) + k * _FORCE_SLOT) for w in WHEELS]
+        motion = [np.arange(index.sensor(MOTION_SENSORS[w]),
+                            index.sensor(MOTION_SENSORS[w]) + k * _MOTION_SLOT) for w in WHEELS]
+        casters = [np.arange(index.sensor(c), index.sensor(c) + CASTER_SLOTS * _FORCE_SLOT)
+                   for c in CASTER_SENSORS.values()]
+        pq = np.array([sensors.tractor_pos, sensors.tractor_pos + 1, sensors.trailer_pos,
+                       sensors.trailer_pos + 1])
+        blocks = {"pq": pq, "force": np.concatenate(force), "motion": np.concatenate(motion),
+                  "casters": np.concatenate(casters)}
+        self.sensor_index = np.concatenate(list(blocks.values()))
+        bodies = np.array([index.body(names.WHEEL_BODIES[w]) for w in WHEELS])[:, None]
+        roots = np.array([int(m.body_rootid[b]) for b in bodies[:, 0]])[:, None]
+        self.axle_index = (9 * bodies + [1, 4, 7]).ravel()  # column y of xmat (row-major)
+        self.centre_index = (3 * bodies + np.arange(3)).ravel()
+        self.cvel_index = (6 * bodies + np.arange(6)).ravel()
+        self.com_index = (3 * roots + np.arange(3)).ravel()
+        sizes = {**{name: len(v) for name, v in blocks.items()}, "axle": len(self.axle_index),
+                 "centre": len(self.centre_index), "cvel": len(self.cvel_index),
+                 "com": len(self.com_index)}
+        start = len(HEAD)
+        self.layout: dict[str, slice] = {}
+        for key, size in sizes.items():
+            self.layout[key] = slice(start, start + size)
+            start += size
+        self.size = start
+
+    def gather(self, head: np.ndarray, sensordata: np.ndarray, xmat: np.ndarray,
+               xpos: np.ndarray, cvel: np.ndarray, subtree_com: np.ndarray) -> np.ndarray:
+        """One sample (..., K) from the plant's head values (..., 8) (:data:`HEAD`) and the
+        data fields of one ``MjData`` (as they are) or of a batch (leading axis N)."""
+        lead = head.shape[:-1]
+        return np.concatenate([
+            head,
+            sensordata[..., self.sensor_index],
+            xmat.reshape(*lead, -1)[..., self.axle_index],
+            xpos.reshape(*lead, -1)[..., self.centre_index],
+            cvel.reshape(*lead, -1)[..., self.cvel_index],
+            subtree_com.reshape(*lead, -1)[..., self.com_index],
+        ], axis=-1)
+
+    def decode(self, samples: np.ndarray) -> np.ndarray:
+        """Rows (..., C) from samples (..., K): the base columns (without the torques), the
+        contact columns (:data:`CONTACT_COLUMNS`) and the gear residual |beta - mu phi|.
+
+        beta is the direction of the link QP relative to the trailer heading, from the
+        positions of P and Q; phi the plant's (wrapped) hitch angle.
+        """
+        t, th, th0, raw0, phi, v, om, s = np.moveaxis(samples[..., :len(HEAD)], -1, 0)
+        px, py, qx, qy = np.moveaxis(samples[..., self.layout["pq"]], -1, 0)
+        beta = wrap_array(np.arctan2(py - qy, px - qx) - raw0)
+        gear = np.abs(wrap_array(beta - self.constants.mu * phi))
+        return np.concatenate([
+            np.stack([t, px, py, th, qx, qy, th0, phi, beta, v, om, s], axis=-1),
+            self._contact_columns(samples), gear[..., None],
+        ], axis=-1)
+
+    def _contact_columns(self, samples: np.ndarray) -> np.ndarray:
+        """Contact columns (..., 18) of samples (..., K) (see the module notes). A one-point
+        contact (ellipsoid, sphere) gives the velocity of its point exactly."""
+        lay = self.layout
+        lead = samples.shape[:-1]
+        nw, k = len(WHEELS), self.slots
+        force = samples[..., lay["force"]].reshape(*lead, nw, k, _FORCE_SLOT)
+        if force[..., 0, 0].max(initial=0.0) > k:
+            raise ModelError(f"a wheel touched the floor at more than the {k} contact point(s) "
+                             f"its sensors hold (wheel shape {self.shape!r}): raise "
+                             "CONTACT_SLOTS")
+        on = force[..., 0] > 0.0
+        load = np.where(on, force[..., 1], 0.0).sum(axis=-1)  # (..., 4)
+        tang = np.where(on, np.hypot(force[..., 2], force[..., 3]), 0.0).sum(axis=-1)
+        motion = samples[..., lay["motion"]].reshape(*lead, nw, k, _MOTION_SLOT)
+        found = motion[..., 0] > 0.0
+        normal, tangent, rel = motion[..., 1:4], motion[..., 4:7], motion[..., 7:10]
+        world = (rel[..., :1] * normal + rel[..., 1:2] * tangent
+                 + rel[..., 2:3] * _cross(normal, tangent))  # (..., 4, k, 3)
+        count = found.sum(axis=-1)
+        u = (world * found[..., None]).sum(axis=-2) / np.maximum(count, 1)[..., None]
+        if not count.all():
+            u = np.where((count > 0)[..., None], u, self._rim_velocity(samples))
+        axle = samples[..., lay["axle"]].reshape(*lead, nw, 3)
+        ax, ay, az = axle[..., 0], axle[..., 1], axle[..., 2]
+        lat = u[..., 0] * ax + u[..., 1] * ay + u[..., 2] * az
+        lon = -(u[..., 0] * ay - u[..., 1] * ax) / np.hypot(ax, ay)
+        in_contact = load > 0.0
+        friction = self.constants.friction
+        use = np.where(in_contact, tang / (friction * np.where(in_contact, load, 1.0)), 0.0)
+        casters = samples[..., lay["casters"]].reshape(*lead, 2, CASTER_SLOTS, _FORCE_SLOT)
+        caster_load = np.where(casters[..., 0] > 0.0, casters[..., 1], 0.0).sum(axis=-1)
+        return np.concatenate([lat, lon, load, use, caster_load], axis=-1)
+
+    def _rim_velocity(self, samples: np.ndarray) -> np.ndarray:
+        """World velocity (..., 4, 3) of each wheel's rim point below its centre:
+        v_c + omega x (p - c), from ``cvel`` (angular, then linear at c, the centre of mass of
+        the wheel's tree)."""
+        lay = self.layout
+        lead = samples.shape[:-1]
+        p = samples[..., lay["centre"]].reshape(*lead, -1, 3).copy()
+        p[..., 2] -= np.asarray(self.constants.wheel_radius)[..., None]
+        cvel = samples[..., lay["cvel"]].reshape(*lead, -1, 6)
+        com = samples[..., lay["com"]].reshape(*lead, -1, 3)
+        return cvel[..., 3:] + _cross(cvel[..., :3], p - com)

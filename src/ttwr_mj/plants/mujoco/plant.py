@@ -1,0 +1,302 @@
+"""The MuJoCo plant: the TTWR simulated with soft contacts, behind the :class:`Plant` interface.
+
+A physics wrapper in the manner of dm_control: named accessors only, ids and sensor
+addresses resolved once (:class:`~ttwr_mj.plants.mujoco.index.ModelIndex`), MuJoCo warnings
+turned into a reported failure (MuJoCo otherwise resets the state silently on a NaN).
+
+Hot path (:meth:`MujocoPlant.advance`, :meth:`MujocoPlant.measure`,
+:meth:`MujocoPlant.failure`): three MuJoCo calls per control period, one ``tolist`` of the
+pose sensors and plain-float math. A recorded sample is one copy of raw values
+(:meth:`MujocoPlant.sample`); its contact columns come from the model's contact sensors and
+are decoded many samples at a time (:class:`~ttwr_mj.plants.mujoco.contacts.Sampler`, shared
+with the batch). The step before a recorded sample ends with the acceleration stage of
+``mj_forward`` (which changes no state), so that the forces are those of the current state
+under the last torques.
+
+Synchronised sensors: after ``mj_step`` the derived fields (``xpos``, ``sensordata``) describe
+the state *before* the last step. To report the state at ``data.time``, each physics step is
+run as ``mj_step2`` then ``mj_step1`` (the dm_control order): the same computations as
+``mj_step`` in the same order, so the trajectory is identical, but position- and
+velocity-dependent fields are current after the call. A control period of n steps is
+``mj_step2``, ``mj_step`` (n - 1 steps) and ``mj_step1``: the same sequence in three calls.
+RK4 does not support the split; it runs ``mj_step`` then one ``mj_step1``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ttwr_mj.core.angles import TWO_PI, wrap, yaw
+from ttwr_mj.core.errors import ParameterError, require_finite
+from ttwr_mj.core.params import WHEELS, MujocoSettings, RobotParams
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
+from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.contacts import CONTACT_COLUMNS, CaseConstants, Sampler
+from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses, StateLimits
+from ttwr_mj.plants.mujoco.mjcf import build_model, find_model_file, settings_record
+
+SETTLE_TIME = 0.1  # [s] zero-torque settling in reset(); the contacts settle in ~60 ms
+#: The failure checks of both MuJoCo plants (tipping, leaving the ground).
+LIMITS = StateLimits()
+#: Columns of a MuJoCo trajectory row, before the torques.
+COLUMNS = (*[c for c in BASE_COLUMNS if c not in ("T_r", "T_l")], *CONTACT_COLUMNS,
+           "gear_residual")
+WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING))]
+_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+_cos, _sin, _remainder, _isfinite = math.cos, math.sin, math.remainder, math.isfinite
+
+
+def warning_message(counts: Sequence[int], t: float) -> str:
+    """The failure message of MuJoCo's warning counters ``counts`` at time t [s]."""
+    parts = [f"{WARNING_NAMES[i]} x{n}" for i, n in enumerate(counts) if n]
+    return f"MuJoCo warning at t = {t:.6g} s: " + ", ".join(parts)
+
+
+def wheel_friction(model: mujoco.MjModel) -> np.ndarray:
+    """The sliding friction of each wheel's contact, shape (4,) (the wheels win the contact
+    by priority, so it is their own value)."""
+    index = ModelIndex(model)
+    return np.array([model.geom_friction[index.geom(names.WHEEL_GEOMS[w]), 0]
+                     for w in WHEELS])
+
+
+class MujocoPlant:
+    """The TTWR in MuJoCo (implements :class:`ttwr_mj.plants.base.Plant`).
+
+    Parameters
+    ----------
+    robot:
+        Physical parameters (Table 2); ``robot.mu`` sets the gear equality.
+    settings:
+        Solver and contact settings.
+    scene:
+        Model file (a path or a name in ``models/``); default ``models/scene.xml``.
+
+    Notes
+    -----
+    ``s`` is the arc length of P, integrated by the trapezoid rule on the measured v over each
+    control period: s += (v_before + v_after) / 2 * control_period. ``theta`` and ``theta0`` in
+    a row are continuous (unwrapped across control periods); ``phi`` and ``beta`` are wrapped
+    into [-pi, pi].
+    """
+
+    columns = COLUMNS
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
+        scene: str | Path | None = None,
+    ):
+        self.robot = robot
+        self.settings = settings
+        self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
+        self.model = m = build_model(robot, settings, self.model_file)
+        self.data = mujoco.MjData(m)
+        self.index = index = ModelIndex(m)
+        self.control_period = settings.control_period
+        self.sampler = Sampler(index, settings.wheel_shape,
+                               CaseConstants(robot.mu, robot.wheel_radius, wheel_friction(m)))
+        self._nsub = settings.control_substeps
+        self._split = settings.integrator != "RK4"
+        self._mu = robot.mu
+        self._r = robot.wheel_radius
+        self._act_r, self._act_l = index.actuators(names.MOTORS)
+        self._root_qpos = index.qpos(names.ROOT_JOINT)
+        self._hitch_qpos = index.qpos(names.HITCH_JOINT)
+        self._trailer_qpos = index.qpos(names.TRAILER_JOINT)
+        self.sensors = sensors = SensorAddresses.of(index)
+        self._pose = self.data.sensordata[:sensors.end]  # views into data, read in place
+        self._ctrl = self.data.ctrl
+        self._warnings = self.data.warning.number
+        self.reset(0.0, 0.0, 0.0, 0.0)
+
+    # ------------------------------------------------------------------ Plant interface
+    def reset(self, x: float, y: float, theta: float, phi: float) -> None:
+        """Place the robot at rest: P at (x, y), tractor yaw theta, hitch angle phi.
+
+        The hinges are set consistently with the gear: hitch psi1 = (mu - 1) phi, trailer
+        hinge psi2 = -mu phi, so beta = mu phi exactly. P starts at height r (wheels touching
+        the floor) and the robot settles under zero torque for ``SETTLE_TIME`` into its
+        contact equilibrium (about 4 um of penetration); then the small drift of settling is
+        undone (P back to (x, y), the heading back to theta by a rotation about the vertical
+        through P, the two gear hinges back to their exact values; the floor is uniform), the
+        velocities are zeroed, and the clock and the arc length restart at 0. Warnings raised
+        while settling are kept and reported by :meth:`failure`.
+        """
+        x, y, theta, phi = (require_finite("MujocoPlant.reset", n, v)
+                            for n, v in (("x", x), ("y", y), ("theta", theta), ("phi", phi)))
+        if abs(self._mu * phi) >= math.pi / 2:
+            raise ParameterError(
+                f"MujocoPlant.reset.phi = {phi!r} is out of range: |beta| = |mu phi| must be "
+                "< pi/2"
+            )
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        a = self._root_qpos
+        d.qpos[a:a + 7] = (x, y, self._r, math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2))
+        d.qpos[self._hitch_qpos] = (self._mu - 1.0) * phi
+        d.qpos[self._trailer_qpos] = -self._mu * phi
+        mujoco.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / self.settings.timestep)))
+        mujoco.mj_forward(m, d)  # sensors of the settled state (mj_step leaves them stale)
+        # Undo the tiny drift of settling (~1e-11 m, ~1e-7 rad): P back to (x, y), the
+        # heading back to theta (a rotation about the vertical through P), the hitch and
+        # trailer hinges back to their exact values; height, pitch and roll stay settled.
+        q = self.sensors.tractor_quat
+        dtheta = wrap(theta - yaw(*self._pose[q:q + 4].tolist()))
+        quat = np.array(d.qpos[a + 3:a + 7])
+        mujoco.mju_mulQuat(d.qpos[a + 3:a + 7],
+                           np.array([math.cos(dtheta / 2), 0.0, 0.0, math.sin(dtheta / 2)]),
+                           quat)
+        d.qpos[a:a + 2] = (x, y)
+        d.qpos[self._hitch_qpos] = (self._mu - 1.0) * phi
+        d.qpos[self._trailer_qpos] = -self._mu * phi
+        d.qvel[:] = 0.0
+        d.time = 0.0
+        mujoco.mj_forward(m, d)
+        self._forces_current = True  # mj_forward ran at this state
+        self._s = 0.0
+        self._failure: tuple[Status, str] | None = None
+        self._bad = ""
+        self._theta_raw = theta
+        self._theta0_raw = theta - phi
+        self._theta = theta
+        self._theta0 = theta - phi
+        self._update()
+
+    def measure(self) -> tuple[float, float, float, float, float]:
+        """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]) as plain floats.
+
+        v is the velocity of P along the tractor heading, omega the tractor's world-z angular
+        velocity, phi = wrap(theta - theta0) from the two bodies' world orientations.
+        """
+        return self._t, self._s, self._v, self._omega, self._phi
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> None:
+        """Hold T_r, T_l [N m] for ``control_substeps`` physics steps, then integrate s.
+
+        With ``record_next`` the period ends with the acceleration stage of ``mj_forward``,
+        so that :meth:`sample` has the contact forces of the new state.
+        """
+        m, d = self.model, self.data
+        ctrl = self._ctrl
+        ctrl[self._act_r] = torque_right
+        ctrl[self._act_l] = torque_left
+        if self._split:
+            mujoco.mj_step2(m, d)
+            if self._nsub > 1:
+                mujoco.mj_step(m, d, self._nsub - 1)
+            mujoco.mj_step1(m, d)
+        else:
+            mujoco.mj_step(m, d, self._nsub)
+            mujoco.mj_step1(m, d)
+        self._forces_current = record_next
+        if record_next:
+            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 0)
+        v_prev = self._v
+        self._update()
+        self._s += 0.5 * (v_prev + self._v) * self.control_period
+
+    def failure(self) -> tuple[Status, str] | None:
+        """None while valid, else ``(Status.DIVERGED, message)``; sticky until :meth:`reset`.
+
+        Failure is: any MuJoCo warning counter above zero since :meth:`reset` (bad qpos, qvel,
+        qacc or ctrl, full contact or constraint buffers, bad inertia: MuJoCo resets the state
+        on the first three, which this reports instead of hiding); a non-finite sensor value;
+        the tractor or the trailer tipped over, or P or Q off the ground (``LIMITS``).
+        """
+        if self._failure is None:
+            if any(self._warnings.tolist()):
+                self._failure = (Status.DIVERGED,
+                                 warning_message(self._warnings.tolist(), self.data.time))
+            elif self._bad:
+                self._failure = (Status.DIVERGED, self._bad)
+        return self._failure
+
+    def sample(self) -> np.ndarray:
+        """The raw sample of the current state (see
+        :class:`~ttwr_mj.plants.mujoco.contacts.Sampler`); runs the acceleration stage first
+        unless the last step ended with it."""
+        d = self.data
+        if not self._forces_current:
+            mujoco.mj_forwardSkip(self.model, d, _STAGE_VEL, 0)
+            self._forces_current = True
+        head = np.array([self._t, self._theta, self._theta0, self._theta0_raw, self._phi,
+                         self._v, self._omega, self._s])
+        return self.sampler.gather(head, d.sensordata, d.xmat, d.xpos, d.cvel, d.subtree_com)
+
+    def decode(self, samples: Sequence[np.ndarray]) -> np.ndarray:
+        return self.sampler.decode(np.asarray(samples, dtype=float).reshape(len(samples), -1))
+
+    def meta(self) -> dict[str, Any]:
+        """Parameters, settings, the compiled settings record, versions and the model file."""
+        return {
+            "plant": "mujoco",
+            "robot": self.robot.to_dict(),
+            "settings": self.settings.to_dict(),
+            "compiled": settings_record(self.model),
+            "mujoco_version": mujoco.__version__,
+            "numpy_version": np.__version__,
+            "model_file": str(self.model_file),
+            "reset": {"settle_time": SETTLE_TIME},
+            "failure_criteria": {"max_tilt": LIMITS.max_tilt,
+                                 "max_height_error": LIMITS.max_height_error},
+            "columns": list(self.columns),
+        }
+
+    # ------------------------------------------------------------------ named accessors
+    def row(self) -> dict[str, float]:
+        """The current state as a trajectory row, by column name."""
+        return dict(zip(self.columns, self.decode([self.sample()])[0].tolist(), strict=True))
+
+    def tractor_pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) of P and the tractor; theta continuous."""
+        p = self.sensors.tractor_pos
+        return float(self._pose[p]), float(self._pose[p + 1]), self._theta
+
+    def trailer_pose(self) -> tuple[float, float, float]:
+        """(x0, y0, theta0) of Q and the trailer; theta0 continuous."""
+        q = self.sensors.trailer_pos
+        return float(self._pose[q]), float(self._pose[q + 1]), self._theta0
+
+    def trailer_speed(self) -> float:
+        """v0 [m/s]: velocity of Q along the trailer heading."""
+        a = self.sensors.trailer_linvel
+        return (float(self._pose[a]) * math.cos(self._theta0_raw)
+                + float(self._pose[a + 1]) * math.sin(self._theta0_raw))
+
+    def hitch_angle(self) -> float:
+        """phi = wrap(theta - theta0) [rad] from the bodies' world orientations."""
+        return self._phi
+
+    # ------------------------------------------------------------------ internals
+    def _update(self) -> None:
+        """Read the pose sensors once and refresh t, v, omega, phi, the angles and the
+        state check."""
+        sd = self._pose.tolist()
+        s = self.sensors
+        a = s.tractor_quat
+        qx, qy = sd[a + 1], sd[a + 2]
+        theta = yaw(sd[a], qx, qy, sd[a + 3])
+        a = s.trailer_quat
+        rx, ry = sd[a + 1], sd[a + 2]
+        theta0 = yaw(sd[a], rx, ry, sd[a + 3])
+        a = s.tractor_linvel
+        self._v = sd[a] * _cos(theta) + sd[a + 1] * _sin(theta)
+        self._omega = sd[s.tractor_angvel + 2]
+        self._phi = _remainder(theta - theta0, TWO_PI)
+        self._theta += _remainder(theta - self._theta_raw, TWO_PI)
+        self._theta0 += _remainder(theta0 - self._theta0_raw, TWO_PI)
+        self._theta_raw = theta
+        self._theta0_raw = theta0
+        self._t = self.data.time
+        if (LIMITS.violated(qx, qy, rx, ry, sd[s.tractor_pos + 2], sd[s.trailer_pos + 2],
+                            self._r) or not _isfinite(sum(sd))) and not self._bad:
+            self._bad = LIMITS.message(sd, self._t, s, self._r)

@@ -1,0 +1,229 @@
+"""Scenario files: TOML, read with :mod:`tomllib`, validated whole before anything runs.
+
+A file has the sections ``[robot]``, ``[path]`` (required, with ``kind``), ``[speed]``
+(required, with ``kind``), ``[static_speed]``, ``[controller]``, ``[run]`` and ``[mujoco]``;
+see ``docs/scenario-files.md`` for every key and ``scenarios/*.toml`` for the paper's three.
+Any error (syntax, unknown key, wrong type, missing key, value out of range, bad waypoint
+file) raises :class:`~ttwr_mj.errors.ConfigError` naming the file, the key and what was
+expected; unknown keys get a "did you mean" suggestion.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+import typing
+from dataclasses import fields
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+from ttwr_mj.core.curves import Circle, CompositeCurve, Curve, Cycloid, Polynomial, WaypointSpline
+from ttwr_mj.core.errors import ConfigError, ParameterError, PathError
+from ttwr_mj.core.params import ControllerParams, MujocoSettings, RobotParams
+from ttwr_mj.core.target import CycloidNatural, RampCruise, RestToRest, SpeedProfile
+from ttwr_mj.sim.scenario import Scenario
+
+#: The scenario files that ship with the package (package data ``ttwr_mj.scenarios``, built
+#: from the checkout's scenarios/).
+SCENARIO_DIR = Path(files("ttwr_mj.scenarios"))
+#: The paper's three scenarios; each ships as ``SCENARIO_DIR/NAME.toml``.
+PRESETS = ("cycloid", "polynomial", "circle")
+
+NUMBER, STRING, INTEGER, BOOLEAN = "a number", "a string", "an integer", "true or false"
+NUMBERS, POINTS, TABLES = "a list of numbers", "a list of [x, y] pairs", "a list of tables"
+
+PATH_KEYS: dict[str, dict[str, str]] = {
+    "cycloid": {"c1": NUMBER, "c2": NUMBER, "c3": NUMBER, "D": NUMBER, "H": NUMBER},
+    "polynomial": {"coefficients": NUMBERS, "t_range": NUMBERS},
+    "circle": {"radius": NUMBER, "laps": NUMBER, "turn": STRING},
+    "arc": {"radius": NUMBER, "angle": NUMBER, "turn": STRING},
+    "waypoints": {"points": POINTS, "file": STRING, "closed": BOOLEAN},
+    "composite": {"segments": TABLES},
+}
+SPEED_KEYS: dict[str, dict[str, str]] = {
+    "rest_to_rest": {"length": NUMBER, "alpha": NUMBER, "scale": NUMBER},
+    "ramp_cruise": {"speed": NUMBER, "alpha": NUMBER, "scale": NUMBER},
+    "cycloid_natural": {"c1": NUMBER, "c2": NUMBER, "c3": NUMBER, "scale": NUMBER},
+}
+RUN_KEYS = {"target": STRING, "disturbance": STRING, "phi0": NUMBER, "t_end": NUMBER,
+            "speed_scale": NUMBER, "control_period": NUMBER, "record_period": NUMBER}
+SECTIONS = ("name", "robot", "path", "speed", "static_speed", "controller", "run", "mujoco")
+
+
+def _kind_of(annotation: Any) -> str:
+    hint = {"float": NUMBER, "int": INTEGER, "str": STRING, "bool": BOOLEAN}
+    return hint[annotation if isinstance(annotation, str) else annotation.__name__]
+
+
+def _dataclass_keys(cls: type) -> dict[str, str]:
+    hints = typing.get_type_hints(cls)
+    return {f.name: _kind_of(hints[f.name]) for f in fields(cls)}
+
+
+class _Reader:
+    """Checks one file's tables against their schemas, naming the file and the key."""
+
+    def __init__(self, file: Path) -> None:
+        self.file = file
+
+    def fail(self, where: str, message: str) -> ConfigError:
+        return ConfigError(f"{self.file}: {where}: {message}")
+
+    def check(self, where: str, table: Any, schema: dict[str, str],
+              required: tuple[str, ...] = ()) -> dict[str, Any]:
+        if not isinstance(table, dict):
+            raise self.fail(where, f"expected a table, got {table!r}")
+        for key in table:
+            if key not in schema:
+                close = difflib.get_close_matches(key, list(schema), n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise self.fail(f"{where}.{key}",
+                                f"unknown key{hint} (known: {', '.join(schema)})")
+        for key in required:
+            if key not in table:
+                raise self.fail(f"{where}.{key}", "missing required key")
+        for key, value in table.items():
+            if not self._is(value, schema[key]):
+                raise self.fail(f"{where}.{key}",
+                                f"expected {schema[key]}, got {value!r} ({type(value).__name__})")
+        return table
+
+    @staticmethod
+    def _is(value: Any, kind: str) -> bool:
+        def number(v: Any) -> bool:
+            return isinstance(v, int | float) and not isinstance(v, bool)
+
+        if kind == NUMBER:
+            return number(value)
+        if kind == INTEGER:
+            return isinstance(value, int) and not isinstance(value, bool)
+        if kind == STRING:
+            return isinstance(value, str)
+        if kind == BOOLEAN:
+            return isinstance(value, bool)
+        if kind == NUMBERS:
+            return isinstance(value, list) and all(number(v) for v in value)
+        if kind == POINTS:
+            return isinstance(value, list) and all(
+                isinstance(p, list) and len(p) == 2 and all(number(v) for v in p) for p in value)
+        return isinstance(value, list) and all(isinstance(v, dict) for v in value)
+
+    def build(self, where: str, factory: Any, **kwargs: Any) -> Any:
+        """Construct, turning the object's own validation error into a ConfigError."""
+        try:
+            return factory(**kwargs)
+        except (ParameterError, PathError, TypeError) as exc:
+            raise self.fail(where, str(exc)) from None
+
+    def kind(self, where: str, table: Any, schemas: dict[str, dict[str, str]]) -> tuple:
+        """The ``kind`` of a path or speed table and its checked other keys."""
+        if not isinstance(table, dict) or "kind" not in table:
+            raise self.fail(f"{where}.kind",
+                            f"missing required key (one of {', '.join(schemas)})")
+        kind = table["kind"]
+        if kind not in schemas:
+            close = difflib.get_close_matches(str(kind), list(schemas), n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise self.fail(f"{where}.kind", f"{kind!r} is not one of "
+                                             f"{', '.join(schemas)}{hint}")
+        rest = {k: v for k, v in table.items() if k != "kind"}
+        return kind, self.check(where, rest, schemas[kind])
+
+    # -- sections ---------------------------------------------------------------------------
+    def path(self, where: str, table: Any) -> Curve:
+        kind, args = self.kind(where, table, PATH_KEYS)
+        if kind == "cycloid":
+            span = {"D", "H"} & set(args)
+            if span:
+                if span != {"D", "H"} or {"c1", "c3"} & set(args):
+                    raise self.fail(where, "give either D and H (Eq. 33) or c1, c2, c3 (Eq. 32)")
+                return self.build(where, Cycloid.from_span, **args)
+            return self.build(where, Cycloid, **args)
+        if kind == "polynomial":
+            if "t_range" in args:
+                args["t_range"] = tuple(args["t_range"])
+            return self.build(where, Polynomial, **args)
+        if kind == "circle":
+            return self.build(where, Circle, **args)
+        if kind == "arc":
+            self.check(where, args, PATH_KEYS[kind], required=("radius", "angle"))
+            return self.build(where, Circle.arc, **args)
+        if kind == "waypoints":
+            if ("points" in args) == ("file" in args):
+                raise self.fail(where, "give exactly one of 'points' or 'file'")
+            if "file" in args:
+                csv = (self.file.parent / args.pop("file")).resolve()
+                return self.build(where, WaypointSpline.from_csv, file=csv, **args)
+            return self.build(where, WaypointSpline, **args)
+        self.check(where, args, PATH_KEYS[kind], required=("segments",))
+        segments = [self.path(f"{where}.segments[{i}]", seg)
+                    for i, seg in enumerate(args["segments"])]
+        return self.build(where, CompositeCurve, segments=segments)
+
+    def speed(self, where: str, table: Any, path: Curve) -> SpeedProfile:
+        kind, args = self.kind(where, table, SPEED_KEYS)
+        if kind == "rest_to_rest":
+            return self.build(where, RestToRest, **{"length": path.length, **args})
+        if kind == "ramp_cruise":
+            return self.build(where, RampCruise, **args)
+        return self.build(where, CycloidNatural, **args)
+
+    def robot(self, table: dict[str, Any]) -> RobotParams:
+        keys = {**_dataclass_keys(RobotParams), "gear_ratio": NUMBER}
+        args = dict(self.check("[robot]", table, keys))
+        if "gear_ratio" in args:
+            if "mu" in args:
+                raise self.fail("[robot]", "give mu or gear_ratio (mu = 1 - m), not both")
+            return self.build("[robot]", RobotParams.from_gear_ratio,
+                              m=args.pop("gear_ratio"), **args)
+        return self.build("[robot]", RobotParams, **args)
+
+
+def load_scenario(file: str | Path) -> Scenario:
+    """Read and validate a scenario file; nothing is run on a half-valid file."""
+    file = Path(file)
+    try:
+        doc = tomllib.loads(file.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{file}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{file}: TOML syntax error: {exc}") from None
+    rd = _Reader(file)
+    for key in doc:
+        if key not in SECTIONS:
+            close = difflib.get_close_matches(key, SECTIONS, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise rd.fail(key, f"unknown section{hint} (known: {', '.join(SECTIONS)})")
+    for required in ("path", "speed"):
+        if required not in doc:
+            raise rd.fail(f"[{required}]", "missing required section")
+    name = doc.get("name", file.stem)
+    if not isinstance(name, str):
+        raise rd.fail("name", f"expected {STRING}, got {name!r}")
+    path = rd.path("[path]", doc["path"])
+    speed = rd.speed("[speed]", doc["speed"], path)
+    static = rd.speed("[static_speed]", doc["static_speed"], path) if "static_speed" in doc \
+        else None
+    robot = rd.robot(doc.get("robot", {}))
+    controller = rd.build("[controller]", ControllerParams, **rd.check(
+        "[controller]", doc.get("controller", {}), _dataclass_keys(ControllerParams)))
+    mujoco = rd.build("[mujoco]", MujocoSettings, **rd.check(
+        "[mujoco]", doc.get("mujoco", {}), _dataclass_keys(MujocoSettings)))
+    run = rd.check("[run]", doc.get("run", {}), RUN_KEYS)
+    if "control_period" not in run and "mujoco" in doc:
+        run = {**run, "control_period": mujoco.control_period}
+    return rd.build("[run]", Scenario, name=name, path=path, speed=speed, static_speed=static,
+                    robot=robot, controller=controller, mujoco=mujoco, **run)
+
+
+def scenario_file(name: str) -> Path:
+    """The shipped file of a paper scenario (``SCENARIO_DIR/NAME.toml``)."""
+    return SCENARIO_DIR / f"{name}.toml"
+
+
+def preset(name: str) -> Scenario:
+    """The paper's scenario ``name`` (cycloid, polynomial or circle), read from its file."""
+    if name not in PRESETS:
+        raise ParameterError(f"scenario = {name!r} is not one of {', '.join(PRESETS)}")
+    return load_scenario(scenario_file(name))

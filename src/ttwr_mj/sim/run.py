@@ -1,0 +1,197 @@
+"""Runs of scenarios: the plant of an engine, the paper's controller for a scenario, and one
+run (:func:`run_scenario`) or many runs of one scenario at once on the batched plants
+(:func:`run_batch_scenario` slip-free, :func:`run_batch` on MuJoCo), each with its metadata.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj import __version__
+from ttwr_mj.core.controller import Controller
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant
+from ttwr_mj.plants.base import Plant
+from ttwr_mj.sim.loop import run_batch_closed_loop, run_closed_loop
+from ttwr_mj.sim.scenario import Scenario
+
+ENGINES = ("analytic", "mujoco")
+
+
+def versions() -> dict[str, str]:
+    """Versions of the package, Python and the numerical libraries, for results metadata."""
+    import control
+    import mujoco
+    import scipy
+
+    return {
+        "ttwr_mj": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "control": control.__version__,
+        "mujoco": mujoco.__version__,
+    }
+
+
+def _check_mujoco_period(scenario: Scenario) -> None:
+    settings = scenario.mujoco
+    if not math.isclose(settings.control_period, scenario.control_period, rel_tol=1e-9):
+        raise ParameterError(
+            f"Scenario.control_period = {scenario.control_period!r} s differs from the MuJoCo "
+            f"control period timestep * control_substeps = {settings.control_period!r} s")
+
+
+def make_plant(scenario: Scenario, engine: str) -> Plant:
+    """The plant of ``engine`` ('analytic' or 'mujoco') for the scenario's robot."""
+    if engine == "analytic":
+        return AnalyticPlant(scenario.robot, control_period=scenario.control_period)
+    if engine == "mujoco":
+        from ttwr_mj.plants.mujoco.plant import MujocoPlant
+
+        _check_mujoco_period(scenario)
+        return MujocoPlant(scenario.robot, scenario.mujoco)
+    raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
+
+
+def make_controller(scenario: Scenario, model: SlipFreeModel | None = None) -> Controller:
+    """The paper's controller for the scenario, computed from the slip-free model of its robot
+    (or from ``model``, e.g. a :meth:`SlipFreeModel.batch` model for many robots at once)."""
+    return Controller(
+        model or SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
+        scenario.controller, target=scenario.target, disturbance=scenario.disturbance,
+        horizon=scenario.duration,
+    )
+
+
+def run_scenario(
+    scenario: Scenario, engine: str = "analytic", *, plant: Plant | None = None,
+    t_end: float | None = None,
+) -> Trajectory:
+    """Run the scenario on one plant and return its trajectory (with full metadata).
+
+    ``plant`` replaces the plant of ``engine`` (e.g. a wrapper that records frames), and
+    ``t_end`` [s] the scenario's time limit (the controller's preview still spans the
+    scenario's duration).
+    """
+    plant = plant or make_plant(scenario, engine)
+    controller = make_controller(scenario)
+    x, y, heading = scenario.path.start_pose()
+    plant.reset(x, y, heading, scenario.phi0)
+    meta = {
+        "engine": engine,
+        "scenario": scenario.describe(),
+        "plant": plant.meta(),
+        "versions": versions(),
+    }
+    return run_closed_loop(
+        plant, controller, t_end=scenario.duration if t_end is None else t_end,
+        s_end=scenario.path.length,
+        record_period=scenario.record_period, meta=meta,
+    )
+
+
+def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams],
+                       phi0: Any = None) -> list[Trajectory]:
+    """Run ``scenario`` once per robot on the vectorised slip-free plant.
+
+    Parameters
+    ----------
+    scenario:
+        Path, speed target, gains, target kind, disturbance, duration and periods shared by
+        all cases (its own ``robot`` is not used).
+    robots:
+        One parameter set per case.
+    phi0:
+        Initial hitch angle [rad]: a float or an array (N,); default ``scenario.phi0``.
+
+    Returns
+    -------
+    list of Trajectory
+        Case i's trajectory, with the metadata of ``run_scenario`` for
+        ``replace(scenario, robot=robots[i])`` (versions left out).
+    """
+    phi0 = scenario.phi0 if phi0 is None else phi0
+    phis = np.broadcast_to(np.asarray(phi0, dtype=float), (len(robots),))
+    plant = BatchAnalyticPlant(robots, control_period=scenario.control_period)
+    controller = make_controller(scenario, plant.model)
+    x, y, heading = scenario.path.start_pose()
+    plant.reset(x, y, heading, phis)
+    meta = [{"engine": "analytic",
+             "scenario": replace(scenario, robot=r, phi0=float(p)).describe(),
+             "plant": plant.meta(i)} for i, (r, p) in enumerate(zip(robots, phis, strict=True))]
+    return run_batch_closed_loop(plant, controller, t_end=scenario.duration,
+                                 s_end=scenario.path.length,
+                                 record_period=scenario.record_period, meta=meta)
+
+
+def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Controller:
+    """The paper's controller of ``scenario`` on arrays: the torque map of each case's robot
+    (:meth:`SlipFreeModel.batch`), the scenario's path, speed target and gains."""
+    return make_controller(scenario, SlipFreeModel.batch(list(robots)))
+
+
+def _shared(scenario: Scenario) -> dict[str, Any]:
+    """What the cases of one batch must share: everything but the robot and the friction."""
+    record = scenario.describe()
+    record.pop("robot")
+    record["mujoco"] = {k: v for k, v in record["mujoco"].items() if k != "friction"}
+    return record
+
+
+def run_batch(
+    scenarios: Sequence[Scenario], *, nthread: int = 1, deadline: float | None = None,
+    meta: Callable[[int], dict[str, Any]] | None = None,
+) -> list[Trajectory]:
+    """Run the scenarios on the MuJoCo plant as one batch; one trajectory per scenario.
+
+    Parameters
+    ----------
+    scenarios:
+        N >= 1 scenarios that differ only in their robot and their friction (same path, speed
+        target, gains, target, disturbance, durations, periods and other MuJoCo settings).
+    nthread:
+        Native threads of the batch.
+    deadline:
+        ``time.monotonic()`` value after which the run raises :class:`TimeoutError`.
+    meta:
+        Extra metadata of case i, merged into its trajectory's ``meta``.
+
+    Returns
+    -------
+    list of Trajectory
+        Case i's trajectory: :func:`run_scenario` of ``scenarios[i]`` on the MuJoCo plant, to
+        rounding (the vectorised controller interpolates the curvature table with
+        ``np.interp``).
+    """
+    from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
+
+    if not scenarios:
+        raise ParameterError("run_batch needs at least one scenario")
+    first = scenarios[0]
+    shared = _shared(first)
+    for sc in scenarios[1:]:
+        if _shared(sc) != shared:
+            raise ParameterError(f"run_batch: scenario {sc.name!r} differs from "
+                                 f"{first.name!r} in more than its robot and friction")
+    _check_mujoco_period(first)
+    robots = [sc.robot for sc in scenarios]
+    plant = BatchMujocoPlant(robots, [sc.mujoco for sc in scenarios], nthread=nthread,
+                             deadline=deadline)
+    controller = batch_controller(first, robots)
+    x, y, heading = first.path.start_pose()
+    plant.reset(x, y, heading, first.phi0)
+    metas = [{"engine": "mujoco", "scenario": sc.describe(), "plant": plant.meta(i),
+              **(meta(i) if meta else {})} for i, sc in enumerate(scenarios)]
+    return run_batch_closed_loop(plant, controller, t_end=first.duration,
+                                 s_end=first.path.length, record_period=first.record_period,
+                                 meta=metas)

@@ -1,0 +1,93 @@
+"""Scenarios: everything one closed-loop run needs, and the paper's three cases as presets.
+
+A :class:`Scenario` holds the robot, the controller gains, the path, the speed target, the
+target kind, the disturbance, the initial hitch angle, the run length and the plant settings.
+Where the paper gives no value the presets use the choices of ``docs/choices.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from ttwr_mj.core.controller import check_disturbance
+from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.errors import ParameterError, require_finite, require_positive
+from ttwr_mj.core.params import ControllerParams, MujocoSettings, RobotParams
+from ttwr_mj.core.target import SpeedProfile, check_target
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One closed-loop run, plant-independent; change fields with :func:`dataclasses.replace`.
+
+    ``speed`` is the tangential speed target of the dynamic target; ``static_speed`` the one
+    of the static target (Eq. 35), defaulting to ``speed``. ``speed_scale`` (kappa) makes the
+    run kappa times faster over the same path (see :class:`~ttwr_mj.target.SpeedProfile`),
+    and divides ``t_end``. A run ends at the end of the path or at t_end, whichever is first.
+    """
+
+    name: str
+    path: Curve
+    speed: SpeedProfile
+    robot: RobotParams = field(default_factory=RobotParams)
+    controller: ControllerParams = field(default_factory=ControllerParams)
+    static_speed: SpeedProfile | None = None
+    target: str = "dynamic"
+    disturbance: str = "none"
+    phi0: float = 0.0  # initial hitch angle [rad]
+    t_end: float = 20.0  # [s] at speed scale 1
+    speed_scale: float = 1.0
+    control_period: float = 2e-3  # [s], controller and both plants (docs/choices.md)
+    record_period: float = 0.01  # [s], trajectory sample spacing
+    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+
+    def __post_init__(self) -> None:
+        owner = f"Scenario({self.name!r})"
+        check_target(self.target)
+        check_disturbance(self.disturbance)
+        require_finite(owner, "phi0", self.phi0)
+        if abs(self.robot.mu * self.phi0) >= 0.5 * math.pi:
+            raise ParameterError(
+                f"{owner}.phi0 = {self.phi0!r} gives |beta| = |mu phi0| >= pi/2: out of range"
+            )
+        require_positive(owner, "t_end", self.t_end)
+        require_positive(owner, "speed_scale", self.speed_scale)
+        require_positive(owner, "control_period", self.control_period)
+        require_positive(owner, "record_period", self.record_period)
+        if self.record_period < self.control_period:
+            raise ParameterError(
+                f"{owner}.record_period = {self.record_period!r} must be >= control_period "
+                f"= {self.control_period!r}"
+            )
+
+    @property
+    def speed_target(self) -> SpeedProfile:
+        """The speed profile the controller tracks, with the speed scale applied."""
+        base = self.speed if self.target == "dynamic" else (self.static_speed or self.speed)
+        return replace(base, scale=base.scale * self.speed_scale)
+
+    @property
+    def duration(self) -> float:
+        """The run's time limit [s]: t_end / speed_scale."""
+        return self.t_end / self.speed_scale
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-serialisable record of the scenario."""
+        return {
+            "name": self.name,
+            "path": self.path.describe(),
+            "speed": self.speed_target.describe(),
+            "robot": self.robot.to_dict(),
+            "controller": self.controller.to_dict(),
+            "target": self.target,
+            "disturbance": self.disturbance,
+            "phi0": self.phi0,
+            "t_end": self.t_end,
+            "speed_scale": self.speed_scale,
+            "duration": self.duration,
+            "control_period": self.control_period,
+            "record_period": self.record_period,
+            "mujoco": self.mujoco.to_dict(),
+        }

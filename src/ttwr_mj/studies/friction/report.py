@@ -1,0 +1,193 @@
+"""The summary of a friction sweep (``summary.md``): grid, criterion, the Coulomb
+derivation, the onset table and statements computed from the numbers."""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj.core.trajectory import Status
+from ttwr_mj.output.tables import markdown_table
+from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, criterion_text
+
+
+def _fmt(x: float | None) -> str:
+    return "-" if x is None else f"{x:.3g}"
+
+
+def _bracket(on: Mapping[str, Any]) -> str:
+    lo, hi = on["bracket"]
+    if lo is None:
+        return f"< {_fmt(hi)} (slip-free at every friction swept)"
+    if hi is None:
+        return f"> {_fmt(lo)} (no friction swept is slip-free)"
+    return f"{_fmt(on['measured'])} ({_fmt(lo)} to {_fmt(hi)})"
+
+
+def onset_table(onset: Mapping[str, Any]) -> str:
+    """Measured and predicted onset frictions side by side, as a markdown table."""
+    rows = [[on["scenario"], on["speed_scale"], on["peak_speed_mps"], _bracket(on),
+             on["predicted"], on["predicted_lateral"],
+             f"{on['predicted_wheel']} at t = {on['predicted_t_s']:.2f} s", on["ratio"]]
+            for on in onset["onsets"]]
+    return markdown_table(["scenario", "speed scale", "peak speed [m/s]",
+                           "measured onset (bracket)", "Coulomb mu_required",
+                           "lateral only", "reached by", "measured / predicted"], rows)
+
+
+SUMMARY_DERIVATION = """\
+Along the slip-free (analytic) twin, Newton-Euler on each body with the paper's mass
+distribution (each centre of mass on its axle midpoint; the link massless):
+
+1. Accelerations: (v_dot, omega_dot, phi_dot) from the slip-free dynamics under the twin's
+   torques; v0 = c(phi) v, omega0 = g(phi) v + h omega (Theorem 1, h = -mu/(1-mu)) and their
+   time derivatives. Slip-free, a_P = v_dot t_T + v omega n_T, a_Q = v0_dot t_R + v0 omega0 n_R.
+2. Hitch and gear: the link carries the force F_P at P (-F_P on the trailer at Q), and the
+   gear joint torques tau1 = h tau (at P, on the link) and tau2 = tau (at Q, on the trailer):
+   an ideal gear does no work, tau1 psi1_dot + tau2 psi2_dot = 0. The massless link's moment
+   about Q, a (e_L x F_P) = tau1 - tau2 = -tau/(1-mu), so with a gear the link force is *not*
+   along the link.
+3. Trailer (passive wheels, longitudinal force only spinning them):
+   F_P . t_R = -m_R v0_dot, tau = J_R omega0_dot,
+   F_P . n_R = (sin(beta) F_P . t_R - tau / (a (1-mu))) / cos(beta); its axle's lateral force
+   is G = m'_R v0 omega0 + F_P . n_R (the link's pull perpendicular to the trailer heading
+   plus the trailer's centripetal force).
+4. Tractor: F_T = m'_T v omega - F_P . n_T along its axle (the caster is frictionless);
+   driven-wheel longitudinal forces (T - I_w theta_ddot) / r.
+5. The tractor's remaining two equations (along its heading and about P) are the reduced
+   dynamics: on the twins of this sweep their residuals are at most {residual:.1g} N and N m
+   (`newton_euler_residual`), which checks steps 1-4.
+
+Each axle's lateral force is shared equally by its wheels; a wheel needs
+mu >= |(F_lat / 2, F_long)| / N with N its static load from the MJCF split
+(`mjcf.static_loads`: the tractor's weight is shared by its wheels and the frictionless
+casters, which take no horizontal force; the trailer's by its wheels). The predicted onset is
+mu_required, the largest such ratio over the run and the wheels (the Coulomb cone); the
+lateral-only ratio is listed beside it. Load transfer (pitch under acceleration, roll in
+turns) is neglected.
+"""
+
+
+def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Statements the sweep's numbers support, computed from them."""
+    found = onset["onsets"]
+    driven = [on for on in found if on["predicted_wheel"].startswith("tractor")]
+    factor = [on["predicted"] / on["predicted_lateral"] for on in found
+              if on["predicted_lateral"] > 0]
+    broken = [r for r in rows if not r["slip_free"]]
+    kinds: dict[str, int] = {}
+    for r in broken:
+        kind = r["status"] if r["status"] != Status.OK else "ok, but slipping"
+        if r["message"]:
+            kind += f" ({r['message'].split(' at t')[0]})"
+        kinds[kind] = kinds.get(kind, 0) + 1
+    out = []
+    if factor:
+        times = [on["predicted_t_s"] for on in found]
+        out.append(f"- The Coulomb bound is reached at a driven tractor wheel in {len(driven)} of "
+                   f"{len(found)} groups, at t = {min(times):.2f} to {max(times):.2f} s (the "
+                   f"start from rest): traction combined with the lateral force; the "
+                   f"lateral-only bound is {min(factor):.2g} to {max(factor):.2g} times smaller.")
+    out.append(f"- {len(broken)} of {len(rows)} cases left the slip-free regime: "
+               + "; ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: -kv[1]))
+               + ".")
+    stopped = [r["max_longitudinal_slip_mps"] for r in broken if r["status"] != Status.OK]
+    rolling = [r["max_longitudinal_slip_mps"] for r in rows if r["slip_free"]]
+    if stopped and rolling:
+        out.append(f"- In the runs stopped early the driven wheels spin: largest longitudinal "
+                   f"slip {np.median(stopped):.2g} m/s (median over those runs), against "
+                   f"{min(rolling):.1g} to {max(rolling):.1g} m/s in the slip-free runs. "
+                   "Breaking down is rarely a gentle drift: the wheels spin "
+                   "and the run ends on one of the plant's failure checks (see the messages "
+                   "in cases.csv).")
+    closed = [on for on in found if on["measured"] is not None]
+    inside = [on for on in closed if on["bracket"][0] <= on["predicted"] <= on["bracket"][1]]
+    if closed:
+        ratios = [on["ratio"] for on in closed]
+        misses = "; ".join(
+            f"{on['scenario']} x{on['speed_scale']:g}: predicted {on['predicted']:.3g}, "
+            f"bracket {on['bracket'][0]:.3g} to {on['bracket'][1]:.3g}, "
+            f"{_outside(on):.1%} beyond it" for on in closed if on not in inside)
+        out.append(f"- Where the onset is bracketed ({len(closed)} groups) the prediction lies "
+                   f"inside the measured bracket in {len(inside)}"
+                   + (f" (outside: {misses})" if misses else "")
+                   + f"; measured / predicted is {min(ratios):.2f} to {max(ratios):.2f}, "
+                   f"within one grid step (a factor {_grid_step(rows):.2f}).")
+    above = [on for on in found if on["measured"] is None and on["bracket"][1] is None]
+    if above:
+        agree = [on for on in above if on["predicted"] > on["bracket"][0]]
+        out.append(f"- Where no friction swept is slip-free ({len(above)} groups) the "
+                   f"prediction is above the largest friction swept in {len(agree)}.")
+    return out
+
+
+def _outside(on: Mapping[str, Any]) -> float:
+    """Relative distance of the prediction from the measured bracket (0 inside)."""
+    lo, hi = on["bracket"]
+    p = on["predicted"]
+    return max(p / hi - 1.0, lo / p - 1.0, 0.0)
+
+
+def _grid_step(rows: Sequence[Mapping[str, Any]]) -> float:
+    f = sorted({r["friction"] for r in rows})
+    return max(b / a for a, b in itertools.pairwise(f)) if len(f) > 1 else 1.0
+
+
+def summary_markdown(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]],
+                     command: str, scenarios: Sequence[str]) -> str:
+    """The sweep's summary: grid, criterion, derivation, onset table, scale-1 statements."""
+    frictions = sorted({r["friction"] for r in rows})
+    kappas = sorted({r["speed_scale"] for r in rows})
+    lines = [
+        "# Friction sweep: where the slip-free regime ends",
+        "",
+        f"Produced by `{command}` (MuJoCo {onset['versions'].get('mujoco', '?')}, ttwr_mj "
+        f"{onset['versions'].get('ttwr_mj', '?')}); {len(rows)} cases: scenarios "
+        f"{', '.join(scenarios)}, frictions {', '.join(f'{f:.3g}' for f in frictions)}, "
+        f"speed scales {', '.join(f'{k:g}' for k in kappas)}. Each case is a MuJoCo run and "
+        "its analytic twin (same scenario, slip-free plant). Per-case files: `cases/` "
+        "(not committed); all numbers: `cases.csv`, `onset.json`.",
+        "",
+        "## Criterion",
+        "",
+        f"{criterion_text()[0].upper()}{criterion_text()[1:]}. If that floor exceeds "
+        f"{ONSET_SLIP_FACTOR:g} x the plant's documented floor (models/README.md, step 13, "
+        "evaluated at the twin's largest v omega) no case of the group counts as slip-free. The "
+        "onset is bracketed by the largest friction that breaks down and the next friction up "
+        "(every case above is slip-free); the value given is their geometric mean.",
+        "",
+        "## Coulomb estimate",
+        "",
+        SUMMARY_DERIVATION.format(residual=max(on["newton_euler_residual"]
+                                               for on in onset["onsets"])),
+        "## Measured onset and prediction",
+        "",
+        onset_table(onset),
+        "",
+        "## At the paper's speed (scale 1)",
+        "",
+    ]
+    for on in onset["onsets"]:
+        if on["speed_scale"] != 1.0:
+            continue
+        lead = (f"- **{on['scenario']}** (peak speed {on['peak_speed_mps']:.2f} m/s): ")
+        if on["measured"] is None:
+            lines.append(lead + f"measured onset {_bracket(on)}; Coulomb estimate "
+                         f"{on['predicted']:.3g} (lateral only {on['predicted_lateral']:.3g}).")
+            continue
+        lines.append(
+            lead + f"slip starts below friction {on['measured']:.3g} (between "
+            f"{on['bracket'][0]:.3g} and {on['bracket'][1]:.3g}); the Coulomb estimate is "
+            f"{on['predicted']:.3g}, reached by the {on['predicted_wheel'].replace('_', ' ')} "
+            f"wheel at t = {on['predicted_t_s']:.2f} s (lateral only: "
+            f"{on['predicted_lateral']:.3g}): measured / predicted = {on['ratio']:.2f}.")
+    lines += ["", "## Reading the numbers", "", *_observations(onset, rows)]
+    lines += ["", "## Figures", ""]
+    lines += [f"- `slip_{s}.png`: largest lateral slip and deviation against friction"
+              for s in scenarios]
+    lines += ["- `heatmap.png`: log10(slip / floor) over friction x speed scale with the "
+              "measured boundary and the Coulomb prediction", ""]
+    return "\n".join(lines)

@@ -1,0 +1,181 @@
+"""The steering coefficient mu that keeps the trailer closest to the target curve.
+
+The paper tunes mu by hand ("an appropriate steering angle coefficient is obtained by means of
+a parameter tuning", Section 7). Here it is found by optimisation on the slip-free plant: a
+coarse scan of mu, all cases in one vectorised run (:mod:`ttwr_mj.grid`), then a bounded
+scalar refinement (Brent) between the neighbours of the best scan point, each evaluation a
+closed-loop run. The error is the trailer's cross-track error (RMS) or the paper's J_r
+(Eq. 38). Any plant can evaluate a given mu (:func:`trailer_error_at`), so the optimum found
+on the analytic plant can be checked on MuJoCo.
+
+On a circle the answer is known in closed form (:func:`circle_mu`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.errors import ParameterError, PathError
+from ttwr_mj.core.metrics import cross_track, j_r
+from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.sim.run import run_batch_scenario, run_scenario
+from ttwr_mj.sim.scenario import Scenario
+
+#: Error measures of the trailer's path: RMS cross-track [m] or J_r of Eq. 38 [m^2].
+METRICS = ("rms", "jr")
+#: Default search interval of mu: Fig. 7's lower end, and below the stiff limit mu -> 1.
+MU_BOUNDS = (-8.0, 0.9)
+
+
+def check_metric(name: str) -> str:
+    """Return ``name`` if it is one of :data:`METRICS`, else raise ParameterError."""
+    if name not in METRICS:
+        raise ParameterError(f"metric = {name!r} is not one of {', '.join(METRICS)}")
+    return name
+
+
+def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
+                  settle: float = 0.0) -> float:
+    """The trailer's error against ``path``: RMS of :func:`~ttwr_mj.metrics.cross_track`
+    over the samples [m] (``"rms"``) or :func:`~ttwr_mj.metrics.j_r` [m^2] (``"jr"``).
+
+    ``settle`` [m]: the samples where the tractor has travelled less than this arc length
+    are left out (the transient from the initial hitch angle; one lap on a circle measures
+    the steady state). A run that did not end ``ok`` (singular, diverged) scores +inf, as
+    does J_r on a trailer path that is not a graph y(x).
+    """
+    check_metric(metric)
+    if traj.status != Status.OK:
+        return math.inf
+    points = traj.trailer_xy()[traj["s"] >= settle]
+    if metric == "rms":
+        return float(np.sqrt(np.mean(np.square(cross_track(path, points)))))
+    try:
+        return j_r(path, points)
+    except PathError:
+        return math.inf
+
+
+def with_mu(scenario: Scenario, mu: float) -> Scenario:
+    """``scenario`` with its robot's steering coefficient set to ``mu``."""
+    return replace(scenario, robot=replace(scenario.robot, mu=float(mu)))
+
+
+def trailer_error_at(scenario: Scenario, mu: float, metric: str = "rms",
+                     engine: str = "analytic", settle: float = 0.0) -> float:
+    """:func:`trailer_error` of one closed-loop run of ``scenario`` with ``mu`` on
+    ``engine`` ('analytic' or 'mujoco'); +inf where the run failed."""
+    sc = with_mu(scenario, mu)
+    return trailer_error(sc.path, run_scenario(sc, engine), metric, settle)
+
+
+@dataclass(frozen=True)
+class OptimalMu:
+    """Result of :func:`optimal_mu`.
+
+    ``mu`` minimises ``error`` (in the unit of ``metric``, samples after ``settle`` [m] of
+    tractor arc length) within the scanned interval; ``scan_mu`` and ``scan_error`` are the
+    coarse scan (vectorised runs), ``evaluations`` the number of scalar runs of the
+    refinement.
+    """
+
+    mu: float
+    error: float
+    metric: str
+    settle: float
+    scan_mu: tuple[float, ...]
+    scan_error: tuple[float, ...]
+    evaluations: int
+
+
+def scan_errors(scenario: Scenario, mus: np.ndarray | Sequence[float], metric: str = "rms",
+                settle: float = 0.0) -> np.ndarray:
+    """:func:`trailer_error` for each mu of ``mus`` (N,), all runs in one vectorised batch on
+    the slip-free plant; shape (N,)."""
+    check_metric(metric)
+    if metric == "jr" and scenario.path.graph() is None:
+        raise PathError(f"metric 'jr' (Eq. 38) needs a path that is a graph y(x); "
+                        f"{scenario.name!r} is not: use 'rms'")
+    robots = [replace(scenario.robot, mu=float(m)) for m in mus]
+    trajs = run_batch_scenario(scenario, robots)
+    return np.array([trailer_error(scenario.path, tr, metric, settle) for tr in trajs])
+
+
+def optimal_mu(
+    scenario: Scenario, metric: str = "rms", *, scan: Sequence[float] | None = None,
+    xatol: float = 1e-3, settle: float = 0.0,
+) -> OptimalMu:
+    """The mu in [min(scan), max(scan)] that minimises the trailer's error on ``scenario``
+    (slip-free plant; link length, path and everything else as in the scenario).
+
+    Parameters
+    ----------
+    scenario:
+        The run; its ``robot.mu`` is ignored.
+    metric:
+        ``"rms"`` (cross-track RMS [m]) or ``"jr"`` (J_r, Eq. 38 [m^2]).
+    scan:
+        The mu of the coarse scan (at least 3, increasing, all < 1); default 23 evenly
+        spaced over :data:`MU_BOUNDS`.
+    xatol:
+        Absolute tolerance on mu of the refinement.
+    settle:
+        Tractor arc length [m] before which samples are not scored (see
+        :func:`trailer_error`).
+
+    Notes
+    -----
+    The refinement searches between the scan neighbours of the best scan point, so it finds
+    the global minimum when the error has one minimum per scan interval; the scan is kept
+    as part of the result to show that.
+    """
+    check_metric(metric)
+    mus = np.linspace(*MU_BOUNDS, 23) if scan is None else np.asarray(scan, dtype=float)
+    if mus.ndim != 1 or len(mus) < 3 or np.any(np.diff(mus) <= 0.0) or mus[-1] >= 1.0:
+        raise ParameterError(f"optimal_mu: scan = {scan!r} must hold at least 3 increasing "
+                             "values of mu, all < 1")
+    errors = scan_errors(scenario, mus, metric, settle)
+    if not np.isfinite(errors).any():
+        raise ArithmeticError(f"optimal_mu: every run of the scan failed on {scenario.name!r}")
+    best = int(np.argmin(errors))
+    left, right = mus[max(best - 1, 0)], mus[min(best + 1, len(mus) - 1)]
+    res = minimize_scalar(lambda m: trailer_error_at(scenario, m, metric, settle=settle),
+                          bounds=(left, right), method="bounded",
+                          options={"xatol": xatol})
+    mu, error = (float(res.x), float(res.fun)) if res.fun <= errors[best] else \
+        (float(mus[best]), float(errors[best]))
+    return OptimalMu(mu=mu, error=error, metric=metric, settle=float(settle),
+                     scan_mu=tuple(float(m) for m in mus),
+                     scan_error=tuple(float(e) for e in errors), evaluations=int(res.nfev))
+
+
+def circle_mu(radius: float, link: float) -> float:
+    """The mu that puts the trailer on the tractor's circle in steady state: 1/2 for any
+    link length a < 2R.
+
+    With P and Q both on the circle of radius R about C, the triangle C-Q-P is isosceles
+    (|CQ| = |CP| = R, |QP| = a). Let 2 alpha be its angle at C, so sin(alpha) = a / (2R).
+    The velocity of each point on the circle is perpendicular to its radius, so the chord QP
+    makes the angle alpha with the trailer's velocity at Q and with the tractor's heading at
+    P (equal base angles pi/2 - alpha): beta = alpha (Definition 1). The headings theta0 and
+    theta are the tangent directions at Q and P, which differ by the central angle: phi =
+    theta - theta0 = 2 alpha. Hence beta = phi / 2, mu = 1/2, whatever a. In the formulas of
+    :meth:`~ttwr_mj.model.SlipFreeModel.circle_steady_state`: sin(phi) / cos(phi/2) =
+    2 sin(phi/2) = a / R and R0 = a sin(phi/2) + sqrt(R^2 - a^2 cos^2(phi/2)) = R. The chord
+    exists for a < 2R (at a = 2R, beta = pi/2, the model's singularity). The paper states the
+    sufficient condition a < R (Section 6.3).
+    """
+    if not (math.isfinite(radius) and radius > 0.0):
+        raise ParameterError(f"circle_mu: radius = {radius!r} must be a finite number > 0")
+    if not (math.isfinite(link) and 0.0 < link < 2.0 * radius):
+        raise ParameterError(
+            f"circle_mu: link = {link!r} m must be in (0, 2R) = (0, {2.0 * radius!r}) m: "
+            "the chord QP of the circle is at most its diameter"
+        )
+    return 0.5

@@ -1,0 +1,109 @@
+"""The main job: each paper scenario on both plants, compared.
+
+compute (:func:`validate_scenario`: both runs, their metrics and their deviation) -> verdicts
+(each run's status) -> figures and markdown (:func:`scenario_figures`,
+:func:`summary_markdown`); :func:`validate` runs every scenario and writes the folder.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from ttwr_mj.core.files import atomic_write_json, atomic_write_text
+from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
+from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.output.figures import path_figure, plt, save_figure, time_series_figure
+from ttwr_mj.output.tables import markdown_table
+from ttwr_mj.sim.run import run_scenario, versions
+from ttwr_mj.sim.scenario import Scenario
+
+
+def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict, dict]:
+    """Run one scenario on each engine; return (summary entry, trajectories by engine)."""
+    runs: dict[str, Trajectory] = {}
+    entry: dict[str, Any] = {"scenario": scenario.describe()}
+    for engine in engines:
+        traj = run_scenario(scenario, engine)
+        runs[engine] = traj
+        metrics = path_metrics(scenario.path, traj, scenario.speed_target)
+        metrics.update(contact_metrics(traj))
+        metrics["message"] = traj.message
+        entry[engine] = metrics
+    if "analytic" in runs and "mujoco" in runs:
+        entry["deviation"] = deviation(runs["analytic"], runs["mujoco"])
+        contact = entry["mujoco"]
+        entry["max_lateral_slip_mps"] = contact.get("max_lateral_slip_mps")
+        entry["max_gear_residual_rad"] = contact.get("max_gear_residual_rad")
+    return entry, runs
+
+
+def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, plt.Figure]:
+    """``<scenario>_paths.png`` (target and each plant's paths) and, with a MuJoCo run,
+    ``<scenario>_slip.png`` (lateral slip and gear residual over time)."""
+    title = f"{scenario.name}: a = {scenario.robot.link_length} m, mu = {scenario.robot.mu}"
+    out = {f"{scenario.name}_paths.png": path_figure(scenario.path, runs, title)}
+    if "mujoco" in runs:
+        traj = runs["mujoco"]
+        slip = [c for c in traj.columns if c.startswith("lat_slip_")]
+        out[f"{scenario.name}_slip.png"] = time_series_figure(
+            traj, [slip, ["gear_residual"]], ["|lateral slip| [m/s]", "|beta - mu phi| [rad]"],
+            title=f"{scenario.name} (MuJoCo): slip and gear residual", log=[True, True])
+    return out
+
+
+def summary_markdown(summary: dict[str, dict]) -> str:
+    """The ten-second table of ``summary.md``."""
+    header = ["scenario", "plant", "status", "tractor max [m]", "trailer max [m]",
+              "trailer RMS [m]", "J_r [m^2]", "dev. tractor [m]", "dev. trailer [m]",
+              "max lat. slip [m/s]", "max gear residual [rad]"]
+    rows = []
+    for name, entry in summary.items():
+        for engine in ("analytic", "mujoco"):
+            if engine not in entry:
+                continue
+            m = entry[engine]
+            dev = entry.get("deviation", {}) if engine == "mujoco" else {}
+            rows.append([
+                name, engine, m["status"], m["tractor"]["cross_track_max_m"],
+                m["trailer"]["cross_track_max_m"], m["trailer"]["cross_track_rms_m"],
+                m["trailer"]["J_r"], dev.get("tractor_max_m"), dev.get("trailer_max_m"),
+                m.get("max_lateral_slip_mps"), m.get("max_gear_residual_rad"),
+            ])
+    text = "# Validation of the paper's scenarios\n\n"
+    text += ("Cross-track errors are distances to the target curve (extended by its end "
+             "tangents); deviations are the largest distances between the analytic and the "
+             "MuJoCo paths at equal tractor arc length. Produced by `ttwr-mj validate`."
+             "\n\n")
+    text += markdown_table(header, rows)
+    circles = [(n, e) for n, e in summary.items() if "circle" in e.get("analytic", {})]
+    if circles:
+        text += "\nSteady state on the circle (mean over the last lap):\n\n"
+        rows = [[n, eng, e[eng]["circle"]["trailer_radius_m"], e[eng]["circle"]["hitch_angle_rad"]]
+                for n, e in circles for eng in ("analytic", "mujoco") if eng in e]
+        text += markdown_table(["scenario", "plant", "trailer radius [m]", "hitch angle [rad]"],
+                               rows)
+    return text
+
+
+def validate(
+    scenarios: Sequence[Scenario], engines: Sequence[str], out: str | Path,
+    progress: bool | None = None,
+) -> dict[str, dict]:
+    """Validate every scenario and write ``summary.json``, ``summary.md`` and the plots."""
+    out = Path(out)
+    summary: dict[str, dict] = {}
+    bar = tqdm(scenarios, desc="validate", unit="scenario",
+               disable=None if progress is None else not progress)
+    for scenario in bar:
+        bar.set_postfix_str(scenario.name)
+        entry, runs = validate_scenario(scenario, engines)
+        summary[scenario.name] = entry
+        for name, figure in scenario_figures(scenario, runs).items():
+            save_figure(figure, out / name)
+    atomic_write_json(out / "summary.json", {**summary, "versions": versions()})
+    atomic_write_text(out / "summary.md", summary_markdown(summary))
+    return summary

@@ -1,0 +1,67 @@
+"""The Coulomb estimate of the onset: the Newton-Euler axle forces close on the slip-free
+dynamics, and on a steady circle they are each body's centripetal force."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ttwr_mj.core.coulomb import axle_forces, coulomb_estimate
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
+from ttwr_mj.plants.mujoco.mjcf import static_loads
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.run import run_scenario
+
+
+@pytest.mark.parametrize("name", ["cycloid", "polynomial", "circle"])
+def test_the_newton_euler_forces_close_the_slip_free_dynamics(name: str) -> None:
+    # The tractor's equations along its heading and about P are not used to find the axle
+    # forces: on a slip-free run they must hold by themselves (mu = 0 pin, mu = 0.6 and 0.5
+    # gears with a link force off the link axis).
+    sc = replace(preset(name), t_end=4.0)
+    twin = run_scenario(replace(sc, record_period=sc.control_period), "analytic")
+    forces = axle_forces(sc.robot, twin)
+    scale = np.abs(forces["long_tractor_right"]).max()
+    assert scale > 1.0  # the run drives: the check is not of zeros
+    assert np.abs(forces["residual_long_n"]).max() < 1e-6 * scale
+    assert np.abs(forces["residual_yaw_nm"]).max() < 1e-6 * scale
+    if sc.robot.mu != 0.0:  # a gear: the link force has a component off the link axis
+        beta = sc.robot.mu * twin["phi"]
+        across = forces["hitch_n"] * np.cos(beta) - forces["hitch_t"] * np.sin(beta)
+        assert np.abs(across).max() > 1e-3
+
+
+def test_the_coulomb_estimate_of_a_steady_circle_is_v_squared_over_r_per_body() -> None:
+    # P on a circle of radius R at speed V, the trailer settled: no hitch force, each axle
+    # carries its body's centripetal force m' v^2 / R, the driven wheels no traction.
+    robot = preset("circle").robot
+    model = SlipFreeModel(robot)
+    radius, speed = math.sqrt(2.0), 0.8
+    phi, r0 = model.circle_steady_state(radius)
+    omega = speed / radius
+    t_r, t_l = model.torques(phi, speed, omega, 0.0, 0.0)
+    n = 5
+    data = {c: np.zeros(n) for c in BASE_COLUMNS}
+    data.update(t=np.linspace(0.0, 1.0, n), phi=np.full(n, phi), v=np.full(n, speed),
+                omega=np.full(n, omega), T_r=np.full(n, t_r), T_l=np.full(n, t_l))
+    steady = Trajectory(data)
+    forces = axle_forces(robot, steady)
+    m_tractor = robot.tractor_mass + 2.0 * robot.wheel_mass
+    m_trailer = robot.trailer_mass + 2.0 * robot.wheel_mass
+    np.testing.assert_allclose(forces["tractor_lateral"], m_tractor * speed**2 / radius,
+                               rtol=1e-9)
+    # the trailer turns at omega too, on its own circle R0: v0 = omega R0
+    np.testing.assert_allclose(forces["trailer_lateral"], m_trailer * omega**2 * r0, rtol=1e-7)
+    np.testing.assert_allclose(forces["hitch_t"], 0.0, atol=1e-9)
+    np.testing.assert_allclose(forces["long_tractor_right"], 0.0, atol=1e-9)
+    loads = static_loads(robot)
+    expected = max(m_tractor * speed**2 / radius / 2.0 / loads["tractor_right"],
+                   m_trailer * omega**2 * r0 / 2.0 / loads["trailer_right"])
+    estimate = coulomb_estimate(robot, steady, loads)
+    assert estimate.mu_required == pytest.approx(expected, rel=1e-7)
+    assert estimate.mu_lateral == pytest.approx(expected, rel=1e-7)
+    assert estimate.peak_speed_mps == speed

@@ -1,0 +1,169 @@
+"""Videos of a run: one frame per frame time whatever the physics step, a picture that is
+neither blank nor frozen, a montage with one panel per friction, bad options refused before
+any work, and a clear error where no OpenGL backend is available."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import imageio_ffmpeg
+import mediapy
+import mujoco
+import numpy as np
+import pytest
+
+from ttwr_mj.cli import main
+from ttwr_mj.output import video as render
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.run import make_plant, run_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+SCRIPT = ROOT / "scripts" / "render.py"
+GL_ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+PROBE = ("import mujoco; "
+         "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16).render()")
+
+
+@pytest.fixture(scope="module")
+def gl() -> None:
+    """Skip unless a tiny offscreen renderer can be created (in a subprocess: the backend is
+    chosen when mujoco is imported)."""
+    probe = subprocess.run([sys.executable, "-c", PROBE], env=GL_ENV, capture_output=True,
+                           text=True, timeout=120)
+    if probe.returncode != 0:
+        last = (probe.stderr.strip().splitlines() or ["no message"])[-1]
+        pytest.skip(f"no offscreen OpenGL with MUJOCO_GL={GL_ENV['MUJOCO_GL']!r}: {last}")
+
+
+def run_script(*args: str, env: dict[str, str] = GL_ENV) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(SCRIPT), *args], env=env, cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def read_video(path: Path, folder: Path) -> tuple[np.ndarray, str]:
+    """Frames (N, H, W, 3) of a video, decoded to PNGs in ``folder`` by ffmpeg, and ffmpeg's
+    line about its video stream (mediapy 1.2.7's reader passes -vsync, which ffmpeg 9 no
+    longer accepts)."""
+    folder.mkdir()
+    done = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-i", str(path),
+                           "-fps_mode", "passthrough", str(folder / "%04d.png")],
+                          capture_output=True, text=True, check=True)
+    stream = next(line for line in done.stderr.splitlines() if "Video:" in line)
+    return np.stack([mediapy.read_image(f) for f in sorted(folder.glob("*.png"))]), stream
+
+
+def test_frames_are_the_mujoco_state_at_k_over_fps_and_leave_the_run_unchanged() -> None:
+    circle = preset("circle")
+    recording = render.record(make_plant(circle, "mujoco"), circle, fps=30.0, t_end=0.5)
+    assert len(recording) == 16  # t_k = k / 30 for k = 0..15
+    k = np.arange(16)
+    np.testing.assert_allclose(recording.data["t"], k / 30.0, atol=0.5 * circle.control_period)
+    assert recording.qpos.shape == (16, recording.model.nq)
+
+    plain = run_scenario(circle, "mujoco", t_end=0.5)
+    assert plain["t"][-1] == recording.data["t"][-1]
+    for column in ("x", "y", "theta", "phi", "v"):
+        assert plain[column][-1] == recording.data[column][-1]  # bit for bit
+
+
+def test_floor_lines_keep_only_the_vertices_a_curve_needs() -> None:
+    line = np.column_stack([np.linspace(0.0, 5.0, 100), np.linspace(0.0, 1.0, 100)])
+    assert render.simplify(line, 0.005).tolist() == [0, 99]
+    angle = np.linspace(0.0, 2.0 * math.pi, 2000)
+    circle = np.column_stack([np.cos(angle), np.sin(angle)])
+    kept = render.simplify(circle, 0.005)
+    assert 20 < len(kept) < 100
+    sagitta = 1.0 - np.cos(np.diff(angle[kept]) / 2.0)  # farthest point of each arc
+    assert sagitta.max() <= 0.005
+
+
+@pytest.mark.render
+def test_a_short_clip_of_the_circle_has_one_frame_per_tenth_of_a_second(
+        gl: None, tmp_path: Path) -> None:
+    out = tmp_path / "clip.mp4"
+    done = run_script("--scenario", "circle", "--duration", "1.5", "--fps", "10",
+                      "--width", "160", "--height", "120", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    video, stream = read_video(out, tmp_path / "frames")
+    assert video.shape == (16, 120, 160, 3)  # t = 0, 0.1, ..., 1.5 s
+    assert " 10 fps" in stream
+    assert min(frame.std() for frame in video) > 10.0  # a picture, not a blank frame
+    change = np.abs(video[-1].astype(float) - video[0]).mean(axis=-1)
+    assert (change > 30).mean() > 0.01  # the robot moved and the traces grew
+
+    poster = mediapy.read_image(tmp_path / "clip.png")
+    assert poster.shape == (120, 160, 3)
+    assert np.abs(poster.astype(float) - video[-1]).mean() < 10  # the last frame
+    meta = json.loads((tmp_path / "clip.json").read_text())
+    assert meta["frames"] == 16
+    assert meta["runs"] == [{"friction": 1.0, "frames": 16, "status": "ok", "message": ""}]
+
+
+@pytest.mark.render
+def test_a_montage_puts_each_friction_in_its_own_panel(gl: None, tmp_path: Path) -> None:
+    out = tmp_path / "montage.mp4"
+    done = run_script("--scenario", "circle", "--duration", "0.5", "--fps", "10",
+                      "--width", "160", "--height", "120", "--camera", "overview",
+                      "--montage-friction", "1.0,0.05", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    video, _ = read_video(out, tmp_path / "frames")
+    assert video.shape == (6, 120, 320, 3)  # two 160 x 120 panels side by side
+    left, right = video[0, :, :160].astype(float), video[0, :, 160:].astype(float)
+    assert np.abs(left - right).mean() > 0.1  # the labels differ: friction 1 and 0.05
+    meta = json.loads((tmp_path / "montage.json").read_text())
+    assert [run["friction"] for run in meta["runs"]] == [1.0, 0.05]
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--width", "4000"], r"argument --width: 4000 is out of range: must be an even integer "
+                          r"in \[16, 1920\]"),
+    (["--height", "2000"], r"argument --height: 2000 is out of range: .*\[16, 1080\]"),
+    (["--width", "161"], r"argument --width: 161 is out of range: must be an even integer"),
+    (["--fps", "0"], r"argument --fps: 0\.0 is out of range: must be > 0"),
+    (["--fps", "-5"], r"argument --fps: -5\.0 is out of range: must be > 0"),
+    (["--fps", "5000"], r"--fps 5000\.0 is out of range: must be <= 1 / control period = "
+                        r"\d+ \(one frame per control step\)"),
+    (["--camera", "side"], r"argument --camera: invalid choice: 'side' \(choose from "
+                           r"'?follow'?, '?overview'?\)"),
+    (["--duration", "0"], r"argument --duration: 0\.0 is out of range: must be > 0"),
+    (["--montage-friction", "1.0,-0.3"], r"argument --montage-friction: '1\.0,-0\.3': -0\.3 "
+                                         r"is out of range: each friction must be > 0"),
+    (["--montage-friction", "1,0.1", "--friction", "0.5"],
+     r"--friction and --montage-friction exclude each other"),
+])
+def test_bad_options_exit_with_status_2_naming_option_value_and_range(
+        args: list[str], message: str, capsys: pytest.CaptureFixture,
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MUJOCO_GL", GL_ENV["MUJOCO_GL"])
+    with pytest.raises(SystemExit) as exit_:
+        main(["render", "--scenario", "circle", *args])
+    assert exit_.value.code == 2
+    assert re.search(message, capsys.readouterr().err)
+
+
+def test_an_unusable_gl_backend_is_named_without_a_traceback(tmp_path: Path) -> None:
+    done = run_script("--scenario", "circle", "--out", str(tmp_path / "x.mp4"),
+                      env={**os.environ, "MUJOCO_GL": "nonsense"})
+    assert done.returncode == 1
+    assert "MUJOCO_GL='nonsense'" in done.stderr
+    assert "Traceback" not in done.stderr
+    assert not (tmp_path / "x.mp4").exists()
+
+
+def test_a_failing_gl_context_becomes_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    def no_context(*args: object, **kwargs: object) -> None:
+        raise mujoco.FatalError("gladLoadGL error")
+
+    monkeypatch.setattr(mujoco, "Renderer", no_context)
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    model = make_plant(preset("circle"), "mujoco").model
+    with pytest.raises(render.GLUnavailableError,
+                       match=r"no offscreen OpenGL context with MUJOCO_GL='egl' \(FatalError: "
+                             r"gladLoadGL error\); set MUJOCO_GL=egl"):
+        render.open_renderer(model, 160, 120)

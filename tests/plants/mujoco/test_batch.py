@@ -1,0 +1,75 @@
+"""Stories of the batched MuJoCo plant: each case is the plant run alone, a wheel with more
+contacts than its sensors hold is an error, a reset forgets the last run's warnings, and the
+batch benchmark times the sweep's configuration against the faster ceiling."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ttwr_mj import bench
+from ttwr_mj.core.errors import ModelError
+from ttwr_mj.plants.mujoco import contacts
+from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.run import run_batch, run_scenario
+
+
+def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone() -> None:
+    # One batch of three frictions: the lowest breaks down early and is frozen while the
+    # others go on. Each case must be the MujocoPlant run of the same scenario.
+    base = replace(preset("cycloid"), t_end=0.8)
+    scenarios = [replace(base, mujoco=replace(base.mujoco, friction=f)) for f in (1.0, 0.6, 0.05)]
+    batched = run_batch(scenarios)
+    alone = [run_scenario(sc, "mujoco") for sc in scenarios]
+    assert {str(tr.status) for tr in alone} >= {"ok", "diverged"}  # the story needs both
+    for b, a in zip(batched, alone, strict=True):
+        assert (b.status, b.message) == (a.status, a.message)
+        assert b.columns == a.columns
+        assert len(b) == len(a)
+        # every column, to rounding (the batch's controller interpolates with np.interp)
+        for col in a.columns:
+            np.testing.assert_allclose(b[col], a[col], rtol=1e-9, atol=1e-9, err_msg=col)
+    assert batched[0].meta["plant"]["batch"]["size"] == 3
+
+
+def test_a_wheel_touching_at_more_points_than_its_sensor_holds_is_an_error(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # A cylinder wheel stands on two rim points. With sensors of one slot the second contact
+    # would be dropped from the loads and slips without a word: decoding must refuse.
+    sc = preset("cycloid")
+    settings = replace(sc.mujoco, wheel_shape="cylinder")
+    plant = BatchMujocoPlant([sc.robot], [settings])
+    assert plant.decode(plant.sample()).shape == (1, len(plant.columns))
+    monkeypatch.setitem(contacts.CONTACT_SLOTS, "cylinder", 1)
+    narrow = BatchMujocoPlant([sc.robot], [settings])
+    with pytest.raises(ModelError, match="more than the 1 contact point"):
+        narrow.decode(narrow.sample())
+
+
+def test_a_reset_batch_forgets_the_warnings_of_its_last_run() -> None:
+    sc = preset("cycloid")
+    plant = BatchMujocoPlant([sc.robot] * 2, [sc.mujoco] * 2)
+    plant.batch.warning[0, 0, 1] = 3  # as if case 0 had warned in an earlier run
+    plant.reset(*sc.path.start_pose(), 0.0)
+    torque = np.full(2, 0.1)
+    plant.advance(torque, torque, np.ones(2, dtype=bool))
+    assert not plant.failed().any()
+    plant.batch.warning[1, 0, 1] = 1  # a warning in this run fails its case, and only it
+    plant.advance(torque, torque, np.ones(2, dtype=bool))
+    assert plant.failed().tolist() == [False, True]
+    assert plant.failure(1)[1].startswith("MuJoCo warning at t = ")
+
+
+def test_the_batch_benchmark_times_the_sweeps_configuration_against_the_faster_ceiling(
+) -> None:
+    out = bench.batch(quick=True)
+    assert out["batch_sims"] == out["batch_workers"] * out["batch_size"]
+    assert out["batch_raw_steps_per_s"] == max(out["batch_raw_processes_steps_per_s"],
+                                               out["batch_raw_threads_steps_per_s"])
+    assert out["batch_ratio"] == pytest.approx(
+        out["batch_closed_loop_steps_per_s"] / out["batch_raw_steps_per_s"], rel=1e-12)
+    assert 0.0 < out["batch_ratio"] < 1.5
+    assert out["sweep_cases_per_min_1_worker"] > 0.0

@@ -1,0 +1,225 @@
+"""Stories of the crash-safe sweep runner: one atomic file per case, resume after a crash,
+corrupt files rerun, bounded retries, timeouts, the same aggregate on Dask, and bad input
+rejected before anything is written.
+
+The runner is generic: most stories use the toy case function of this file (it squares
+``x``, sleeps, or raises as its configuration says); the crash and Dask stories run the real
+friction sweep on a tiny grid.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from ttwr_mj.cli import main
+from ttwr_mj.core.trajectory import Status
+from ttwr_mj.sim.sweep import (
+    CASES_DIR,
+    Outcome,
+    Sweep,
+    SweepError,
+    case_key,
+    case_versions,
+    read_case,
+    run_sweep,
+)
+from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs
+from ttwr_mj.studies.friction.onset import sweep_aggregate
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def toy_cases(configs: list[dict]) -> list[Outcome]:
+    """Square x; sleep ``sleep`` seconds first; raise if ``fail``."""
+    out = []
+    for c in configs:
+        time.sleep(c.get("sleep", 0.0))
+        if c.get("fail"):
+            raise ValueError(f"case x = {c['x']} was told to fail")
+        out.append(Outcome(Status.OK, {"y": c["x"] ** 2}))
+    return out
+
+
+TOY = Sweep(name="toy", run=toy_cases)
+
+
+def batch_sizes(configs: list[dict]) -> list[Outcome]:
+    """Each case reports how many cases shared its call."""
+    return [Outcome(Status.OK, {"batch": len(configs)}) for _ in configs]
+
+
+def _files(out: Path) -> list[Path]:
+    return sorted((out / CASES_DIR).glob("*.json"))
+
+
+def test_each_case_is_one_file_named_by_its_hash_and_the_aggregate_reads_them(
+        tmp_path: Path) -> None:
+    configs = [{"x": x} for x in range(5)]
+    result = run_sweep(TOY, configs, tmp_path, workers=2)
+    versions = case_versions()
+    assert set(versions) == {"ttwr_mj", "mujoco"}
+    keys = [case_key(c, versions) for c in configs]
+    assert [f.stem for f in _files(tmp_path)] == sorted(keys)
+    assert [r["key"] for r in result.records] == keys  # in the order of the configurations
+    assert [r["metrics"]["y"] for r in result.records] == [0, 1, 4, 9, 16]
+    assert {r["status"] for r in result.records} == {"ok"}
+    assert (result.ran, result.skipped, result.corrupt) == (5, 0, 0)
+    # the key covers the whole configuration and the versions
+    assert case_key({"x": 1}, versions) != case_key({"x": 1, "extra": 0}, versions)
+    assert case_key({"x": 1}, versions) != case_key({"x": 1}, {**versions, "mujoco": "0"})
+
+
+def test_a_group_larger_than_a_batch_is_split_into_calls_of_even_size(tmp_path: Path) -> None:
+    # 40 cases of one group at most 32 a call: two calls of 20, not 32 + 8; the 3 cases of
+    # the other group share one call.
+    sweep = Sweep(name="sizes", run=batch_sizes, group=lambda c: c["g"], batch_size=32)
+    configs = [{"g": 0, "x": x} for x in range(40)] + [{"g": 1, "x": x} for x in range(3)]
+    records = run_sweep(sweep, configs, tmp_path, workers=1).records
+    assert [r["metrics"]["batch"] for r in records] == [20] * 40 + [3] * 3
+
+
+def test_a_sweep_of_fewer_groups_than_workers_still_gives_every_worker_a_call(
+        tmp_path: Path) -> None:
+    sweep = Sweep(name="sizes", run=batch_sizes, group=lambda c: c["g"], batch_size=32)
+    one_group = [{"g": 0, "x": x} for x in range(18)]
+    records = run_sweep(sweep, one_group, tmp_path / "a", workers=2).records
+    assert [r["metrics"]["batch"] for r in records] == [9] * 18
+    records = run_sweep(sweep, one_group[:1], tmp_path / "b", workers=2).records
+    assert [r["metrics"]["batch"] for r in records] == [1]  # a call holds at least one case
+
+
+def test_resume_skips_finished_cases_and_retries_failed_ones_a_bounded_number_of_times(
+        tmp_path: Path) -> None:
+    sweep = replace(TOY, max_attempts=2)
+    configs = [{"x": 1}, {"x": 2, "fail": True}]
+    first = run_sweep(sweep, configs, tmp_path, workers=1)
+    failed = first.records[1]
+    assert failed["status"] == "error"
+    assert failed["message"] == "ValueError: case x = 2 was told to fail"
+    assert failed["attempts"] == 1
+    second = run_sweep(sweep, configs, tmp_path, workers=1, resume=True)
+    assert (second.ran, second.skipped) == (1, 1)  # only the failed case ran again
+    assert second.records[1]["attempts"] == 2
+    assert second.records[0] == first.records[0]  # the finished case's file is untouched
+    third = run_sweep(sweep, configs, tmp_path, workers=1, resume=True)
+    assert (third.ran, third.skipped) == (0, 2)  # attempts exhausted: left as an error
+    assert third.records[1]["status"] == "error"
+
+
+def test_a_corrupt_or_half_written_case_file_is_detected_and_rerun(tmp_path: Path) -> None:
+    configs = [{"x": x} for x in range(4)]
+    clean = run_sweep(TOY, configs, tmp_path, workers=1).records
+    files = {r["key"]: tmp_path / CASES_DIR / f"{r['key']}.json" for r in clean}
+    half, edited, gone = (files[r["key"]] for r in clean[:3])
+    half.write_bytes(half.read_bytes()[:40])  # a write cut short
+    record = json.loads(edited.read_text())
+    record["metrics"]["y"] = 123  # a result changed by hand: the checksum no longer matches
+    edited.write_text(json.dumps(record))
+    gone.unlink()
+    assert read_case(tmp_path, clean[0]["key"]) is None
+    assert read_case(tmp_path, clean[1]["key"]) is None
+    resumed = run_sweep(TOY, configs, tmp_path, workers=1, resume=True)
+    assert (resumed.ran, resumed.skipped, resumed.corrupt) == (3, 1, 2)
+    assert [r["metrics"] for r in resumed.records] == [r["metrics"] for r in clean]
+
+
+def test_a_case_past_its_wall_clock_limit_times_out_and_the_others_finish(
+        tmp_path: Path) -> None:
+    sweep = replace(TOY, timeout_s=0.5)
+    result = run_sweep(sweep, [{"x": 3}, {"x": 4, "sleep": 60.0}], tmp_path, workers=2)
+    ok, late = result.records
+    assert ok["status"] == "ok" and ok["metrics"] == {"y": 9}
+    assert late["status"] == "timeout"
+    assert "wall-clock limit of 0.5 s" in late["message"]
+    assert late["wall_s"] < 30.0  # stopped, not waited for
+
+
+@pytest.mark.parametrize(("configs", "kwargs", "match"), [
+    ([], {}, "the sweep has no cases"),
+    ([{"x": 1}, {"x": 1}], {}, r"case 1 repeats case 0"),
+    ([{"x": float("nan")}], {}, "is not JSON"),
+    ([{"x": 1}], {"workers": 0}, r"--workers = 0 must be an integer >= 1"),
+    ([{"x": 1}], {"scheduler": " "}, r"--scheduler = ' ' must be 'local' or an address"),
+])
+def test_bad_input_is_rejected_before_any_case_starts_and_nothing_is_written(
+        configs: list, kwargs: dict, match: str, tmp_path: Path) -> None:
+    out = tmp_path / "sweep"
+    with pytest.raises(SweepError, match=match):
+        run_sweep(TOY, configs, out, **kwargs)
+    assert not out.exists()
+
+
+def _script(*args: str, **popen: object) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, str(ROOT / "scripts" / "sweep_friction.py"), *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+
+
+GRID = ["--scenario", "circle", "--friction", "0.03:1:6", "--speed-scale", "1",
+        "--t-end", "1.5", "--batch", "1", "--workers", "1"]
+
+
+@pytest.mark.slow
+def test_a_sweep_killed_half_way_resumes_without_losing_or_duplicating_a_case(
+        tmp_path: Path) -> None:
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    proc = _script(*GRID, "--out", str(killed), start_new_session=True)
+    deadline = time.monotonic() + 120.0
+    while len(_files(killed)) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)  # the script and its worker, mid-sweep
+    proc.communicate()
+    survivors = {f.stem: f.read_bytes() for f in _files(killed)}
+    assert 2 <= len(survivors) < 6, "the kill came too late to test a resume"
+    assert not (killed / "cases.csv").exists()
+
+    resumed = _script(*GRID, "--out", str(killed), "--resume")
+    stdout, stderr = resumed.communicate(timeout=300)
+    assert resumed.returncode == 0, stderr
+    assert f"6 cases: {6 - len(survivors)} run, {len(survivors)} already finished" in stdout
+    assert len(_files(killed)) == 6
+    assert {f.stem: f.read_bytes() for f in _files(killed) if f.stem in survivors} == survivors
+
+    uninterrupted = _script(*GRID, "--out", str(whole))
+    _, stderr = uninterrupted.communicate(timeout=300)
+    assert uninterrupted.returncode == 0, stderr
+    assert "case/s" not in stderr  # no progress bar when stderr is not a terminal
+    assert (killed / "cases.csv").read_text() == (whole / "cases.csv").read_text()
+    assert (killed / "onset.json").read_text() == (whole / "onset.json").read_text()
+
+
+@pytest.mark.slow
+def test_a_sweep_on_a_dask_local_cluster_gives_the_aggregate_of_the_local_runner(
+        tmp_path: Path) -> None:
+    configs = friction_configs(["circle"], [0.03, 1.0], [1.0, 2.0], t_end=0.5)
+    local = run_sweep(FRICTION_SWEEP, configs, tmp_path / "local", workers=2)
+    dask = run_sweep(FRICTION_SWEEP, configs, tmp_path / "dask", workers=2, scheduler="local")
+    assert [r["key"] for r in dask.records] == [r["key"] for r in local.records]
+    assert sweep_aggregate(dask.records) == sweep_aggregate(local.records)
+
+
+@pytest.mark.parametrize(("args", "match"), [
+    (["--friction", "0,1"], "MujocoSettings.friction = 0.0 is out of range: must be > 0"),
+    (["--friction", ""], "--friction is empty"),
+    (["--friction", "0.1:1:x"], "--friction '0.1:1:x' is not a LIST"),
+    (["--speed-scale", "0.5,fast"], "--speed-scale '0.5,fast' is not a LIST"),
+    (["--scenario", "spiral"], "scenario = 'spiral' is not one of cycloid, polynomial, circle"),
+    (["--workers", "0"], "--workers = 0 must be an integer >= 1"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+])
+def test_the_script_rejects_bad_input_with_exit_status_2_and_writes_nothing(
+        args: list, match: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / "sweep"
+    with pytest.raises(SystemExit) as stop:
+        main(["sweep", "--scenario", "circle", *args, "--out", str(out)])
+    assert stop.value.code == 2
+    assert match in capsys.readouterr().err
+    assert not out.exists()

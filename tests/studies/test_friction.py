@@ -1,0 +1,103 @@
+"""Stories of the friction study: the breakdown criterion and its onset bracket, a case
+rebuilt from its configuration, the LIST syntax of the command line, and a sweep of a
+scenario file."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from ttwr_mj.cli.args import parse_grid
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.studies.friction.cases import friction_configs, scenario_of
+from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, case_rows, onsets
+
+
+def _record(friction: float, slip: float, *, status: str = "ok", deviation: float = 0.1,
+            speed_scale: float = 1.0) -> dict:
+    return {
+        "key": f"{speed_scale}-{friction}", "status": status, "message": "",
+        "config": {"scenario": "circle", "speed_scale": speed_scale, "friction": friction,
+                   "mu": 0.5, "link": 1.0, "t_end": 60.0},
+        "metrics": {"max_lateral_slip_mps": slip, "tractor_deviation_max_m": deviation,
+                    "trailer_deviation_max_m": deviation, "floor_predicted_mps": 1e-4,
+                    "mu_required": 0.04, "mu_required_lateral": 0.02,
+                    "mu_required_wheel": "tractor_right", "mu_required_t_s": 1.0,
+                    "peak_speed_mps": 0.5},
+    }
+
+
+def test_the_onset_is_bracketed_by_the_largest_breakdown_and_the_next_friction_up() -> None:
+    records = [  # floor 1e-4 m/s: the smallest slip of the ok cases
+        _record(0.01, 3e-2, status="diverged"),
+        _record(0.02, ONSET_SLIP_FACTOR * 1.1e-4),  # just above the criterion
+        _record(0.05, ONSET_SLIP_FACTOR * 0.9e-4),  # just below
+        _record(0.1, 1.0e-4), _record(1.0, 1.05e-4),
+        # speed 2: slip-free slip, but the path is 3 cm off its high-friction value at 0.1
+        _record(0.05, 1e-4, speed_scale=2.0), _record(0.1, 1e-4, deviation=0.13, speed_scale=2.0),
+        _record(1.0, 1e-4, speed_scale=2.0),
+    ]
+    rows = case_rows(records)
+    assert [r["slip_free"] for r in rows] == [False, False, True, True, True, True, False, True]
+    first, second = onsets(rows)
+    assert first["bracket"] == [0.02, 0.05]
+    assert first["measured"] == pytest.approx(math.sqrt(0.02 * 0.05))
+    assert first["ratio"] == pytest.approx(math.sqrt(0.02 * 0.05) / 0.04)
+    assert second["bracket"] == [0.1, 1.0]  # the largest breakdown sets it, not the first
+
+
+def test_an_onset_outside_the_swept_range_is_open_ended() -> None:
+    clean = case_rows([_record(0.1, 1e-4), _record(1.0, 1e-4)])
+    assert onsets(clean)[0]["bracket"] == [None, 0.1]
+    assert onsets(clean)[0]["measured"] is None
+    # every case slips 20 x the documented floor: the plateau was never reached
+    slipping = case_rows([_record(0.1, 3e-3), _record(1.0, 2e-3)])
+    assert not any(r["slip_free"] for r in slipping)
+    assert onsets(slipping)[0]["bracket"] == [1.0, None]
+
+
+def test_a_case_configuration_names_its_full_setup_and_is_rebuilt_from_it() -> None:
+    (config,) = friction_configs(["polynomial"], [0.2], [2.0], mu=0.3, t_end=5.0)
+    assert {k: config[k] for k in ("scenario", "friction", "speed_scale", "mu", "t_end")} == \
+        {"scenario": "polynomial", "friction": 0.2, "speed_scale": 2.0, "mu": 0.3, "t_end": 5.0}
+    assert config["setup"]["mujoco"]["friction"] == 0.2
+    sc = scenario_of(config)
+    assert (sc.mujoco.friction, sc.speed_scale, sc.robot.mu, sc.duration) == (0.2, 2.0, 0.3, 2.5)
+    config["setup"]["controller"]["lam"] = 99.0  # as if the preset changed since planning
+    with pytest.raises(ParameterError, match="preset differs from the one the sweep was"):
+        scenario_of(config)
+
+
+@pytest.mark.parametrize(("text", "log", "expected"), [
+    ("0.1,0.5,1", True, [0.1, 0.5, 1.0]),
+    ("0.01:1:3", True, [0.01, 0.1, 1.0]),
+    ("1:3:5", False, [1.0, 1.5, 2.0, 2.5, 3.0]),
+    ("2", False, [2.0]),
+])
+def test_a_list_is_values_or_a_range_log_spaced_for_friction(text: str, log: bool,
+                                                              expected: list) -> None:
+    assert parse_grid(text, "--x", log=log) == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(("text", "match"), [
+    ("", "--x is empty"),
+    ("0.1,a", "is not a LIST"),
+    ("0:1:3", "log-spaced range needs START and STOP > 0"),
+    ("0.1:1", "a range is START:STOP:N"),
+    ("0.1:1:0", "N = '0' must be an integer >= 1"),
+])
+def test_a_bad_list_is_rejected_naming_the_option(text: str, match: str) -> None:
+    with pytest.raises(ParameterError, match=match):
+        parse_grid(text, "--x", log=True)
+
+
+def test_a_sweep_can_take_a_scenario_file(tmp_path: Path) -> None:
+    file = tmp_path / "wide.toml"
+    file.write_text('name = "wide"\n[robot]\ntrack = 0.3\n[path]\nkind = "circle"\n'
+                    'radius = 2.0\n[speed]\nkind = "ramp_cruise"\n')
+    configs = friction_configs([str(file)], [0.1, 1.0], [1.0])
+    assert [c["scenario"] for c in configs] == ["wide", "wide"]
+    sc = scenario_of(configs[1])
+    assert (sc.name, sc.robot.track, sc.mujoco.friction) == ("wide", 0.3, 1.0)

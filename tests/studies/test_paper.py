@@ -1,0 +1,279 @@
+"""The automatic mu and the data of the paper's figures, on small versions of each figure.
+
+The optimiser is checked where the answer is known in closed form (a circle: mu = 1/2 for
+every link shorter than the diameter), the figure data for shape, finiteness and range, and
+the claims table for the rule that a failed run can never count as agreement.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from ttwr_mj.core.curves import Circle
+from ttwr_mj.core.errors import ParameterError, PathError
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
+from ttwr_mj.sim.config import preset
+from ttwr_mj.studies.optimal import circle_mu, optimal_mu, scan_errors
+from ttwr_mj.studies.paper import claims, figures, measures, report
+from ttwr_mj.studies.paper.figures import FIG7_LINK, FIG7_MU, grid_robots
+
+
+def circle_run(radius: float, link: float):
+    """Two laps at 1 m/s; the first lap (the transient from phi(0) = 0) is not scored."""
+    sc = replace(preset("circle"), path=Circle(radius=radius, laps=2.0),
+                 robot=RobotParams(link_length=link), speed_scale=2.0)
+    return sc, 2.0 * math.pi * radius
+
+
+# -- the circle: closed form and optimiser -------------------------------------------------
+
+
+@pytest.mark.parametrize("link", [0.3, 1.0, 1.9])  # 1.9 m > R: the paper's a < R is not needed
+def test_mu_one_half_puts_the_trailer_on_the_tractors_circle_for_any_link_below_2r(
+        link: float) -> None:
+    radius = math.sqrt(2.0)
+    assert circle_mu(radius, link) == 0.5
+    # The isosceles triangle centre-Q-P: 2 sin(phi/2) = a/R and R0 = R.
+    phi, r0 = SlipFreeModel(RobotParams(link_length=link, mu=0.5)).circle_steady_state(radius)
+    assert 2.0 * math.sin(phi / 2.0) == pytest.approx(link / radius, rel=1e-12)
+    assert r0 == pytest.approx(radius, rel=1e-12)
+
+    if link < radius:  # (for a > R small mu have no steady state at all)
+        # And 1/2 is the only mu in (-2, 0.9) with R0 = R.
+        def gap(mu: float) -> float:
+            return SlipFreeModel(RobotParams(link_length=link, mu=mu)).circle_steady_state(
+                radius)[1] - radius
+
+        assert brentq(gap, -2.0, 0.9, xtol=1e-13) == pytest.approx(0.5, abs=1e-9)
+
+
+def test_circle_mu_needs_a_chord_no_longer_than_the_diameter() -> None:
+    with pytest.raises(ParameterError, match=r"link = 3.0 m must be in \(0, 2R\)"):
+        circle_mu(1.5, 3.0)
+
+
+@pytest.mark.parametrize("radius, link", [
+    (1.0, 1.6),  # a > R: the paper's condition a < R fails, the exact one a < 2R holds
+    pytest.param(math.sqrt(2.0), 1.0, marks=pytest.mark.slow),  # Fig. 9
+])
+def test_the_optimiser_finds_the_closed_form_mu_on_a_circle(radius: float, link: float) -> None:
+    sc, lap = circle_run(radius, link)
+    opt = optimal_mu(sc, "rms", scan=[0.0, 0.3, 0.6, 0.9], settle=lap)
+    assert opt.mu == pytest.approx(circle_mu(radius, link), abs=2e-3)
+    assert opt.error < 2e-3  # the trailer is on the circle to about a millimetre
+    assert opt.error < min(opt.scan_error)
+
+
+def test_the_optimiser_answers_with_the_error_it_was_asked_for() -> None:
+    sc, _ = circle_run(1.0, 0.5)
+    with pytest.raises(PathError, match=r"metric 'jr' \(Eq. 38\) needs a path that is a graph"):
+        scan_errors(sc, [0.0, 0.5], "jr")
+    with pytest.raises(ParameterError, match=r"metric = 'max' is not one of rms, jr"):
+        scan_errors(sc, [0.0, 0.5], "max")
+    with pytest.raises(ParameterError, match=r"at least 3 increasing values of mu, all < 1"):
+        optimal_mu(sc, scan=[0.0, 0.5, 1.0])
+
+
+def test_a_failed_run_scores_infinitely_badly() -> None:
+    sc = replace(preset("circle"), path=Circle(radius=0.4, laps=2.0))  # singular for a = 1
+    errors = scan_errors(sc, [0.5], "rms")
+    assert errors.tolist() == [math.inf]
+
+
+# -- helpers of the figure data ------------------------------------------------------------
+
+
+def straight_trailer(x0: np.ndarray, offset: float) -> Trajectory:
+    """A trailer moving along y = x / 2 + offset (heading atan(1/2))."""
+    zero = np.zeros_like(x0)
+    data = {c: zero.copy() for c in BASE_COLUMNS}
+    data.update(x0=x0, y0=0.5 * x0 + offset, theta0=np.full_like(x0, math.atan(0.5)))
+    return Trajectory(data=data)
+
+
+def test_the_paper_window_extends_the_trailer_along_its_end_headings() -> None:
+    # Samples only for x in [1, 2], window x in (0, 3]: on the line the extension is exact.
+    x0 = np.linspace(1.0, 2.0, 11)
+    assert figures.paper_window_jr(lambda x: 0.5 * x, straight_trailer(x0, 0.0), 30_000) \
+        == pytest.approx(0.0, abs=1e-20)
+    assert figures.paper_window_jr(lambda x: 0.5 * x, straight_trailer(x0, 0.1), 30_000) \
+        == pytest.approx(30_000 * 0.01, rel=1e-9)
+
+
+def test_grid_minimum_is_exact_for_a_parabola_and_ignores_failed_runs() -> None:
+    mus = np.linspace(-1.0, 1.0, 9)
+    errors = 3.0 * (mus - 0.37) ** 2 + 0.2
+    assert figures.grid_minimum(mus, errors) == pytest.approx((0.37, 0.2), abs=1e-12)
+    errors[0] = np.nan
+    assert figures.grid_minimum(mus, errors) == pytest.approx((0.37, 0.2), abs=1e-12)
+    assert figures.grid_minimum(mus, -mus) == (1.0, -1.0)  # at the end of the range
+
+
+def test_signed_offset_is_positive_left_of_the_direction_of_travel() -> None:
+    path = preset("cycloid").path
+    s = np.array([1.0, 3.0, 6.0])
+    heading = np.asarray(path.heading(s))
+    left = np.column_stack([-np.sin(heading), np.cos(heading)])
+    points = path.position(s)
+    np.testing.assert_allclose(measures.signed_offset(path, points + 0.05 * left), 0.05,
+                               atol=1e-9)
+    np.testing.assert_allclose(measures.signed_offset(path, points - 0.05 * left), -0.05,
+                               atol=1e-9)
+
+
+# -- small versions of the figures --------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_figs() -> dict:
+    """Small versions of Fig. 4-7 and 9 and of the checks, analytic only."""
+    return {
+        "fig4": figures.tracking_figure("d2"),
+        "fig5": figures.trailer_paths_figure(0.2, (0.0, 0.8, -4.0, -8.0)),
+        "fig6": figures.trailer_paths_figure(0.4, (0.0, 0.8, -4.0, -5.6)),
+        "fig7": figures.jr_grid_figure(mus=(-5.6, 0.0, 0.4, 0.6, 0.8), links=(0.2, 0.5),
+                                     refine=()),
+        "fig9": figures.circle_figure(),
+        "checks": {"hitch_angle": figures.hitch_angle_check(mus=(0.0, -5.6), count=3),
+                   "kinematic": figures.kinematic_check(links=(0.4,), mus=(-5.6, 0.0, 0.5))},
+    }
+
+
+def finite(values) -> bool:
+    return bool(np.all(np.isfinite(np.asarray(values, dtype=float))))
+
+
+def test_fig4_data_show_the_dynamic_target_holding_the_path_under_d2(small_figs) -> None:
+    runs = small_figs["fig4"]["runs"]["analytic"]
+    for run in runs.values():
+        assert run["status"] == "ok"
+        assert len(run["t"]) == len(run["yaw_error"]) == len(run["speed_error"])
+        assert len(run["t"]) <= measures.MAX_POINTS + 1
+        assert finite(run["yaw_error"]) and finite(run["speed_error"])
+        assert finite(run["tractor"]["x"])
+    # The speed error oscillates with the disturbance (period 2 pi s), bounded, ...
+    assert runs["dynamic"]["speed_error_period_s"] == pytest.approx(2 * math.pi, rel=0.2)
+    assert runs["dynamic"]["speed_error_max_mps"] < 1.0
+    # ... and only the static target lets the tractor leave the path.
+    assert runs["dynamic"]["tractor_max_m"] < 0.01
+    assert runs["static"]["tractor_max_m"] > 3 * runs["dynamic"]["tractor_max_m"]
+
+
+def test_fig5_6_data_put_each_trailer_on_its_side_of_the_cycloid(small_figs) -> None:
+    short = small_figs["fig5"]["runs"]["analytic"]
+    long = small_figs["fig6"]["runs"]["analytic"]
+    assert set(short) == {"0", "0.8", "-4", "-8"}
+    for run in [*short.values(), *long.values()]:
+        assert run["status"] == "ok"
+        assert finite(run["trailer"]["x"]) and finite(run["trailer"]["y"])
+        assert 0.0 < run["trailer_rms_m"] < 1.0
+    # The cycloid turns right: mu = 0.8 > 1/2 puts the trailer outside (left), negative mu
+    # inside (right), further the more negative (the text of Fig. 5).
+    assert short["0.8"]["trailer_side_m"] > 0.0
+    assert 0.0 > short["-4"]["trailer_side_m"] > short["-8"]["trailer_side_m"]
+    assert long["-5.6"]["trailer_jr_m2"] > long["-4"]["trailer_jr_m2"] > long["0"]["trailer_jr_m2"]
+
+
+def test_fig7_data_cover_the_grid_and_find_the_optimum_between_samples(small_figs) -> None:
+    g = small_figs["fig7"]
+    for key in ("jr_m2", "jr_paper_window_m2", "rms_m"):
+        values = np.array(g[key], dtype=float)
+        assert values.shape == (2, 5)
+        assert finite(values) and np.all(values > 0.0)
+        # One minimum, between the grid points 0.4 and 0.6, for each link length.
+        assert all(0.4 < m < 0.6 for m in g[f"best_mu_{key}"])
+    assert np.array(g["status"]).tolist() == [["ok"] * 5] * 2
+    jr = np.array(g["jr_m2"])
+    assert np.all(jr[1] > jr[0])  # longer link, larger error, for every mu of the grid
+
+
+def test_fig9_data_match_the_closed_form_steady_state(small_figs) -> None:
+    f = small_figs["fig9"]
+    for mu in ("0", "0.5"):
+        run = f["runs"]["analytic"][mu]
+        assert run["circle"]["trailer_radius_m"] == pytest.approx(
+            f["closed_form"][mu]["trailer_radius_m"], abs=1e-3)
+    assert f["closed_form"]["0"]["trailer_radius_m"] == pytest.approx(1.0, abs=1e-12)
+    assert f["long_link"]["circle"]["trailer_radius_m"] == pytest.approx(math.sqrt(2), abs=1e-3)
+
+
+def test_the_trailer_path_is_kinematics_only(small_figs) -> None:
+    # J_r from integrating Eq. 10 along the exact curve equals the closed loop's to 1 %:
+    # speed profile, masses and gains do not move the trailer (they only move the tractor,
+    # and the controller keeps it on the curve to a millimetre).
+    kin = small_figs["checks"]["kinematic"]["links"][0]
+    closed = small_figs["fig6"]["runs"]["analytic"]
+    assert kin["jr_m2"][0] == pytest.approx(closed["-5.6"]["trailer_jr_m2"], rel=0.01)
+    assert kin["jr_m2"][1] == pytest.approx(closed["0"]["trailer_jr_m2"], rel=0.01)
+    assert 0.4 < kin["best_mu"] < 0.6
+
+
+def test_the_hitch_angle_scan_includes_the_straight_start(small_figs) -> None:
+    cases = small_figs["checks"]["hitch_angle"]["cases"]
+    assert cases["0"]["phi0_rad"] == pytest.approx([-0.5, 0.0, 0.5])
+    assert max(abs(p) for p in cases["-5.6"]["phi0_rad"]) * 5.6 == pytest.approx(1.2)
+    for case in cases.values():
+        assert case["best_jr_m2"] <= case["jr_at_zero_m2"]
+        assert math.isfinite(case["jr_at_zero_m2"])
+    # phi(0) = -0.5 rad at mu = 0 sends the trailer backwards first: no graph y(x), no J_r.
+    assert cases["0"]["jr_m2"][0] is None
+
+
+def test_claims_read_agree_disagree_or_na_and_a_failed_run_never_agrees(small_figs) -> None:
+    rows = claims.claim_rows(small_figs, ["analytic"])
+    by_claim = {r["claim"]: r for r in rows}
+    assert by_claim["a = 0.2 m, mu = 0.8: the trailer deviates to the left"]["verdict"] \
+        == "analytic: agree; mujoco: n/a"
+    assert by_claim["a = 0.4 m: of the negative mu shown, -5.6 tracks best"]["verdict"] \
+        .startswith("analytic: disagree")
+    assert by_claim["polynomial, a = 1 m: minimum J_r at about mu = 0.6"]["analytic"] \
+        == "n/a (not run)"
+    # A MuJoCo column built from a run that diverged reads n/a, whatever its numbers say.
+    figs = copy.deepcopy(small_figs)
+    figs["fig5"]["runs"]["mujoco"] = copy.deepcopy(figs["fig5"]["runs"]["analytic"])
+    figs["fig5"]["runs"]["mujoco"]["-8"]["status"] = "diverged"
+    row = next(r for r in claims.claim_rows(figs, ["analytic", "mujoco"])
+               if r["claim"].startswith("a = 0.2 m, mu = 0.8"))
+    assert row["mujoco"] == "n/a (run failed (fig5 -8: diverged))"
+    assert row["verdict"] == "analytic: agree; mujoco: n/a"
+
+
+def test_reproduction_markdown_is_built_from_the_data(small_figs) -> None:
+    meta = {"engines": ["analytic"], "mujoco": {"available": False, "reason": "test"},
+            "command": "python scripts/reproduce_paper.py", "date": "today",
+            "versions": {"ttwr_mj": "0.1.0"}}
+    text = report.reproduction_markdown(small_figs, meta)
+    assert "| source | claim | paper | ours, analytic | ours, MuJoCo | verdict | note |" in text
+    assert "MuJoCo plant: not used (test)" in text
+    j = small_figs["fig6"]["runs"]["analytic"]["-5.6"]["trailer_jr_m2"]
+    assert f"J_r(-5.6) = {j:.4g}" in text
+    assert "**Initial hitch angle.**" in text and "**J_r's window.**" in text
+
+
+@pytest.mark.slow
+def test_fig8_data_scan_mu_and_refine_the_optimum() -> None:
+    f = figures.polynomial_figure(mus=(0.3, 0.5, 0.7))
+    scan = f["scan"]
+    assert finite(scan["jr_m2"]) and finite(scan["rms_m"])
+    o = f["optimum"]
+    assert 0.3 < o["mu_opt"] < 0.7
+    assert o["error_opt"] <= min(scan["jr_m2"])
+    runs = f["runs"]["analytic"]
+    assert runs["0"]["trailer_jr_m2"] > runs["opt"]["trailer_jr_m2"]
+
+
+def test_grid_robots_run_a_major_and_cover_the_fig7_grid() -> None:
+    robots = grid_robots(RobotParams(), FIG7_MU, FIG7_LINK)
+    assert len(robots) == len(FIG7_MU) * len(FIG7_LINK) >= 41 * 31
+    assert (robots[1].link_length, robots[1].mu) == (0.2, FIG7_MU[1])
+    assert robots[len(FIG7_MU)].link_length == FIG7_LINK[1]
+    for value in (0.0, 0.8, -4.0, -5.6, -8.0):  # the mu of Fig. 5 and 6 lie on the grid
+        assert any(math.isclose(m, value, abs_tol=1e-12) for m in FIG7_MU)
