@@ -61,25 +61,29 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
     """Raw mj_step rate of the scene against the closed loop with the paper's controller.
 
     On the cycloid preset's model, setup (compiling, the preview table) excluded.
-    ``closed_loop_steps_per_s``: measure, controller and advance every control period
-    (2 physics steps), recording only the first and last samples: the controller's cost
-    against the physics. ``closed_loop_recorded_steps_per_s``: the same with a recorded row
-    every 10 ms (the default; a row computes the contact forces on a probe copy of the data).
-    ``mj_step_raw_steps_per_s``: the recorded run's torques replayed open loop with mj_step
-    (the same motion, no Python in the loop): the ceiling. Ratios are closed / raw.
+    ``closed_loop_steps_per_s``: controller and advance every control period (2 physics
+    steps), recording only the first and last samples: the controller's cost against the
+    physics. ``closed_loop_recorded_steps_per_s``: the same with a recorded sample every
+    10 ms (the default: the step before it ends with the acceleration stage of mj_forward,
+    for the contact forces). ``mj_step_raw_steps_per_s``: the recorded run's torques
+    replayed open loop with mj_step (the same motion, no Python in the loop): the ceiling.
+    The three are timed in interleaved rounds (3 with ``quick``, else 9), each ratio
+    (closed / raw) formed within a round, and the medians reported: this machine's speed
+    drifts by up to a factor 2 within minutes.
     """
     sc = preset("cycloid")
-    repeat = 1 if quick else 3
+    rounds = 3 if quick else 9
     plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
     x, y, heading = sc.path.start_pose()
 
-    def closed_loop(record_period: float) -> Trajectory:
+    def closed_loop(record_period: float) -> tuple[float, Trajectory]:
         plant.reset(x, y, heading, sc.phi0)
-        return run_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
+        start = time.perf_counter()
+        traj = run_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
                                record_period=record_period)
+        return time.perf_counter() - start, traj
 
-    bare_s, _ = timed(lambda: closed_loop(sc.duration), repeat)
-    recorded_s, traj = timed(lambda: closed_loop(sc.record_period), repeat)
+    _, traj = closed_loop(sc.record_period)
     steps = round(traj["t"][-1] / sc.mujoco.timestep)
     per_sample = round(sc.record_period / sc.mujoco.timestep)
     torques = list(zip(traj["T_r"].tolist(), traj["T_l"].tolist(), strict=True))
@@ -87,18 +91,23 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
 
     def raw() -> float:
         plant.reset(x, y, heading, sc.phi0)
-        t0 = time.perf_counter()
+        start = time.perf_counter()
         for tr, tl in torques:
             data.ctrl[:] = (tr, tl)
             mujoco.mj_step(model, data, nstep=per_sample)
-        return time.perf_counter() - t0
+        return time.perf_counter() - start
 
-    raw_rate = len(torques) * per_sample / statistics.median(raw() for _ in range(repeat))
-    bare, recorded = steps / bare_s, steps / recorded_s
-    return {"mj_step_raw_steps_per_s": raw_rate, "closed_loop_steps_per_s": bare,
-            "closed_loop_ratio": bare / raw_rate,
+    times = []
+    for _ in range(rounds):
+        bare_s, _ = closed_loop(sc.duration)
+        recorded_s, _ = closed_loop(sc.record_period)
+        times.append((bare_s, recorded_s, raw() * steps / (len(torques) * per_sample)))
+    bare, recorded, ceiling = (statistics.median(steps / t[i] for t in times) for i in range(3))
+    return {"mj_step_raw_steps_per_s": ceiling, "closed_loop_steps_per_s": bare,
+            "closed_loop_ratio": statistics.median(t[2] / t[0] for t in times),
             "closed_loop_recorded_steps_per_s": recorded,
-            "closed_loop_recorded_ratio": recorded / raw_rate}
+            "closed_loop_recorded_ratio": statistics.median(t[2] / t[1] for t in times),
+            "closed_loop_rounds": rounds}
 
 
 def grid(quick: bool = False, loop_cases: int | None = None) -> dict[str, Any]:

@@ -133,7 +133,12 @@ class Controller:
         self.preview = Preview.solve(speed, self.gain, self.riccati, horizon)
         self._k10 = -float(self.riccati[1, 0]) / params.w_c
         self._k11 = -float(self.riccati[1, 1]) / params.w_c
+        self._inv_wc = 1.0 / params.w_c
         self._gamma_zeta = params.gamma / params.zeta
+        self._lam, self._eps = params.lam, params.epsilon
+        self._dynamic = self.target == "dynamic"
+        self._preview_at = self.preview.at
+        self._curvature_at = path.curvature_at
         ds, k_tab, dk_tab = path.curvature_table()
         self._s_grid = np.arange(len(k_tab)) * ds
         # k + i dk/ds: np.interp interpolates the real and imaginary parts with the same
@@ -154,7 +159,7 @@ class Controller:
         if self._vectorised:
             kdk = np.interp(s, self._s_grid, self._kdk_tab)
             return kdk.real, kdk.imag
-        return self.path.curvature_at(s)
+        return self._curvature_at(s)
 
     def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
         """Wheel torques (T_r, T_l) [N m] for the measured state at time t [s].
@@ -162,7 +167,6 @@ class Controller:
         ``s`` [m], ``v`` [m/s], ``omega`` [rad/s], ``phi`` [rad] are floats, or arrays of the
         same shape for many cases (then the torques are arrays too).
         """
-        p = self.params
         vt, dvt, st = self.speed(t)
         first = not self._started
         if first:
@@ -175,17 +179,17 @@ class Controller:
         ds_err = s - (st - self._s_offset)
         dv_err = v - vt
         # Eq. 24: h1 = -(1/w_c) B^T (P dX + b), with k = -P[1, :] / w_c.
-        h1 = self._k10 * ds_err + self._k11 * dv_err - self.preview.at(t) / p.w_c
-        if self.disturbance == "d1":
+        h1 = self._k10 * ds_err + self._k11 * dv_err - self._preview_at(t) * self._inv_wc
+        if self.disturbance == "none":
+            accel = h1
+        elif self.disturbance == "d1":
             self._d_s, d_v = 5.0 * ds_err, 10.5 * dv_err
             accel = h1 + d_v
-        elif self.disturbance == "d2":
+        else:  # d2
             self._d_s, d_v = 0.2 * math.sin(t), 0.4 * math.cos(t)
             accel = h1 + d_v
-        else:
-            accel = h1
         # Yaw-rate target and its derivative (Eq. 17/36 dynamic, Eq. 35 static).
-        if self.target == "dynamic":
+        if self._dynamic:
             k, dk = self._curvature(s)
             w_t = k * v
             dw_t = dk * v * v + k * accel
@@ -200,6 +204,5 @@ class Controller:
         # sign is that of e - e0.
         surface = e - self._e0
         sign = np.sign(surface) if self._vectorised else (surface > 0.0) - (surface < 0.0)
-        h2 = dw_t - p.lam * e - (self._gamma_zeta + p.epsilon * abs(e)) * sign  # Eq. 25-27
-        lib = np if self._vectorised else math
-        return self.model.torques(phi, v, omega, accel, h2, lib)
+        h2 = dw_t - self._lam * e - (self._gamma_zeta + self._eps * abs(e)) * sign  # Eq. 25-27
+        return self.model.torques(phi, v, omega, accel, h2, np if self._vectorised else math)

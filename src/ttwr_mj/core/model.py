@@ -149,10 +149,11 @@ class SlipFreeModel:
         kg m, kg m^2] and C = (c1 [N], c2 [N m]); floats or arrays like ``phi``.
         """
         mu, a, om, h = self.mu, self.a, self.one_minus_mu, self.h
+        sin, cos = lib.sin, lib.cos
         beta = mu * phi
-        sb, cb = lib.sin(beta), lib.cos(beta)
-        sp, cp = lib.sin(phi), lib.cos(phi)
-        sd, cd = lib.sin(phi - beta), lib.cos(phi - beta)
+        sb, cb = sin(beta), cos(beta)
+        sp, cp = sin(phi), cos(phi)
+        sd, cd = sp * cb - cp * sb, cp * cb + sp * sb  # sin, cos of phi - beta
         cb2 = cb * cb
         c = cd / cb
         c_p = (mu * sp - sd * cb) / cb2  # dc/dphi

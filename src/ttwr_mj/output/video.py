@@ -234,11 +234,12 @@ class FrameRecorder:
         self._snapshot()
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> None:
-        self.plant.advance(torque_right, torque_left, record_next)
+                ) -> tuple[float, float, float, float, float] | None:
+        measured = self.plant.advance(torque_right, torque_left, record_next)
         due = len(self.samples) * self.frame_period - 0.5 * self.plant.control_period
-        if self.plant.measure()[0] >= due and self.plant.failure() is None:
+        if measured is not None and measured[0] >= due:
             self._snapshot()
+        return measured
 
     def _snapshot(self) -> None:
         self.qpos.append(self.plant.data.qpos.copy())

@@ -85,9 +85,9 @@ class AnalyticPlant:
         return [v * math.cos(th), v * math.sin(th), om, dphi, dv, dom, v]
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> None:
+                ) -> tuple[float, float, float, float, float] | None:
         if self._failure is not None:
-            return
+            return None
         h = self.control_period / self.substeps
         st = self.state
         try:
@@ -95,10 +95,11 @@ class AnalyticPlant:
                 st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, h)
         except (ArithmeticError, ValueError) as exc:
             self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
-            return
+            return None
         self.state = st
         self.t += self.control_period
         self._check()
+        return None if self._failure is not None else self.measure()
 
     def _check(self) -> None:
         if not all(math.isfinite(v) for v in self.state):

@@ -49,9 +49,11 @@ class Plant(Protocol):
         ...
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> None:
-        """Hold the wheel torques T_r, T_l [N m] for one control period. ``record_next`` says
-        that :meth:`sample` follows (a plant may prepare the sample in the step)."""
+                ) -> tuple[float, float, float, float, float] | None:
+        """Hold the wheel torques T_r, T_l [N m] for one control period and return the new
+        :meth:`measure`, or None once the plant has failed (:meth:`failure` says why).
+        ``record_next`` says that :meth:`sample` follows (a plant may prepare the sample in
+        the step)."""
         ...
 
     def failure(self) -> tuple[Status, str] | None:

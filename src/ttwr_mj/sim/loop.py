@@ -40,31 +40,31 @@ def run_closed_loop(
     samples: list[Any] = []
     torques: list[tuple[float, float]] = []
     status, message = Status.OK, ""
+    advance, sample, isfinite = plant.advance, plant.sample, math.isfinite  # the hot loop's
     t, s, v, omega, phi = plant.measure()
     step = 0
     while True:
         torque_right, torque_left = controller(t, s, v, omega, phi)
         done = step >= n_steps or s >= s_end
         if step % n_record == 0 or done:
-            samples.append(plant.sample())
+            samples.append(sample())
             torques.append((torque_right, torque_left))
         if done:
             break
-        if not (math.isfinite(torque_right) and math.isfinite(torque_left)):
+        if not (isfinite(torque_right) and isfinite(torque_left)):
             status = Status.DIVERGED
             message = f"t = {t:.4f} s: the controller returned non-finite torques"
             break
-        plant.advance(torque_right, torque_left, (step + 1) % n_record == 0)
-        failure = plant.failure()
-        if failure is not None:
-            status, message = failure
-            last = plant.sample()
+        step += 1
+        measured = advance(torque_right, torque_left, step % n_record == 0)
+        if measured is None:
+            status, message = plant.failure()
+            last = sample()
             if np.isfinite(plant.decode([last])).all():
                 samples.append(last)
                 torques.append((torque_right, torque_left))
             break
-        t, s, v, omega, phi = plant.measure()
-        step += 1
+        t, s, v, omega, phi = measured
     table = np.column_stack([plant.decode(samples), np.array(torques, dtype=float)])
     columns = [*plant.columns, "T_r", "T_l"]
     data = {name: table[:, i].copy() for i, name in enumerate(columns)}

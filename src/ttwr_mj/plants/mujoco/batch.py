@@ -267,7 +267,8 @@ class BatchMujocoPlant:
         self._phi = turn[0]
         self._yaw = self._yaw + turn[1:]
         self._raw = yaw
-        bad = LIMITS.violated(qx[0], qy[0], qx[1], qy[1], vals[11], vals[12], self._r)
+        tilt = qx * qx + qy * qy
+        bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
         if bad.any() or not math.isfinite(vals.sum()):  # the rare path: find the cases
             bad |= ~np.isfinite(vals).all(axis=0)
             for i in np.flatnonzero(bad & cases & ~self._failed).tolist():

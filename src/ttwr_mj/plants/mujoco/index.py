@@ -12,9 +12,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from functools import cached_property
 
 import mujoco
+import numpy as np
 
 from ttwr_mj.core.errors import ModelError
 from ttwr_mj.plants.mujoco import names
@@ -83,20 +84,32 @@ class StateLimits:
     max_tilt: float = 0.5
     max_height_error: float = 0.25
 
-    @property
+    @cached_property
     def tilt_bound(self) -> float:
         """tilt > max_tilt  <=>  qx^2 + qy^2 > tilt_bound for a unit quaternion (w, x, y, z),
         since the world z of the body z axis is 1 - 2 (qx^2 + qy^2)."""
         return (1.0 - math.cos(self.max_tilt)) / 2.0
 
-    def violated(self, tractor_qx: Any, tractor_qy: Any, trailer_qx: Any, trailer_qy: Any,
-                 height_p: Any, height_q: Any, wheel_radius: Any) -> Any:
-        """True where a state is not physical (floats, or arrays elementwise)."""
+    def unphysical(self, tractor_tilt: float, trailer_tilt: float, height_p: float,
+                   height_q: float, wheel_radius: float) -> bool:
+        """Whether one state is not physical (floats; the checks of :meth:`unphysical_array`).
+
+        ``*_tilt`` is qx^2 + qy^2 of the body's unit quaternion (w, x, y, z), ``height_*`` the
+        height [m] of P and Q. A NaN height counts as unphysical.
+        """
+        bound = self.tilt_bound
+        return (tractor_tilt > bound or trailer_tilt > bound
+                or not abs(height_p - wheel_radius) <= self.max_height_error * wheel_radius
+                or not abs(height_q - wheel_radius) <= self.max_height_error * wheel_radius)
+
+    def unphysical_array(self, tractor_tilt: np.ndarray, trailer_tilt: np.ndarray,
+                         height_p: np.ndarray, height_q: np.ndarray,
+                         wheel_radius: np.ndarray) -> np.ndarray:
+        """:meth:`unphysical` elementwise over cases (arrays of one shape)."""
         bound, height = self.tilt_bound, self.max_height_error * wheel_radius
-        return ((tractor_qx * tractor_qx + tractor_qy * tractor_qy > bound)
-                | (trailer_qx * trailer_qx + trailer_qy * trailer_qy > bound)
-                | (abs(height_p - wheel_radius) > height)
-                | (abs(height_q - wheel_radius) > height))
+        return ((tractor_tilt > bound) | (trailer_tilt > bound)
+                | ~(np.abs(height_p - wheel_radius) <= height)
+                | ~(np.abs(height_q - wheel_radius) <= height))
 
     def message(self, sd: Sequence[float], t: float, sensors: SensorAddresses,
                 wheel_radius: float) -> str:

@@ -49,7 +49,9 @@ COLUMNS = (*[c for c in BASE_COLUMNS if c not in ("T_r", "T_l")], *CONTACT_COLUM
            "gear_residual")
 WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.mjNWARNING))]
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
-_cos, _sin, _remainder, _isfinite = math.cos, math.sin, math.remainder, math.isfinite
+_step, _step1, _step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
+_forward_skip = mujoco.mj_forwardSkip
+_cos, _sin, _remainder = math.cos, math.sin, math.remainder
 
 
 def warning_message(counts: Sequence[int], t: float) -> str:
@@ -111,8 +113,8 @@ class MujocoPlant:
         self._root_qpos = index.qpos(names.ROOT_JOINT)
         self._hitch_qpos = index.qpos(names.HITCH_JOINT)
         self._trailer_qpos = index.qpos(names.TRAILER_JOINT)
-        self.sensors = sensors = SensorAddresses.of(index)
-        self._pose = self.data.sensordata[:sensors.end]  # views into data, read in place
+        self.sensors = SensorAddresses.of(index)  # checks the layout _update unpacks
+        self._pose = self.data.sensordata[:self.sensors.end]  # views into data, read in place
         self._ctrl = self.data.ctrl
         self._warnings = self.data.warning.number
         self.reset(0.0, 0.0, 0.0, 0.0)
@@ -179,8 +181,9 @@ class MujocoPlant:
         return self._t, self._s, self._v, self._omega, self._phi
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> None:
-        """Hold T_r, T_l [N m] for ``control_substeps`` physics steps, then integrate s.
+                ) -> tuple[float, float, float, float, float] | None:
+        """Hold T_r, T_l [N m] for ``control_substeps`` physics steps, integrate s and return
+        :meth:`measure`, or None once :meth:`failure` is set.
 
         With ``record_next`` the period ends with the acceleration stage of ``mj_forward``,
         so that :meth:`sample` has the contact forces of the new state.
@@ -190,19 +193,22 @@ class MujocoPlant:
         ctrl[self._act_r] = torque_right
         ctrl[self._act_l] = torque_left
         if self._split:
-            mujoco.mj_step2(m, d)
+            _step2(m, d)
             if self._nsub > 1:
-                mujoco.mj_step(m, d, self._nsub - 1)
-            mujoco.mj_step1(m, d)
+                _step(m, d, self._nsub - 1)
+            _step1(m, d)
         else:
-            mujoco.mj_step(m, d, self._nsub)
-            mujoco.mj_step1(m, d)
+            _step(m, d, self._nsub)
+            _step1(m, d)
         self._forces_current = record_next
         if record_next:
-            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 0)
+            _forward_skip(m, d, _STAGE_VEL, 0)
         v_prev = self._v
         self._update()
         self._s += 0.5 * (v_prev + self._v) * self.control_period
+        if self._bad or any(self._warnings.tolist()):
+            return None
+        return self._t, self._s, self._v, self._omega, self._phi
 
     def failure(self) -> tuple[Status, str] | None:
         """None while valid, else ``(Status.DIVERGED, message)``; sticky until :meth:`reset`.
@@ -220,20 +226,22 @@ class MujocoPlant:
                 self._failure = (Status.DIVERGED, self._bad)
         return self._failure
 
-    def sample(self) -> np.ndarray:
-        """The raw sample of the current state (see
-        :class:`~ttwr_mj.plants.mujoco.contacts.Sampler`); runs the acceleration stage first
-        unless the last step ended with it."""
+    def sample(self) -> tuple:
+        """The raw sample of the current state: the plant's own values
+        (:data:`~ttwr_mj.plants.mujoco.contacts.HEAD`) and copies of the data fields that
+        :meth:`~ttwr_mj.plants.mujoco.contacts.Sampler.gather` reads; runs the acceleration
+        stage first unless the last step ended with it."""
         d = self.data
         if not self._forces_current:
-            mujoco.mj_forwardSkip(self.model, d, _STAGE_VEL, 0)
+            _forward_skip(self.model, d, _STAGE_VEL, 0)
             self._forces_current = True
-        head = np.array([self._t, self._theta, self._theta0, self._theta0_raw, self._phi,
-                         self._v, self._omega, self._s])
-        return self.sampler.gather(head, d.sensordata, d.xmat, d.xpos, d.cvel, d.subtree_com)
+        return ((self._t, self._theta, self._theta0, self._theta0_raw, self._phi, self._v,
+                 self._omega, self._s), d.sensordata.copy(), d.xmat.copy(), d.xpos.copy(),
+                d.cvel.copy(), d.subtree_com.copy())
 
-    def decode(self, samples: Sequence[np.ndarray]) -> np.ndarray:
-        return self.sampler.decode(np.asarray(samples, dtype=float).reshape(len(samples), -1))
+    def decode(self, samples: Sequence[tuple]) -> np.ndarray:
+        fields = [np.array(field, dtype=float) for field in zip(*samples, strict=True)]
+        return self.sampler.decode(self.sampler.gather(*fields))
 
     def meta(self) -> dict[str, Any]:
         """Parameters, settings, the compiled settings record, versions and the model file."""
@@ -280,23 +288,20 @@ class MujocoPlant:
     def _update(self) -> None:
         """Read the pose sensors once and refresh t, v, omega, phi, the angles and the
         state check."""
-        sd = self._pose.tolist()
-        s = self.sensors
-        a = s.tractor_quat
-        qx, qy = sd[a + 1], sd[a + 2]
-        theta = yaw(sd[a], qx, qy, sd[a + 3])
-        a = s.trailer_quat
-        rx, ry = sd[a + 1], sd[a + 2]
-        theta0 = yaw(sd[a], rx, ry, sd[a + 3])
-        a = s.tractor_linvel
-        self._v = sd[a] * _cos(theta) + sd[a + 1] * _sin(theta)
-        self._omega = sd[s.tractor_angvel + 2]
+        # the pose sensors in the order SensorAddresses.of checked: P (position, quaternion,
+        # linear and angular velocity), then Q (position, quaternion; velocities not read)
+        (_, _, zp, qw, qx, qy, qz, vx, vy, _, _, _, wz,
+         _, _, zq, rw, rx, ry, rz) = self._pose[:20].tolist()
+        theta = yaw(qw, qx, qy, qz)
+        theta0 = yaw(rw, rx, ry, rz)
+        self._v = vx * _cos(theta) + vy * _sin(theta)
+        self._omega = wz
         self._phi = _remainder(theta - theta0, TWO_PI)
         self._theta += _remainder(theta - self._theta_raw, TWO_PI)
         self._theta0 += _remainder(theta0 - self._theta0_raw, TWO_PI)
         self._theta_raw = theta
         self._theta0_raw = theta0
         self._t = self.data.time
-        if (LIMITS.violated(qx, qy, rx, ry, sd[s.tractor_pos + 2], sd[s.trailer_pos + 2],
-                            self._r) or not _isfinite(sum(sd))) and not self._bad:
-            self._bad = LIMITS.message(sd, self._t, s, self._r)
+        if LIMITS.unphysical(qx * qx + qy * qy, rx * rx + ry * ry, zp, zq, self._r) \
+                and not self._bad:
+            self._bad = LIMITS.message(self._pose.tolist(), self._t, self.sensors, self._r)
