@@ -49,11 +49,15 @@ def run_script(*args: str, env: dict[str, str] = GL_ENV) -> subprocess.Completed
 def read_video(path: Path, folder: Path) -> tuple[np.ndarray, str]:
     """Frames (N, H, W, 3) of a video, decoded to PNGs in ``folder`` by ffmpeg, and ffmpeg's
     line about its video stream (mediapy 1.2.7's reader passes -vsync, which ffmpeg 9 no
-    longer accepts)."""
+    longer accepts; -fps_mode, its replacement, came with ffmpeg 5.1, and imageio-ffmpeg 0.5
+    ships 4.2)."""
     folder.mkdir()
-    done = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-i", str(path),
-                           "-fps_mode", "passthrough", str(folder / "%04d.png")],
-                          capture_output=True, text=True, check=True)
+    exe = imageio_ffmpeg.get_ffmpeg_exe()
+    banner = subprocess.run([exe, "-version"], capture_output=True, text=True, check=True)
+    major, minor = map(int, re.search(r"version n?(\d+)\.(\d+)", banner.stdout).groups())
+    passthrough = "-fps_mode" if (major, minor) >= (5, 1) else "-vsync"
+    done = subprocess.run([exe, "-nostdin", "-i", str(path), passthrough, "passthrough",
+                           str(folder / "%04d.png")], capture_output=True, text=True, check=True)
     stream = next(line for line in done.stderr.splitlines() if "Video:" in line)
     return np.stack([mediapy.read_image(f) for f in sorted(folder.glob("*.png"))]), stream
 
