@@ -23,6 +23,7 @@ COMMANDS = {
     "reproduce": "reproduce",
     "optimal-mu": "optimal_mu",
     "bench": "bench",
+    "compare": "compare",
 }
 
 

@@ -1,0 +1,45 @@
+"""Compare two results folders: the largest relative difference of the numbers of every JSON
+and CSV file both hold, and the texts that differ (run fields such as versions, dates,
+commands and case keys left out).
+
+Prints a table, writes it as JSON with --out, and with --rtol exits 1 unless every file agrees
+to that relative tolerance.
+
+Example: ttwr-mj compare results /tmp/regenerated --rtol 1e-9
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ttwr_mj.core.files import atomic_write_json
+from ttwr_mj.studies.compare import FLOOR, compare_markdown, compare_trees, within
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("old", type=Path, help="a results folder")
+    parser.add_argument("new", type=Path, help="another results folder")
+    parser.add_argument("--floor", type=float, default=FLOOR,
+                        help="absolute floor of the relative difference (default %(default)g)")
+    parser.add_argument("--group-by", metavar="COLUMN",
+                        help="for CSV files, also the largest difference per value of COLUMN "
+                             "(e.g. slip_free) and column")
+    parser.add_argument("--rtol", type=float,
+                        help="exit 1 unless every file agrees to this relative tolerance")
+    parser.add_argument("--out", type=Path, help="write the comparison as JSON here")
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    for label, folder in (("OLD", args.old), ("NEW", args.new)):
+        if not folder.is_dir():
+            parser.error(f"{label} {str(folder)!r} is not a folder")
+    report = compare_trees(args.old, args.new, args.floor, args.group_by)
+    report["command"] = args.command_line
+    print(compare_markdown(report))
+    for side in ("only_old", "only_new"):
+        if report[side]:
+            print(f"{side.replace('_', ' in ')}: {', '.join(report[side])}")
+    if args.out:
+        atomic_write_json(args.out, report)
+    return 0 if args.rtol is None or within(report, args.rtol) else 1
