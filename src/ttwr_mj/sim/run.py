@@ -6,14 +6,12 @@ run (:func:`run_scenario`) or many runs of one scenario at once on the batched p
 from __future__ import annotations
 
 import math
-import platform
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 
-from ttwr_mj import __version__
 from ttwr_mj.core.controller import Controller
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
@@ -22,25 +20,10 @@ from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant
 from ttwr_mj.plants.base import Plant
 from ttwr_mj.sim.loop import run_batch_closed_loop, run_closed_loop
+from ttwr_mj.sim.provenance import versions
 from ttwr_mj.sim.scenario import Scenario
 
 ENGINES = ("analytic", "mujoco")
-
-
-def versions() -> dict[str, str]:
-    """Versions of the package, Python and the numerical libraries, for results metadata."""
-    import control
-    import mujoco
-    import scipy
-
-    return {
-        "ttwr_mj": __version__,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "scipy": scipy.__version__,
-        "control": control.__version__,
-        "mujoco": mujoco.__version__,
-    }
 
 
 def _check_mujoco_period(scenario: Scenario) -> None:

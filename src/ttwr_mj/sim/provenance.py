@@ -1,0 +1,88 @@
+"""Provenance: what made a results file. The code (the git commit of the checkout, and whether
+it had uncommitted changes), the versions of the package and of every library that computes,
+Python and the machine, the command line, and the time.
+
+Every writer of ``results/`` records :func:`provenance` under the key ``provenance`` (a CSV
+table in a JSON sidecar of the same name); the settings that produced the file are recorded
+beside it by the writer (the scenario, the sweep's grid, the benchmark's options).
+"""
+
+from __future__ import annotations
+
+import platform
+import shlex
+import subprocess
+import sys
+import time
+from functools import cache
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj import __version__
+
+#: The libraries whose versions a result depends on (distribution names).
+LIBRARIES = ("mujoco", "numpy", "scipy", "control", "matplotlib", "mediapy", "imageio-ffmpeg",
+             "pillow", "dask", "distributed")
+
+
+def versions() -> dict[str, str]:
+    """Versions of the package, Python and the numerical libraries, for results metadata."""
+    import control
+    import mujoco
+    import scipy
+
+    return {
+        "ttwr_mj": __version__,
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "control": control.__version__,
+        "mujoco": mujoco.__version__,
+    }
+
+
+def _installed(name: str) -> str | None:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return None
+
+
+@cache
+def source() -> dict[str, Any]:
+    """The git commit of the checkout the package runs from and whether it has uncommitted
+    changes (``dirty``), or ``{"commit": None}`` for an installed package outside a checkout.
+    """
+    package = Path(__file__).resolve().parents[1]
+    root = package.parents[1]
+    if package.parent.name != "src" or not (root / "pyproject.toml").is_file():
+        return {"commit": None, "dirty": None, "checkout": None}  # an installed package
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True,
+                                text=True, timeout=10, check=True).stdout.strip()
+        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                 "src", "models", "scenarios", "pyproject.toml"],
+                                cwd=root, capture_output=True, text=True, timeout=10,
+                                check=True).stdout
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": None, "dirty": None, "checkout": None}
+    return {"commit": commit, "dirty": bool(status.strip()), "checkout": str(root)}
+
+
+def provenance(command: str | None = None) -> dict[str, Any]:
+    """The provenance record of a results file (JSON-ready).
+
+    ``command`` is the command line that made it (default: this process's ``sys.argv``).
+    """
+    return {
+        "source": dict(source()),
+        "versions": {**versions(), **{name: v for name in LIBRARIES
+                                      if (v := _installed(name)) is not None}},
+        "machine": {"system": platform.system(), "machine": platform.machine(),
+                    "python": sys.version.split()[0]},
+        "command": command if command is not None else shlex.join(sys.argv),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
+    }
