@@ -108,6 +108,10 @@ class MujocoSettings:
     ``friction`` is the ground-wheel sliding friction coefficient actually used by the contacts
     (the model gives the wheels contact priority so the combined value is exactly this one).
     ``contact_timeconst`` and ``equality_timeconst`` are the first element of solref.
+    ``tractor_com_x`` and ``tractor_com_y`` place the tractor body's centre of mass off P
+    (forward and to the left, in the tractor frame), with its yaw inertia about P kept at
+    ``RobotParams.tractor_yaw_inertia``: a mass distribution the slip-free model does not
+    know (its centre of mass is at P, the default).
     """
 
     friction: float = 1.0  # ground-wheel sliding friction coefficient
@@ -124,9 +128,13 @@ class MujocoSettings:
     control_substeps: int = 2  # physics steps per control period (2 ms: docs/choices.md)
     solver_iterations: int = 100
     solver_tolerance: float = 1e-10
+    tractor_com_x: float = 0.0  # [m] tractor body COM ahead of P (models/README.md, step 6)
+    tractor_com_y: float = 0.0  # [m] tractor body COM left of P
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
+        for name in ("tractor_com_x", "tractor_com_y"):
+            require_finite(owner, name, getattr(self, name))
         for name in ("friction", "timestep", "impratio", "contact_timeconst",
                      "contact_dampratio", "equality_timeconst", "equality_dampratio",
                      "wheel_width", "solver_tolerance"):

@@ -129,6 +129,43 @@ def test_masses_and_inertias_are_those_of_table_2(robot: RobotParams):
     assert mujoco.mj_getTotalmass(model) == pytest.approx(total, rel=1e-12)
 
 
+@pytest.mark.parametrize(("ex", "ey"), [(0.03, 0.0), (0.0, -0.03), (-0.02, 0.02)])
+def test_a_tractor_com_off_p_keeps_the_yaw_inertia_about_p_and_moves_the_loads(ex, ey):
+    # MujocoSettings.tractor_com_x/y put the body's COM e = (ex, ey) off P (README, step 6):
+    # about P the yaw inertia stays I_fd (parallel axes). At rest its weight M_f g acts as a
+    # pitch torque M_f g ex (nose-down) on the casters at +-L_c (mjcf.caster_loads, the
+    # pitch story above) and, about the x axis through P, as a roll torque that only the
+    # two tractor wheels at +-d/2 take (the casters sit on that axis; the link's roll hinge
+    # at P passes no moment): N_left - N_right = 2 M_f g ey / d.
+    robot = RobotParams()
+    plant = MujocoPlant(robot, MujocoSettings(tractor_com_x=ex, tractor_com_y=ey))
+    body = plant.model.body(names.TRACTOR_BODY)
+    np.testing.assert_allclose(body.ipos, [ex, ey, 0.0], atol=1e-15)
+    assert body.inertia[2] + robot.tractor_mass * (ex**2 + ey**2) == pytest.approx(
+        robot.tractor_yaw_inertia, rel=1e-12)
+    row, rest = plant.row(), MujocoPlant(robot).row()
+    g = -float(plant.model.opt.gravity[2])
+    expected = np.subtract(mjcf.caster_loads(robot, robot.tractor_mass * g * ex, gravity=g),
+                           mjcf.caster_loads(robot, 0.0, gravity=g))
+    for column, value in zip(("load_caster", "load_rear_caster"), expected, strict=True):
+        # measured within 2.3e-3 of it (both offsets at once), 1e-4 (ex alone); ey alone
+        # moves each by a measured -0.005 N (0.04 % of the load, taken by the wheels), which
+        # the rigid-body balance does not predict
+        assert row[column] - rest[column] == pytest.approx(value, rel=5e-3, abs=0.02), column
+    # measured within 6e-4 of it
+    assert row["load_tractor_left"] - row["load_tractor_right"] == pytest.approx(
+        2 * robot.tractor_mass * g * ey / robot.track, rel=2e-3, abs=1e-6)
+
+
+def test_a_com_so_far_off_p_that_no_yaw_inertia_is_left_about_it_is_refused():
+    # M_f |e|^2 = 6 * 2 * 0.06^2 = 0.0432 kg m^2 > I_fd = 0.02
+    with pytest.raises(ParameterError, match=r"tractor_com_x, tractor_com_y = 0\.06, 0\.06 m "
+                                             r"is out of range.*must exceed M_f \|e\|\^2"):
+        mjcf.build_model(RobotParams(), MujocoSettings(tractor_com_x=0.06, tractor_com_y=0.06))
+    with pytest.raises(ParameterError, match=r"MujocoSettings\.tractor_com_y = inf must be"):
+        MujocoSettings(tractor_com_y=math.inf)
+
+
 def test_caster_springs_are_preloaded_and_damped_as_derived():
     # README step 5: spring push k (q - springref) = F0 down on each caster at q = 0 (ball on
     # the floor with P at height r); damping CASTER_DAMPING_RATIO of the pitch mode.

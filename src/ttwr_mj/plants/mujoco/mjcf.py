@@ -179,6 +179,28 @@ def caster_damping(robot: RobotParams) -> float:
             / CASTER_ARM)
 
 
+def tractor_com_yaw_inertia(robot: RobotParams, settings: MujocoSettings) -> float:
+    """Yaw inertia [kg m^2] of the tractor body about its centre of mass, I_fd - M_f |e|^2.
+
+    The COM sits e = (``settings.tractor_com_x``, ``settings.tractor_com_y``) off P and the
+    yaw inertia about P stays I_fd (parallel axes; README, step 6).
+
+    Raises
+    ------
+    ParameterError
+        When the offset is so large that the inertia about the COM is not > 0.
+    """
+    e2 = settings.tractor_com_x**2 + settings.tractor_com_y**2
+    izz = robot.tractor_yaw_inertia - robot.tractor_mass * e2
+    if izz <= 0.0:
+        raise ParameterError(
+            f"MujocoSettings.tractor_com_x, tractor_com_y = {settings.tractor_com_x!r}, "
+            f"{settings.tractor_com_y!r} m is out of range: the yaw inertia about P, "
+            f"RobotParams.tractor_yaw_inertia = {robot.tractor_yaw_inertia!r}, must exceed "
+            f"M_f |e|^2 = {robot.tractor_mass * e2!r} kg m^2")
+    return izz
+
+
 def link_inertia(length: float) -> tuple[float, float, float]:
     """Inertia (roll, pitch, yaw) [kg m^2] about its COM of the link, a rod of ``LINK_MASS``."""
     across = LINK_MASS * length**2 / 12.0
@@ -206,9 +228,11 @@ def build_spec(
     ModelError
         Unknown file, a missing element (named with the file), or inconsistent priorities.
     ParameterError
-        Arguments of the wrong type, or a tractor yaw inertia below M_f e^2.
+        Arguments of the wrong type, or a tractor yaw inertia below M_f e^2
+        (:func:`tractor_com_yaw_inertia`).
     """
     _check_inputs(robot, settings)
+    com_yaw = tractor_com_yaw_inertia(robot, settings)
     path = find_model_file(scene)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
@@ -229,12 +253,12 @@ def build_spec(
     opt.iterations = settings.solver_iterations
     opt.tolerance = settings.solver_tolerance
 
-    # -- tractor: frame and COM at P, z = r; yaw inertia I_fd about P
+    # -- tractor: frame at P, z = r; COM at P + e (0 by default); yaw inertia I_fd about P
     tractor = el.body(names.TRACTOR_BODY)
     tractor.pos = (0.0, 0.0, r)
     tractor.mass = robot.tractor_mass
-    tractor.ipos = (0.0, 0.0, 0.0)
-    tractor.inertia = box_inertia(robot.tractor_mass, robot.tractor_yaw_inertia)
+    tractor.ipos = (settings.tractor_com_x, settings.tractor_com_y, 0.0)
+    tractor.inertia = box_inertia(robot.tractor_mass, com_yaw)
     side = math.sqrt(6.0 * robot.tractor_yaw_inertia / robot.tractor_mass) / 2.0
     chassis = el.geom(names.TRACTOR_CHASSIS_GEOM)
     chassis.pos, chassis.size = (0.0, 0.0, 0.0), (side, side, BODY_HEIGHT / 2.0)
@@ -400,7 +424,8 @@ def static_loads(robot: RobotParams, gravity: float = 9.81) -> dict[str, float]:
 
     The pitch and roll hinges at P make the trailer's loads statically determinate: the link
     and trailer hang on P and the trailer wheels; the link weight splits half to P and half
-    to Q. The tractor (COM at P) stands on its two wheels and on the two spring casters at
+    to Q. The tractor (COM at P: no ``MujocoSettings.tractor_com_x``, ``tractor_com_y``
+    offset) stands on its two wheels and on the two spring casters at
     +-L_c: pitch balance gives both springs the same force, the preload F0 at the rest pose,
     and each caster ball carries F0 + m_c g. The tractor wheels carry the rest.
     """
