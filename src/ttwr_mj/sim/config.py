@@ -227,3 +227,22 @@ def preset(name: str) -> Scenario:
     if name not in PRESETS:
         raise ParameterError(f"scenario = {name!r} is not one of {', '.join(PRESETS)}")
     return load_scenario(scenario_file(name))
+
+
+def named_scenario(name: str) -> Scenario:
+    """The paper's scenario ``name`` (one of :data:`PRESETS`) or the scenario file of that
+    path (``*.toml``).
+
+    Raises
+    ------
+    ParameterError
+        An unknown name.
+    ConfigError
+        A bad scenario file.
+    """
+    if name.endswith(".toml"):
+        return load_scenario(name)
+    if name not in PRESETS:
+        raise ParameterError(f"scenario = {name!r} is not one of {', '.join(PRESETS)} "
+                             "(or a scenario file NAME.toml)")
+    return preset(name)

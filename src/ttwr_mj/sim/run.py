@@ -1,6 +1,8 @@
 """Runs of scenarios: the plant of an engine, the paper's controller for a scenario, and one
 run (:func:`run_scenario`) or many runs of one scenario at once on the batched plants
 (:func:`run_batch_scenario` slip-free, :func:`run_batch` on MuJoCo), each with its metadata.
+The batched runs may drive every case with the controller of one nominal robot
+(``controller_robot``): plants whose parameters differ from the model the controller knows.
 """
 
 from __future__ import annotations
@@ -100,8 +102,8 @@ def run_scenario(
     )
 
 
-def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams],
-                       phi0: Any = None) -> list[Trajectory]:
+def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams], phi0: Any = None,
+                       *, controller_robot: RobotParams | None = None) -> list[Trajectory]:
     """Run ``scenario`` once per robot on the vectorised slip-free plant.
 
     Parameters
@@ -113,22 +115,28 @@ def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams],
         One parameter set per case.
     phi0:
         Initial hitch angle [rad]: a float or an array (N,); default ``scenario.phi0``.
+    controller_robot:
+        The robot whose slip-free model the controller uses in every case (a model that is
+        wrong for the plants); default: each case's own robot.
 
     Returns
     -------
     list of Trajectory
         Case i's trajectory, with the metadata of ``run_scenario`` for
-        ``replace(scenario, robot=robots[i])`` (versions left out).
+        ``replace(scenario, robot=robots[i])`` (versions left out; with
+        ``controller_robot``, its parameters under ``"controller_robot"``).
     """
     phi0 = scenario.phi0 if phi0 is None else phi0
     phis = np.broadcast_to(np.asarray(phi0, dtype=float), (len(robots),))
     plant = BatchAnalyticPlant(robots, control_period=scenario.control_period)
-    controller = make_controller(scenario, plant.model)
+    controller = make_controller(scenario, plant.model if controller_robot is None
+                                 else SlipFreeModel(controller_robot))
     x, y, heading = scenario.path.start_pose()
     plant.reset(x, y, heading, phis)
     meta = [{"engine": "analytic",
              "scenario": replace(scenario, robot=r, phi0=float(p)).describe(),
-             "plant": plant.meta(i)} for i, (r, p) in enumerate(zip(robots, phis, strict=True))]
+             "plant": plant.meta(i), **_controller_meta(controller_robot)}
+            for i, (r, p) in enumerate(zip(robots, phis, strict=True))]
     return run_batch_closed_loop(plant, controller, t_end=scenario.duration,
                                  s_end=scenario.path.length,
                                  record_period=scenario.record_period, meta=meta)
@@ -140,38 +148,54 @@ def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Contr
     return make_controller(scenario, SlipFreeModel.batch(list(robots)))
 
 
+def _controller_meta(controller_robot: RobotParams | None) -> dict[str, Any]:
+    return {} if controller_robot is None else {"controller_robot": controller_robot.to_dict()}
+
+
+#: The MuJoCo settings the cases of one batch may differ in (with the robot).
+PER_CASE_SETTINGS = ("friction", "tractor_com_x", "tractor_com_y")
+
+
 def _shared(scenario: Scenario) -> dict[str, Any]:
-    """What the cases of one batch must share: everything but the robot and the friction."""
+    """What the cases of one batch must share: everything but the robot, the friction and
+    the tractor's centre of mass (:data:`PER_CASE_SETTINGS`)."""
     record = scenario.describe()
     record.pop("robot")
-    record["mujoco"] = {k: v for k, v in record["mujoco"].items() if k != "friction"}
+    record["mujoco"] = {k: v for k, v in record["mujoco"].items()
+                        if k not in PER_CASE_SETTINGS}
     return record
 
 
 def run_batch(
     scenarios: Sequence[Scenario], *, nthread: int = 1, deadline: float | None = None,
     meta: Callable[[int], dict[str, Any]] | None = None,
+    controller_robot: RobotParams | None = None,
 ) -> list[Trajectory]:
     """Run the scenarios on the MuJoCo plant as one batch; one trajectory per scenario.
 
     Parameters
     ----------
     scenarios:
-        N >= 1 scenarios that differ only in their robot and their friction (same path, speed
-        target, gains, target, disturbance, durations, periods and other MuJoCo settings).
+        N >= 1 scenarios that differ only in their robot, their friction and their tractor
+        centre of mass (same path, speed target, gains, target, disturbance, durations,
+        periods and other MuJoCo settings).
     nthread:
         Native threads of the batch.
     deadline:
         ``time.monotonic()`` value after which the run raises :class:`TimeoutError`.
     meta:
         Extra metadata of case i, merged into its trajectory's ``meta``.
+    controller_robot:
+        The robot whose slip-free model the controller uses in every case (a model that is
+        wrong for the plants); default: each case's own robot.
 
     Returns
     -------
     list of Trajectory
         Case i's trajectory: :func:`run_scenario` of ``scenarios[i]`` on the MuJoCo plant, to
         rounding (the vectorised controller interpolates the curvature table with
-        ``np.interp``).
+        ``np.interp``); with ``controller_robot``, its parameters under
+        ``"controller_robot"``.
     """
     from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
 
@@ -187,11 +211,13 @@ def run_batch(
     robots = [sc.robot for sc in scenarios]
     plant = BatchMujocoPlant(robots, [sc.mujoco for sc in scenarios], nthread=nthread,
                              deadline=deadline)
-    controller = batch_controller(first, robots)
+    controller = batch_controller(first, robots) if controller_robot is None \
+        else make_controller(first, SlipFreeModel(controller_robot))
     x, y, heading = first.path.start_pose()
     plant.reset(x, y, heading, first.phi0)
     metas = [{"engine": "mujoco", "scenario": sc.describe(), "plant": plant.meta(i),
-              **(meta(i) if meta else {})} for i, sc in enumerate(scenarios)]
+              **_controller_meta(controller_robot), **(meta(i) if meta else {})}
+             for i, sc in enumerate(scenarios)]
     return run_batch_closed_loop(plant, controller, t_end=first.duration,
                                  s_end=first.path.length, record_period=first.record_period,
                                  meta=metas)

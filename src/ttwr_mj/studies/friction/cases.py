@@ -26,7 +26,7 @@ from ttwr_mj.core.metrics import contact_metrics, deviation
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor, static_loads
-from ttwr_mj.sim.config import PRESETS, load_scenario, preset
+from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
@@ -49,13 +49,7 @@ def case_scenario(scenario: str, friction: float, speed_scale: float, *, mu: flo
     ConfigError
         A bad scenario file.
     """
-    if scenario.endswith(".toml"):
-        sc = load_scenario(scenario)
-    elif scenario not in PRESETS:
-        raise ParameterError(f"scenario = {scenario!r} is not one of {', '.join(PRESETS)} "
-                             "(or a scenario file NAME.toml)")
-    else:
-        sc = preset(scenario)
+    sc = named_scenario(scenario)
     robot = sc.robot
     if mu is not None:
         robot = replace(robot, mu=mu)
