@@ -19,6 +19,7 @@ COMMANDS = {
     "validate": "validate",
     "simulate": "simulate",
     "sweep": "sweep",
+    "monte-carlo": "monte_carlo",
     "render": "render",
     "reproduce": "reproduce",
     "optimal-mu": "optimal_mu",

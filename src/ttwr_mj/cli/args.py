@@ -166,6 +166,19 @@ def frictions_from_args(args: argparse.Namespace, parser: argparse.ArgumentParse
     return args.montage_friction
 
 
+def add_runner_arguments(parser: argparse.ArgumentParser, *, batch: int | None,
+                         batch_help: str) -> None:
+    """The options of the crash-safe sweep runner (shared by ``sweep`` and ``monte-carlo``):
+    ``--workers``, ``--scheduler``, ``--resume`` and ``--batch`` (default ``batch``)."""
+    parser.add_argument("--workers", type=int, help="worker processes (default: all cores)")
+    parser.add_argument("--scheduler", metavar="ADDR",
+                        help="run on Dask: 'local' (a LocalCluster of --workers processes) or "
+                             "the address of a running scheduler, tcp://HOST:8786")
+    parser.add_argument("--resume", action="store_true",
+                        help="skip finished cases, retry failed ones (error, timeout)")
+    parser.add_argument("--batch", type=int, default=batch, help=batch_help)
+
+
 def parse_grid(text: str, option: str, *, log: bool) -> list[float]:
     """Values of a LIST option: comma-separated numbers, or ``START:STOP:N``, N values from
     START to STOP inclusive, log-spaced if ``log`` else linearly spaced.

@@ -1,7 +1,8 @@
 """Benchmarks of the testbed; writes results/bench.json (merged with earlier keys).
 
 Measures the analytic closed loop, the MuJoCo stepping rate raw and in closed loop, the
-vectorised analytic grid of Fig. 7, batched sweeps and rendering. Every ratio in the file is
+vectorised analytic grid of Fig. 7, batched sweeps, the model-mismatch Monte Carlo and
+rendering. Every ratio in the file is
 formed from numbers measured in the same run.
 
 Example: ttwr-mj bench --quick --out /tmp/bench.json

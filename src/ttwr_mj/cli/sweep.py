@@ -21,7 +21,7 @@ import argparse
 import json
 from dataclasses import replace
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, parse_grid
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_runner_arguments, parse_grid
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.sim.sweep import run_sweep
 from ttwr_mj.studies import friction
@@ -55,14 +55,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="time limit [s] at speed scale 1 (default: each scenario's)")
     parser.add_argument("--out", default=str(RESULTS / "friction"),
                         help="output folder (default %(default)s)")
-    parser.add_argument("--workers", type=int, help="worker processes (default: all cores)")
-    parser.add_argument("--scheduler", metavar="ADDR",
-                        help="run on Dask: 'local' (a LocalCluster of --workers processes) or "
-                             "the address of a running scheduler, tcp://HOST:8786")
-    parser.add_argument("--resume", action="store_true",
-                        help="skip finished cases, retry failed ones (error, timeout)")
-    parser.add_argument("--batch", type=int, default=FRICTION_SWEEP.batch_size,
-                        help="most cases per MuJoCo batch (default %(default)s)")
+    add_runner_arguments(parser, batch=FRICTION_SWEEP.batch_size,
+                         batch_help="most cases per MuJoCo batch (default %(default)s)")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:

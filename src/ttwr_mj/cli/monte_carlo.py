@@ -1,0 +1,91 @@
+"""Model-mismatch Monte Carlo: how the paper's controller, which keeps the nominal model,
+tracks on plants whose parameters are drawn around the nominal ones.
+
+The plant's masses, inertias, wheel radius, track, link length and gear (mu), and on MuJoCo
+the tractor's centre of mass and the friction, are drawn from their spreads (defaults: masses
++-20 %, inertias +-30 %, wheel radius and track +-2 %, link length +-1 cm, mu +-0.02, centre
+of mass up to 3 cm off P along each axis, friction in [0.3, 1.0]; docs/monte-carlo.md) by a
+scrambled Sobol' sequence, and every case runs on the batched plants. The cases and, unless
+--no-sensitivity, Saltelli's design for the Sobol' indices (N (d + 2) runs for d sampled
+parameters) go through the crash-safe sweep runner. Writes, under --out: cases/<key>.json
+(one file per run, atomically; git-ignored), cases.csv, summary.json (statistics with
+bootstrap intervals, failure probability, sensitivities), summary.md, histograms.png and
+tornado.png. An interrupted run continues with --resume.
+
+A spread file (TOML) holds one key per parameter: a number is a half-width (a fraction of
+the nominal value for masses, inertias, wheel radius and track; in the parameter's unit
+otherwise), [low, high] an interval, 0 keeps the nominal value.
+
+Example: ttwr-mj monte-carlo --scenario cycloid --engine analytic --cases 8 --t-end 2 \\
+    --out /tmp/mc
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_runner_arguments
+from ttwr_mj.sim.config import PRESETS
+from ttwr_mj.sim.run import ENGINES
+from ttwr_mj.sim.sweep import run_sweep
+from ttwr_mj.studies import mismatch
+from ttwr_mj.studies.mismatch.cases import BATCH_SIZES, plan_monte_carlo, sweep_of
+from ttwr_mj.studies.mismatch.report import metric_table
+from ttwr_mj.studies.mismatch.spreads import read_spread_file
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--scenario", default="cycloid", metavar="S",
+                        help=f"the nominal scenario: {', '.join(PRESETS)} or a scenario file "
+                             "NAME.toml (default cycloid)")
+    parser.add_argument("--cases", type=int, default=32, metavar="N",
+                        help="Monte Carlo cases, >= 2 (default %(default)s)")
+    parser.add_argument("--seed", type=int, default=0, metavar="K",
+                        help="seed of the Sobol' sampler and the bootstrap (default 0)")
+    parser.add_argument("--engine", choices=ENGINES, default="mujoco",
+                        help="plant: MuJoCo or the slip-free analytic model (default mujoco)")
+    parser.add_argument("--spread", metavar="FILE.toml",
+                        help="spreads that replace the defaults (see above)")
+    parser.add_argument("--spread-scale", type=float, default=1.0, metavar="X",
+                        help="multiplies every spread, >= 0 (0: the nominal robot in every "
+                             "case; default 1)")
+    parser.add_argument("--t-end", type=float,
+                        help="time limit [s] at speed scale 1 (default: the scenario's)")
+    parser.add_argument("--no-sensitivity", action="store_true",
+                        help="only the N cases, no Sobol' indices (N (d + 1) runs fewer)")
+    parser.add_argument("--out", type=Path,
+                        help="output folder (default results/mismatch/SCENARIO-ENGINE)")
+    add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default "
+                         f"{BATCH_SIZES['mujoco']} on MuJoCo, {BATCH_SIZES['analytic']} "
+                         "analytic)")
+
+
+def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        spreads = read_spread_file(args.spread) if args.spread else None
+        plan = plan_monte_carlo(args.scenario, args.engine, args.cases, args.seed,
+                                spreads=spreads, spread_scale=args.spread_scale,
+                                sensitivity=not args.no_sensitivity, t_end=args.t_end)
+        out = args.out or RESULTS / "mismatch" / f"{plan.nominal.name}-{args.engine}"
+        result = run_sweep(sweep_of(args.engine, args.batch), plan.configs(), out,
+                           workers=args.workers, scheduler=args.scheduler, resume=args.resume)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(str(exc))
+    summary = mismatch.write(out, plan, result.records, args.command_line)
+    print(f"{summary['runs']} runs: {result.ran} run, {result.skipped} already finished, "
+          f"{result.corrupt} corrupt case files rerun")
+    fp = summary["failure_probability"]
+    print(f"failure probability {fp['value']:.3g} [{fp['ci'][0]:.3g}, {fp['ci'][1]:.3g}] "
+          f"({fp['failed']} of {fp['cases']} cases)")
+    print(metric_table(summary))
+    for param, verdict in (summary["verdicts"] or {}).items():
+        drives = f", drives {', '.join(verdict['drives'])}" if verdict["drives"] else ""
+        print(f"{param}: {verdict['verdict']}{drives}")
+    failed = [r for r in result.records if r["status"] in ("error", "timeout")]
+    for rec in failed:
+        cfg = rec["config"]
+        print(f"  {rec['status']}: {cfg['design']} {cfg['parameter'] or ''} row {cfg['row']}: "
+              f"{rec['message']}")
+    print(f"wrote {out}/")
+    return 1 if failed else 0

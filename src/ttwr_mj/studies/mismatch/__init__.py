@@ -1,0 +1,43 @@
+"""How wrong may the model be? A Monte Carlo of plants whose parameters differ from the
+nominal ones, driven by the paper's controller of the nominal model: distributions of the
+tracking metrics with bootstrap intervals, the failure probability, and Sobol' sensitivities.
+
+compute: :mod:`~ttwr_mj.studies.mismatch.spreads` (what is sampled) and
+:mod:`~ttwr_mj.studies.mismatch.cases` (the design, run by the crash-safe sweep runner) ->
+verdicts: :mod:`~ttwr_mj.studies.mismatch.stats` -> figures and markdown:
+:mod:`~ttwr_mj.studies.mismatch.plots`, :mod:`~ttwr_mj.studies.mismatch.report`;
+:func:`write` puts them in a folder.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ttwr_mj.core.files import atomic_write_json, atomic_write_text
+from ttwr_mj.output.figures import save_figure
+from ttwr_mj.output.tables import csv_text
+from ttwr_mj.studies.mismatch.cases import MonteCarlo
+from ttwr_mj.studies.mismatch.plots import histogram_figure, tornado_figure
+from ttwr_mj.studies.mismatch.report import summary_markdown
+from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
+
+
+def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
+          command: str) -> dict[str, Any]:
+    """Write a Monte Carlo's ``summary.json``, ``cases.csv``, ``histograms.png``,
+    ``tornado.png`` (with a sensitivity analysis) and ``summary.md`` from its case records;
+    return the summary."""
+    out = Path(out)
+    summary = summarize(plan, records)
+    rows = case_rows(records)
+    atomic_write_json(out / "summary.json", summary)
+    atomic_write_text(out / "cases.csv", csv_text(csv_columns(plan), rows))
+    save_figure(histogram_figure(rows, summary), out / "histograms.png")
+    if summary["sensitivity"] is not None:
+        save_figure(tornado_figure(summary), out / "tornado.png")
+    else:  # a tornado chart of an earlier run in this folder would read as this one's
+        (out / "tornado.png").unlink(missing_ok=True)
+    atomic_write_text(out / "summary.md", summary_markdown(summary, command))
+    return summary

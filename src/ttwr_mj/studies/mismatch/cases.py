@@ -1,0 +1,280 @@
+"""A model-mismatch Monte Carlo, computed: the design of its cases, the case function the
+crash-safe sweep runner calls, and the numbers each case reports.
+
+Every case runs the nominal scenario with the paper's controller computed from the *nominal*
+robot, on a plant whose parameters are drawn from their spreads
+(:mod:`~ttwr_mj.studies.mismatch.spreads`): the batched slip-free plant
+(:func:`ttwr_mj.sim.run.run_batch_scenario`) or the batched MuJoCo plant
+(:func:`ttwr_mj.sim.run.run_batch`), both with ``controller_robot`` = the nominal robot.
+
+Design
+------
+The unit coordinates come from one scrambled, seeded Sobol' sequence of dimension 2d (d
+sampled parameters; :func:`unit_design`): its first d columns are the matrix A, the other d
+the matrix B. The Monte Carlo cases are the N rows of A (N is ``--cases``); the sensitivity
+analysis adds Saltelli's design (Saltelli et al. 2010): the rows of B and, per parameter i,
+the rows of AB_i (A with column i taken from B), N (d + 1) runs more. One more case runs the
+nominal robot. The first N points of the sequence do not depend on N (a sequence drawn to
+the next power of two and cut), so a larger N extends a smaller one with the same seed, and
+its finished cases are skipped on ``--resume``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+from scipy.stats import qmc
+
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.metrics import contact_metrics, path_metrics
+from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.sim.config import named_scenario
+from ttwr_mj.sim.run import ENGINES, run_batch, run_batch_scenario
+from ttwr_mj.sim.scenario import Scenario
+from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
+from ttwr_mj.studies.mismatch.spreads import (
+    Spread,
+    SpreadValue,
+    check_scale,
+    plant_scenario,
+    resolve_spreads,
+)
+
+#: The statuses of a run that finished in a physical regime. Issue 12 splits a finished run
+#: into "rolled" and "slipped"; then this set names those two instead of "ok".
+FINISHED = frozenset({Status.OK})
+
+
+def finished(status: str | Status) -> bool:
+    """Whether a run with ``status`` finished in a physical regime (:data:`FINISHED`); any
+    other run (diverged, singular, an error or a timeout) counts as a failure."""
+    return Status(status) in FINISHED
+
+
+#: The tracking metrics of every run [m], [m/s]; the MuJoCo plant adds the contact ones.
+TRACKING_METRICS = ("tractor_cross_track_max_m", "tractor_cross_track_rms_m",
+                    "trailer_cross_track_max_m", "trailer_cross_track_rms_m",
+                    "speed_error_rms_mps")
+CONTACT_METRICS = ("max_lateral_slip_mps", "max_longitudinal_slip_mps", "max_friction_use")
+
+
+def metrics_of(engine: str) -> tuple[str, ...]:
+    """The metrics a run on ``engine`` reports (and the summary describes)."""
+    return TRACKING_METRICS + (CONTACT_METRICS if engine == "mujoco" else ())
+
+
+@dataclass(frozen=True)
+class MonteCarlo:
+    """One Monte Carlo of one scenario on one engine, validated (:func:`plan_monte_carlo`).
+
+    ``source`` names the scenario (a preset or a scenario file), ``cases`` is N, ``spreads``
+    the sampled intervals, ``sensitivity`` whether Saltelli's design runs too, ``t_end`` the
+    time limit at speed scale 1 (None: the scenario's).
+    """
+
+    source: str
+    engine: str
+    cases: int
+    seed: int
+    spreads: tuple[Spread, ...]
+    spread_scale: float
+    sensitivity: bool
+    t_end: float | None
+    nominal: Scenario
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        return tuple(s.name for s in self.spreads)
+
+    @property
+    def metrics(self) -> tuple[str, ...]:
+        return metrics_of(self.engine)
+
+    def configs(self) -> list[dict[str, Any]]:
+        """One JSON-ready configuration per run: the nominal robot, the N rows of A, then
+        (with ``sensitivity``) those of B and of each AB_i. A configuration holds the sampled
+        values and ``setup``, the nominal scenario's full description: the case's identity."""
+        a, b, ab = unit_design(len(self.spreads), self.cases, self.seed)
+        setup = json.loads(json.dumps(self.nominal.describe()))
+        common = {"study": "monte-carlo", "scenario": self.nominal.name, "source": self.source,
+                  "engine": self.engine, "t_end": self.t_end, "seed": self.seed,
+                  "setup": setup}
+
+        def config(design: str, row: int, unit: np.ndarray | None,
+                   parameter: str | None = None) -> dict[str, Any]:
+            if unit is None:
+                values = {s.name: s.nominal for s in self.spreads}
+            else:
+                values = {s.name: s.value(float(u))
+                          for s, u in zip(self.spreads, unit, strict=True)}
+            return {**common, "design": design, "parameter": parameter, "row": row,
+                    "values": values}
+
+        out = [config("nominal", 0, None)]
+        out += [config("A", j, a[j]) for j in range(self.cases)]
+        if self.sensitivity:
+            out += [config("B", j, b[j]) for j in range(self.cases)]
+            for i, s in enumerate(self.spreads):
+                out += [config("AB", j, ab[i, j], s.name) for j in range(self.cases)]
+        return out
+
+
+def unit_design(d: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Saltelli's matrices in the unit cube from one scrambled Sobol' sequence of dimension
+    2d (seeded): A = its first d columns, B the others, AB[i] = A with column i of B.
+
+    Returns
+    -------
+    A, B : ndarray (n, d)
+    AB : ndarray (d, n, d)
+    """
+    sobol = qmc.Sobol(2 * d, scramble=True, seed=np.random.default_rng(seed))
+    points = sobol.random_base2(max(0, math.ceil(math.log2(n))))[:n]  # no unbalanced draw
+    a, b = points[:, :d], points[:, d:]
+    ab = np.repeat(a[None], d, axis=0)
+    for i in range(d):
+        ab[i, :, i] = b[:, i]
+    return a, b, ab
+
+
+def nominal_scenario(source: str, t_end: float | None) -> Scenario:
+    """The scenario ``source`` (a preset or a scenario file) with the time limit ``t_end``."""
+    sc = named_scenario(source)
+    return sc if t_end is None else replace(sc, t_end=t_end)
+
+
+def plan_monte_carlo(
+    source: str, engine: str, cases: int, seed: int, *,
+    spreads: Mapping[str, SpreadValue] | None = None, spread_scale: float = 1.0,
+    sensitivity: bool = True, t_end: float | None = None,
+) -> MonteCarlo:
+    """Validate a Monte Carlo before anything runs.
+
+    Parameters
+    ----------
+    source:
+        A preset name or a scenario file (``*.toml``): the nominal scenario.
+    engine:
+        ``"analytic"`` or ``"mujoco"``.
+    cases:
+        N, the Monte Carlo cases.
+    seed:
+        Seed of the sampler (and of the bootstrap).
+    spreads:
+        Spreads that replace the defaults (:func:`~ttwr_mj.studies.mismatch.spreads.
+        resolve_spreads`), e.g. from a spread file.
+    spread_scale:
+        Multiplies every spread about the nominal value (0: the nominal robot in every case).
+    sensitivity:
+        Run Saltelli's design too (N (d + 1) runs more) for the Sobol' indices.
+    t_end:
+        Time limit [s] at speed scale 1; None: the scenario's.
+
+    Raises
+    ------
+    ParameterError
+        An unknown engine or scenario, ``cases`` not an integer >= 2, ``seed`` not an
+        integer >= 0, a bad ``t_end``, spread or scale, or a case whose parameters no plant
+        can take (on MuJoCo: a tractor centre of mass so far off P that the yaw inertia about
+        it is not positive, :func:`ttwr_mj.plants.mujoco.mjcf.tractor_com_yaw_inertia`).
+    ConfigError
+        A bad scenario file.
+    """
+    if engine not in ENGINES:
+        raise ParameterError(f"--engine {engine!r} is not one of {', '.join(ENGINES)}")
+    if isinstance(cases, bool) or not isinstance(cases, int) or cases < 2:
+        raise ParameterError(f"--cases {cases!r} is out of range: must be an integer >= 2 "
+                             "(the intervals need at least two cases)")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ParameterError(f"--seed {seed!r} is out of range: must be an integer >= 0")
+    scale = check_scale(spread_scale)
+    nominal = nominal_scenario(source, t_end)
+    plan = MonteCarlo(source=source, engine=engine, cases=cases, seed=seed,
+                      spreads=resolve_spreads(nominal, engine, spreads, scale),
+                      spread_scale=scale, sensitivity=sensitivity, t_end=t_end,
+                      nominal=nominal)
+    if engine == "mujoco":
+        from ttwr_mj.plants.mujoco.mjcf import tractor_com_yaw_inertia
+
+        for config in plan.configs():
+            sc = plant_scenario(nominal, config["values"])
+            try:
+                tractor_com_yaw_inertia(sc.robot, sc.mujoco)
+            except ParameterError as exc:
+                raise ParameterError(f"case {config['design']} {config['row']} "
+                                     f"{config['values']}: {exc}") from None
+    return plan
+
+
+def nominal_of(config: Mapping[str, Any]) -> Scenario:
+    """The nominal scenario of a case; raises ParameterError if it no longer matches
+    ``setup`` (the preset changed since the Monte Carlo was planned)."""
+    nominal = nominal_scenario(config["source"], config["t_end"])
+    if json.loads(json.dumps(nominal.describe())) != config["setup"]:
+        raise ParameterError(f"the {config['scenario']!r} scenario differs from the one the "
+                             "Monte Carlo was planned with: plan it again")
+    return nominal
+
+
+def group_of(config: Mapping[str, Any]) -> tuple:
+    """The cases of one Monte Carlo share the nominal scenario and run as batches."""
+    return (config["source"], config["engine"], config["t_end"])
+
+
+def run_mismatch_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
+    """The case function of :data:`MISMATCH_SWEEP`: the configurations' plants as one batch,
+    every case driven by the controller of the nominal robot."""
+    first = configs[0]
+    nominal = nominal_of(first)
+    if any(c["setup"] != first["setup"] or group_of(c) != group_of(first) for c in configs):
+        raise ParameterError("run_mismatch_cases: the cases of one call must share their "
+                             "nominal scenario and engine")
+    plants = [plant_scenario(nominal, c["values"]) for c in configs]
+    if first["engine"] == "analytic":
+        trajs = run_batch_scenario(nominal, [p.robot for p in plants],
+                                   controller_robot=nominal.robot)
+    else:
+        trajs = run_batch(plants, deadline=deadline(), controller_robot=nominal.robot)
+    return [Outcome(status=tr.status, message=tr.message,
+                    metrics=case_metrics(tr, nominal, first["engine"])) for tr in trajs]
+
+
+#: Cases per call: the slip-free batch is cheap per case and costly per control period, so it
+#: takes many; MuJoCo batches as the friction sweep does.
+BATCH_SIZES = {"analytic": 1024, "mujoco": 32}
+
+MISMATCH_SWEEP = Sweep(name="monte-carlo", run=run_mismatch_cases, group=group_of,
+                       batch_size=BATCH_SIZES["mujoco"], timeout_s=600.0)
+
+
+def sweep_of(engine: str, batch: int | None = None) -> Sweep:
+    """:data:`MISMATCH_SWEEP` with the batch size of ``engine`` (or ``batch``)."""
+    return replace(MISMATCH_SWEEP, batch_size=BATCH_SIZES[engine] if batch is None else batch)
+
+
+def case_metrics(traj: Trajectory, nominal: Scenario, engine: str) -> dict[str, Any]:
+    """The numbers of one run, JSON-ready: where it ended (``t_end_s``, ``s_end_m``) and,
+    for a run that finished physically, the metrics of :func:`metrics_of`: cross-track errors
+    of P and Q from the target curve (:func:`ttwr_mj.core.metrics.path_metrics`), the RMS
+    speed error, and on MuJoCo the largest lateral and longitudinal wheel slip and friction
+    use (:func:`ttwr_mj.core.metrics.contact_metrics`). A run that stopped early gets None
+    for every metric: its shorter record must not read as good tracking."""
+    out: dict[str, Any] = {"t_end_s": float(traj["t"][-1]), "s_end_m": float(traj["s"][-1])}
+    names = metrics_of(engine)
+    if not finished(traj.status):
+        return {**out, **dict.fromkeys(names)}
+    pm = path_metrics(nominal.path, traj, nominal.speed_target)
+    values = {
+        "tractor_cross_track_max_m": pm["tractor"]["cross_track_max_m"],
+        "tractor_cross_track_rms_m": pm["tractor"]["cross_track_rms_m"],
+        "trailer_cross_track_max_m": pm["trailer"]["cross_track_max_m"],
+        "trailer_cross_track_rms_m": pm["trailer"]["cross_track_rms_m"],
+        "speed_error_rms_mps": pm["speed_error_rms_mps"],
+        **contact_metrics(traj),
+    }
+    return {**out, **{k: float(values[k]) for k in names}}
