@@ -21,7 +21,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.output.video import RunView, open_renderer, record, video_frames, write_video
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
@@ -34,8 +36,11 @@ from ttwr_mj.sim.run import (
     run_batch_scenario,
     run_scenario,
 )
+from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.sim.sweep import run_sweep, worker_context
 from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs
+from ttwr_mj.studies.mismatch.cases import MISMATCH_SWEEP, finished, plan_monte_carlo
+from ttwr_mj.studies.mismatch.spreads import plant_scenario
 from ttwr_mj.studies.paper.figures import FIG7_LINK, FIG7_MU, grid_robots
 
 
@@ -163,45 +168,58 @@ class _TorqueLog:
 
 
 class _BatchTimer:
-    """One batch of the benchmark: N cycloid cases at the given frictions, timed in closed
-    loop and as an open-loop replay of the closed loop's torques (the same physics)."""
+    """One batch of the benchmark: the MuJoCo ``scenarios`` (one per simulation, differing in
+    robot, friction and tractor COM), timed in closed loop with the paper's controller (of
+    each case's robot, or of ``controller_robot`` for every case) and as an open-loop replay of
+    the closed loop's torques (the same physics)."""
 
-    def __init__(self, frictions: Sequence[float], t_end: float, nthread: int) -> None:
-        self.scenario = sc = replace(preset("cycloid"), t_end=t_end)
-        settings = [replace(sc.mujoco, friction=float(f)) for f in frictions]
-        robots = [sc.robot] * len(settings)
-        self.plant = BatchMujocoPlant(robots, settings, nthread=nthread)
-        self.controller = _TorqueLog(batch_controller(sc, robots))
+    def __init__(self, scenarios: Sequence[Scenario], nthread: int,
+                 controller_robot: RobotParams | None = None) -> None:
+        self.scenario = sc = scenarios[0]
+        robots = [s.robot for s in scenarios]
+        self.plant = BatchMujocoPlant(robots, [s.mujoco for s in scenarios], nthread=nthread)
+        self.controller = _TorqueLog(batch_controller(sc, robots) if controller_robot is None
+                                     else make_controller(sc, SlipFreeModel(controller_robot)))
+        self.periods = np.zeros(len(scenarios), dtype=int)  # control periods each case ran
         self.steps = 0  # physics steps of one closed loop, summed over the simulations
+
+    @classmethod
+    def cycloid(cls, frictions: Sequence[float], t_end: float, nthread: int) -> _BatchTimer:
+        """The cycloid preset at each of ``frictions``, run for ``t_end`` [s]."""
+        sc = replace(preset("cycloid"), t_end=t_end)
+        return cls([replace(sc, mujoco=replace(sc.mujoco, friction=float(f)))
+                    for f in frictions], nthread)
 
     def closed(self) -> float:
         """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
         sc, plant = self.scenario, self.plant
         plant.reset(*sc.path.start_pose(), sc.phi0)
         start = time.perf_counter()
-        trajs = run_batch_closed_loop(plant, self.controller, t_end=sc.duration,
-                                      s_end=sc.path.length, record_period=sc.record_period)
+        run_batch_closed_loop(plant, self.controller, t_end=sc.duration, s_end=sc.path.length,
+                              record_period=sc.record_period)
         seconds = time.perf_counter() - start
-        if any(tr.status != Status.OK or tr["t"][-1] < sc.duration - 1e-9 for tr in trajs):
-            raise RuntimeError("benchmark: a case stopped early; the open-loop replay would "
-                               "differ")
-        periods = len(self.controller.torques) - 1  # the last call is after the last period
-        self.steps = plant.size * periods * sc.mujoco.control_substeps
+        # a case stopped by a failure ran fewer periods; its clock says how many
+        self.periods = np.rint(plant.batch.bind("time") / sc.control_period).astype(int)
+        self.steps = int(self.periods.sum()) * sc.mujoco.control_substeps
         return seconds
 
     def raw(self) -> float:
-        """Wall time [s] of the last closed loop's torques replayed open loop: ``Batch.step``
-        alone, no Python controller, no recording."""
+        """Wall time [s] of the last closed loop's torques replayed open loop, each case for
+        the periods it ran: ``Batch.step`` alone, no Python controller, no recording."""
         plant, nsub = self.plant, self.scenario.mujoco.control_substeps
         plant.reset(*self.scenario.path.start_pose(), self.scenario.phi0)
         ctrl = plant.batch.bind("ctrl")
         act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
         stage = int(mujoco.mjtStage.mjSTAGE_VEL)
+        periods = self.periods
         start = time.perf_counter()
-        for right, left in self.controller.torques[:-1]:
-            ctrl[:, act_r] = right
-            ctrl[:, act_l] = left
-            plant.batch.step(nstep=nsub, stage=stage)
+        for k, (right, left) in enumerate(self.controller.torques[:int(periods.max())]):
+            live = periods > k
+            ids = None if live.all() else np.flatnonzero(live)
+            rows = slice(None) if ids is None else ids
+            ctrl[rows, act_r] = right[rows]
+            ctrl[rows, act_l] = left[rows]
+            plant.batch.step(ids, nstep=nsub, stage=stage)
         return time.perf_counter() - start
 
 
@@ -214,7 +232,7 @@ def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: An
     """A worker process of :func:`benchmark`: its shard as one batch on one thread, timed
     closed loop then open loop in step with the other workers (three barriers a round: the
     third lets the parent time its own batch while the workers wait)."""
-    timer = _BatchTimer(frictions, t_end, nthread=1)
+    timer = _BatchTimer.cycloid(frictions, t_end, nthread=1)
     times = []
     for _ in range(rounds):
         barrier.wait()
@@ -265,7 +283,7 @@ def batch(quick: bool) -> dict[str, Any]:
     for worker in workers:
         worker.start()
     try:
-        whole = _BatchTimer(frictions, t_end, nthread=cores)
+        whole = _BatchTimer.cycloid(frictions, t_end, nthread=cores)
         one: list[tuple[float, float]] = []
         for _ in range(rounds):
             for _ in range(3):  # the workers' closed loop, open loop, then this batch
@@ -308,6 +326,43 @@ def batch(quick: bool) -> dict[str, Any]:
                 / (time.perf_counter() - start)
     out["sweep_cases"] = len(configs)
     return out
+
+
+def monte_carlo(quick: bool) -> dict[str, Any]:
+    """Model-mismatch Monte Carlo throughput (``ttwr-mj monte-carlo``) beside the raw batched
+    stepping rate of the same cases.
+
+    The cases: ``cores`` x ``MISMATCH_SWEEP.batch_size`` Monte Carlo cases of the cycloid on
+    MuJoCo with the default spreads (seed 0, no sensitivity design, no nominal run; 4 per core
+    and runs of 1 s with ``quick``). ``monte_carlo_cases_per_min``: the cases through the
+    crash-safe sweep runner on one worker process per core, as the command runs them, timed
+    from the start of the worker pool to the last case file (setup, metrics and files
+    included). ``monte_carlo_raw_cases_per_min``, the ceiling: the same cases as one batch on
+    ``cores`` native threads, their closed-loop torques replayed open loop (``Batch.step``
+    only, each case for the control periods it ran: a failed run stops early in both).
+    ``monte_carlo_ratio`` = Monte Carlo / raw. ``monte_carlo_failed`` counts the cases that
+    did not finish physically (the spreads make some slip and stop).
+    """
+    cores = os.cpu_count() or 1
+    size, t_end = (4, 1.0) if quick else (MISMATCH_SWEEP.batch_size, None)
+    plan = plan_monte_carlo("cycloid", "mujoco", cores * size, 0, sensitivity=False,
+                            t_end=t_end)
+    configs = [c for c in plan.configs() if c["design"] == "A"]
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        result = run_sweep(MISMATCH_SWEEP, configs, tmp, workers=cores, progress=False)
+        seconds = time.perf_counter() - start
+    timer = _BatchTimer([plant_scenario(plan.nominal, c["values"]) for c in configs],
+                        nthread=cores, controller_robot=plan.nominal.robot)
+    timer.closed()
+    raw = timer.raw()
+    cases = len(configs)
+    return {"monte_carlo_cases": cases, "monte_carlo_workers": cores,
+            "monte_carlo_failed": sum(not finished(r["status"]) for r in result.records),
+            "monte_carlo_cases_per_min": 60.0 * cases / seconds,
+            "monte_carlo_raw_cases_per_min": 60.0 * cases / raw,
+            "monte_carlo_raw_steps_per_s": timer.steps / raw,
+            "monte_carlo_ratio": raw / seconds}
 
 
 def render(quick: bool) -> dict[str, float]:
@@ -360,4 +415,4 @@ def machine() -> dict[str, Any]:
 def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
     """Every benchmark by name."""
     return {"analytic": analytic, "mujoco": mujoco_closed_loop, "grid": grid, "batch": batch,
-            "render": render}
+            "monte-carlo": monte_carlo, "render": render}
