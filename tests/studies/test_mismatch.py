@@ -192,7 +192,7 @@ def test_the_median_interval_narrows_as_one_over_sqrt_n() -> None:
     # 64 cases are the first 64 of 256 with the same seed (the design's prefix), so one run
     # of 256 gives both. The width of a bootstrap interval of a median is noisy: the
     # geometric mean of its ratio over the five metrics was 1.61 to 2.61 for seeds 0-5
-    # (theory: sqrt(256 / 64) = 2); over three seeds it is 1.87 (seeds 0-2) and 2.05 (3-5).
+    # (theory: sqrt(256 / 64) = 2); over three seeds it is 1.86 (seeds 0-2) and 2.05 (3-5).
     # 1/N would give 4, no narrowing 1.
     ratios = []
     for seed in (0, 1, 2):
@@ -207,7 +207,7 @@ def test_the_median_interval_narrows_as_one_over_sqrt_n() -> None:
                 widths.append(ci[1] - ci[0])
             ratios.append(widths[0] / widths[1])
     ratio = math.exp(np.mean(np.log(ratios)))
-    assert 1.5 < ratio < 2.7, ratio  # measured 1.87
+    assert 1.5 < ratio < 2.7, ratio  # measured 1.86
 
 
 def test_failed_runs_count_as_failures_and_are_left_out_of_the_metrics() -> None:

@@ -4,8 +4,9 @@ spread file that overrides them, and the interval each parameter is drawn from.
 A *spread* is given per parameter (:attr:`Parameter.relative` says how): a number is a
 half-width, a fraction of the nominal value (masses, inertias, the wheel-inertia factor,
 wheel radius, track) or in the parameter's unit (link length, mu, the tractor's centre of
-mass, friction), and a pair ``[low, high]`` is the interval itself. ``0`` keeps the nominal value. ``--spread-scale X`` multiplies every
-spread about the nominal value: the interval [low, high] becomes
+mass, friction), and a pair ``[low, high]`` is the interval itself. ``0`` keeps the nominal
+value. ``--spread-scale X`` multiplies every spread about the nominal value: the interval
+[low, high] becomes
 [nominal + X (low - nominal), nominal + X (high - nominal)], so X = 0 gives the nominal robot
 in every case. Every interval is checked at both ends (the parameters' own validation)
 before anything runs.
