@@ -26,9 +26,13 @@
   <worldbody>
     <light name="sun" pos="0 0 10" dir="0 0 -1" directional="true"/>
     <!-- Floor: contype 1 / conaffinity 0 touches the robot's collision geoms (conaffinity 1).
-         Priority 0: the wheels (priority 1) decide the contact friction, solref and solimp. -->
+         Priority 2, above the wheels' 1 and below the casters' 3: a wheel-floor contact takes
+         the floor's friction, condim, solref and solimp (those of the wheels' contact
+         settings), so ground patches (geoms beside it, built by build_model) can have their
+         own friction. -->
     <geom name="floor" type="plane" size="25 25 0.05" material="groundplane" contype="1"
-          conaffinity="0" condim="3" priority="0" friction="1 0.005 0.0001"/>
+          conaffinity="0" condim="3" priority="2" friction="1 0.005 0.0001" solref="0.002 1"
+          solimp="0.9 0.95 0.001 0.5 2"/>
     <!-- fixed view of the central 10 m x 10 m, looking down from the south-west -->
     <camera name="overview" pos="-6 -8 9" xyaxes="0.8 -0.6 0 0.36 0.48 0.8"/>
   </worldbody>

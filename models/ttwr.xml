@@ -30,14 +30,15 @@
         <geom contype="0" conaffinity="1" group="3" density="0" solref="0.002 1"
               solimp="0.9 0.95 0.001 0.5 2"/>
         <default class="wheel">
-          <!-- priority 1 above the floor: the wheel-floor contact takes exactly this friction. -->
+          <!-- priority 1, below the ground's 2 (scene.xml): the wheel-ground contact takes the
+               friction, condim, solref and solimp of the floor or patch it touches. -->
           <geom type="ellipsoid" size="0.1 0.01 0.1" condim="3" priority="1"
                 friction="1 0.005 0.0001" rgba="0.15 0.15 0.15 1"/>
           <joint type="hinge" axis="0 1 0"/>
         </default>
         <default class="caster">
-          <!-- frictionless ball caster: condim 1 wins over the floor's condim 3 by priority -->
-          <geom type="sphere" size="0.025" condim="1" priority="1" rgba="0.6 0.6 0.6 1"/>
+          <!-- frictionless ball caster: condim 1 wins over the ground's condim 3 by priority -->
+          <geom type="sphere" size="0.025" condim="1" priority="3" rgba="0.6 0.6 0.6 1"/>
           <!-- vertical slide with a preloaded spring: at q = 0 (ball on the floor, P at z = r)
                it pushes the caster down with F0 = k (0 - springref) = 2000 * 0.007 = 14 N;
                damping 0.5 of critical for the pitch mode, armature = the stroke's inertia
@@ -142,9 +143,16 @@
   </equality>
 
   <actuator>
-    <!-- T_r, T_l [N m] of Table 1, positive driving forward; no ctrlrange (the paper's torques) -->
-    <motor name="T_r" joint="tractor_right_spin" gear="1"/>
-    <motor name="T_l" joint="tractor_left_spin" gear="1"/>
+    <!-- T_r, T_l [N m] of Table 1, positive driving forward: ctrl is the commanded wheel
+         torque. Each is the torque-controlled drive of a DC motor behind a 30:1 gearbox
+         (MotorParams defaults, wheel-side constants: k = N K = 0.75 N m/A = V s/rad,
+         R = 0.3 ohm, supply 24 V, current limit 3.4 A: 2.55 N m; README step 14).
+         input="ff": the drive delivers ctrl exactly inside its envelope. build_model turns
+         them into plain motors (no limits, the paper's torques) for actuator = ideal. -->
+    <dcmotor name="T_r" joint="tractor_right_spin" gear="1" input="ff" motorconst="0.75 0.75"
+             resistance="0.3" saturation="2.55 0 0" controller="0 0 0 0 0 24"/>
+    <dcmotor name="T_l" joint="tractor_left_spin" gear="1" input="ff" motorconst="0.75 0.75"
+             resistance="0.3" saturation="2.55 0 0" controller="0 0 0 0 0 24"/>
   </actuator>
 
   <sensor>

@@ -1,2 +1,3 @@
 """The paper's three scenarios as scenario files (``cycloid.toml``, ``polynomial.toml``,
-``circle.toml``), shipped as the package data ``ttwr_mj.scenarios``."""
+``circle.toml``) and ``ice-patch.toml`` (the cycloid with an ice patch across its middle),
+shipped as the package data ``ttwr_mj.scenarios``."""

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathError
+from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.run import ENGINES
 from ttwr_mj.sim.scenario import Scenario
@@ -25,6 +26,21 @@ from ttwr_mj.sim.scenario import Scenario
 #: ``$TTWR_RESULTS``.
 RESULTS = Path(os.environ.get("TTWR_RESULTS", "results"))
 BOUNDARY_ERRORS = (ParameterError, PathError, ModelError, ConfigError)
+
+
+def add_actuator_argument(parser: argparse.ArgumentParser) -> None:
+    """``--actuator {motor,ideal}``: the drives of every run of the command."""
+    parser.add_argument("--actuator", choices=ACTUATORS,
+                        help="motor: the DC-motor drives of the scenario's [motor] (torque and "
+                             "speed limits, the default); ideal: the paper's unlimited torque "
+                             "sources (default: the scenario's, motor unless it says ideal)")
+
+
+def with_actuator(scenario: Scenario, args: argparse.Namespace) -> Scenario:
+    """``scenario`` with the ``--actuator`` of ``args`` (unchanged without it)."""
+    if getattr(args, "actuator", None) is None:
+        return scenario
+    return replace(scenario, actuator=args.actuator)
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True) -> None:
@@ -47,7 +63,9 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
                         help="multiplies the tangential speed target (same path, faster)")
     parser.add_argument("--t-end", type=float, help="time limit [s] at speed scale 1")
     parser.add_argument("--friction", type=float,
-                        help="ground friction coefficient of the MuJoCo plant (> 0)")
+                        help="ground friction coefficient of the MuJoCo plant (>= 1e-5, "
+                             "MuJoCo's smallest)")
+    add_actuator_argument(parser)
 
 
 def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Scenario:
@@ -72,7 +90,7 @@ def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser
                 changes[name] = value
         if args.friction is not None:
             changes["mujoco"] = replace(sc.mujoco, friction=args.friction)
-        return replace(sc, **changes)
+        return with_actuator(replace(sc, **changes), args)
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
         raise  # unreachable: parser.error exits
@@ -112,10 +130,11 @@ def _parse_frictions(text: str) -> tuple[float, ...]:
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not a comma-separated list of numbers") from None
-    bad = [v for v in values if not (math.isfinite(v) and v > 0.0)]
+    bad = [v for v in values if not (math.isfinite(v) and v >= MIN_FRICTION)]
     if bad:
         raise argparse.ArgumentTypeError(
-            f"{text!r}: {bad[0]!r} is out of range: each friction must be > 0")
+            f"{text!r}: {bad[0]!r} is out of range: each friction must be >= "
+            f"{MIN_FRICTION:g} (MuJoCo's smallest)")
     return values
 
 

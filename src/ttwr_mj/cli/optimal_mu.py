@@ -19,7 +19,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, add_actuator_argument, with_actuator
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.run import ENGINES
@@ -44,6 +44,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="tractor arc length [m] before which the error is not scored")
     parser.add_argument("--scan", type=int, default=23,
                         help=f"number of mu of the coarse scan over {MU_BOUNDS} (>= 3)")
+    add_actuator_argument(parser)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -52,7 +53,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.settle < 0.0:
         parser.error(f"--settle {args.settle} must be >= 0")
     try:
-        sc = load_scenario(args.config) if args.config else preset(args.scenario)
+        sc = with_actuator(load_scenario(args.config) if args.config
+                           else preset(args.scenario), args)
         if args.link is not None:
             sc = replace(sc, robot=replace(sc.robot, link_length=args.link))
         opt = optimal_mu(sc, args.metric, scan=np.linspace(*MU_BOUNDS, args.scan),

@@ -1,6 +1,10 @@
 """Reproduce the paper's Fig. 3-9 on the analytic plant (and MuJoCo beside it where the MuJoCo
 plant works) and judge each of the paper's claims.
 
+The analytic and MuJoCo columns use the paper's ideal torque sources; with --actuator motor
+(the default) a third column runs MuJoCo with the default DC-motor drives, --actuator ideal
+leaves it out.
+
 Writes into OUT (default results/paper/): fig3.png ... fig9.png, the data behind each figure
 as fig3.json ... fig9.json (and checks.json: initial hitch angle scan), meta.json (versions,
 engines, MuJoCo status, timings) and REPRODUCTION.md, generated from the JSON data: one row
@@ -19,7 +23,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ttwr_mj.cli.args import RESULTS
+from ttwr_mj.cli.args import RESULTS, add_actuator_argument
 from ttwr_mj.studies import paper
 
 
@@ -31,13 +35,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="recompute only these; the others are read from OUT")
     parser.add_argument("--replot", action="store_true",
                         help="recompute nothing: redraw and rewrite REPRODUCTION.md from OUT")
+    add_actuator_argument(parser)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.replot and not (args.out / "meta.json").exists():
         parser.error(f"--replot needs {args.out / 'meta.json'}: run without --replot first")
     rows = paper.reproduce(args.out, command=args.command_line, mujoco=not args.no_mujoco,
-                           only=args.only, replot=args.replot,
+                           motor=args.actuator != "ideal", only=args.only, replot=args.replot,
                            log=lambda line: print(line, flush=True))
     for row in rows:
         print(f"  [{row['verdict']}] {row['source']}: {row['claim']} -> {row['analytic']}")

@@ -9,7 +9,13 @@ case), onset.json (measured and predicted onset per scenario and speed scale), s
 slip_<scenario>.png and heatmap.png. An interrupted sweep continues with --resume.
 
 A LIST is comma-separated values (0.05,0.1,1) or START:STOP:N: N values from START to STOP,
-log-spaced for --friction, linearly spaced for --speed-scale.
+log-spaced for --friction and --patch-friction, linearly spaced for --speed-scale.
+
+--patch-friction sweeps the friction of the ground patches of scenario files that have them
+([[ground.patches]], e.g. scenarios/ice-patch.toml) instead of the floor's: every patch gets
+each value, the floor keeps the scenario's friction (or --friction), and the onset is the
+patches'. Runs use the scenarios' drives (motor by default; --actuator ideal for the paper's
+unlimited torques).
 
 Example: ttwr-mj sweep --scenario circle --friction 0.01:1.5:8 --speed-scale 1,2 \\
     --out results/tmp-friction
@@ -21,7 +27,7 @@ import argparse
 import json
 from dataclasses import replace
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, parse_grid
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_actuator_argument, parse_grid
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.sim.sweep import run_sweep
 from ttwr_mj.studies import friction
@@ -39,10 +45,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
     parser.add_argument("--config", nargs="+", metavar="FILE",
                         help="scenario files (TOML) to sweep instead of --scenario")
-    parser.add_argument("--friction", default=",".join(f"{f:g}" for f in DEFAULT_FRICTIONS),
-                        metavar="LIST",
-                        help="ground friction coefficients > 0; START:STOP:N is log-spaced "
-                             "(default 18 values log-spaced from 0.01 to 1.5)")
+    parser.add_argument("--friction", metavar="LIST",
+                        help="ground friction coefficients >= 1e-5; START:STOP:N is "
+                             "log-spaced (default 18 values log-spaced from 0.01 to 1.5; with "
+                             "--patch-friction: each scenario's own)")
+    parser.add_argument("--patch-friction", metavar="LIST",
+                        help="sweep the ground patches' friction instead (scenario files with "
+                             "[[ground.patches]]); START:STOP:N is log-spaced")
     parser.add_argument("--speed-scale", default=",".join(f"{k:g}" for k in DEFAULT_SPEED_SCALES),
                         metavar="LIST",
                         help="speed scales > 0 (same path, kappa times faster); START:STOP:N "
@@ -63,14 +72,20 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="skip finished cases, retry failed ones (error, timeout)")
     parser.add_argument("--batch", type=int, default=FRICTION_SWEEP.batch_size,
                         help="most cases per MuJoCo batch (default %(default)s)")
+    add_actuator_argument(parser)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
-        frictions = parse_grid(args.friction, "--friction", log=True)
+        patch = (None if args.patch_friction is None
+                 else parse_grid(args.patch_friction, "--patch-friction", log=True))
+        frictions = (parse_grid(args.friction, "--friction", log=True)
+                     if args.friction is not None
+                     else None if patch is not None else list(DEFAULT_FRICTIONS))
         speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
-                                   link=args.link, t_end=args.t_end)
+                                   link=args.link, t_end=args.t_end, actuator=args.actuator,
+                                   patch_frictions=patch)
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         result = run_sweep(sweep, configs, args.out, workers=args.workers,
                            scheduler=args.scheduler, resume=args.resume)
@@ -83,7 +98,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     print(onset_table(onset))
     failed = [r for r in result.records if r["status"] in ("error", "timeout")]
     for rec in failed:
-        where = {k: rec["config"][k] for k in ("scenario", "friction", "speed_scale")}
+        where = {k: rec["config"][k] for k in ("scenario", "friction", "patch_friction",
+                                                "speed_scale")}
         print(f"  {rec['status']}: {json.dumps(where)} {rec['message']}")
     print(f"wrote {args.out}/")
     return 1 if failed else 0

@@ -4,7 +4,8 @@ analytic plant and on the MuJoCo plant, driven by the same controller, and compa
 Writes OUT/summary.json (per scenario: each plant's metrics under "analytic" and "mujoco",
 their deviation, the largest lateral slip and gear residual), summary.md (the table),
 <scenario>_paths.png (target, analytic and MuJoCo paths) and <scenario>_slip.png (slip and
-gear residual over time), and prints the table.
+gear residual over time), and prints the table. Exits 1 when a run failed (diverged; a
+physical regime such as slipped or lost is a result).
 
 Example: ttwr-mj validate --scenario circle --engine analytic
 """
@@ -13,7 +14,8 @@ from __future__ import annotations
 
 import argparse
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS
+from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_actuator_argument, with_actuator
+from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.run import ENGINES
 from ttwr_mj.studies.validation import summary_markdown, validate
@@ -28,16 +30,19 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="plants (default: both)")
     parser.add_argument("--out", default=str(RESULTS / "validate"),
                         help="output folder (default %(default)s)")
+    add_actuator_argument(parser)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
-        scenarios = ([load_scenario(f) for f in args.config] if args.config
-                     else [preset(name) for name in args.scenario])
+        scenarios = [with_actuator(sc, args) for sc in (
+            [load_scenario(f) for f in args.config] if args.config
+            else [preset(name) for name in args.scenario])]
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
     summary = validate(scenarios, args.engine, args.out)
     print(summary_markdown(summary))
     print(f"wrote {args.out}/")
-    bad = [n for n, e in summary.items() for eng in args.engine if e[eng]["status"] != "ok"]
+    bad = [n for n, e in summary.items() for eng in args.engine
+           if e[eng]["status"] in FAILURES]
     return 1 if bad else 0

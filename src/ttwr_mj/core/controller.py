@@ -12,12 +12,31 @@ the first component d_s drifts the arc-length state of the LQR (d/dt s_c = v + d
 odometry error), the second d_v adds to the tangential acceleration the torque map realises
 (V_dot = (h1 + d_v, h2), an actuation error). The curvature lookup k(s) of the dynamic target
 uses the plant's arc length s. See ``docs/choices.md``.
+
+Under saturation (a :class:`~ttwr_mj.core.params.MotorParams` drive, ``docs/choices.md``,
+"The controller under saturation") two options of :class:`ControllerParams` change what the
+controller does; with ideal actuators (``motor=None``) neither has any effect:
+
+- ``allocation``: ``"wheel"`` sends the printed torques and lets each drive clip its own
+  (the paper's controller as printed); ``"steering"`` allocates them inside the drives'
+  envelopes keeping the torque difference (steering) before the sum (speed)
+  (:meth:`~ttwr_mj.core.motor.Envelope.steering_first`).
+- ``anti_windup``: conditional integration of the two integral parts while the drives
+  saturate. The LQR's reference (s~, v~, the preview b, all functions of time) runs on its
+  own clock tau, which stops while the speed channel could not deliver the acceleration
+  asked for (the arc-length error s - s~, the integral of the speed error, stops growing:
+  the target waits for the robot instead of running away); the sliding surface's integral
+  of omega~' (Eq. 26) is held while the steering channel saturates.
+
+Saturation is judged from the controller's own estimate of the envelope at its slip-free wheel
+speeds (v +- omega d/2) / r; the drive applies the true envelope at the true wheel speeds.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
 from typing import Any
 
 import numpy as np
@@ -26,7 +45,8 @@ from scipy.integrate import solve_ivp
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
-from ttwr_mj.core.params import ControllerParams
+from ttwr_mj.core.motor import Envelope, wheel_spins
+from ttwr_mj.core.params import ControllerParams, MotorParams
 from ttwr_mj.core.target import SpeedProfile, check_target
 
 DISTURBANCES = ("none", "d1", "d2")
@@ -117,11 +137,15 @@ class Controller:
         ``"none"``, ``"d1"`` or ``"d2"`` (Eq. 37, Section 6.1).
     horizon:
         Time [s] up to which the preview b(t) is tabulated (the run's t_end).
+    motor:
+        The drives of the driven wheels (their envelope is what ``params.allocation`` and
+        ``params.anti_windup`` work with), or None for ideal actuators.
     """
 
     def __init__(
         self, model: SlipFreeModel, path: Curve, speed: SpeedProfile, params: ControllerParams,
         *, target: str = "dynamic", disturbance: str = "none", horizon: float = 30.0,
+        motor: MotorParams | None = None,
     ) -> None:
         self.model = model
         self.path = path
@@ -145,15 +169,32 @@ class Controller:
         # weights, so one call gives both on the array path
         self._kdk_tab = k_tab + 1j * dk_tab
         self._vectorised = False
+        self.envelope = None if motor is None else Envelope(motor)
+        self._steering = self.envelope is not None and params.allocation == "steering"
+        self._anti_windup = self.envelope is not None and params.anti_windup
+        self._saturating = self._steering or self._anti_windup
         self.reset()
 
     def reset(self) -> None:
-        """Forget the run: the next call starts a new one (omega(0), e(0), odometry)."""
+        """Forget the run: the next call starts a new one (omega(0), e(0), odometry, the
+        anti-windup's clock and held integral)."""
         self._started = False
         self._e0: Any = 0.0
         self._s_offset: Any = 0.0
         self._d_s: Any = 0.0
         self._t_prev = 0.0
+        self._tau: Any = 0.0  # the reference clock of the anti-windup
+        self._hold_clock: Any = False  # the speed channel saturated at the last call
+        self._hold_surface: Any = False  # the steering channel saturated at the last call
+        self._held: Any = 0.0  # omega~' integrated while the steering channel saturated
+        self._w_prev: Any = 0.0  # omega~ at the last call
+
+    def _reference(self, tau: Any) -> tuple[Any, Any, Any, Any]:
+        """(v~, dv~/dt, s~, b[1]) at the reference time ``tau`` (a float, or one per case)."""
+        if isinstance(tau, np.ndarray):
+            rows = np.array([(*self.speed(x), self._preview_at(x)) for x in tau.tolist()])
+            return rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3]
+        return (*self.speed(tau), self._preview_at(tau))
 
     def _curvature(self, s: Any) -> tuple[Any, Any]:
         if self._vectorised:
@@ -167,19 +208,26 @@ class Controller:
         ``s`` [m], ``v`` [m/s], ``omega`` [rad/s], ``phi`` [rad] are floats, or arrays of the
         same shape for many cases (then the torques are arrays too).
         """
-        vt, dvt, st = self.speed(t)
         first = not self._started
         if first:
             self._vectorised = isinstance(v, np.ndarray)
             self._started = True
             self._t_prev = t
+            self._tau = t
+        if self._anti_windup:  # the reference clock stops while the speed channel saturates
+            held = self._hold_clock
+            self._tau = self._tau + (t - self._t_prev) * (1.0 - held)
+            vt, dvt, st, preview = self._reference(self._tau)
+        else:
+            vt, dvt, st = self.speed(t)
+            preview = self._preview_at(t)
         # Arc-length state of the LQR: drifts by the integral of d_s (Eq. 37, first row).
         self._s_offset = self._s_offset + self._d_s * (t - self._t_prev)
         self._t_prev = t
         ds_err = s - (st - self._s_offset)
         dv_err = v - vt
         # Eq. 24: h1 = -(1/w_c) B^T (P dX + b), with k = -P[1, :] / w_c.
-        h1 = self._k10 * ds_err + self._k11 * dv_err - self._preview_at(t) * self._inv_wc
+        h1 = self._k10 * ds_err + self._k11 * dv_err - preview * self._inv_wc
         if self.disturbance == "none":
             accel = h1
         elif self.disturbance == "d1":
@@ -200,9 +248,39 @@ class Controller:
         e = omega - w_t
         if first:
             self._e0 = e  # S(omega(0)) = 0: the sliding surface starts through the initial state
+            self._w_prev = w_t
         # S(omega) of Eq. 26 with omega~(0) := omega(0) is zeta (e - e0); zeta > 0, so its
         # sign is that of e - e0.
         surface = e - self._e0
+        if self._anti_windup:  # the integral of omega~' held while the steering saturates
+            self._held = self._held + (w_t - self._w_prev) * self._hold_surface
+            self._w_prev = w_t
+            surface = surface + self._held
         sign = np.sign(surface) if self._vectorised else (surface > 0.0) - (surface < 0.0)
         h2 = dw_t - self._lam * e - (self._gamma_zeta + self._eps * abs(e)) * sign  # Eq. 25-27
-        return self.model.torques(phi, v, omega, accel, h2, np if self._vectorised else math)
+        lib = np if self._vectorised else math
+        torques = self.model.torques(phi, v, omega, accel, h2, lib)
+        if not self._saturating:
+            return torques
+        return self._saturate(*torques, v, omega, lib)
+
+    def _saturate(self, torque_right: Any, torque_left: Any, v: Any, omega: Any,
+                  lib: ModuleType) -> tuple[Any, Any]:
+        """The torques sent to the drives under saturation (``allocation``), and the
+        saturation flags of the anti-windup, from the envelope at the slip-free wheel
+        speeds."""
+        env = self.envelope
+        spin_r, spin_l = wheel_spins(v, omega, self.model.r, self.model.d)
+        if self._steering:
+            out_r, out_l = env.steering_first(torque_right, torque_left, spin_r, spin_l, lib)
+        else:
+            out_r = env.apply(torque_right, spin_r, lib)
+            out_l = env.apply(torque_left, spin_l, lib)
+        if self._anti_windup:
+            total, asked = out_r + out_l, torque_right + torque_left
+            tol = 1e-9 * (1.0 + abs(asked))
+            self._hold_clock = asked - total > tol  # more forward torque asked than given
+            self._hold_surface = abs((torque_right - torque_left) - (out_r - out_l)) > tol
+        if self._steering:
+            return out_r, out_l
+        return torque_right, torque_left  # each drive clips its own

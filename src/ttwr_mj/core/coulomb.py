@@ -5,19 +5,23 @@ Assumption 1 (rolling without slip) must break down.
 horizontal force every wheel must receive along a slip-free trajectory; divided by the
 wheel's normal load it is the friction coefficient that motion requires
 (:func:`wheel_demand`), and its largest value over the run is the predicted onset
-(:func:`coulomb_estimate`). Pure numpy: the loads come from the caller.
+(:func:`coulomb_estimate`). With ground patches the demand is split by the ground under each
+wheel (:func:`wheel_points`, :mod:`ttwr_mj.core.ground`): the floor's onset is the largest
+demand of the wheels on the floor, a patch's that of the wheels on it. Pure numpy: the loads
+come from the caller.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.ground import FLOOR, region_of
 from ttwr_mj.core.model import SlipFreeModel
-from ttwr_mj.core.params import WHEELS, RobotParams
+from ttwr_mj.core.params import WHEELS, GroundPatch, RobotParams
 from ttwr_mj.core.trajectory import Trajectory
 
 
@@ -119,7 +123,9 @@ class CoulombEstimate:
     ``mu_required`` is reached; ``peak_speed_mps`` the largest tractor speed;
     ``peak_turn_rate`` the largest |v omega| or |v0 omega0| [m/s^2]; ``residual`` the
     largest residual of the two unused tractor equations (:func:`axle_forces`, step 5) [N,
-    N m].
+    N m]. ``mu_floor``: the largest demand of a wheel on the floor (``mu_required`` without
+    patches); ``mu_patches``: that of a wheel on a ground patch (None if none is driven
+    over): the onset frictions of the floor and of the patches.
     """
 
     mu_required: float
@@ -129,10 +135,13 @@ class CoulombEstimate:
     peak_speed_mps: float
     peak_turn_rate: float
     residual: float
+    mu_floor: float
+    mu_patches: float | None = None
 
     def summary(self) -> dict[str, Any]:
         return {"mu_required": self.mu_required, "mu_required_lateral": self.mu_lateral,
                 "mu_required_wheel": self.wheel, "mu_required_t_s": self.time_s,
+                "mu_required_floor": self.mu_floor, "mu_required_patches": self.mu_patches,
                 "peak_speed_mps": self.peak_speed_mps,
                 "newton_euler_residual": self.residual}
 
@@ -158,17 +167,36 @@ def wheel_demand(forces: Mapping[str, np.ndarray], loads: Mapping[str, float]
     return total, lateral
 
 
-def coulomb_estimate(robot: RobotParams, traj: Trajectory,
-                     loads: Mapping[str, float]) -> CoulombEstimate:
+def wheel_points(robot: RobotParams, traj: Trajectory) -> dict[str, np.ndarray]:
+    """Where each wheel touches the ground along ``traj``, (N, 2) [m]: d/2 to the right
+    (y = -d/2 of the axle) and to the left of P and of Q, across each body's heading."""
+    half = 0.5 * robot.track
+    out = {}
+    for axle, (x, y, th) in (("tractor", ("x", "y", "theta")),
+                             ("trailer", ("x0", "y0", "theta0"))):
+        normal = np.column_stack([-np.sin(traj[th]), np.cos(traj[th])])  # left of the heading
+        centre = np.column_stack([traj[x], traj[y]])
+        out[f"{axle}_right"] = centre - half * normal
+        out[f"{axle}_left"] = centre + half * normal
+    return out
+
+
+def coulomb_estimate(robot: RobotParams, traj: Trajectory, loads: Mapping[str, float],
+                     patches: Sequence[GroundPatch] = ()) -> CoulombEstimate:
     """The predicted onset friction of a slip-free run: mu_required = max over the run and
     the wheels of |F_wheel| / N_wheel (:func:`wheel_demand`); below it Coulomb friction
-    cannot hold the motion of Assumption 1."""
+    cannot hold the motion of Assumption 1. With ``patches`` the demand is also split by the
+    ground under each wheel (:func:`wheel_points`): ``mu_floor`` and ``mu_patches``."""
     forces = axle_forces(robot, traj)
     total, lateral = wheel_demand(forces, loads)
     wheel = max(total, key=lambda w: float(total[w].max()))
     k = int(np.argmax(total[wheel]))
     turn = np.maximum(np.abs(traj["v"] * traj["omega"]),
                       np.abs(forces["v0"] * forces["omega0"]))
+    points = wheel_points(robot, traj)
+    on_patch = {w: region_of(patches, points[w]) != FLOOR for w in WHEELS}
+    floor = max(float(np.max(total[w][~on_patch[w]], initial=0.0)) for w in WHEELS)
+    patch = [float(total[w][on_patch[w]].max()) for w in WHEELS if on_patch[w].any()]
     return CoulombEstimate(
         mu_required=float(total[wheel][k]),
         mu_lateral=float(max(x.max() for x in lateral.values())),
@@ -176,4 +204,5 @@ def coulomb_estimate(robot: RobotParams, traj: Trajectory,
         peak_turn_rate=float(turn.max()),
         residual=float(max(np.abs(forces["residual_long_n"]).max(),
                            np.abs(forces["residual_yaw_nm"]).max())),
+        mu_floor=floor, mu_patches=max(patch) if patch else None,
     )

@@ -70,6 +70,8 @@ def j_r(path: Curve, points: np.ndarray, step: float = JR_STEP) -> float:
         raise PathError("J_r (Eq. 38) needs a trailer path whose x increases monotonically")
     lo, hi = max(gx[0], px[0]), min(gx[-1], px[-1])
     xs = np.arange(math.ceil(lo / step), math.floor(hi / step) + 1) * step
+    if not len(xs):
+        raise PathError("J_r (Eq. 38): the trailer's path covers none of the target's x range")
     return float(np.sum((np.interp(xs, px, py) - np.interp(xs, gx, gy)) ** 2))
 
 
@@ -87,7 +89,9 @@ def speed_error(speed: SpeedProfile, traj: Trajectory) -> np.ndarray:
 
 
 def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = None) -> dict:
-    """The metrics every run reports (keys of ``results/*/summary.json``)."""
+    """The metrics every run reports (keys of ``results/*/summary.json``); ``path_covered``
+    is the fraction of the path's length the tractor travelled (s_end / length, at most 1):
+    the metrics of a run that ended early describe that part only."""
     tractor = cross_track(path, traj.tractor_xy())
     trailer = cross_track(path, traj.trailer_xy())
     out: dict[str, Any] = {
@@ -95,6 +99,7 @@ def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = Non
         "t_end_s": float(traj["t"][-1]),
         "s_end_m": float(traj["s"][-1]),
         "path_length_m": path.length,
+        "path_covered": min(float(traj["s"][-1]) / path.length, 1.0),
         "tractor": {"cross_track_rms_m": _rms(tractor), "cross_track_max_m": float(tractor.max())},
         "trailer": {"cross_track_rms_m": _rms(trailer), "cross_track_max_m": float(trailer.max())},
     }

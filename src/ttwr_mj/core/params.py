@@ -15,6 +15,11 @@ from ttwr_mj.core.errors import ParameterError, require_finite, require_positive
 #: The robot's four wheels; "right" is at y = -d/2 of its axle. Per-wheel trajectory columns
 #: (``lat_slip_<wheel>`` ...) and MJCF names follow this order.
 WHEELS = ("tractor_right", "tractor_left", "trailer_right", "trailer_left")
+#: The two driven wheels (one motor each), in the order of the torques (T_r, T_l).
+DRIVEN_WHEELS = WHEELS[:2]
+#: The smallest friction coefficient MuJoCo honours (``mjMINMU``): it silently raises any
+#: smaller contact friction to this value, so the parameters refuse it.
+MIN_FRICTION = 1e-5
 
 
 @dataclass(frozen=True)
@@ -70,6 +75,10 @@ class RobotParams:
         return asdict(self)
 
 
+#: Torque allocations of the controller under saturation (:class:`ControllerParams`).
+ALLOCATIONS = ("wheel", "steering")
+
+
 @dataclass(frozen=True)
 class ControllerParams:
     """Gains of the LQR tangential controller and the integral sliding mode yaw controller.
@@ -86,11 +95,23 @@ class ControllerParams:
     q_s: float = 1.0  # Q[0, 0] of Eq. 23 [1/m^2 weight on the arc-length error], our choice
     q_v: float = 100.0  # Q[1, 1] of Eq. 23, weight on the speed error, our choice
     w_c: float = 1.0  # w_c of Eq. 23, weight on h_1, our choice
+    # Under saturation (docs/choices.md, "The controller under saturation"); with ideal
+    # actuators neither changes anything:
+    anti_windup: bool = False  # hold the integral parts while the drives saturate
+    allocation: str = "wheel"  # "wheel": each drive clips its own torque (as printed);
+    #                            "steering": keep the torque difference before the sum
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
         for f in fields(self):
-            require_positive(owner, f.name, getattr(self, f.name))
+            if f.name not in ("anti_windup", "allocation"):
+                require_positive(owner, f.name, getattr(self, f.name))
+        if not isinstance(self.anti_windup, bool):
+            raise ParameterError(f"{owner}.anti_windup = {self.anti_windup!r} must be true or "
+                                 "false")
+        if self.allocation not in ALLOCATIONS:
+            raise ParameterError(f"{owner}.allocation = {self.allocation!r} is not one of "
+                                 f"{', '.join(ALLOCATIONS)}")
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)
@@ -131,6 +152,7 @@ class MujocoSettings:
                      "contact_dampratio", "equality_timeconst", "equality_dampratio",
                      "wheel_width", "solver_tolerance"):
             require_positive(owner, name, getattr(self, name))
+        require_friction(owner, "friction", self.friction)
         require_range(owner, "impratio", self.impratio, 1.0)
         for name, allowed in (("integrator", INTEGRATORS), ("cone", CONES),
                               ("wheel_shape", WHEEL_SHAPES)):
@@ -156,3 +178,119 @@ class MujocoSettings:
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
+
+
+def require_friction(owner: str, name: str, value: float) -> float:
+    """Return ``value`` if it is a friction coefficient MuJoCo honours as given (finite,
+    >= :data:`MIN_FRICTION`), else raise ParameterError."""
+    value = require_finite(owner, name, value)
+    if value < MIN_FRICTION:
+        raise ParameterError(
+            f"{owner}.{name} = {value!r} is out of range: must be >= {MIN_FRICTION:g} "
+            "(MuJoCo's smallest friction, mjMINMU: it would silently use that instead)")
+    return value
+
+
+#: How a run's wheels are driven: ``motor`` (:class:`MotorParams`, the default) or ``ideal``
+#: (the paper's unlimited torque sources).
+ACTUATORS = ("motor", "ideal")
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """The drive of each driven wheel: a brushed DC motor behind a gearbox, fed by a
+    torque-controlled (current-controlled) drive from a fixed supply (``docs/choices.md``,
+    "Motors"; ``models/README.md``, step 14).
+
+    Inside its envelope the drive delivers the commanded wheel torque exactly; outside it
+    saturates (:mod:`ttwr_mj.core.motor`). The envelope at wheel speed w [rad/s] is the
+    current limit, |T| <= N K I_max, and the supply voltage, |R i + N K w| <= V, which
+    back-EMF turns into the torque-speed line T <= N K (V - N K w) / R (and its mirror).
+
+    Defaults: a 24 V brushed DC motor of about 150 W (torque constant 25 mN m/A, terminal
+    resistance 0.3 ohm: datasheets of 24 V motors of that power give about 30 mN m/A and
+    0.3 ohm, e.g. the Maxon RE 40), a 30:1 planetary gearbox, and a drive current limit of
+    3.4 A (below such a motor's continuous current of about 5 A). At the wheel:
+    2.55 N m per wheel (5.1 N m for both, under the 7.0 N m at which the driven wheels slip
+    at friction 1 and the 7.05 N m at which the front caster unloads, models/README.md
+    step 5), full torque up to 30.6 rad/s and no-load speed 32 rad/s (3.2 m/s rim speed:
+    2.3 times the paper's top speed of 1.36 m/s). The paper's scenarios ask for at most
+    2.08 N m per wheel at friction 1 (the cycloid's start), so the defaults never bind
+    there.
+
+    Not modelled: gearbox losses and the rotor's inertia. A rotor of 1e-5 kg m^2 reflects
+    N^2 1e-5 = 9e-3 kg m^2 through 30:1, the size of Table 2's I_w = 0.01 kg m^2 itself: a
+    separate rotor term would change the runs even where no limit binds, so I_w is taken as
+    the whole inertia that spins with the wheel (wheel, gearbox and rotor).
+    """
+
+    voltage: float = 24.0  # V [V], supply of the drive
+    torque_constant: float = 0.025  # K [N m/A] = back-EMF constant [V s/rad], motor side
+    resistance: float = 0.3  # R [ohm], terminal resistance
+    current_limit: float = 3.4  # I_max [A], the drive's current limit
+    gear_ratio: float = 30.0  # N: motor turns per wheel turn (1: direct drive)
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for f in fields(self):
+            require_positive(owner, f.name, getattr(self, f.name))
+
+    @property
+    def wheel_torque_constant(self) -> float:
+        """k = N K [N m/A]: wheel torque per ampere, and back-EMF per wheel rad/s [V s/rad]."""
+        return self.gear_ratio * self.torque_constant
+
+    @property
+    def torque_limit(self) -> float:
+        """k I_max [N m]: the largest wheel torque the drive delivers."""
+        return self.wheel_torque_constant * self.current_limit
+
+    @property
+    def no_load_speed(self) -> float:
+        """V / k [rad/s]: the wheel speed at which back-EMF equals the supply."""
+        return self.voltage / self.wheel_torque_constant
+
+    @property
+    def stall_torque(self) -> float:
+        """k V / R [N m]: the wheel torque at rest at full voltage, without the current
+        limit (the end of the torque-speed line)."""
+        return self.wheel_torque_constant * self.voltage / self.resistance
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class GroundPatch:
+    """A rectangle of the floor with its own friction (scenario files: ``[[ground.patches]]``).
+
+    ``center`` (x, y) [m] in the world frame, ``size`` (full lengths along the patch's own x
+    and y) [m], ``yaw`` [rad] of its x axis, ``friction`` its sliding friction coefficient.
+    Where patches overlap, the later one in the list lies on top: a wheel on the overlap
+    touches only the later patch (:mod:`ttwr_mj.core.ground`). The slip-free analytic plant
+    ignores patches; the MuJoCo plant builds each as a thin mat on the floor.
+    """
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    friction: float
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        owner = type(self).__name__
+        for name in ("center", "size"):
+            value = getattr(self, name)
+            if not isinstance(value, tuple | list) or len(value) != 2:
+                raise ParameterError(f"{owner}.{name} = {value!r} must be a pair [x, y] of "
+                                     "numbers")
+            object.__setattr__(self, name, tuple(
+                require_finite(owner, f"{name}[{i}]", v) for i, v in enumerate(value)))
+        for i, v in enumerate(self.size):
+            require_positive(owner, f"size[{i}]", v)
+        require_friction(owner, "friction", self.friction)
+        object.__setattr__(self, "yaw", require_finite(owner, "yaw", self.yaw))
+        object.__setattr__(self, "friction", float(self.friction))
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"center": list(self.center), "size": list(self.size), "yaw": self.yaw,
+                "friction": self.friction}

@@ -26,16 +26,37 @@ from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 BASE_COLUMNS = (
     "t", "x", "y", "theta", "x0", "y0", "theta0", "phi", "beta", "v", "omega", "s", "T_r", "T_l",
 )
+#: Columns of every plant beside the base ones: the spin rates [rad/s] of the two driven
+#: wheels about their axles (positive rolling forward), the drives' speed.
+SPIN_COLUMNS = ("spin_tractor_right", "spin_tractor_left")
+#: The torques the drives applied [N m] when commanded T_r, T_l at the sample's wheel speeds
+#: (:mod:`ttwr_mj.core.motor`; equal to T_r, T_l with ideal actuators). ``T_r``, ``T_l`` are
+#: the torques the controller commanded.
+APPLIED_COLUMNS = ("T_r_applied", "T_l_applied")
 
 
 class Status(enum.StrEnum):
-    """How a run ended."""
+    """How a run ended: a physical regime (a result, :data:`REGIMES`) or a failure
+    (:data:`FAILURES`). The criteria of the regimes are :class:`ttwr_mj.core.regime.Criteria`.
+    """
 
-    OK = "ok"  # reached the end of the path or t_end
+    OK = "ok"  # rolled: covered the path, on it, no wheel slipping beyond the criterion
+    SLIPPED = "slipped"  # covered the path, on it, but a wheel slipped beyond the criterion
+    LOST = "lost"  # the tractor left the path by more than the path tolerance
+    STALLED = "stalled"  # ended at t_end short of the path's end, no longer moving
+    INCOMPLETE = "incomplete"  # ended at t_end short of the path's end, still moving
     SINGULAR = "singular"  # |beta| reached pi/2, the singularity of the slip-free model
-    DIVERGED = "diverged"  # non-finite state, MuJoCo warning, or the robot left the ground
+    DIVERGED = "diverged"  # numerical failure or unphysical state: non-finite state, MuJoCo
+    #                        warning, the robot left the ground (flight) or tipped over
     ERROR = "error"  # an exception in the run
     TIMEOUT = "timeout"  # the run exceeded its wall-clock budget
+
+
+#: Statuses that are results of the physics (of the slip-free model, for ``singular``).
+REGIMES = frozenset({Status.OK, Status.SLIPPED, Status.LOST, Status.STALLED,
+                     Status.INCOMPLETE, Status.SINGULAR})
+#: Statuses of a run that failed: its numbers describe no physical regime.
+FAILURES = frozenset({Status.DIVERGED, Status.ERROR, Status.TIMEOUT})
 
 
 @dataclass

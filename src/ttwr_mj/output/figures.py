@@ -16,7 +16,7 @@ from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.files import atomic_write_bytes
 from ttwr_mj.core.trajectory import Trajectory
 
-ENGINE_STYLE = {"analytic": "-", "mujoco": "--"}
+ENGINE_STYLE = {"analytic": "-", "mujoco": "--", "mujoco_motor": ":"}
 
 
 def save_figure(fig: plt.Figure, file: str | Path) -> None:

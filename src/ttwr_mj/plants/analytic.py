@@ -6,7 +6,10 @@ They integrate Mbar V_dot + C = B T together with the kinematics (Eq. 13), with 
 held constant over each control period (zero-order hold, as a digital controller and the
 MuJoCo plant do), by classical Runge-Kutta with ``substeps`` stages per period. They do not
 take the shortcut V_dot = H: the torques computed by the controller are fed back through the
-forward dynamics, so model and controller are checked together.
+forward dynamics, so model and controller are checked together. With a ``motor`` the held
+command goes through the drive's envelope (:class:`~ttwr_mj.core.motor.Envelope`) at the
+slip-free wheel speeds of every Runge-Kutta stage, as MuJoCo's ``dcmotor`` applies it at every
+physics step: the two plants saturate alike.
 
 The batch integrates the state of every case as arrays of shape (N,) with the dynamics of
 :meth:`~ttwr_mj.core.model.SlipFreeModel.batch` and the same :func:`rk4_step`, so case i does
@@ -25,10 +28,11 @@ import numpy as np
 from ttwr_mj import __version__
 from ttwr_mj.core.errors import ParameterError, require_positive
 from ttwr_mj.core.model import BETA_LIMIT, SlipFreeModel
-from ttwr_mj.core.params import RobotParams
-from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
+from ttwr_mj.core.motor import Envelope, wheel_spins
+from ttwr_mj.core.params import MotorParams, RobotParams
+from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
 
-STATE_COLUMNS = tuple(c for c in BASE_COLUMNS if c not in ("T_r", "T_l"))
+STATE_COLUMNS = (*(c for c in BASE_COLUMNS if c not in ("T_r", "T_l")), *SPIN_COLUMNS)
 
 
 def rk4_step(rhs: Callable[[list], list], state: list, h: float) -> list:
@@ -53,12 +57,17 @@ class AnalyticPlant:
         Time [s] advanced per :meth:`advance` (torques held), default 1 ms.
     substeps:
         Runge-Kutta steps per control period.
+    motor:
+        The drives of the driven wheels, or None for ideal torque sources.
     """
 
     columns = STATE_COLUMNS
 
-    def __init__(self, robot: RobotParams, control_period: float = 1e-3, substeps: int = 1) -> None:
+    def __init__(self, robot: RobotParams, control_period: float = 1e-3, substeps: int = 1,
+                 motor: MotorParams | None = None) -> None:
         self.robot = robot
+        self.motor = motor
+        self._envelope = None if motor is None else Envelope(motor)
         self.model = SlipFreeModel(robot)
         self.control_period = require_positive("AnalyticPlant", "control_period", control_period)
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
@@ -81,6 +90,10 @@ class AnalyticPlant:
         _, _, th, phi, v, om, _ = st
         if abs(self.model.mu * phi) >= BETA_LIMIT:
             raise ArithmeticError("beta reached the singularity pi/2")
+        env = self._envelope
+        if env is not None:
+            spin_r, spin_l = wheel_spins(v, om, self.model.r, self.model.d)
+            tr, tl = env.apply(tr, spin_r), env.apply(tl, spin_l)
         dv, dom, dphi = self.model.accelerations(phi, v, om, tr, tl)
         return [v * math.cos(th), v * math.sin(th), om, dphi, dv, dom, v]
 
@@ -115,6 +128,10 @@ class AnalyticPlant:
     def failure(self) -> tuple[Status, str] | None:
         return self._failure
 
+    def recordable(self) -> bool:
+        """Whether the current state is finite (a failed period is never committed)."""
+        return all(math.isfinite(v) for v in self.state)
+
     def sample(self) -> list[float]:
         """[t, x, y, theta, phi, v, omega, s]: the time and the state."""
         return [self.t, *self.state]
@@ -128,6 +145,8 @@ class AnalyticPlant:
             "robot": self.robot.to_dict(),
             "control_period": self.control_period,
             "integrator": f"RK4, {self.substeps} step(s) per control period, torques held",
+            "actuator": "ideal" if self.motor is None else "motor",
+            "motor": None if self.motor is None else self.motor.to_dict(),
             "ttwr_mj": __version__,
         }
 
@@ -144,6 +163,8 @@ class BatchAnalyticPlant:
         Time [s] advanced per :meth:`advance`, default 1 ms.
     substeps:
         Runge-Kutta steps per control period.
+    motor:
+        The drives of every case, or None for ideal torque sources.
 
     Notes
     -----
@@ -157,9 +178,11 @@ class BatchAnalyticPlant:
     columns = STATE_COLUMNS
 
     def __init__(self, robots: Sequence[RobotParams], control_period: float = 1e-3,
-                 substeps: int = 1) -> None:
+                 substeps: int = 1, motor: MotorParams | None = None) -> None:
         if len(robots) < 1:
             raise ParameterError("BatchAnalyticPlant.robots must hold at least one robot")
+        self.motor = motor
+        self._envelope = None if motor is None else Envelope(motor)
         self.robots = tuple(robots)
         self.size = len(self.robots)
         self.model = SlipFreeModel.batch(list(self.robots))
@@ -190,6 +213,10 @@ class BatchAnalyticPlant:
              singular: np.ndarray) -> list[np.ndarray]:
         _, _, th, phi, v, om, _ = st
         singular |= np.abs(self.model.mu * phi) >= BETA_LIMIT
+        env = self._envelope
+        if env is not None:
+            spin_r, spin_l = wheel_spins(v, om, self.model.r, self.model.d)
+            tr, tl = env.apply(tr, spin_r, np), env.apply(tl, spin_l, np)
         dv, dom, dphi = self.model.accelerations(phi, v, om, tr, tl, np)
         return [v * np.cos(th), v * np.sin(th), om, dphi, dv, dom, v]
 
@@ -236,6 +263,10 @@ class BatchAnalyticPlant:
     def failed(self) -> np.ndarray:
         return self._failed.copy()
 
+    def recordable(self) -> np.ndarray:
+        """Mask of the cases whose current state is finite."""
+        return np.isfinite(np.array(self.state)).all(axis=0)
+
     def failure(self, case: int) -> tuple[Status, str] | None:
         return self._failures.get(case)
 
@@ -253,16 +284,20 @@ class BatchAnalyticPlant:
             "control_period": self.control_period,
             "integrator": f"RK4, {self.substeps} step(s) per control period, torques held; "
                           f"vectorised over {self.size} cases",
+            "actuator": "ideal" if self.motor is None else "motor",
+            "motor": None if self.motor is None else self.motor.to_dict(),
             "ttwr_mj": __version__,
         }
 
 
 def _rows(model: SlipFreeModel, samples: np.ndarray) -> np.ndarray:
     """Rows (..., len(STATE_COLUMNS)) from samples (..., 8) of [t, x, y, theta, phi, v,
-    omega, s]: the trailer pose from Theorem 1's geometry (:meth:`SlipFreeModel.trailer_pose`)
-    and beta = mu phi (Eq. 4); the model's parameters broadcast over the case axis."""
+    omega, s]: the trailer pose from Theorem 1's geometry (:meth:`SlipFreeModel.trailer_pose`),
+    beta = mu phi (Eq. 4) and the slip-free wheel spins (Eq. 5-6); the model's parameters
+    broadcast over the case axis."""
     t, x, y, th, phi, v, om, s = np.moveaxis(samples, -1, 0)
     with np.errstate(invalid="ignore"):  # a failed case's NaN state
         x0, y0, th0 = model.trailer_pose(x, y, th, phi, np)
         beta = model.mu * phi
-    return np.stack([t, x, y, th, x0, y0, th0, phi, beta, v, om, s], axis=-1)
+        spin_r, spin_l = wheel_spins(v, om, model.r, model.d)
+    return np.stack([t, x, y, th, x0, y0, th0, phi, beta, v, om, s, spin_r, spin_l], axis=-1)

@@ -17,7 +17,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import Status
 
 
@@ -28,15 +28,20 @@ class Plant(Protocol):
     ----------
     robot:
         The robot parameters the plant was built from.
+    motor:
+        The drives that turn the commanded torques into the applied ones
+        (:mod:`ttwr_mj.core.motor`), or None for ideal torque sources.
     control_period:
         Time [s] one :meth:`advance` call moves the plant forward (torques held constant).
     columns:
         Names of the values of each row of :meth:`decode`: every column of
-        :data:`ttwr_mj.core.trajectory.BASE_COLUMNS` except ``T_r`` and ``T_l``, then the
-        plant's own (contact columns on MuJoCo).
+        :data:`ttwr_mj.core.trajectory.BASE_COLUMNS` except ``T_r`` and ``T_l``, the driven
+        wheels' spin rates (:data:`~ttwr_mj.core.trajectory.SPIN_COLUMNS`), then the plant's
+        own (contact columns on MuJoCo).
     """
 
     robot: RobotParams
+    motor: MotorParams | None
     control_period: float
     columns: tuple[str, ...]
 
@@ -58,6 +63,11 @@ class Plant(Protocol):
 
     def failure(self) -> tuple[Status, str] | None:
         """None while the state is valid, else the status and a message (run must stop)."""
+        ...
+
+    def recordable(self) -> bool:
+        """Whether the current state is one of the run (finite, not reset by the engine):
+        after a failure, the runner records it as the last sample only then."""
         ...
 
     def sample(self) -> Any:
@@ -83,6 +93,8 @@ class BatchPlant(Protocol):
     ----------
     size:
         The number of cases N.
+    motor:
+        The drives of every case (:attr:`Plant.motor`), or None.
     control_period:
         Time [s] one :meth:`advance` call moves the active cases forward (torques held).
     columns:
@@ -90,6 +102,7 @@ class BatchPlant(Protocol):
     """
 
     size: int
+    motor: MotorParams | None
     control_period: float
     columns: tuple[str, ...]
 
@@ -115,6 +128,11 @@ class BatchPlant(Protocol):
 
     def failure(self, case: int) -> tuple[Status, str] | None:
         """None while case ``case`` is valid, else its status and a message."""
+        ...
+
+    def recordable(self) -> np.ndarray:
+        """Mask (N,) of the cases whose current state is one of their run (finite, not reset
+        by the engine): :meth:`Plant.recordable` per case."""
         ...
 
     def sample(self) -> np.ndarray:

@@ -1,8 +1,9 @@
 """Scenario files: TOML, read with :mod:`tomllib`, validated whole before anything runs.
 
 A file has the sections ``[robot]``, ``[path]`` (required, with ``kind``), ``[speed]``
-(required, with ``kind``), ``[static_speed]``, ``[controller]``, ``[run]`` and ``[mujoco]``;
-see ``docs/scenario-files.md`` for every key and ``scenarios/*.toml`` for the paper's three.
+(required, with ``kind``), ``[static_speed]``, ``[controller]``, ``[run]``, ``[mujoco]``,
+``[motor]`` and ``[ground]`` (its array of tables ``[[ground.patches]]``); see
+``docs/scenario-files.md`` for every key and ``scenarios/*.toml`` for the shipped ones.
 Any error (syntax, unknown key, wrong type, missing key, value out of range, bad waypoint
 file) raises :class:`~ttwr_mj.errors.ConfigError` naming the file, the key and what was
 expected; unknown keys get a "did you mean" suggestion.
@@ -20,7 +21,13 @@ from typing import Any
 
 from ttwr_mj.core.curves import Circle, CompositeCurve, Curve, Cycloid, Polynomial, WaypointSpline
 from ttwr_mj.core.errors import ConfigError, ParameterError, PathError
-from ttwr_mj.core.params import ControllerParams, MujocoSettings, RobotParams
+from ttwr_mj.core.params import (
+    ControllerParams,
+    GroundPatch,
+    MotorParams,
+    MujocoSettings,
+    RobotParams,
+)
 from ttwr_mj.core.target import CycloidNatural, RampCruise, RestToRest, SpeedProfile
 from ttwr_mj.sim.scenario import Scenario
 
@@ -32,6 +39,7 @@ PRESETS = ("cycloid", "polynomial", "circle")
 
 NUMBER, STRING, INTEGER, BOOLEAN = "a number", "a string", "an integer", "true or false"
 NUMBERS, POINTS, TABLES = "a list of numbers", "a list of [x, y] pairs", "a list of tables"
+PAIR = "a pair [x, y] of numbers"
 
 PATH_KEYS: dict[str, dict[str, str]] = {
     "cycloid": {"c1": NUMBER, "c2": NUMBER, "c3": NUMBER, "D": NUMBER, "H": NUMBER},
@@ -47,8 +55,12 @@ SPEED_KEYS: dict[str, dict[str, str]] = {
     "cycloid_natural": {"c1": NUMBER, "c2": NUMBER, "c3": NUMBER, "scale": NUMBER},
 }
 RUN_KEYS = {"target": STRING, "disturbance": STRING, "phi0": NUMBER, "t_end": NUMBER,
-            "speed_scale": NUMBER, "control_period": NUMBER, "record_period": NUMBER}
-SECTIONS = ("name", "robot", "path", "speed", "static_speed", "controller", "run", "mujoco")
+            "speed_scale": NUMBER, "control_period": NUMBER, "record_period": NUMBER,
+            "actuator": STRING}
+GROUND_KEYS = {"patches": TABLES}
+PATCH_KEYS = {"center": PAIR, "size": PAIR, "yaw": NUMBER, "friction": NUMBER}
+SECTIONS = ("name", "robot", "path", "speed", "static_speed", "controller", "run", "mujoco",
+            "motor", "ground")
 
 
 def _kind_of(annotation: Any) -> str:
@@ -107,6 +119,8 @@ class _Reader:
         if kind == POINTS:
             return isinstance(value, list) and all(
                 isinstance(p, list) and len(p) == 2 and all(number(v) for v in p) for p in value)
+        if kind == PAIR:
+            return isinstance(value, list) and len(value) == 2 and all(number(v) for v in value)
         return isinstance(value, list) and all(isinstance(v, dict) for v in value)
 
     def build(self, where: str, factory: Any, **kwargs: Any) -> Any:
@@ -179,6 +193,17 @@ class _Reader:
                               m=args.pop("gear_ratio"), **args)
         return self.build("[robot]", RobotParams, **args)
 
+    def patches(self, table: Any) -> tuple[GroundPatch, ...]:
+        """The ``[[ground.patches]]`` of a ``[ground]`` table, each checked and built."""
+        ground = self.check("[ground]", table, GROUND_KEYS)
+        out = []
+        for i, patch in enumerate(ground.get("patches", [])):
+            where = f"[[ground.patches]][{i}]"
+            args = self.check(where, patch, PATCH_KEYS, required=("center", "size", "friction"))
+            out.append(self.build(where, GroundPatch, **{
+                **args, "center": tuple(args["center"]), "size": tuple(args["size"])}))
+        return tuple(out)
+
 
 def load_scenario(file: str | Path) -> Scenario:
     """Read and validate a scenario file; nothing is run on a half-valid file."""
@@ -210,11 +235,15 @@ def load_scenario(file: str | Path) -> Scenario:
         "[controller]", doc.get("controller", {}), _dataclass_keys(ControllerParams)))
     mujoco = rd.build("[mujoco]", MujocoSettings, **rd.check(
         "[mujoco]", doc.get("mujoco", {}), _dataclass_keys(MujocoSettings)))
+    motor = rd.build("[motor]", MotorParams, **rd.check(
+        "[motor]", doc.get("motor", {}), _dataclass_keys(MotorParams)))
+    patches = rd.patches(doc.get("ground", {}))
     run = rd.check("[run]", doc.get("run", {}), RUN_KEYS)
     if "control_period" not in run and "mujoco" in doc:
         run = {**run, "control_period": mujoco.control_period}
     return rd.build("[run]", Scenario, name=name, path=path, speed=speed, static_speed=static,
-                    robot=robot, controller=controller, mujoco=mujoco, **run)
+                    robot=robot, controller=controller, mujoco=mujoco, motor=motor,
+                    patches=patches, **run)
 
 
 def scenario_file(name: str) -> Path:

@@ -5,9 +5,13 @@ The two runners do the same thing in the same order, case by case: call the cont
 the measured state, record a sample every ``record_period`` (rounded to whole control
 periods) and at the last step, stop at ``t_end`` or at the end of the path ``s_end``, and stop
 a case whose plant fails or whose controller returns a non-finite torque, with its status and
-message, its last finite sample recorded. In a batch a stopped case is frozen while the others
-go on. Samples are kept raw (:meth:`~ttwr_mj.plants.base.Plant.sample`) and decoded into rows
-in chunks, so recording costs little on the per-step path.
+message, its state at the failure recorded when it is one of the run
+(:meth:`~ttwr_mj.plants.base.Plant.recordable`: finite, and not the reference pose MuJoCo
+resets to after a warning). In a batch a stopped case is frozen while the others go on.
+Samples are kept raw (:meth:`~ttwr_mj.plants.base.Plant.sample`) and decoded into rows in
+chunks, so recording costs little on the per-step path. Each row holds the commanded torques
+``T_r``, ``T_l`` and the torques the drives applied (:data:`APPLIED_COLUMNS`, from the plant's
+motor at the row's wheel spin rates; equal to the commanded ones with ideal actuators).
 """
 
 from __future__ import annotations
@@ -20,8 +24,23 @@ import numpy as np
 
 from ttwr_mj.core.controller import Controller
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.core.motor import Envelope
+from ttwr_mj.core.params import MotorParams
+from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Status, Trajectory
 from ttwr_mj.plants.base import BatchPlant, Plant
+
+
+def with_applied(data: dict[str, np.ndarray], motor: MotorParams | None) -> dict[str, np.ndarray]:
+    """``data`` with the applied torques (:data:`APPLIED_COLUMNS`): the commanded T_r, T_l
+    through the drives' envelope at the rows' wheel spins, or copies of them (ideal)."""
+    torques = (data["T_r"], data["T_l"])
+    if motor is None:
+        applied = [t.copy() for t in torques]
+    else:
+        env = Envelope(motor)
+        applied = [env.apply(t, data[c], np) for t, c in zip(torques, SPIN_COLUMNS,
+                                                               strict=True)]
+    return {**data, **dict(zip(APPLIED_COLUMNS, applied, strict=True))}
 
 
 def run_closed_loop(
@@ -59,16 +78,16 @@ def run_closed_loop(
         measured = advance(torque_right, torque_left, step % n_record == 0)
         if measured is None:
             status, message = plant.failure()
-            last = sample()
-            if np.isfinite(plant.decode([last])).all():
-                samples.append(last)
+            if plant.recordable():
+                samples.append(sample())
                 torques.append((torque_right, torque_left))
             break
         t, s, v, omega, phi = measured
     table = np.column_stack([plant.decode(samples), np.array(torques, dtype=float)])
     columns = [*plant.columns, "T_r", "T_l"]
     data = {name: table[:, i].copy() for i, name in enumerate(columns)}
-    return Trajectory(data=data, meta=dict(meta or {}), status=status, message=message)
+    return Trajectory(data=with_applied(data, plant.motor), meta=dict(meta or {}),
+                      status=status, message=message)
 
 
 class _Recorder:
@@ -167,9 +186,8 @@ def run_batch_closed_loop(
                           record_next=(step + 1) % n_record == 0)
             newly = active & plant.failed()
             if newly.any():
-                sample = plant.sample()
-                finite = np.isfinite(plant.decode(sample)).all(axis=1)
-                recorder.add(newly & finite, sample, torque_right, torque_left)
+                recorder.add(newly & plant.recordable(), plant.sample(), torque_right,
+                             torque_left)
                 for i in np.flatnonzero(newly):
                     status[i], message[i] = plant.failure(int(i))
                 active &= ~newly
@@ -178,5 +196,5 @@ def run_batch_closed_loop(
             t, s, v, omega, phi = plant.measure()
             step += 1
     metas = meta or [{} for _ in range(n)]
-    return [Trajectory(data=recorder.data(i), meta=dict(metas[i]), status=status[i],
-                       message=message[i]) for i in range(n)]
+    return [Trajectory(data=with_applied(recorder.data(i), plant.motor), meta=dict(metas[i]),
+                       status=status[i], message=message[i]) for i in range(n)]

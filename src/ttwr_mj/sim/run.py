@@ -1,6 +1,10 @@
 """Runs of scenarios: the plant of an engine, the paper's controller for a scenario, and one
 run (:func:`run_scenario`) or many runs of one scenario at once on the batched plants
-(:func:`run_batch_scenario` slip-free, :func:`run_batch` on MuJoCo), each with its metadata.
+(:func:`run_batch_scenario` slip-free, :func:`run_batch` on MuJoCo), each with its metadata
+and the status of its physical regime (:func:`ttwr_mj.core.regime.judge`).
+
+The scenario's ``actuator`` decides the drives of both plants and what the controller knows
+of them (:attr:`Scenario.drive`); its ground patches reach the MuJoCo plant only.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from ttwr_mj.core.controller import Controller
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.regime import judge
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant
 from ttwr_mj.plants.base import Plant
@@ -52,14 +57,17 @@ def _check_mujoco_period(scenario: Scenario) -> None:
 
 
 def make_plant(scenario: Scenario, engine: str) -> Plant:
-    """The plant of ``engine`` ('analytic' or 'mujoco') for the scenario's robot."""
+    """The plant of ``engine`` ('analytic' or 'mujoco') for the scenario's robot, drives and
+    (MuJoCo only) ground patches."""
     if engine == "analytic":
-        return AnalyticPlant(scenario.robot, control_period=scenario.control_period)
+        return AnalyticPlant(scenario.robot, control_period=scenario.control_period,
+                             motor=scenario.drive)
     if engine == "mujoco":
         from ttwr_mj.plants.mujoco.plant import MujocoPlant
 
         _check_mujoco_period(scenario)
-        return MujocoPlant(scenario.robot, scenario.mujoco)
+        return MujocoPlant(scenario.robot, scenario.mujoco, motor=scenario.drive,
+                           patches=scenario.patches)
     raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
 
 
@@ -69,7 +77,7 @@ def make_controller(scenario: Scenario, model: SlipFreeModel | None = None) -> C
     return Controller(
         model or SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
         scenario.controller, target=scenario.target, disturbance=scenario.disturbance,
-        horizon=scenario.duration,
+        horizon=scenario.duration, motor=scenario.drive,
     )
 
 
@@ -93,11 +101,11 @@ def run_scenario(
         "plant": plant.meta(),
         "versions": versions(),
     }
-    return run_closed_loop(
+    return judge(scenario.path, run_closed_loop(
         plant, controller, t_end=scenario.duration if t_end is None else t_end,
         s_end=scenario.path.length,
         record_period=scenario.record_period, meta=meta,
-    )
+    ))
 
 
 def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams],
@@ -122,16 +130,18 @@ def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams],
     """
     phi0 = scenario.phi0 if phi0 is None else phi0
     phis = np.broadcast_to(np.asarray(phi0, dtype=float), (len(robots),))
-    plant = BatchAnalyticPlant(robots, control_period=scenario.control_period)
+    plant = BatchAnalyticPlant(robots, control_period=scenario.control_period,
+                               motor=scenario.drive)
     controller = make_controller(scenario, plant.model)
     x, y, heading = scenario.path.start_pose()
     plant.reset(x, y, heading, phis)
     meta = [{"engine": "analytic",
              "scenario": replace(scenario, robot=r, phi0=float(p)).describe(),
              "plant": plant.meta(i)} for i, (r, p) in enumerate(zip(robots, phis, strict=True))]
-    return run_batch_closed_loop(plant, controller, t_end=scenario.duration,
-                                 s_end=scenario.path.length,
-                                 record_period=scenario.record_period, meta=meta)
+    trajs = run_batch_closed_loop(plant, controller, t_end=scenario.duration,
+                                  s_end=scenario.path.length,
+                                  record_period=scenario.record_period, meta=meta)
+    return [judge(scenario.path, tr) for tr in trajs]
 
 
 def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Controller:
@@ -141,10 +151,13 @@ def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Contr
 
 
 def _shared(scenario: Scenario) -> dict[str, Any]:
-    """What the cases of one batch must share: everything but the robot and the friction."""
+    """What the cases of one batch must share: everything but the robot, the friction and
+    the ground patches' frictions."""
     record = scenario.describe()
     record.pop("robot")
     record["mujoco"] = {k: v for k, v in record["mujoco"].items() if k != "friction"}
+    record["patches"] = [{k: v for k, v in p.items() if k != "friction"}
+                         for p in record["patches"]]
     return record
 
 
@@ -157,8 +170,9 @@ def run_batch(
     Parameters
     ----------
     scenarios:
-        N >= 1 scenarios that differ only in their robot and their friction (same path, speed
-        target, gains, target, disturbance, durations, periods and other MuJoCo settings).
+        N >= 1 scenarios that differ only in their robot, their friction and their ground
+        patches' frictions (same path, speed target, gains, target, disturbance, durations,
+        periods, drives, patch geometry and other MuJoCo settings).
     nthread:
         Native threads of the batch.
     deadline:
@@ -182,16 +196,18 @@ def run_batch(
     for sc in scenarios[1:]:
         if _shared(sc) != shared:
             raise ParameterError(f"run_batch: scenario {sc.name!r} differs from "
-                                 f"{first.name!r} in more than its robot and friction")
+                                 f"{first.name!r} in more than its robot and frictions")
     _check_mujoco_period(first)
     robots = [sc.robot for sc in scenarios]
     plant = BatchMujocoPlant(robots, [sc.mujoco for sc in scenarios], nthread=nthread,
-                             deadline=deadline)
+                             deadline=deadline, motor=first.drive,
+                             patches=[sc.patches for sc in scenarios])
     controller = batch_controller(first, robots)
     x, y, heading = first.path.start_pose()
     plant.reset(x, y, heading, first.phi0)
     metas = [{"engine": "mujoco", "scenario": sc.describe(), "plant": plant.meta(i),
               **(meta(i) if meta else {})} for i, sc in enumerate(scenarios)]
-    return run_batch_closed_loop(plant, controller, t_end=first.duration,
-                                 s_end=first.path.length, record_period=first.record_period,
-                                 meta=metas)
+    trajs = run_batch_closed_loop(plant, controller, t_end=first.duration,
+                                  s_end=first.path.length, record_period=first.record_period,
+                                  meta=metas)
+    return [judge(first.path, tr) for tr in trajs]

@@ -14,7 +14,14 @@ from typing import Any
 from ttwr_mj.core.controller import check_disturbance
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_finite, require_positive
-from ttwr_mj.core.params import ControllerParams, MujocoSettings, RobotParams
+from ttwr_mj.core.params import (
+    ACTUATORS,
+    ControllerParams,
+    GroundPatch,
+    MotorParams,
+    MujocoSettings,
+    RobotParams,
+)
 from ttwr_mj.core.target import SpeedProfile, check_target
 
 
@@ -26,6 +33,9 @@ class Scenario:
     of the static target (Eq. 35), defaulting to ``speed``. ``speed_scale`` (kappa) makes the
     run kappa times faster over the same path (see :class:`~ttwr_mj.target.SpeedProfile`),
     and divides ``t_end``. A run ends at the end of the path or at t_end, whichever is first.
+    ``actuator`` is ``"motor"`` (the drives of ``motor`` on both plants, the default) or
+    ``"ideal"`` (the paper's unlimited torque sources); ``patches`` are the ground patches of
+    the MuJoCo floor (the slip-free plant ignores them).
     """
 
     name: str
@@ -42,9 +52,19 @@ class Scenario:
     control_period: float = 2e-3  # [s], controller and both plants (docs/choices.md)
     record_period: float = 0.01  # [s], trajectory sample spacing
     mujoco: MujocoSettings = field(default_factory=MujocoSettings)
+    actuator: str = "motor"
+    motor: MotorParams = field(default_factory=MotorParams)
+    patches: tuple[GroundPatch, ...] = ()
 
     def __post_init__(self) -> None:
         owner = f"Scenario({self.name!r})"
+        if self.actuator not in ACTUATORS:
+            raise ParameterError(f"{owner}.actuator = {self.actuator!r} is not one of "
+                                 f"{', '.join(ACTUATORS)}")
+        object.__setattr__(self, "patches", tuple(self.patches))
+        for patch in self.patches:
+            if not isinstance(patch, GroundPatch):
+                raise ParameterError(f"{owner}.patches: {patch!r} is not a GroundPatch")
         check_target(self.target)
         check_disturbance(self.disturbance)
         require_finite(owner, "phi0", self.phi0)
@@ -69,6 +89,11 @@ class Scenario:
         return replace(base, scale=base.scale * self.speed_scale)
 
     @property
+    def drive(self) -> MotorParams | None:
+        """The drives of the driven wheels: ``motor``, or None for ideal actuators."""
+        return self.motor if self.actuator == "motor" else None
+
+    @property
     def duration(self) -> float:
         """The run's time limit [s]: t_end / speed_scale."""
         return self.t_end / self.speed_scale
@@ -90,4 +115,7 @@ class Scenario:
             "control_period": self.control_period,
             "record_period": self.record_period,
             "mujoco": self.mujoco.to_dict(),
+            "actuator": self.actuator,
+            "motor": self.motor.to_dict(),
+            "patches": [p.to_dict() for p in self.patches],
         }

@@ -19,9 +19,12 @@ result.
 Resume
 ------
 Without ``resume`` every case runs (files are overwritten). With ``resume`` a case with a
-valid file is skipped, unless its status is ``error`` or ``timeout`` (a failure of the run,
-not a result of the physics, unlike ``diverged`` or ``singular``) and it has had fewer than
-``Sweep.max_attempts`` attempts: then it runs again. Missing and corrupt cases run.
+valid file is skipped, unless its status is ``error`` or ``timeout`` (a failure of the run's
+execution: an exception, a lost worker, the wall clock) and it has had fewer than
+``Sweep.max_attempts`` attempts: then it runs again. The physical regimes (``ok``,
+``slipped``, ``lost``, ``stalled``, ``incomplete``, ``singular``) are results, and
+``diverged`` (a numerical failure or unphysical state) is deterministic: running such a case
+again gives the same record, so neither is retried. Missing and corrupt cases run.
 
 Execution
 ---------
@@ -70,7 +73,8 @@ from ttwr_mj.core.trajectory import Status
 
 SCHEMA = "ttwr-mj.case/1"
 CASES_DIR = "cases"
-#: Statuses of a failed run (retried on resume), as opposed to results of the physics.
+#: Statuses of a run whose execution failed (retried on resume): not the physical regimes,
+#: nor ``diverged``, which a deterministic rerun repeats.
 RETRY_STATUSES = frozenset({Status.ERROR, Status.TIMEOUT})
 #: Modules the local pool's fork server imports once (with the case function's module, where
 #: the server can import it), so that its workers start without importing them.

@@ -23,7 +23,8 @@ from scipy.optimize import minimize_scalar
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, PathError
 from ttwr_mj.core.metrics import cross_track, j_r
-from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.core.regime import covered_path
+from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.sim.run import run_batch_scenario, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
@@ -47,11 +48,12 @@ def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
 
     ``settle`` [m]: the samples where the tractor has travelled less than this arc length
     are left out (the transient from the initial hitch angle; one lap on a circle measures
-    the steady state). A run that did not end ``ok`` (singular, diverged) scores +inf, as
+    the steady state). A run that did not cover its path (it failed, stopped at the
+    singularity or ended short: :func:`ttwr_mj.core.regime.covered_path`) scores +inf, as
     does J_r on a trailer path that is not a graph y(x).
     """
     check_metric(metric)
-    if traj.status != Status.OK:
+    if not covered_path(traj):
         return math.inf
     points = traj.trailer_xy()[traj["s"] >= settle]
     if metric == "rms":

@@ -43,11 +43,11 @@ import numpy as np
 
 from ttwr_mj.core.angles import wrap_array, yaw_array
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.params import MujocoSettings, RobotParams
+from ttwr_mj.core.params import GroundPatch, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.contacts import CaseConstants, Sampler
-from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant, warning_message, wheel_friction
+from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant, ground_friction, warning_message
 
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 _STAGE_ACC = int(mujoco.mjtStage.mjSTAGE_ACC)
@@ -69,6 +69,11 @@ class BatchMujocoPlant:
     deadline:
         A ``time.monotonic()`` value; :meth:`advance` raises :class:`TimeoutError` once it is
         past (checked every 256 control periods). None: no limit.
+    motor:
+        The drives of every case (None: ideal torque sources).
+    patches:
+        Each case's ground patches (None: none); the cases must share their geometry (the
+        model structure), their frictions may differ.
 
     Notes
     -----
@@ -81,6 +86,8 @@ class BatchMujocoPlant:
     def __init__(
         self, robots: Sequence[RobotParams], settings: Sequence[MujocoSettings], *,
         scene: str | Path | None = None, nthread: int = 1, deadline: float | None = None,
+        motor: MotorParams | None = None,
+        patches: Sequence[Sequence[GroundPatch]] | None = None,
     ) -> None:
         n = len(robots)
         if n < 1 or len(settings) != n:
@@ -90,11 +97,19 @@ class BatchMujocoPlant:
         if len(shared) > 1:
             raise ParameterError(f"BatchMujocoPlant: the cases must share timestep, "
                                  f"control_substeps and wheel_shape, got {sorted(shared)}")
+        grounds = [()] * n if patches is None else [tuple(p) for p in patches]
+        shapes = {tuple((p.center, p.size, p.yaw) for p in g) for g in grounds}
+        if len(grounds) != n or len(shapes) > 1:
+            raise ParameterError("BatchMujocoPlant: the cases must have one list of ground "
+                                 "patches each, of the same geometry (only their frictions "
+                                 "may differ)")
         scene = names.DEFAULT_MODEL if scene is None else scene
         self.size = n
         self.robots = tuple(robots)
         self.settings = tuple(settings)
-        self.plants = [MujocoPlant(r, s, scene) for r, s in zip(robots, settings, strict=True)]
+        self.motor = motor
+        self.plants = [MujocoPlant(r, s, scene, motor, g)
+                       for r, s, g in zip(robots, settings, grounds, strict=True)]
         self.models = [plant.model for plant in self.plants]
         first = self.plants[0]
         self.columns = first.columns
@@ -126,7 +141,9 @@ class BatchMujocoPlant:
         self._mu = np.array([r.mu for r in robots])
         self._r = np.array([r.wheel_radius for r in robots])
         self.sampler = Sampler(first.index, settings[0].wheel_shape, CaseConstants(
-            self._mu, self._r, np.array([wheel_friction(mod) for mod in self.models])))
+            self._mu, self._r, grounds[0],
+            np.array([ground_friction(mod, g) for mod, g in zip(self.models, grounds,
+                                                                   strict=True)])))
         self._calls = 0
         self.reset(0.0, 0.0, 0.0, 0.0)
 
@@ -219,6 +236,11 @@ class BatchMujocoPlant:
 
     def failed(self) -> np.ndarray:
         return self._failed.copy()
+
+    def recordable(self) -> np.ndarray:
+        """Mask of the cases whose current state may be recorded as their last sample:
+        finite sensors and no MuJoCo warning (see :meth:`MujocoPlant.recordable`)."""
+        return np.isfinite(self._sd).all(axis=1) & ~self._warnings.any(axis=1)
 
     def failure(self, case: int) -> tuple[Status, str] | None:
         return self._failures.get(case)

@@ -1,12 +1,14 @@
 """Contact columns from MuJoCo contact sensors, and the raw sample both MuJoCo plants record.
 
-The model gets ``contact`` sensors between the floor and each tire and caster
-(:func:`add_contact_sensors`, called by :func:`ttwr_mj.plants.mujoco.mjcf.build_spec`); they
-do not act on the dynamics. A recorded sample of either plant is one copy of raw values
-(:class:`Sampler`): the plant's own state (time, continuous yaws, phi, v, omega, s), the
-positions of P and Q, the contact sensors and, per wheel, the world axle, the centre, ``cvel``
-and the centre of mass of the tree (for the rim velocity of a wheel without contact).
-:meth:`Sampler.decode` turns many samples into trajectory rows at once.
+The model gets ``contact`` sensors between the ground (any geom of the world body: the floor
+and the ground patches) and each tire and caster (:func:`add_contact_sensors`) and a
+``jointvel`` sensor on each driven wheel (:func:`add_spin_sensors`), both called by
+:func:`ttwr_mj.plants.mujoco.mjcf.build_spec`; they do not act on the dynamics. A recorded
+sample of either plant is one copy of raw values (:class:`Sampler`): the plant's own state
+(time, continuous yaws, phi, v, omega, s), the positions of P and Q, the contact and spin
+sensors and, per wheel, the world axle, the centre, ``cvel`` and the centre of mass of the
+tree (for the rim velocity of a wheel without contact). :meth:`Sampler.decode` turns many
+samples into trajectory rows at once.
 
 What the contact columns mean (per wheel, in the order of ``WHEELS``):
 
@@ -17,8 +19,14 @@ What the contact columns mean (per wheel, in the order of ``WHEELS``):
 - ``long_slip``: the same velocity along the wheel's heading, rim speed minus ground speed
   (> 0 when the wheel spins) [m/s];
 - ``load``: the total normal force [N]; ``friction_use`` = sum |F_t| / (friction * sum F_n),
-  in [0, 1] inside the friction cone, 0 without contact;
-- then the loads of the front and the rear caster [N].
+  in [0, 1] inside the friction cone, 0 without contact, with the friction of the ground
+  under the wheel's centre (:func:`ttwr_mj.core.ground.friction_under`);
+- ``slip_power``: sum |F_t| x |u| [W], u the contact point's slip velocity (lat, long): the
+  power friction dissipates while the tire slides (the force then opposes the slip), an
+  upper bound of it in stick (the soft contact's creep);
+- then the loads of the front and the rear caster [N], and the spin rates [rad/s] of the
+  two driven wheels about their axles (``spin_tractor_right``, ``spin_tractor_left``:
+  positive rolling forward; the drives' speed, :mod:`ttwr_mj.core.motor`).
 
 The forces are those of the last constraint solve, so the plants run the acceleration stage
 at the current state (``mj_forward``, which changes no state) before a sample is taken:
@@ -34,7 +42,9 @@ import numpy as np
 
 from ttwr_mj.core.angles import wrap_array
 from ttwr_mj.core.errors import ModelError
-from ttwr_mj.core.params import WHEELS
+from ttwr_mj.core.ground import region_of
+from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS, GroundPatch
+from ttwr_mj.core.trajectory import SPIN_COLUMNS
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses
 
@@ -55,14 +65,18 @@ CONTACT_COLUMNS = (
     *[f"long_slip_{w}" for w in WHEELS],
     *[f"load_{w}" for w in WHEELS],
     *[f"friction_use_{w}" for w in WHEELS],
+    *[f"slip_power_{w}" for w in WHEELS],
     "load_caster",
     "load_rear_caster",
+    *SPIN_COLUMNS,
 )
 # data bits of a contact sensor (XML data="found force normal tangent linvel") and reductions
 _FOUND, _FORCE, _NORMAL, _TANGENT, _LINVEL = 1, 2, 32, 64, 128
 _MINDIST, _MAXFORCE = 1, 2
 _FORCE_SLOT = 4  # found (1), force (3)
 _MOTION_SLOT = 10  # found (1), normal (3), tangent (3), linvel (3)
+#: The body of every ground geom (the floor and the patches): the contact sensors match it.
+GROUND_BODY = "world"
 #: The plant's own values at the head of a sample.
 HEAD = ("t", "theta", "theta0", "theta0_wrapped", "phi", "v", "omega", "s")
 
@@ -70,16 +84,25 @@ HEAD = ("t", "theta", "theta0", "theta0_wrapped", "phi", "v", "omega", "s")
 def _add_sensor(spec: mujoco.MjSpec, name: str, geom: str, data: int, reduce: int,
                 slots: int) -> None:
     spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT,
-                    objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=names.FLOOR_GEOM,
+                    objtype=mujoco.mjtObj.mjOBJ_BODY, objname=GROUND_BODY,
                     reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom,
                     intprm=[data, reduce, slots])
+
+
+def add_spin_sensors(spec: mujoco.MjSpec) -> None:
+    """Append a ``jointvel`` sensor on each driven wheel's spin joint
+    (``names.SPIN_SENSORS``): the drives' wheel speed [rad/s]."""
+    for wheel in DRIVEN_WHEELS:
+        spec.add_sensor(name=names.SPIN_SENSORS[wheel], type=mujoco.mjtSensor.mjSENS_JOINTVEL,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=names.WHEEL_JOINTS[wheel])
 
 
 def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str) -> None:
     """Append the contact sensors to ``spec``, after the model's own sensors (which keep
     their addresses).
 
-    Between the floor (first) and each tire (second), ``CONTACT_SLOTS[wheel_shape]`` slots
+    Between the ground (the world body, first) and each tire (second),
+    ``CONTACT_SLOTS[wheel_shape]`` slots
     each of ``{wheel}_contact_force`` (``data="found force"``, ``reduce="maxforce"``,
     evaluated with the accelerations: the forces of the last constraint solve in the contact
     frame, normal first) and ``{wheel}_contact_motion`` (``data="found normal tangent
@@ -107,12 +130,23 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class CaseConstants:
-    """What decoding needs of each case: mu, the wheel radius r [m] and the friction of
-    each wheel's contact; floats for one plant, arrays (N,) and (N, 4) for a batch."""
+    """What decoding needs of each case: mu, the wheel radius r [m], the ground patches
+    (their geometry, shared by the cases of a batch) and the friction table of the ground:
+    the patches' frictions then the floor's, shape (P + 1,) for one plant, (N, P + 1) for a
+    batch (indexed by :func:`ttwr_mj.core.ground.region_of`, -1 the floor)."""
 
     mu: float | np.ndarray
     wheel_radius: float | np.ndarray
+    patches: tuple[GroundPatch, ...]
     friction: np.ndarray
+
+    def friction_at(self, xy: np.ndarray) -> np.ndarray:
+        """The friction under points (..., [N,] 4, 2) [m] (the wheels' centres)."""
+        region = region_of(self.patches, xy)  # (..., [N,] 4)
+        table = np.asarray(self.friction)
+        if table.ndim == 1:
+            return table[region]
+        return table[np.arange(len(table))[:, None], region]
 
 
 class Sampler:
@@ -125,7 +159,7 @@ class Sampler:
     wheel_shape:
         The wheels' geom shape (sets the contact slots).
     constants:
-        mu, r and the contact friction of the case(s).
+        mu, r and the ground (patches, friction) of the case(s).
     """
 
     def __init__(self, index: ModelIndex, wheel_shape: str, constants: CaseConstants) -> None:
@@ -142,8 +176,9 @@ class Sampler:
                    for c in CASTER_SENSORS.values()]
         pq = np.array([sensors.tractor_pos, sensors.tractor_pos + 1, sensors.trailer_pos,
                        sensors.trailer_pos + 1])
+        spins = np.array([index.sensor(names.SPIN_SENSORS[w]) for w in DRIVEN_WHEELS])
         blocks = {"pq": pq, "force": np.concatenate(force), "motion": np.concatenate(motion),
-                  "casters": np.concatenate(casters)}
+                  "casters": np.concatenate(casters), "spin": spins}
         self.sensor_index = np.concatenate(list(blocks.values()))
         bodies = np.array([index.body(names.WHEEL_BODIES[w]) for w in WHEELS])[:, None]
         roots = np.array([int(m.body_rootid[b]) for b in bodies[:, 0]])[:, None]
@@ -192,7 +227,7 @@ class Sampler:
         ], axis=-1)
 
     def _contact_columns(self, samples: np.ndarray) -> np.ndarray:
-        """Contact columns (..., 18) of samples (..., K) (see the module notes). A one-point
+        """Contact columns (..., 24) of samples (..., K) (see the module notes). A one-point
         contact (ellipsoid, sphere) gives the velocity of its point exactly."""
         lay = self.layout
         lead = samples.shape[:-1]
@@ -219,11 +254,14 @@ class Sampler:
         lat = u[..., 0] * ax + u[..., 1] * ay + u[..., 2] * az
         lon = -(u[..., 0] * ay - u[..., 1] * ax) / np.hypot(ax, ay)
         in_contact = load > 0.0
-        friction = self.constants.friction
+        centres = samples[..., lay["centre"]].reshape(*lead, nw, 3)[..., :2]
+        friction = self.constants.friction_at(centres)
         use = np.where(in_contact, tang / (friction * np.where(in_contact, load, 1.0)), 0.0)
+        power = tang * np.hypot(lat, lon)
         casters = samples[..., lay["casters"]].reshape(*lead, 2, CASTER_SLOTS, _FORCE_SLOT)
         caster_load = np.where(casters[..., 0] > 0.0, casters[..., 1], 0.0).sum(axis=-1)
-        return np.concatenate([lat, lon, load, use, caster_load], axis=-1)
+        return np.concatenate([lat, lon, load, use, power, caster_load,
+                               samples[..., lay["spin"]]], axis=-1)
 
     def _rim_velocity(self, samples: np.ndarray) -> np.ndarray:
         """World velocity (..., 4, 3) of each wheel's rim point below its centre:

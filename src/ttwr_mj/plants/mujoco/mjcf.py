@@ -20,9 +20,9 @@ import mujoco
 import numpy as np
 
 from ttwr_mj.core.errors import ModelError, ParameterError
-from ttwr_mj.core.params import WHEELS, MujocoSettings, RobotParams
+from ttwr_mj.core.params import WHEELS, GroundPatch, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.contacts import add_contact_sensors
+from ttwr_mj.plants.mujoco.contacts import add_contact_sensors, add_spin_sensors
 from ttwr_mj.plants.mujoco.index import ModelIndex
 
 # ---------------------------------------------------------------- choices (README, steps 4-9)
@@ -36,6 +36,10 @@ CASTER_DAMPING_RATIO = 0.5  # of the tractor's pitch mode on the two caster spri
 BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch inertias
 LINK_MASS = 1e-3  # [kg]: Section 3.3 neglects it; conditioning does not depend on it (README)
 LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll inertia)
+#: Thickness [m] of a ground patch: a mat on the floor, so that a wheel on it touches the
+#: patch and not the floor (a resting wheel sinks 3 um, README step 12); the k-th patch of a
+#: scenario lies (k + 1) x this high, so a later patch lies on an earlier one it overlaps.
+PATCH_THICKNESS = 1e-4
 
 _INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -185,21 +189,83 @@ def link_inertia(length: float) -> tuple[float, float, float]:
     return (LINK_MASS * LINK_RADIUS**2 / 2.0, across, across)
 
 
-def _check_inputs(robot: Any, settings: Any) -> None:
+def _check_inputs(robot: Any, settings: Any, motor: Any, patches: Any) -> None:
     if not isinstance(robot, RobotParams):
         raise ParameterError(f"robot = {robot!r} must be a RobotParams")
     if not isinstance(settings, MujocoSettings):
         raise ParameterError(f"settings = {settings!r} must be a MujocoSettings")
+    if motor is not None and not isinstance(motor, MotorParams):
+        raise ParameterError(f"motor = {motor!r} must be a MotorParams or None (ideal)")
+    if not all(isinstance(p, GroundPatch) for p in patches):
+        raise ParameterError(f"patches = {patches!r} must be GroundPatch records")
+
+
+def patch_rgba(friction: float) -> tuple[float, float, float, float]:
+    """Colour of a ground patch by its friction: pale ice blue at friction 0.01 and below,
+    through grey, to dark brown at 1 and above (log scale), slightly translucent."""
+    f = min(max((math.log10(friction) + 2.0) / 2.0, 0.0), 1.0)  # 0 at 0.01, 1 at 1
+    ice, rough = (0.75, 0.9, 1.0), (0.35, 0.2, 0.1)
+    return (*(a + f * (b - a) for a, b in zip(ice, rough, strict=True)), 0.85)
+
+
+def add_patches(spec: mujoco.MjSpec, floor: mujoco.MjsGeom,
+                patches: tuple[GroundPatch, ...]) -> None:
+    """Add each ground patch as a box geom on the floor: a mat ``PATCH_THICKNESS`` thick,
+    the k-th with its top at (k + 1) ``PATCH_THICKNESS`` (later patches on top), with the
+    floor's contact settings (contype, priority, condim, solref, solimp) and its own friction,
+    tinted by it (:func:`patch_rgba`)."""
+    world = spec.worldbody
+    for k, patch in enumerate(patches):
+        top = (k + 1) * PATCH_THICKNESS
+        half = 0.5 * patch.yaw
+        geom = world.add_geom(
+            name=names.PATCH_GEOM.format(index=k), type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=(0.5 * patch.size[0], 0.5 * patch.size[1], 0.5 * PATCH_THICKNESS),
+            pos=(patch.center[0], patch.center[1], top - 0.5 * PATCH_THICKNESS),
+            quat=(math.cos(half), 0.0, 0.0, math.sin(half)),
+            rgba=patch_rgba(patch.friction))
+        geom.friction = (patch.friction, *floor.friction[1:])
+        for attr in ("contype", "conaffinity", "condim", "priority", "solref", "solimp",
+                     "margin", "gap"):
+            setattr(geom, attr, getattr(floor, attr))
+
+
+def set_drives(spec: mujoco.MjSpec, elements: SpecElements, motor: MotorParams | None) -> None:
+    """Make the actuators ``T_r``, ``T_l`` the drives of ``motor``: MuJoCo ``dcmotor``
+    actuators with a torque feedforward input (ctrl = the commanded wheel torque), the
+    wheel-side torque constant k = N K, the resistance, the supply as the drive voltage
+    limit and the current limit as the torque saturation (README, step 14); or, for None,
+    plain ``motor`` actuators without any limit (the paper's ideal torque sources)."""
+    for name in names.MOTORS:
+        act = elements.actuator(name)
+        if motor is None:
+            act.set_to_motor()
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_FALSE
+            act.forcerange = (0.0, 0.0)
+        else:
+            k = motor.wheel_torque_constant
+            act.set_to_dcmotor(motorconst=[k, k], resistance=motor.resistance,
+                               saturation=[motor.torque_limit, 0.0, 0.0],
+                               controller=[0.0, 0.0, 0.0, 0.0, 0.0, motor.voltage],
+                               ctrlspec=int(mujoco.mjtCtrlInput.mjINPUT_FF))
+        act.gear = [1.0, *act.gear[1:]]
+        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
 def build_spec(
     robot: RobotParams,
     settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
     scene: str | Path = names.DEFAULT_MODEL,
+    motor: MotorParams | None = None,
+    patches: tuple[GroundPatch, ...] = (),
 ) -> mujoco.MjSpec:
     """Load ``scene`` and write every parameter into its named elements (not compiled); the
-    contact sensors of the contact columns are appended after the model's own sensors
-    (:func:`ttwr_mj.plants.mujoco.contacts.add_contact_sensors`).
+    contact sensors of the contact columns and the driven wheels' spin-rate sensors are
+    appended after the model's own sensors
+    (:func:`ttwr_mj.plants.mujoco.contacts.add_contact_sensors`, ``add_spin_sensors``).
+
+    ``motor`` makes the actuators DC-motor drives (:func:`set_drives`; None: ideal torque
+    sources); ``patches`` adds the ground patches (:func:`add_patches`).
 
     Raises
     ------
@@ -208,7 +274,8 @@ def build_spec(
     ParameterError
         Arguments of the wrong type, or a tractor yaw inertia below M_f e^2.
     """
-    _check_inputs(robot, settings)
+    patches = tuple(patches)
+    _check_inputs(robot, settings, motor, patches)
     path = find_model_file(scene)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
@@ -288,9 +355,12 @@ def build_spec(
     side = math.sqrt(6.0 * robot.trailer_yaw_inertia / robot.trailer_mass) / 2.0
     el.geom(names.TRAILER_CHASSIS_GEOM).size = (side, side, BODY_HEIGHT / 2.0)
 
-    # -- wheels: right at y = -d/2; spin inertia I_w about the axle (body y), I_wd otherwise
+    # -- wheels: right at y = -d/2; spin inertia I_w about the axle (body y), I_wd otherwise.
+    #    The ground outranks the wheels: a wheel's contact takes the floor's (or the patch's)
+    #    friction and the floor carries the wheels' contact settings.
     floor = el.geom(names.FLOOR_GEOM)
     floor.friction = (settings.friction, *floor.friction[1:])
+    floor.solref = tc
     for wheel in WHEELS:
         body = el.body(names.WHEEL_BODIES[wheel])
         body.pos = (0.0, -d / 2.0 if wheel.endswith("right") else d / 2.0, 0.0)
@@ -312,16 +382,22 @@ def build_spec(
         geom.friction = (settings.friction, *geom.friction[1:])
         geom.solref = tc
         el.geom(names.WHEEL_RIM_GEOMS[wheel]).size = (r, settings.wheel_width / 2.0, 0.0)
-        if geom.priority <= floor.priority:
+        if geom.priority >= floor.priority:
             raise ModelError(
-                f"geom {geom.name!r} in {path} must have a contact priority above the floor's "
-                f"({geom.priority} <= {floor.priority}): else the contact friction is the max "
-                "of the two geoms' values"
+                f"geom {geom.name!r} in {path} must have a contact priority below the floor's "
+                f"({geom.priority} >= {floor.priority}): the ground decides the friction, "
+                "else a patch's friction would not reach the wheel"
             )
+        if list(geom.solimp) != list(floor.solimp) or floor.condim != 3:
+            raise ModelError(f"geom {names.FLOOR_GEOM!r} in {path} must have condim 3 and the "
+                             f"wheels' solimp {list(geom.solimp)}: the wheel contacts take "
+                             "the floor's")
     for geom in casters:
         if geom.priority <= floor.priority or geom.condim != 1:
             raise ModelError(f"geom {geom.name!r} in {path} must be condim 1 with priority "
                              "above the floor's (a frictionless caster)")
+    add_patches(spec, floor, patches)
+    set_drives(spec, el, motor)
 
     # -- gear: beta = mu phi (Eq. 4) as one joint equality, exact at qpos0 (the straight pose)
     joint1, joint2, coef = gear_coupling(robot.mu)
@@ -343,8 +419,10 @@ def build_spec(
     key.qpos = qpos
     key.ctrl = [0.0] * len(spec.actuators)
 
-    # -- contact sensors of the contact columns (after the model's own sensors)
+    # -- contact sensors of the contact columns and the drives' spin rates (after the
+    #    model's own sensors)
     add_contact_sensors(spec, settings.wheel_shape)
+    add_spin_sensors(spec)
     return spec
 
 
@@ -352,15 +430,18 @@ def build_model(
     robot: RobotParams,
     settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
     scene: str | Path = names.DEFAULT_MODEL,
+    motor: MotorParams | None = None,
+    patches: tuple[GroundPatch, ...] = (),
 ) -> mujoco.MjModel:
-    """Compile the TTWR model of ``robot`` with ``settings`` (see :func:`build_spec`).
+    """Compile the TTWR model of ``robot`` with ``settings``, the drives of ``motor`` (None:
+    ideal torque sources) and the ground ``patches`` (see :func:`build_spec`).
 
     Returns
     -------
     mujoco.MjModel
         The compiled model; never modified afterwards.
     """
-    spec = build_spec(robot, settings, scene)
+    spec = build_spec(robot, settings, scene, motor, patches)
     try:
         model = spec.compile()
     except ValueError as exc:
@@ -456,7 +537,7 @@ def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
     impratio) with the impedance d = d0 at the micrometre penetration of a resting wheel
     (far below the solimp width). Independent of the friction coefficient inside the cone.
     """
-    gid = ModelIndex(model).geom(names.WHEEL_GEOMS["tractor_right"])
+    gid = ModelIndex(model).geom(names.FLOOR_GEOM)  # the ground's settings make the contact
     refsafe = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
     tc = effective_timeconst(float(model.geom_solref[gid, 0]), float(model.opt.timestep), refsafe)
     d0, dmax = float(model.geom_solimp[gid, 0]), float(model.geom_solimp[gid, 1])

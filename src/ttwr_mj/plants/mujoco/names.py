@@ -11,7 +11,7 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
-from ttwr_mj.core.params import WHEELS
+from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS
 
 # ---------------------------------------------------------------------------- model files
 #: The MJCF files: the package data ``ttwr_mj.models``, built from the checkout's models/.
@@ -54,6 +54,9 @@ REAR_CASTER_STRUT_GEOM = "rear_caster_strut"  # visual, P to the rear caster
 LINK_GEOM = "link_rod"  # visual capsule from P to Q
 TRAILER_CHASSIS_GEOM = "trailer_chassis"  # visual
 
+#: Ground patches (``Scenario.patches``), added by ``mjcf.build_spec`` beside the floor.
+PATCH_GEOM = "ground_patch_{index}"
+
 # ---------------------------------------------------------------------------- sites
 TRACTOR_SITE = "tractor_axle_center"  # P
 TRAILER_SITE = "trailer_axle_center"  # Q
@@ -65,6 +68,8 @@ GEAR_EQUALITY = "gear"  # joint equality realising beta = mu * phi (Eq. 4)
 MOTOR_RIGHT = "T_r"  # motor on the right tractor wheel [N m], positive drives forward
 MOTOR_LEFT = "T_l"  # motor on the left tractor wheel [N m]
 MOTORS = (MOTOR_RIGHT, MOTOR_LEFT)
+#: Spin rate [rad/s] of each driven wheel (a ``jointvel`` sensor added by the builder).
+SPIN_SENSORS = {w: f"{w}_spin_rate" for w in DRIVEN_WHEELS}
 
 # ---------------------------------------------------------------------------- sensors
 # All world-frame, read in this order from one slice of ``data.sensordata``.

@@ -34,7 +34,7 @@ import numpy as np
 
 from ttwr_mj.core.angles import TWO_PI, wrap, yaw
 from ttwr_mj.core.errors import ParameterError, require_finite
-from ttwr_mj.core.params import WHEELS, MujocoSettings, RobotParams
+from ttwr_mj.core.params import GroundPatch, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.contacts import CONTACT_COLUMNS, CaseConstants, Sampler
@@ -60,12 +60,14 @@ def warning_message(counts: Sequence[int], t: float) -> str:
     return f"MuJoCo warning at t = {t:.6g} s: " + ", ".join(parts)
 
 
-def wheel_friction(model: mujoco.MjModel) -> np.ndarray:
-    """The sliding friction of each wheel's contact, shape (4,) (the wheels win the contact
-    by priority, so it is their own value)."""
+def ground_friction(model: mujoco.MjModel, patches: Sequence[GroundPatch]) -> np.ndarray:
+    """The sliding friction of the ground as compiled: each patch's, then the floor's, shape
+    (P + 1,) (the ground wins a wheel's contact by priority, so it is the contact's value;
+    :class:`~ttwr_mj.plants.mujoco.contacts.CaseConstants`)."""
     index = ModelIndex(model)
-    return np.array([model.geom_friction[index.geom(names.WHEEL_GEOMS[w]), 0]
-                     for w in WHEELS])
+    geoms = [names.PATCH_GEOM.format(index=k) for k in range(len(patches))]
+    return np.array([model.geom_friction[index.geom(g), 0]
+                     for g in (*geoms, names.FLOOR_GEOM)])
 
 
 class MujocoPlant:
@@ -79,6 +81,11 @@ class MujocoPlant:
         Solver and contact settings.
     scene:
         Model file (a path or a name in ``models/``); default ``models/scene.xml``.
+    motor:
+        The drives of the driven wheels (MuJoCo ``dcmotor`` actuators), or None for ideal
+        torque sources (the paper's).
+    patches:
+        Ground patches with their own friction on the floor.
 
     Notes
     -----
@@ -95,16 +102,20 @@ class MujocoPlant:
         robot: RobotParams,
         settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
         scene: str | Path | None = None,
+        motor: MotorParams | None = None,
+        patches: Sequence[GroundPatch] = (),
     ):
         self.robot = robot
         self.settings = settings
+        self.motor = motor
+        self.patches = tuple(patches)
         self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
-        self.model = m = build_model(robot, settings, self.model_file)
+        self.model = m = build_model(robot, settings, self.model_file, motor, self.patches)
         self.data = mujoco.MjData(m)
         self.index = index = ModelIndex(m)
         self.control_period = settings.control_period
-        self.sampler = Sampler(index, settings.wheel_shape,
-                               CaseConstants(robot.mu, robot.wheel_radius, wheel_friction(m)))
+        self.sampler = Sampler(index, settings.wheel_shape, CaseConstants(
+            robot.mu, robot.wheel_radius, self.patches, ground_friction(m, self.patches)))
         self._nsub = settings.control_substeps
         self._split = settings.integrator != "RK4"
         self._mu = robot.mu
@@ -130,7 +141,8 @@ class MujocoPlant:
         undone (P back to (x, y), the heading back to theta by a rotation about the vertical
         through P, the two gear hinges back to their exact values; the floor is uniform), the
         velocities are zeroed, and the clock and the arc length restart at 0. Warnings raised
-        while settling are kept and reported by :meth:`failure`.
+        while settling are kept and reported by :meth:`failure`. (On a ground patch the robot
+        settles on the patch; the shift back is within the patch.)
         """
         x, y, theta, phi = (require_finite("MujocoPlant.reset", n, v)
                             for n, v in (("x", x), ("y", y), ("theta", theta), ("phi", phi)))
@@ -226,6 +238,13 @@ class MujocoPlant:
                 self._failure = (Status.DIVERGED, self._bad)
         return self._failure
 
+    def recordable(self) -> bool:
+        """Whether the current state may be recorded as the run's last sample: its pose
+        sensors are finite and no MuJoCo warning was raised (on a bad qpos, qvel or qacc
+        MuJoCo resets the state to the model's reference pose, which is no state of this
+        run)."""
+        return not any(self._warnings.tolist()) and math.isfinite(sum(self._pose.tolist()))
+
     def sample(self) -> tuple:
         """The raw sample of the current state: the plant's own values
         (:data:`~ttwr_mj.plants.mujoco.contacts.HEAD`) and copies of the data fields that
@@ -249,6 +268,9 @@ class MujocoPlant:
             "plant": "mujoco",
             "robot": self.robot.to_dict(),
             "settings": self.settings.to_dict(),
+            "actuator": "ideal" if self.motor is None else "motor",
+            "motor": None if self.motor is None else self.motor.to_dict(),
+            "patches": [p.to_dict() for p in self.patches],
             "compiled": settings_record(self.model),
             "mujoco_version": mujoco.__version__,
             "numpy_version": np.__version__,

@@ -16,14 +16,15 @@ from typing import Any
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
 from ttwr_mj.studies.friction.onset import case_rows, sweep_aggregate
-from ttwr_mj.studies.friction.plots import heatmap_figure, slip_figure
+from ttwr_mj.studies.friction.plots import heatmap_figure, regime_figure, slip_figure
 from ttwr_mj.studies.friction.report import summary_markdown
 
 
 def write(out: str | Path, records: Sequence[Mapping[str, Any]], scenarios: Sequence[str],
           command: str) -> dict[str, Any]:
-    """Write a sweep's ``cases.csv``, ``onset.json``, ``slip_<scenario>.png``, ``heatmap.png``
-    and ``summary.md`` from its case records; return the onset object."""
+    """Write a sweep's ``cases.csv``, ``onset.json``, ``slip_<scenario>.png``,
+    ``regime_<scenario>.png``, ``heatmap.png`` and ``summary.md`` from its case records;
+    return the onset object."""
     out = Path(out)
     table, onset = sweep_aggregate(records)
     atomic_write_text(out / "cases.csv", table)
@@ -31,6 +32,8 @@ def write(out: str | Path, records: Sequence[Mapping[str, Any]], scenarios: Sequ
     rows = case_rows(records)
     for scenario in scenarios:
         save_figure(slip_figure(rows, onset["onsets"], scenario), out / f"slip_{scenario}.png")
+        save_figure(regime_figure(rows, onset["onsets"], scenario),
+                    out / f"regime_{scenario}.png")
     save_figure(heatmap_figure(rows, onset["onsets"], scenarios), out / "heatmap.png")
     atomic_write_text(out / "summary.md", summary_markdown(onset, rows, command, scenarios))
     return onset

@@ -3,12 +3,18 @@ speed sweep on MuJoCo and the numbers each case reports.
 
 A case is one paper scenario (``cycloid``, ``polynomial``, ``circle``, or a scenario file) at
 a speed scale kappa (:attr:`Scenario.speed_scale`) with a ground friction coefficient
-(optionally with mu and the link length a overridden). It runs on the MuJoCo plant, batched
-with the other frictions of its scenario and speed scale (:func:`ttwr_mj.sim.run.run_batch`),
-and is compared with its *analytic twin*: the same scenario on the slip-free plant, recorded
-every control period, which also gives the Coulomb estimate of the onset
+(optionally with mu, the link length a and the actuator overridden). It runs on the MuJoCo
+plant, batched with the other frictions of its scenario and speed scale
+(:func:`ttwr_mj.sim.run.run_batch`), and is compared with its *analytic twin*: the same
+scenario on the slip-free plant (with the same drives: both saturate alike), recorded every
+control period, which also gives the Coulomb estimate of the onset
 (:func:`ttwr_mj.core.coulomb.coulomb_estimate`) and the predicted slip floor. The verdicts
 (slip-free or not, the onset) are :mod:`ttwr_mj.studies.friction.onset`.
+
+A *patch-friction sweep* (``patch_frictions``) varies the friction of the scenario's ground
+patches instead of the floor's (every patch gets the case's value; the floor keeps the
+scenario's): its cases record ``swept = "patch_friction"`` and the onset is then that of the
+patches.
 """
 
 from __future__ import annotations
@@ -22,9 +28,10 @@ import numpy as np
 
 from ttwr_mj.core.coulomb import CoulombEstimate, coulomb_estimate
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.metrics import contact_metrics, deviation
+from ttwr_mj.core.metrics import contact_metrics, cross_track, deviation
 from ttwr_mj.core.params import WHEELS
-from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.core.regime import slip_summary
+from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor, static_loads
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.run import run_batch, run_scenario
@@ -34,18 +41,26 @@ from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
 #: The default grid of ``ttwr-mj sweep``.
 DEFAULT_FRICTIONS = tuple(float(f"{f:.4g}") for f in np.geomspace(0.01, 1.5, 18))
 DEFAULT_SPEED_SCALES = (0.5, 1.0, 2.0, 3.0)
-#: Cases that differ only in friction share these and run as one MuJoCo batch.
-GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end")
+#: Cases that differ only in the swept friction share these (and the friction not swept)
+#: and run as one MuJoCo batch.
+GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end", "actuator")
+#: What a sweep varies: the floor's friction, or the ground patches'.
+SWEPT = ("friction", "patch_friction")
 
-def case_scenario(scenario: str, friction: float, speed_scale: float, *, mu: float | None = None,
-                  link: float | None = None, t_end: float | None = None) -> Scenario:
+
+def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
+                  mu: float | None = None, link: float | None = None,
+                  t_end: float | None = None, actuator: str | None = None,
+                  patch_friction: float | None = None) -> Scenario:
     """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
-    friction, speed scale and the given overrides.
+    friction (None: the scenario's), speed scale and the given overrides; ``patch_friction``
+    replaces the friction of every ground patch.
 
     Raises
     ------
     ParameterError
-        Unknown scenario, friction or speed scale not > 0, mu >= 1, link <= 0, t_end <= 0.
+        Unknown scenario, friction below MuJoCo's smallest, speed scale not > 0, mu >= 1,
+        link <= 0, t_end <= 0, an unknown actuator, a patch friction without patches.
     ConfigError
         A bad scenario file.
     """
@@ -61,42 +76,63 @@ def case_scenario(scenario: str, friction: float, speed_scale: float, *, mu: flo
         robot = replace(robot, mu=mu)
     if link is not None:
         robot = replace(robot, link_length=link)
-    changes: dict[str, Any] = {"robot": robot, "speed_scale": speed_scale,
-                               "mujoco": replace(sc.mujoco, friction=friction)}
+    changes: dict[str, Any] = {"robot": robot, "speed_scale": speed_scale}
+    if friction is not None:
+        changes["mujoco"] = replace(sc.mujoco, friction=friction)
     if t_end is not None:
         changes["t_end"] = t_end
+    if actuator is not None:
+        changes["actuator"] = actuator
+    if patch_friction is not None:
+        if not sc.patches:
+            raise ParameterError(f"--patch-friction: scenario {sc.name!r} has no ground "
+                                 "patches ([[ground.patches]] in its file)")
+        changes["patches"] = tuple(replace(p, friction=patch_friction) for p in sc.patches)
     return replace(sc, **changes)
 
 
 def friction_configs(
-    scenarios: Sequence[str], frictions: Sequence[float], speed_scales: Sequence[float], *,
-    mu: float | None = None, link: float | None = None, t_end: float | None = None,
+    scenarios: Sequence[str], frictions: Sequence[float] | None, speed_scales: Sequence[float],
+    *, mu: float | None = None, link: float | None = None, t_end: float | None = None,
+    actuator: str | None = None, patch_frictions: Sequence[float] | None = None,
 ) -> list[dict[str, Any]]:
-    """One configuration per (scenario, speed scale, friction), scenario-major.
+    """One configuration per (scenario, speed scale, friction[, patch friction]),
+    scenario-major. ``frictions`` None keeps each scenario's floor friction (a patch-friction
+    sweep); ``patch_frictions`` sweeps the ground patches' friction.
 
-    A configuration holds the grid values and ``setup``, the full description of the case's
-    scenario (:meth:`Scenario.describe`): the case's identity for the sweep runner.
+    A configuration holds the grid values, ``swept`` (``"friction"``, or
+    ``"patch_friction"`` when ``patch_frictions`` is given) and ``setup``, the full
+    description of the case's scenario (:meth:`Scenario.describe`): the case's identity for
+    the sweep runner.
 
     Raises
     ------
     ParameterError
         An empty list or any bad value (see :func:`case_scenario`), before anything runs.
     """
-    for label, values in (("--scenario", scenarios), ("--friction", frictions),
-                          ("--speed-scale", speed_scales)):
+    lists = [("--scenario", scenarios), ("--speed-scale", speed_scales)]
+    lists += [(label, v) for label, v in (("--friction", frictions),
+                                          ("--patch-friction", patch_frictions))
+              if v is not None]
+    for label, values in lists:
         if len(values) == 0:
             raise ParameterError(f"{label} is empty: the sweep has no cases")
+    swept = "friction" if patch_frictions is None else "patch_friction"
     configs = []
     for name in scenarios:
         for kappa in speed_scales:
-            for f in frictions:
-                sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end)
-                configs.append({
-                    "scenario": sc.name, "source": name,
-                    "friction": sc.mujoco.friction, "speed_scale": kappa,
-                    "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
-                    "setup": json.loads(json.dumps(sc.describe())),
-                })
+            for f in [None] if frictions is None else frictions:
+                for pf in [None] if patch_frictions is None else patch_frictions:
+                    sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end,
+                                       actuator=actuator, patch_friction=pf)
+                    configs.append({
+                        "scenario": sc.name, "source": name,
+                        "friction": sc.mujoco.friction, "patch_friction": pf,
+                        "swept": swept, "speed_scale": kappa,
+                        "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
+                        "actuator": sc.actuator,
+                        "setup": json.loads(json.dumps(sc.describe())),
+                    })
     return configs
 
 
@@ -104,16 +140,24 @@ def scenario_of(config: Mapping[str, Any]) -> Scenario:
     """Rebuild a case's scenario; raises ParameterError if it no longer matches ``setup``
     (the preset changed since the sweep was planned)."""
     sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
-                       mu=config["mu"], link=config["link"], t_end=config["t_end"])
+                       mu=config["mu"], link=config["link"], t_end=config["t_end"],
+                       actuator=config["actuator"], patch_friction=config["patch_friction"])
     if json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")
     return sc
 
 
+def swept_value(config: Mapping[str, Any]) -> float:
+    """The value the case's sweep varies: its floor friction or its patches' friction."""
+    return config[config["swept"]]
+
+
 def group_of(config: Mapping[str, Any]) -> tuple:
-    """Cases that differ only in friction run as one MuJoCo batch."""
-    return tuple(config[k] for k in GROUP_FIELDS)
+    """Cases that differ only in the swept friction run as one MuJoCo batch (and form one
+    group of the onset): :data:`GROUP_FIELDS`, the friction not swept and what is swept."""
+    other = "patch_friction" if config["swept"] == "friction" else "friction"
+    return (*(config[k] for k in GROUP_FIELDS), config[other], config["swept"])
 
 
 def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
@@ -125,12 +169,13 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     scenarios = [scenario_of(c) for c in configs]
     first = scenarios[0]
     twin = run_scenario(replace(first, record_period=first.control_period), "analytic")
-    estimate = coulomb_estimate(first.robot, twin, static_loads(first.robot))
+    estimate = coulomb_estimate(first.robot, twin, static_loads(first.robot), first.patches)
     unit_floor = slip_floor(build_model(first.robot, first.mujoco), 1.0, 1.0)
     floor = unit_floor * estimate.peak_turn_rate
     trajs = run_batch(scenarios, deadline=deadline())
     return [Outcome(status=tr.status, message=tr.message,
-                    metrics=case_metrics(tr, twin, estimate, floor)) for tr in trajs]
+                    metrics=case_metrics(tr, twin, estimate, floor, sc))
+            for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, batch_size=32,
@@ -155,7 +200,7 @@ def monotone(traj: Trajectory, tol: float = 1e-9) -> Trajectory:
 
 
 def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
-                 floor_predicted: float) -> dict[str, Any]:
+                 floor_predicted: float, scenario: Scenario) -> dict[str, Any]:
     """Slip, deviation and contact numbers of one MuJoCo run, JSON-ready.
 
     Per wheel the largest and RMS lateral slip (``max_lat_slip_<wheel>``,
@@ -164,6 +209,14 @@ def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
     twin at equal arc length (:func:`ttwr_mj.metrics.deviation` of the :func:`monotone`
     runs); the largest friction use and gear residual; the twin's Coulomb estimate and peak
     speed; ``floor_predicted_mps``, the documented slip floor at the twin's largest v omega.
+
+    Past the onset: the time and arc length spent slipping, the slip distance and the energy
+    friction dissipated (:func:`ttwr_mj.core.regime.slip_summary`), the tractor's and the
+    trailer's largest cross-track error against the path (``*_off_path_max_m``), the speed
+    lag behind the target (``speed_lag_max_mps`` = max(v~ - v), ``arc_lag_max_m`` =
+    max(s~ - s)), the fraction of the path covered, the largest wheel spin rate
+    (``spin_max_rps``, against the motor's no-load speed) and the largest commanded and
+    applied torques.
     """
     out: dict[str, Any] = {k: float(v) for k, v in contact_metrics(traj).items()}
     for wheel in WHEELS:
@@ -177,4 +230,15 @@ def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
     out["floor_predicted_mps"] = floor_predicted
     out.update(estimate.summary())
     out["twin_status"] = str(twin.status)
+    out.update(slip_summary(traj))
+    path, speed = scenario.path, scenario.speed_target
+    out["tractor_off_path_max_m"] = float(cross_track(path, traj.tractor_xy()).max())
+    out["trailer_off_path_max_m"] = float(cross_track(path, traj.trailer_xy()).max())
+    target = np.array([speed(t) for t in traj["t"]]).reshape(-1, 3)
+    out["speed_lag_max_mps"] = float(np.max(target[:, 0] - traj["v"]))
+    out["arc_lag_max_m"] = float(np.max(target[:, 2] - traj["s"]))
+    out["path_covered"] = min(float(traj["s"][-1]) / path.length, 1.0)
+    out["spin_max_rps"] = float(max(np.abs(traj[c]).max() for c in SPIN_COLUMNS))
+    out["torque_commanded_max_nm"] = float(max(np.abs(traj[c]).max() for c in ("T_r", "T_l")))
+    out["torque_applied_max_nm"] = float(max(np.abs(traj[c]).max() for c in APPLIED_COLUMNS))
     return out

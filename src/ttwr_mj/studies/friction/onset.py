@@ -3,11 +3,15 @@ have left it, and the onset friction of each (scenario, speed scale, mu, a) grou
 
 Breakdown criterion
 -------------------
-Within one group the *floor* is the smallest largest-lateral-slip among the ``ok`` cases:
+A group's cases differ only in the swept friction: the floor's, or (a patch-friction sweep)
+the ground patches' (:func:`~ttwr_mj.studies.friction.cases.swept_value`). Within one group
+the *floor* is the smallest largest-lateral-slip among the ``ok`` cases:
 the high-friction plateau of the soft contacts' steady slip (models/README.md, step 13),
 which does not depend on the friction. A case has left the slip-free regime when
 
-1. its status is not ``ok`` (it diverged: tipped, left the ground, MuJoCo warning), or
+1. its status is not ``ok``: a physical regime past the onset (slipped, lost the path,
+   stalled, incomplete: :mod:`ttwr_mj.core.regime`) or a failure (diverged: tipped, left
+   the ground, MuJoCo warning), or
 2. its largest lateral wheel slip exceeds ``ONSET_SLIP_FACTOR`` x the floor, or
 3. its tractor or trailer deviation from the analytic twin exceeds the group's smallest by
    more than ``DEVIATION_TOLERANCE`` (the MuJoCo plant follows a slightly different path at
@@ -17,6 +21,8 @@ If even the floor is above ``ONSET_SLIP_FACTOR`` x the plant's documented floor
 (:func:`ttwr_mj.plants.mujoco.mjcf.slip_floor` along the twin), no case of the group is
 slip-free. The onset friction is bracketed by the largest friction that breaks down and the
 next one above it (all cases above are slip-free); its estimate is their geometric mean.
+The prediction is the Coulomb demand of the wheels on the ground swept (``mu_required_floor``
+or ``mu_required_patches``, :func:`ttwr_mj.core.coulomb.coulomb_estimate`).
 """
 
 from __future__ import annotations
@@ -28,19 +34,26 @@ from typing import Any
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output.tables import csv_text
-from ttwr_mj.studies.friction.cases import GROUP_FIELDS, group_of
+from ttwr_mj.studies.friction.cases import group_of, swept_value
 
 ONSET_SLIP_FACTOR = 5.0  # criterion 2: lateral slip above this many floors
 DEVIATION_TOLERANCE = 0.02  # [m] criterion 3
 
+#: The configuration values copied into a case's row.
+CONFIG_FIELDS = ("scenario", "speed_scale", "friction", "patch_friction", "swept", "mu", "link",
+                 "t_end", "actuator")
 CSV_COLUMNS = (
-    "scenario", "speed_scale", "friction", "mu", "link", "t_end", "status", "slip_free",
+    *CONFIG_FIELDS, "status", "slip_free",
     "max_lateral_slip_mps", "rms_lateral_slip_mps", "max_longitudinal_slip_mps",
     "rms_longitudinal_slip_mps", "tractor_deviation_max_m", "trailer_deviation_max_m",
     "max_friction_use", "max_gear_residual_rad", "floor_mps", "floor_predicted_mps",
     "mu_required", "mu_required_lateral", "mu_required_wheel", "newton_euler_residual",
     "peak_speed_mps",
-    "t_end_s", "s_end_m",
+    "t_end_s", "s_end_m", "path_covered",
+    "slip_time_s", "slip_arc_m", "slip_distance_m", "slip_energy_j", "slip_speed_max_mps",
+    "tractor_off_path_max_m", "trailer_off_path_max_m", "speed_lag_max_mps", "arc_lag_max_m",
+    "spin_max_rps", "torque_commanded_max_nm", "torque_applied_max_nm",
+    "mu_required_floor", "mu_required_patches",
     *(f"max_lat_slip_{w}" for w in WHEELS), *(f"rms_lat_slip_{w}" for w in WHEELS),
     *(f"max_long_slip_{w}" for w in WHEELS), "message", "key",
 )
@@ -54,14 +67,14 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     for rec in records:
         cfg = rec["config"]
         order.setdefault(cfg["scenario"], len(order))
-        row = {k: cfg[k] for k in ("scenario", "speed_scale", "friction", "mu", "link", "t_end")}
+        row = {k: cfg[k] for k in CONFIG_FIELDS}
         row.update(status=rec["status"], message=rec["message"], key=rec["key"])
         row.update({k: math.nan for k in CSV_COLUMNS if k not in row})  # a failed run
         row["mu_required_wheel"] = ""
         row.update(rec["metrics"])
         rows.append(row)
     rows.sort(key=lambda r: (order[r["scenario"]], r["speed_scale"], r["mu"], r["link"],
-                             r["t_end"], r["friction"]))
+                             r["t_end"], r["friction"], r["patch_friction"] or 0.0))
     for group in _groups(rows).values():
         floor, tractor, trailer = _baseline(group)
         for row in group:
@@ -99,24 +112,30 @@ def _slip_free(row: Mapping[str, Any], floor: float, tractor: float, trailer: fl
 
 
 def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Per (scenario, speed scale, mu, a): the measured onset friction and the prediction.
+    """Per group (scenario, speed scale, mu, a, actuator, what is swept): the measured onset
+    friction and the prediction.
 
-    ``bracket`` = [largest friction that breaks down, smallest friction above which every
+    ``bracket`` = [largest swept friction that breaks down, smallest one above which every
     case is slip-free] (None below or above the swept range); ``measured`` is their
-    geometric mean when both exist, else None; ``predicted`` the Coulomb mu_required,
+    geometric mean when both exist, else None; ``predicted`` the Coulomb demand of the
+    wheels on the swept ground (``mu_required_floor`` or ``mu_required_patches``),
     ``ratio`` = measured / predicted.
     """
     out = []
-    for key, group in _groups(rows).items():
-        broken = [r["friction"] for r in group if not r["slip_free"]]
+    for group in _groups(rows).values():
+        broken = [swept_value(r) for r in group if not r["slip_free"]]
         lo = max(broken) if broken else None
-        above = [r["friction"] for r in group if lo is None or r["friction"] > lo]
+        above = [swept_value(r) for r in group if lo is None or swept_value(r) > lo]
         hi = min(above) if above else None
         measured = math.sqrt(lo * hi) if lo is not None and hi is not None else None
         first = next((r for r in group if r["mu_required_wheel"]), group[0])
-        predicted = first["mu_required"]
+        swept = first["swept"]
+        predicted = first["mu_required_floor" if swept == "friction" else "mu_required_patches"]
+        predicted = math.nan if predicted is None else predicted
         out.append({
-            **dict(zip(GROUP_FIELDS, key, strict=True)),
+            **{k: first[k] for k in ("scenario", "speed_scale", "mu", "link", "t_end",
+                                     "actuator", "swept")},
+            "floor_friction": first["friction"], "patch_friction": first["patch_friction"],
             "measured": measured, "bracket": [lo, hi], "predicted": predicted,
             "predicted_lateral": first["mu_required_lateral"],
             "predicted_wheel": first["mu_required_wheel"],
@@ -125,7 +144,7 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "ratio": None if measured is None or not predicted > 0 else measured / predicted,
             "peak_speed_mps": first["peak_speed_mps"], "floor_mps": first["floor_mps"],
             "floor_predicted_mps": first["floor_predicted_mps"],
-            "frictions": [r["friction"] for r in group],
+            "frictions": [swept_value(r) for r in group],
         })
     return out
 

@@ -1,5 +1,8 @@
-"""Figures of a friction sweep: slip and deviation against friction per scenario, and the
-heat map of slip over friction x speed scale with the measured and predicted onsets."""
+"""Figures of a friction sweep: slip and deviation against friction per scenario, the
+regime past the onset (time and distance slipping, slip energy, cross-track error, speed lag)
+against friction, and the heat map of slip over friction x speed scale with the measured and
+predicted onsets. The friction axis is the swept one: the floor's, or the patches' in a
+patch-friction sweep."""
 
 from __future__ import annotations
 
@@ -11,7 +14,14 @@ import numpy as np
 
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output.figures import plt
+from ttwr_mj.studies.friction.cases import swept_value
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR
+
+
+def _axis_label(rows: Sequence[Mapping[str, Any]]) -> str:
+    swept = rows[0]["swept"] if rows else "friction"
+    return ("ground patches' friction coefficient" if swept == "patch_friction"
+            else "ground friction coefficient")
 
 
 def _by_speed(rows: Sequence[Mapping[str, Any]], scenario: str) -> dict[float, list]:
@@ -30,7 +40,7 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
     fig, (ax_slip, ax_dev) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
         color = f"C{i}"
-        f = np.array([r["friction"] for r in group])
+        f = np.array([swept_value(r) for r in group])
         ok = np.array([r["status"] == Status.OK for r in group])
         slip = np.array([r["max_lateral_slip_mps"] for r in group])
         dev = np.array([max(r["tractor_deviation_max_m"], r["trailer_deviation_max_m"])
@@ -55,12 +65,62 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
     ax_slip.set_ylabel("largest lateral wheel slip [m/s]")
     ax_dev.set_yscale("log")
     ax_dev.set_ylabel("largest deviation from the twin [m]\n(max of tractor, trailer)")
-    ax_dev.set_xlabel("ground friction coefficient")
+    ax_dev.set_xlabel(_axis_label(rows))
     for ax in (ax_slip, ax_dev):
         ax.grid(alpha=0.3, which="both")
     ax_slip.legend(fontsize=8, loc="best")
     ax_slip.set_title(f"{scenario}: solid = measured onset, dashed = Coulomb estimate, "
                       f"dotted = {ONSET_SLIP_FACTOR:g} x floor, x = not ok", fontsize=9)
+    return fig
+
+
+#: The panels of :func:`regime_figure`: (case metric, axis label, log scale).
+REGIME_PANELS = (
+    ("slip_time_s", "time slipping [s]", False),
+    ("slip_distance_m", "slip distance [m]\n(4 wheels)", True),
+    ("slip_energy_j", "slip energy [J]\n(friction power)", True),
+    ("tractor_off_path_max_m", "tractor off the path,\nlargest [m]", True),
+    ("tractor_deviation_max_m", "tractor deviation\nfrom the twin [m]", True),
+    ("speed_lag_max_mps", "speed lag, largest\nv~ - v [m/s]", False),
+)
+
+
+def regime_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, Any]],
+                  scenario: str) -> Any:
+    """The regime past the onset against friction for one scenario (:data:`REGIME_PANELS`),
+    one colour per speed scale; the measured onset (solid) and the Coulomb prediction
+    (dashed); markers by status (o ok, s slipped, ^ lost, v stalled or incomplete, x a
+    failure)."""
+    marks = {"ok": "o", "slipped": "s", "lost": "^", "stalled": "v", "incomplete": "v"}
+    fig, axes = plt.subplots(len(REGIME_PANELS), 1, figsize=(7, 2.0 * len(REGIME_PANELS)),
+                             sharex=True)
+    for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
+        color = f"C{i}"
+        f = np.array([swept_value(r) for r in group])
+        for ax, (key, _, log) in zip(axes, REGIME_PANELS, strict=True):
+            y = np.array([r[key] for r in group], dtype=float)
+            if log:
+                y = np.maximum(y, 1e-6)
+            ax.plot(f, y, "-", color=color, lw=1, label=f"speed x{kappa:g}")
+            for fx, yy, r in zip(f, y, group, strict=True):
+                ax.plot(fx, yy, marks.get(r["status"], "x"), color=color, ms=4, mfc="none")
+        for on in found:
+            if on["scenario"] == scenario and on["speed_scale"] == kappa:
+                for ax in axes:
+                    if on["measured"] is not None:
+                        ax.axvline(on["measured"], color=color, lw=1.4)
+                    if math.isfinite(on["predicted"]):
+                        ax.axvline(on["predicted"], color=color, lw=1.2, ls="--")
+    for ax, (_, label, log) in zip(axes, REGIME_PANELS, strict=True):
+        ax.set_xscale("log")
+        if log:
+            ax.set_yscale("log")
+        ax.set_ylabel(label, fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7, loc="best")
+    axes[0].set_title(f"{scenario}: past the onset (solid: measured onset, dashed: Coulomb; "
+                      "o ok, s slipped, ^ lost, v stalled/incomplete, x failed)", fontsize=8)
+    axes[-1].set_xlabel(_axis_label(rows))
     return fig
 
 
@@ -75,7 +135,7 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
     for ax, scenario in zip(axes[0], scenarios, strict=True):
         groups = sorted(_by_speed(rows, scenario).items())
         kappas = np.array([k for k, _ in groups])
-        frictions = np.array([r["friction"] for r in groups[0][1]])
+        frictions = np.array([swept_value(r) for r in groups[0][1]])
         ratio = np.full((len(kappas), len(frictions)), np.nan)
         for i, (_, group) in enumerate(groups):
             for j, row in enumerate(group[:len(frictions)]):
@@ -84,7 +144,7 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
                 ratio[i, j] = math.log10(max(row["max_lateral_slip_mps"], 1e-12) / base)
                 if row["status"] != Status.OK:  # stopped early: drawn as broken
                     ratio[i, j] = _HEAT_MAX
-                    ax.plot(row["friction"], kappas[i], "kx", ms=5)
+                    ax.plot(swept_value(row), kappas[i], "kx", ms=5)
         image = ax.pcolormesh(_edges(frictions, log=True), _edges(kappas, log=False), ratio,
                               cmap="viridis", vmin=-0.5, vmax=_HEAT_MAX, shading="flat")
         mine = sorted((on for on in found if on["scenario"] == scenario),
@@ -97,7 +157,7 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
         ax.set_xscale("log")
         ax.set_xlim(_edges(frictions, log=True)[[0, -1]])
         ax.set_title(scenario)
-        ax.set_xlabel("ground friction coefficient")
+        ax.set_xlabel(_axis_label(rows))
     axes[0, 0].set_ylabel("speed scale")
     axes[0, 0].legend(fontsize=7, loc="upper left")
     if image is not None:

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from ttwr_mj.core.trajectory import Status
+from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.output.tables import markdown_table
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, criterion_text
 
@@ -94,7 +94,8 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
     out.append(f"- {len(broken)} of {len(rows)} cases left the slip-free regime: "
                + "; ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: -kv[1]))
                + ".")
-    stopped = [r["max_longitudinal_slip_mps"] for r in broken if r["status"] != Status.OK]
+    out += status_counts(rows)
+    stopped = [r["max_longitudinal_slip_mps"] for r in broken if r["status"] in FAILURES]
     rolling = [r["max_longitudinal_slip_mps"] for r in rows if r["slip_free"]]
     if stopped and rolling:
         out.append(f"- In the runs stopped early the driven wheels spin: largest longitudinal "
@@ -121,6 +122,25 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
         agree = [on for on in above if on["predicted"] > on["bracket"][0]]
         out.append(f"- Where no friction swept is slip-free ({len(above)} groups) the "
                    f"prediction is above the largest friction swept in {len(agree)}.")
+    return out
+
+
+def status_counts(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """Statements of how the cases ended, at speed scale <= 1 and above it: the count of
+    each status (the physical regimes and the failures, :mod:`ttwr_mj.core.regime`)."""
+    out = []
+    for label, keep in (("<= 1", lambda k: k <= 1.0), ("> 1", lambda k: k > 1.0)):
+        part = [r for r in rows if keep(r["speed_scale"])]
+        if not part:
+            continue
+        counts: dict[str, int] = {}
+        for r in part:
+            counts[r["status"]] = counts.get(r["status"], 0) + 1
+        failed = sum(n for s, n in counts.items() if s in FAILURES)
+        out.append(f"- At speed scale {label} ({len(part)} cases): "
+                   + ", ".join(f"{n} {s}" for s, n in sorted(counts.items(),
+                                                             key=lambda kv: -kv[1]))
+                   + f"; {failed} failed (diverged: flight, tipping, MuJoCo warning).")
     return out
 
 
@@ -187,6 +207,9 @@ def summary_markdown(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]
     lines += ["", "## Reading the numbers", "", *_observations(onset, rows)]
     lines += ["", "## Figures", ""]
     lines += [f"- `slip_{s}.png`: largest lateral slip and deviation against friction"
+              for s in scenarios]
+    lines += [f"- `regime_{s}.png`: past the onset: time and distance slipping, slip energy, "
+              "cross-track error, deviation from the twin and speed lag against friction"
               for s in scenarios]
     lines += ["- `heatmap.png`: log10(slip / floor) over friction x speed scale with the "
               "measured boundary and the Coulomb prediction", ""]

@@ -44,7 +44,7 @@ def compute(name: str, engines: Sequence[str]) -> dict[str, Any]:
     return makers[name]()
 
 
-def reproduce(out: str | Path, *, command: str, mujoco: bool = True,
+def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool = True,
               only: Sequence[str] | None = None, replot: bool = False,
               log: Callable[[str], None] = print) -> list[dict[str, str]]:
     """Compute the figure data (all, or ``only`` these, reading the others from ``out``),
@@ -52,7 +52,8 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True,
 
     ``replot`` recomputes nothing: it redraws and rewrites ``REPRODUCTION.md`` from the data
     in ``out``. MuJoCo is used where it works (:func:`figures.mujoco_status`) unless
-    ``mujoco`` is false.
+    ``mujoco`` is false: with the paper's ideal torque sources, and (``motor``) with the
+    default DC-motor drives in a column of its own (``mujoco_motor``).
     """
     out = Path(out)
     meta_file = out / "meta.json"
@@ -63,6 +64,8 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True,
         status = fig.mujoco_status() if mujoco else {"available": False,
                                                      "reason": "--no-mujoco"}
         engines = ["analytic", "mujoco"] if status["available"] else ["analytic"]
+        if status["available"] and motor:
+            engines.append("mujoco_motor")
         log(f"engines: {', '.join(engines)} (MuJoCo: {status['reason']})")
         meta = {"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
                 "versions": versions(), "engines": engines, "mujoco": status, "seconds": {}}

@@ -10,7 +10,12 @@ from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.studies.paper.figures import ENGINES
+
+#: Statuses whose runs give no numbers to judge a claim by: the failures, and a stop at the
+#: slip-free model's singularity. The physical regimes (lost, slipped, ...) are results.
+_NO_RESULT = {str(s) for s in FAILURES} | {str(Status.SINGULAR)}
 
 
 class _NoData(Exception):
@@ -21,11 +26,13 @@ Check = Callable[[Mapping[str, Any], str], tuple[str, bool]]
 
 
 def _ok_runs(figs: Mapping[str, Any], fig: str, engine: str) -> Mapping[str, Any]:
-    """``figs[fig]["runs"][engine]``, or _NoData if absent or if any of its runs failed."""
+    """``figs[fig]["runs"][engine]``, or _NoData if absent or if any of its runs failed
+    (:data:`_NO_RESULT`)."""
     runs = figs.get(fig, {}).get("runs", {}).get(engine)
     if runs is None:
         raise _NoData("not run")
-    failed = [f"{fig} {k}: {v['status']}" for k, v in runs.items() if v["status"] != "ok"]
+    failed = [f"{fig} {k}: {v['status']}" for k, v in runs.items()
+              if v["status"] in _NO_RESULT]
     if failed:
         raise _NoData("run failed (" + ", ".join(failed) + ")")
     return runs
@@ -166,7 +173,7 @@ def _slip_at_speed(figs: Mapping[str, Any], engine: str) -> tuple[str, bool]:
         raise _NoData("slip-free by construction")
     fast = figs.get("fig3", {}).get("runs", {}).get(engine, {}).get("dynamic")
     slow = figs.get("fig4", {}).get("runs", {}).get(engine, {}).get("dynamic")
-    if fast is None or slow is None or slow["status"] != "ok":
+    if fast is None or slow is None or slow["status"] in _NO_RESULT:
         raise _NoData("not run")
     ratio = fast["max_lateral_slip_mps"] / slow["max_lateral_slip_mps"]
     end = "" if fast["status"] == "ok" else f"; the fast run ended '{fast['status']}': " \

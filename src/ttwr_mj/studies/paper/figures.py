@@ -10,6 +10,11 @@ returns a JSON-ready dict (lists and floats only, paths thinned to at most
 :mod:`~ttwr_mj.studies.paper.report`) are all drawn from these dicts, so they show the same
 numbers. No plotting here.
 
+Columns (:data:`COLUMNS`): the slip-free analytic plant and MuJoCo with the paper's ideal
+torque sources, and MuJoCo with the default DC-motor drives (``mujoco_motor``): every run of
+a column uses its engine and actuator (:func:`run_on`); the analytic-only computations (the
+grids, the checks) use ideal actuators.
+
 Conventions (those of the package): phi = theta - theta0, beta = mu phi, the trailer starts
 straight behind the tractor on the start tangent (phi(0) = 0); J_r (Eq. 38) is
 :func:`ttwr_mj.core.metrics.j_r` over the x range both the target and the trailer cover,
@@ -28,7 +33,8 @@ import numpy as np
 from ttwr_mj.core.metrics import JR_STEP, j_r, speed_error
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
-from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.core.regime import covered_path
+from ttwr_mj.core.trajectory import FAILURES, Trajectory
 from ttwr_mj.plants.analytic import rk4_step
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_batch_scenario, run_scenario
@@ -45,7 +51,10 @@ from ttwr_mj.studies.paper.measures import (
     yaw_rate_error,
 )
 
-ENGINES = ("analytic", "mujoco")
+#: The columns of the reproduction: (engine, actuator) of each.
+COLUMNS = {"analytic": ("analytic", "ideal"), "mujoco": ("mujoco", "ideal"),
+           "mujoco_motor": ("mujoco", "motor")}
+ENGINES = tuple(COLUMNS)
 #: mu of the trailer paths of Fig. 5 (a = 0.2 m) and Fig. 6 (a = 0.4 m).
 FIG5_MU = (0.0, 0.8, -4.0, -8.0)
 FIG6_MU = (0.0, 0.8, -4.0, -5.6)
@@ -68,6 +77,23 @@ FIG7_MU = tuple(round(-8.0 + 0.2 * i, 10) for i in range(45))
 FIG7_LINK = tuple(round(0.2 + 0.02 * i, 10) for i in range(31))
 
 
+def ideal(name: str) -> Scenario:
+    """The paper's scenario ``name`` with its ideal torque sources."""
+    return replace(preset(name), actuator="ideal")
+
+
+def on_column(scenario: Scenario, column: str) -> tuple[Scenario, str]:
+    """(``scenario`` with the actuator of ``column``, the column's engine)."""
+    engine, actuator = COLUMNS[column]
+    return replace(scenario, actuator=actuator), engine
+
+
+def run_on(scenario: Scenario, column: str) -> Trajectory:
+    """One run of ``scenario`` on the engine and with the actuator of ``column``."""
+    sc, engine = on_column(scenario, column)
+    return run_scenario(sc, engine)
+
+
 def paper_mu(scenario: str, link: float) -> float | None:
     """The best mu the paper reports for ``scenario`` at link length ``link`` [m], if any
     (on the circle, 0.5 for every link; see :func:`ttwr_mj.optimal.circle_mu`)."""
@@ -85,12 +111,12 @@ def mujoco_status(probe_time: float = 1.0) -> dict[str, Any]:
         import ttwr_mj.plants.mujoco.plant  # noqa: F401
     except Exception as exc:  # any import failure means: no MuJoCo plant
         return {"available": False, "reason": f"ttwr_mj.mujoco_plant does not import: {exc!r}"}
-    sc = replace(preset("cycloid"), t_end=probe_time)
+    sc = replace(ideal("cycloid"), t_end=probe_time)
     try:
         traj = run_scenario(sc, "mujoco")
     except Exception as exc:  # a plant that raises is not working either
         return {"available": False, "reason": f"the MuJoCo probe run raised {exc!r}"}
-    if traj.status != Status.OK:
+    if traj.status in FAILURES:
         return {"available": False,
                 "reason": f"the MuJoCo probe run (cycloid, {probe_time:g} s) ended "
                           f"'{traj.status}': {traj.message}"}
@@ -120,14 +146,14 @@ def tracking_figure(disturbance: str, engines: Sequence[str] = ("analytic",)) ->
     (:func:`dominant_period`), the thinned series ``t``, ``yaw_error``, ``speed_error`` and
     the tractor path ``tractor``.
     """
-    base = replace(preset("cycloid"), disturbance=disturbance)
+    base = replace(ideal("cycloid"), disturbance=disturbance)
     out: dict[str, Any] = {"disturbance": disturbance, "path": target_xy(base.path),
                            "runs": {}}
     for engine in engines:
         runs = {}
         for target in ("dynamic", "static"):
             sc = replace(base, target=target)
-            traj = run_scenario(sc, engine)
+            traj = run_on(sc, engine)
             speed = sc.speed_target
             yaw = yaw_rate_error(sc.path, speed, traj)
             dv = speed_error(speed, traj)
@@ -163,7 +189,7 @@ def trailer_paths_figure(link: float, mus: Sequence[float],
     ``runs[engine][f"{mu:g}"]`` is :func:`run_summary` plus the trailer path ``trailer`` and
     the tractor path ``tractor``. The analytic runs are one vectorised batch.
     """
-    base = preset("cycloid")
+    base = ideal("cycloid")
     base = replace(base, robot=replace(base.robot, link_length=float(link)))
     out: dict[str, Any] = {"link_m": float(link), "mus": [float(m) for m in mus],
                            "path": target_xy(base.path), "runs": {}}
@@ -171,7 +197,7 @@ def trailer_paths_figure(link: float, mus: Sequence[float],
         if engine == "analytic":
             trajs = run_batch_scenario(base, [with_mu(base, m).robot for m in mus])
         else:
-            trajs = [run_scenario(with_mu(base, m), engine) for m in mus]
+            trajs = [run_on(with_mu(base, m), engine) for m in mus]
         out["runs"][engine] = {
             mu_key(m): {**run_summary(base.path, tr), "trailer": xy_points(tr, "x0", "y0"),
                          "tractor": xy_points(tr, "x", "y")}
@@ -200,7 +226,7 @@ def paper_window_jr(target_y: Callable[[np.ndarray], np.ndarray], traj: Trajecto
     not increase monotonically.
     """
     px, py, th0 = traj["x0"], traj["y0"], traj["theta0"]
-    if traj.status != Status.OK or len(px) < 2 or np.any(np.diff(px) <= 0.0):
+    if not covered_path(traj) or len(px) < 2 or np.any(np.diff(px) <= 0.0):
         return float("nan")
     xs = np.arange(1, n + 1) * step
     y = np.interp(xs, px, py)
@@ -245,7 +271,7 @@ def jr_grid_figure(mus: Sequence[float] = FIG7_MU, links: Sequence[float] = FIG7
     :func:`~ttwr_mj.optimal.optimal_mu` (J_r) with, where the paper gives a best mu, the
     J_r of both on every engine of ``engines``.
     """
-    sc = preset("cycloid")
+    sc = ideal("cycloid")
     mus_a, links_a = np.asarray(mus, dtype=float), np.asarray(links, dtype=float)
     trajs = run_batch_scenario(sc, grid_robots(sc.robot, mus_a, links_a))
     shape = (len(links_a), len(mus_a))
@@ -287,10 +313,11 @@ def optimum_check(scenario: Scenario, metric: str = "jr",
     mu_paper = paper_mu(scenario.name, link)
     errors: dict[str, dict[str, float | None]] = {}
     for engine in engines:
+        sc, plant = on_column(scenario, engine)
         at_opt = opt.error if engine == "analytic" else \
-            trailer_error_at(scenario, opt.mu, metric, engine)
+            trailer_error_at(sc, opt.mu, metric, plant)
         at_paper = None if mu_paper is None else \
-            trailer_error_at(scenario, mu_paper, metric, engine)
+            trailer_error_at(sc, mu_paper, metric, plant)
         errors[engine] = {"opt": at_opt, "paper": at_paper}
     return {"scenario": scenario.name, "link_m": link, "metric": metric, "mu_opt": opt.mu,
             "error_opt": opt.error, "evaluations": opt.evaluations, "mu_paper": mu_paper,
@@ -310,7 +337,7 @@ def polynomial_figure(mus: Sequence[float] = FIG8_MU,
     ``runs[engine]`` holds the runs
     for mu = 0, the optimum and the paper's 0.6 (summary, tractor and trailer paths).
     """
-    sc = preset("polynomial")
+    sc = ideal("polynomial")
     mus_a = np.asarray(mus, dtype=float)
     trajs = run_batch_scenario(sc, [with_mu(sc, m).robot for m in mus_a])
 
@@ -334,7 +361,7 @@ def polynomial_figure(mus: Sequence[float] = FIG8_MU,
     for engine in engines:
         runs[engine] = {}
         for label, mu in labels.items():
-            tr = run_scenario(with_mu(sc, mu), engine)
+            tr = run_on(with_mu(sc, mu), engine)
             runs[engine][label] = {**run_summary(sc.path, tr), "mu": mu,
                                    "trailer": xy_points(tr, "x0", "y0"),
                                    "tractor": xy_points(tr, "x", "y")}
@@ -355,7 +382,7 @@ def circle_figure(engines: Sequence[str] = ("analytic",), mus: Sequence[float] =
     and the mu of :func:`~ttwr_mj.optimal.circle_mu`. ``long_link`` runs mu = 1/2 with a link
     longer than the radius (R < a < 2R, analytic) to test the condition of Section 6.3.
     """
-    sc = preset("circle")
+    sc = ideal("circle")
     radius = sc.path.radius
     out: dict[str, Any] = {"radius_m": radius, "link_m": sc.robot.link_length,
                            "path": target_xy(sc.path), "closed_form": {}, "runs": {}}
@@ -366,7 +393,7 @@ def circle_figure(engines: Sequence[str] = ("analytic",), mus: Sequence[float] =
     for engine in engines:
         out["runs"][engine] = {}
         for mu in mus:
-            tr = run_scenario(with_mu(sc, mu), engine)
+            tr = run_on(with_mu(sc, mu), engine)
             out["runs"][engine][mu_key(mu)] = {**run_summary(sc.path, tr),
                                                "trailer": xy_points(tr, "x0", "y0"),
                                                "tractor": xy_points(tr, "x", "y")}
@@ -388,7 +415,7 @@ def hitch_angle_check(link: float = 0.4, mus: Sequence[float] = FIG6_MU, count: 
     for each mu (one vectorised run). Returns per mu the phi(0) values, J_r [m^2] (None
     where the run failed or the trailer's path is no graph y(x), e.g. a trailer that starts
     backwards), the best phi(0) and its J_r, and J_r at phi(0) = 0."""
-    sc = preset("cycloid")
+    sc = ideal("cycloid")
     sc = replace(sc, robot=replace(sc.robot, link_length=float(link)))
     robots, phis, owner = [], [], []
     for mu in mus:

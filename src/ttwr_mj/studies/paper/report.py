@@ -153,27 +153,35 @@ def _disagreements_markdown(figs: Mapping[str, Any], rows: Sequence[Mapping[str,
     return "\n".join(lines) + "\n"
 
 
+#: Column titles of the engines (``figures.COLUMNS``).
+TITLES = {"analytic": "analytic", "mujoco": "MuJoCo", "mujoco_motor": "MuJoCo with motors"}
+
+
 def _engines_markdown(figs: Mapping[str, Any], engines: Sequence[str]) -> str:
-    if "mujoco" not in engines:
+    columns = [e for e in engines if e != "analytic"]
+    if not columns:
         return ""
     rows = []
     for fig in ("fig3", "fig4", "fig5", "fig6", "fig8", "fig9"):
         runs = figs.get(fig, {}).get("runs", {})
-        if "mujoco" not in runs:
-            continue
-        for case, mj in runs["mujoco"].items():
-            an = runs["analytic"][case]
-            rows.append([fig, case, an["tractor_max_m"], mj["tractor_max_m"],
-                         an["trailer_rms_m"], mj["trailer_rms_m"], mj.get("max_lateral_slip_mps"),
-                         mj["status"] if mj["status"] == "ok" else f"{mj['status']}: "
-                         f"{mj['message']}"])
+        for column in columns:
+            for case, mj in runs.get(column, {}).items():
+                an = runs["analytic"][case]
+                rows.append([fig, case, TITLES[column], an["tractor_max_m"],
+                             mj["tractor_max_m"], an["trailer_rms_m"], mj["trailer_rms_m"],
+                             mj.get("max_lateral_slip_mps"), mj["t_end_s"],
+                             mj["status"] if mj["status"] == "ok" else f"{mj['status']}: "
+                             f"{mj['message']}"])
     table = markdown_table(
-        ["figure", "case", "tractor max, analytic [m]", "tractor max, MuJoCo [m]",
+        ["figure", "case", "plant", "tractor max, analytic [m]", "tractor max, MuJoCo [m]",
          "trailer RMS, analytic [m]", "trailer RMS, MuJoCo [m]", "max lateral slip [m/s]",
-         "MuJoCo status"], rows)
+         "run time [s]", "MuJoCo status"], rows)
     return "\n".join(["## MuJoCo beside the analytic plant", "",
                       "Cross-track errors of every run both plants made (case: target kind, mu "
-                      "or label); lateral slip is the largest over the four wheels.", "",
+                      "or label; plant: MuJoCo with the paper's ideal torque sources, or with "
+                      "the default DC-motor drives); lateral slip is the largest over the four "
+                      "wheels. A status other than ok is the run's physical regime (slipped, "
+                      "lost the path, stalled, incomplete) or its failure (diverged).", "",
                       table])
 
 
@@ -183,13 +191,19 @@ def reproduction_markdown(figs: Mapping[str, Any], meta: Mapping[str, Any]) -> s
     engines = meta["engines"]
     rows = claim_rows(figs, engines)
     table = markdown_table(
-        ["source", "claim", "paper", "ours, analytic", "ours, MuJoCo", "verdict", "note"],
-        [[r[k] for k in ("source", "claim", "paper", "analytic", "mujoco", "verdict",
-                                "note")] for r in rows])
+        ["source", "claim", "paper", *(f"ours, {TITLES[e]}" for e in ENGINES), "verdict",
+         "note"],
+        [[r[k] for k in ("source", "claim", "paper", *ENGINES, "verdict", "note")]
+         for r in rows])
     mj = meta["mujoco"]
     mj_line = ("MuJoCo plant: used (soft contacts, the gear as a joint equality; dashed in the "
-               "figures)." if "mujoco" in engines else
+               "figures), with the paper's ideal torque sources" if "mujoco" in engines else
                f"MuJoCo plant: not used ({mj['reason']}); its columns read n/a.")
+    if "mujoco_motor" in engines:
+        mj_line += (" and, in the column 'MuJoCo with motors', with the default DC-motor "
+                    "drives (2.55 N m and 32 rad/s per wheel: MotorParams, docs/choices.md).")
+    elif "mujoco" in engines:
+        mj_line += "; the motor-limited column was not run (--actuator ideal)."
     counts = []
     for engine in ENGINES:
         agree = sum(f"{engine}: agree" in r["verdict"] for r in rows)
@@ -198,7 +212,8 @@ def reproduction_markdown(figs: Mapping[str, Any], meta: Mapping[str, Any]) -> s
                       f"{len(rows) - agree - disagree} n/a")
     opt = markdown_table(
         ["scenario", "a [m]", "metric", "mu_opt (ours)", "mu (paper)", "analytic at mu_opt",
-         "analytic at paper's mu", "MuJoCo at mu_opt", "MuJoCo at paper's mu"],
+         "analytic at paper's mu", "MuJoCo at mu_opt", "MuJoCo at paper's mu",
+         "MuJoCo with motors at mu_opt", "MuJoCo with motors at paper's mu"],
         _optimum_rows(figs, engines))
     parts = [
         "# Reproduction of the paper's claims", "",
