@@ -1,4 +1,5 @@
-"""The paper's closed-loop claims on the slip-free analytic plant, reproduced as numbers."""
+"""The paper's closed-loop claims on the slip-free analytic plant, reproduced as numbers
+(with the paper's ideal torque sources where a claim rests on unbounded torque)."""
 
 from __future__ import annotations
 
@@ -13,14 +14,19 @@ from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.metrics import cross_track, deviation, path_metrics
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import ControllerParams, RobotParams
-from ttwr_mj.core.trajectory import Status
+from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_scenario
 
 
+def ideal(name: str):
+    """The paper's scenario with its unlimited torque sources."""
+    return replace(preset(name), actuator="ideal")
+
+
 def tractor_max(scenario) -> float:
     traj = run_scenario(scenario)
-    assert traj.status == Status.OK, traj.message
+    assert traj.status not in FAILURES, traj.message  # lost (static, d1) is a result
     return float(cross_track(scenario.path, traj.tractor_xy()).max())
 
 
@@ -38,7 +44,7 @@ def test_lqr_gain_solves_the_riccati_equation_of_the_double_integrator() -> None
 
 def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:
     # Fig. 3-4: within 1 cm undisturbed, within 5 cm under d1 and under d2 ...
-    cycloid = preset("cycloid")
+    cycloid = ideal("cycloid")
     assert tractor_max(cycloid) < 0.01
     dynamic_d1 = tractor_max(replace(cycloid, disturbance="d1"))
     assert dynamic_d1 < 0.05
@@ -51,7 +57,7 @@ def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:
 def test_d1_makes_the_speed_error_grow_but_not_the_curvature_error() -> None:
     # Section 6.1: with d1 "both the yaw rate error and the tangential speed error become
     # arbitrarily large", while the ratio omega / v still follows k(s) (Eq. 31).
-    sc = replace(preset("cycloid"), disturbance="d1")
+    sc = replace(ideal("cycloid"), disturbance="d1")
     traj = run_scenario(sc)
     m = path_metrics(sc.path, traj, sc.speed_target)
     assert m["speed_error_max_mps"] > 5.0
@@ -80,7 +86,8 @@ def test_run_ends_at_the_end_of_the_path_or_at_t_end() -> None:
 
 
 def test_speed_scale_covers_the_same_path_faster() -> None:
-    base, fast = preset("cycloid"), replace(preset("cycloid"), speed_scale=2.0)
+    # (ideal torques: at twice the speed the cycloid's start asks 7.2 N m of a 2.55 N m drive)
+    base, fast = ideal("cycloid"), replace(ideal("cycloid"), speed_scale=2.0)
     slow_traj, fast_traj = run_scenario(base), run_scenario(fast)
     assert fast_traj["v"].max() == pytest.approx(2 * slow_traj["v"].max(), rel=0.02)
     assert fast_traj["t"][-1] == pytest.approx(slow_traj["t"][-1] / 2, rel=1e-6)

@@ -102,7 +102,10 @@ def test_a_short_clip_of_the_circle_has_one_frame_per_tenth_of_a_second(
     assert np.abs(poster.astype(float) - video[-1]).mean() < 10  # the last frame
     meta = json.loads((tmp_path / "clip.json").read_text())
     assert meta["frames"] == 16
-    assert meta["runs"] == [{"friction": 1.0, "frames": 16, "status": "ok", "message": ""}]
+    # 1.5 s of a 55 s run: it ended short of the path's end on purpose, still moving
+    [run] = meta["runs"]
+    assert (run["friction"], run["frames"], run["status"]) == (1.0, 16, "incomplete")
+    assert "% of the path covered by t = 1.5 s" in run["message"]
 
 
 @pytest.mark.render
@@ -133,7 +136,10 @@ def test_a_montage_puts_each_friction_in_its_own_panel(gl: None, tmp_path: Path)
                            r"'?follow'?, '?overview'?\)"),
     (["--duration", "0"], r"argument --duration: 0\.0 is out of range: must be > 0"),
     (["--montage-friction", "1.0,-0.3"], r"argument --montage-friction: '1\.0,-0\.3': -0\.3 "
-                                         r"is out of range: each friction must be > 0"),
+                                         r"is out of range: each friction must be >= 1e-05 "
+                                         r"\(MuJoCo's smallest\)"),
+    (["--montage-friction", "1.0,1e-6"], r"1e-06 is out of range: each friction must be >= "
+                                         r"1e-05"),
     (["--montage-friction", "1,0.1", "--friction", "0.5"],
      r"--friction and --montage-friction exclude each other"),
 ])

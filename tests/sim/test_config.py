@@ -29,7 +29,8 @@ def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
 
 
 def test_the_paper_scenarios_ship_as_files_and_are_the_presets() -> None:
-    assert sorted(f.stem for f in SCENARIO_DIR.glob("*.toml")) == sorted(PRESETS)
+    assert sorted(f.stem for f in SCENARIO_DIR.glob("*.toml")) == sorted([*PRESETS,
+                                                                           "ice-patch"])
     cycloid = preset("cycloid")  # Section 6.1
     assert cycloid.robot.link_length == 0.2 and cycloid.path.length == pytest.approx(
         8 * math.cos(math.pi / 8), rel=1e-12)

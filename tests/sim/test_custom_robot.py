@@ -52,6 +52,8 @@ kind = "rest_to_rest"
 alpha = 0.6
 [run]
 t_end = 15.0
+actuator = "ideal"  # the kinematics under the paper's torques: the default drive (2.55 N m)
+                    # is sized for the paper's robot, and this heavier one leaves the path
 """
 
 

@@ -20,11 +20,13 @@ def _record(friction: float, slip: float, *, status: str = "ok", deviation: floa
     return {
         "key": f"{speed_scale}-{friction}", "status": status, "message": "",
         "config": {"scenario": "circle", "speed_scale": speed_scale, "friction": friction,
-                   "mu": 0.5, "link": 1.0, "t_end": 60.0},
+                   "patch_friction": None, "swept": "friction", "mu": 0.5, "link": 1.0,
+                   "t_end": 60.0, "actuator": "motor"},
         "metrics": {"max_lateral_slip_mps": slip, "tractor_deviation_max_m": deviation,
                     "trailer_deviation_max_m": deviation, "floor_predicted_mps": 1e-4,
                     "mu_required": 0.04, "mu_required_lateral": 0.02,
                     "mu_required_wheel": "tractor_right", "mu_required_t_s": 1.0,
+                    "mu_required_floor": 0.04, "mu_required_patches": None,
                     "peak_speed_mps": 0.5},
     }
 

@@ -67,7 +67,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,
         "frame_size": [int(last.shape[1]), int(last.shape[0])], "camera": args.camera,
         "quality": args.quality, "duration_s": args.duration,
-        "slip_threshold_m_per_s": video.slip_threshold(recordings[0].model),
+        "slip_threshold_m_per_s": video.slip_threshold(),
         "runs": [{"friction": r.friction, "frames": len(r), "status": str(r.status),
                   "message": r.message} for r in recordings],
         "scenario": scenario.describe(), "versions": versions(),

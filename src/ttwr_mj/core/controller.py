@@ -183,7 +183,7 @@ class Controller:
         self._s_offset: Any = 0.0
         self._d_s: Any = 0.0
         self._t_prev = 0.0
-        self._tau: Any = 0.0  # the reference clock of the anti-windup
+        self._paused: Any = 0.0  # time the anti-windup's reference clock stood still [s]
         self._hold_clock: Any = False  # the speed channel saturated at the last call
         self._hold_surface: Any = False  # the steering channel saturated at the last call
         self._held: Any = 0.0  # omega~' integrated while the steering channel saturated
@@ -213,11 +213,9 @@ class Controller:
             self._vectorised = isinstance(v, np.ndarray)
             self._started = True
             self._t_prev = t
-            self._tau = t
         if self._anti_windup:  # the reference clock stops while the speed channel saturates
-            held = self._hold_clock
-            self._tau = self._tau + (t - self._t_prev) * (1.0 - held)
-            vt, dvt, st, preview = self._reference(self._tau)
+            self._paused = self._paused + (t - self._t_prev) * self._hold_clock
+            vt, dvt, st, preview = self._reference(t - self._paused)
         else:
             vt, dvt, st = self.speed(t)
             preview = self._preview_at(t)

@@ -90,7 +90,13 @@ class Envelope:
         total = low(high(torque_right + torque_left,
                          high(2.0 * lo_r - diff, 2.0 * lo_l + diff)),
                     low(2.0 * hi_r - diff, 2.0 * hi_l + diff))
-        return 0.5 * (total + diff), 0.5 * (total - diff)
+        right, left = 0.5 * (total + diff), 0.5 * (total - diff)
+        # inside both envelopes: the request itself (not its rounded sum and difference)
+        inside = ((lo_r <= torque_right) & (torque_right <= hi_r)
+                  & (lo_l <= torque_left) & (torque_left <= hi_l))
+        if lib is np:
+            return np.where(inside, torque_right, right), np.where(inside, torque_left, left)
+        return (torque_right, torque_left) if inside else (right, left)
 
 
 def wheel_spins(v: Any, omega: Any, wheel_radius: Any, track: Any) -> tuple[Any, Any]:

@@ -18,10 +18,14 @@ identical to ``ttwr-mj simulate`` (one ``run_closed_loop``, no second loop) and 
 recording be drawn at any size, from any camera and in any quality.
 
 A contact *slips* when the speed of the wheel's material point at the contact,
-hypot(lat_slip, long_slip), exceeds :func:`slip_threshold`: ``DRAWN_SLIP_FACTOR`` times the
-slip floor of a rolling wheel (``models/README.md``, step 13) at the reference turn v = 1 m/s,
-omega = 1 rad/s, about 9.6e-3 m/s with the default contact settings. The paper's scenarios
-roll at 1e-4 to 7e-4 m/s.
+hypot(lat_slip, long_slip), exceeds :func:`slip_threshold`: the slip criterion of the statuses
+(:data:`ttwr_mj.core.regime.CRITERIA`, 0.01 m/s: ten times the slip floor of a rolling wheel
+at v = 1 m/s, omega = 1 rad/s, ``models/README.md`` step 13). The paper's scenarios roll at
+1e-4 to 7e-4 m/s.
+
+Ground patches are geoms of the model (:func:`ttwr_mj.plants.mujoco.mjcf.add_patches`),
+tinted by their friction (:func:`~ttwr_mj.plants.mujoco.mjcf.patch_rgba`: pale ice blue at
+0.01, dark brown at 1), so they are drawn with the floor; the text names their frictions.
 """
 
 from __future__ import annotations
@@ -45,10 +49,10 @@ from PIL import Image, ImageDraw, ImageFont
 
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.params import WHEELS, RobotParams
+from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.core.trajectory import Status, Trajectory
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.index import ModelIndex
-from ttwr_mj.plants.mujoco.mjcf import slip_floor
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.run import make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
@@ -61,8 +65,6 @@ GHOST_SCALE = 1.15  # the ghost's boxes are this much larger than the chassis, t
 #: ``fast``: no shadows, reflections, skybox or multisampling (30 frames/s at 640x480 on two
 #: CPU cores with llvmpipe); ``full``: all four, multisampling as the model sets it.
 QUALITIES = ("fast", "full")
-DRAWN_SLIP_FACTOR = 10.0  # a contact slips above this multiple of the reference slip floor
-REFERENCE_TURN = (1.0, 1.0)  # (v [m/s], omega [rad/s]) of the reference slip floor
 LINE_TOLERANCE = 0.005  # [m] polylines drawn within this distance of the true curves
 CRF = 30  # H.264 constant rate factor: small files, the scene is mostly flat colour
 X264_PRESET = "veryfast"  # a third of the encoding time of the default (medium)
@@ -142,10 +144,10 @@ def follow_camera(model: mujoco.MjModel, link_length: float) -> mujoco.MjvCamera
     return camera
 
 
-def slip_threshold(model: mujoco.MjModel) -> float:
-    """Slip speed [m/s] above which a contact is drawn as slipping: ``DRAWN_SLIP_FACTOR`` x the
-    slip floor (:func:`ttwr_mj.mjcf.slip_floor`) at ``REFERENCE_TURN``."""
-    return DRAWN_SLIP_FACTOR * slip_floor(model, *REFERENCE_TURN)
+def slip_threshold() -> float:
+    """Slip speed [m/s] above which a contact is drawn as slipping: the statuses' slip
+    criterion (:data:`ttwr_mj.core.regime.CRITERIA`)."""
+    return CRITERIA.slip_speed
 
 
 def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
@@ -193,6 +195,8 @@ class Recording:
         load_*) at the frame times, each (N,).
     friction:
         Ground friction coefficient of the run.
+    patch_friction:
+        The friction of each ground patch of the run (drawn tinted by it).
     status, message:
         How the run ended (:class:`~ttwr_mj.trajectory.Status`).
     """
@@ -204,6 +208,7 @@ class Recording:
     friction: float
     status: Status
     message: str
+    patch_friction: tuple[float, ...] = ()
 
     def __len__(self) -> int:
         return len(self.qpos)
@@ -255,7 +260,8 @@ def record(plant: MujocoPlant, scenario: Scenario, fps: float, t_end: float) -> 
     data = {c: table[:, i].copy() for i, c in enumerate(plant.columns)}
     return Recording(model=plant.model, robot=plant.robot, qpos=np.array(recorder.qpos), data=data,
                      friction=plant.settings.friction, status=traj.status,
-                     message=traj.message)
+                     message=traj.message,
+                     patch_friction=tuple(p.friction for p in plant.patches))
 
 
 # ---------------------------------------------------------------------------- pictures
@@ -295,7 +301,8 @@ class RunView:
         self.camera = (follow_camera(m, robot.link_length) if camera == "follow"
                        else names.OVERVIEW_CAMERA)
         self._data = mujoco.MjData(m)
-        self.threshold = slip_threshold(m)
+        self.threshold = slip_threshold()
+        self._patches = [float(f) for f in recording.patch_friction]
         height = renderer.height
         self._line_px = max(1.0, height / 240.0)
         self._font = ImageFont.load_default(size=max(8, round(height / 26)))
@@ -398,8 +405,11 @@ class RunView:
 
     def _annotate(self, pixels: np.ndarray, k: int) -> np.ndarray:
         rec, d = self.recording, self.recording.data
+        ground = f"friction {rec.friction:g}"
+        if self._patches:
+            ground += "; patches " + ", ".join(f"{f:g}" for f in self._patches)
         lines = [
-            f"friction {rec.friction:g}",
+            ground,
             f"t {d['t'][k]:6.2f} s   v {d['v'][k]:+.2f} m/s",
             f"phi {math.degrees(d['phi'][k]):+6.1f} deg  beta {math.degrees(d['beta'][k]):+6.1f}"
             " deg",

@@ -17,14 +17,17 @@ from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_batch, run_scenario
 
 
-def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone() -> None:
-    # One batch of three frictions: the lowest breaks down early and is frozen while the
-    # others go on. Each case must be the MujocoPlant run of the same scenario.
-    base = replace(preset("cycloid"), t_end=0.8)
+@pytest.mark.parametrize("actuator", ["ideal", "motor"])
+def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone(actuator) -> None:
+    # One batch of three frictions: with ideal torques the lowest breaks down early and is
+    # frozen while the others go on (with motors it skids on). Each case must be the
+    # MujocoPlant run of the same scenario.
+    base = replace(preset("cycloid"), t_end=0.8, actuator=actuator)
     scenarios = [replace(base, mujoco=replace(base.mujoco, friction=f)) for f in (1.0, 0.6, 0.05)]
     batched = run_batch(scenarios)
     alone = [run_scenario(sc, "mujoco") for sc in scenarios]
-    assert {str(tr.status) for tr in alone} >= {"ok", "diverged"}  # the story needs both
+    if actuator == "ideal":  # the story needs a run that goes on (0.8 s of the path: an
+        assert {str(tr.status) for tr in alone} >= {"incomplete", "diverged"}  # incomplete)
     for b, a in zip(batched, alone, strict=True):
         assert (b.status, b.message) == (a.status, a.message)
         assert b.columns == a.columns

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ttwr_mj.core.params import WHEELS, MujocoSettings, RobotParams
+from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS, MujocoSettings, RobotParams
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.contacts import CONTACT_COLUMNS
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
@@ -62,6 +62,11 @@ def reference_contacts(plant: MujocoPlant) -> dict[str, float]:
         out[f"lat_slip_{w}"] = float(u @ axle)
         heading = np.array([axle[1], -axle[0], 0.0]) / math.hypot(axle[0], axle[1])
         out[f"long_slip_{w}"] = -float(u @ heading)
+        out[f"slip_power_{w}"] = tangential[w] * math.hypot(out[f"lat_slip_{w}"],
+                                                            out[f"long_slip_{w}"])
+    for w in DRIVEN_WHEELS:  # the spin joints' velocity (the drives' speed)
+        joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, names.WHEEL_JOINTS[w])
+        out[f"spin_{w}"] = float(d.qvel[m.jnt_dofadr[joint]])
     return out
 
 
@@ -69,7 +74,7 @@ def _compare(plant: MujocoPlant) -> None:
     recorded = plant.row()
     expected = reference_contacts(plant)
     for column in CONTACT_COLUMNS:
-        scale = 1.0 if column.startswith(("load", "friction")) else 1e-3
+        scale = 1.0 if column.startswith(("load", "friction", "spin")) else 1e-3
         assert recorded[column] == pytest.approx(expected[column], rel=1e-9,
                                                  abs=1e-12 * scale), column
 

@@ -175,8 +175,10 @@ def _settled(model: mujoco.MjModel) -> mujoco.MjData:
 def test_contact_friction_is_exactly_the_setting_and_only_intended_pairs_touch(friction):
     settings = MujocoSettings(friction=friction)
     spec = mjcf.build_spec(RobotParams(), settings)
-    # A floor with much more friction changes nothing: the wheels' priority decides.
-    spec.geom(names.FLOOR_GEOM).friction = [5.0, 0.1, 0.01]
+    # Wheels with much more friction change nothing: the ground's priority decides (so that
+    # a ground patch's own friction reaches the wheel, test_patches.py).
+    for wheel in names.WHEELS:
+        spec.geom(names.WHEEL_GEOMS[wheel]).friction = [5.0, 0.1, 0.01]
     for model in (mjcf.build_model(RobotParams(), settings), spec.compile()):
         data = _settled(model)
         floor = model.geom(names.FLOOR_GEOM).id

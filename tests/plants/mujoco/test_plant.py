@@ -76,9 +76,10 @@ def test_columns_are_the_base_columns_then_the_contact_columns():
     base = [c for c in BASE_COLUMNS if c not in ("T_r", "T_l")]
     assert list(plant.columns[:len(base)]) == base
     for w in ("tractor_right", "tractor_left", "trailer_right", "trailer_left"):
-        for q in ("lat_slip", "long_slip", "load", "friction_use"):
+        for q in ("lat_slip", "long_slip", "load", "friction_use", "slip_power"):
             assert f"{q}_{w}" in plant.columns
-    assert plant.columns[-3:] == ("load_caster", "load_rear_caster", "gear_residual")
+    assert plant.columns[-5:] == ("load_caster", "load_rear_caster", "spin_tractor_right",
+                                  "spin_tractor_left", "gear_residual")
     assert len(set(plant.columns)) == len(plant.columns) == len(plant.row())
     assert plant.control_period == MujocoSettings().control_period == 0.002
     assert MujocoPlant(RobotParams(), MujocoSettings(control_substeps=4)).control_period == 0.004

@@ -10,12 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from ttwr_mj.core.trajectory import FAILURES, Status
-from ttwr_mj.studies.paper.figures import ENGINES
+from ttwr_mj.studies.paper.figures import ENGINES, NO_RESULT
 
-#: Statuses whose runs give no numbers to judge a claim by: the failures, and a stop at the
-#: slip-free model's singularity. The physical regimes (lost, slipped, ...) are results.
-_NO_RESULT = {str(s) for s in FAILURES} | {str(Status.SINGULAR)}
+_NO_RESULT = {str(s) for s in NO_RESULT}
 
 
 class _NoData(Exception):

@@ -33,8 +33,7 @@ import numpy as np
 from ttwr_mj.core.metrics import JR_STEP, j_r, speed_error
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
-from ttwr_mj.core.regime import covered_path
-from ttwr_mj.core.trajectory import FAILURES, Trajectory
+from ttwr_mj.core.trajectory import FAILURES, Status, Trajectory
 from ttwr_mj.plants.analytic import rk4_step
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_batch_scenario, run_scenario
@@ -55,6 +54,9 @@ from ttwr_mj.studies.paper.measures import (
 COLUMNS = {"analytic": ("analytic", "ideal"), "mujoco": ("mujoco", "ideal"),
            "mujoco_motor": ("mujoco", "motor")}
 ENGINES = tuple(COLUMNS)
+#: Statuses whose runs give no numbers to judge a claim by: the failures, and a stop at the
+#: slip-free model's singularity. The physical regimes (lost, slipped, ...) are results.
+NO_RESULT = frozenset({*FAILURES, Status.SINGULAR})
 #: mu of the trailer paths of Fig. 5 (a = 0.2 m) and Fig. 6 (a = 0.4 m).
 FIG5_MU = (0.0, 0.8, -4.0, -8.0)
 FIG6_MU = (0.0, 0.8, -4.0, -5.6)
@@ -222,11 +224,11 @@ def paper_window_jr(target_y: Callable[[np.ndarray], np.ndarray], traj: Trajecto
     [m^2], whatever part of that window the trailer's path covers.
 
     y^ is ``target_y``; the trailer's path y_r(x) is extended beyond its first and last
-    samples along its heading there (theta0). NaN if the run failed or the trailer's x does
-    not increase monotonically.
+    samples along its heading there (theta0). NaN if the run failed or stopped at the
+    singularity, or the trailer's x does not increase monotonically.
     """
     px, py, th0 = traj["x0"], traj["y0"], traj["theta0"]
-    if not covered_path(traj) or len(px) < 2 or np.any(np.diff(px) <= 0.0):
+    if traj.status in NO_RESULT or len(px) < 2 or np.any(np.diff(px) <= 0.0):
         return float("nan")
     xs = np.arange(1, n + 1) * step
     y = np.interp(xs, px, py)

@@ -1,0 +1,107 @@
+"""Stories of the statuses that describe the regime (core/regime.py): a run is judged rolled,
+slipped, lost, stalled or incomplete by the stated criteria, a failure keeps its status, a
+run that ended early says how much of the path it covered, and the criteria are recorded."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ttwr_mj.core.curves import Circle, WaypointSpline
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.params import WHEELS
+from ttwr_mj.core.regime import CRITERIA, Criteria, covered_path, judge, slip_summary
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Status, Trajectory
+
+LINE = WaypointSpline(points=[[0.0, 0.0], [5.0, 0.0], [10.0, 0.0]])
+
+
+def _run(x: np.ndarray, y: np.ndarray, t: np.ndarray, *, slip: float | None = None,
+         status: Status = Status.OK) -> Trajectory:
+    """A trajectory of P along (x, y) at times t (s the arc length travelled)."""
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
+    data = {c: np.zeros(len(t)) for c in BASE_COLUMNS}
+    data.update(t=t, x=x, y=y, x0=x - 0.2, y0=y, s=s)
+    if slip is not None:
+        for w in WHEELS:
+            data[f"lat_slip_{w}"] = np.full(len(t), slip)
+            data[f"long_slip_{w}"] = np.zeros(len(t))
+            data[f"load_{w}"] = np.full(len(t), 35.0)
+            data[f"slip_power_{w}"] = np.full(len(t), 2.0)
+    return Trajectory(data, {}, status, "")
+
+
+def test_a_run_along_the_whole_path_rolled():
+    x = np.linspace(0.0, 10.0, 101)
+    tr = judge(LINE, _run(x, 0.01 * np.ones(101), np.linspace(0, 10, 101), slip=5e-4))
+    assert tr.status is Status.OK and tr.message == ""
+    assert tr.meta["regime"]["path_covered"] == pytest.approx(1.0)
+    assert tr.meta["regime"]["criteria"] == CRITERIA.to_dict()
+    assert covered_path(tr)
+
+
+def test_wheels_sliding_faster_than_the_criterion_make_a_finished_run_slipped():
+    x = np.linspace(0.0, 10.0, 101)
+    tr = judge(LINE, _run(x, np.zeros(101), np.linspace(0, 10, 101), slip=0.05))
+    assert tr.status is Status.SLIPPED
+    assert "slipped for 10 s (up to 0.05 m/s, criterion 0.01 m/s)" in tr.message
+    summary = slip_summary(tr)
+    # every sample slips: 10 s, 10 m of P's path, 4 wheels x 0.05 m/s x 10 s, 4 x 2 W x 10 s
+    assert summary["slip_time_s"] == pytest.approx(10.0)
+    assert summary["slip_arc_m"] == pytest.approx(10.0)
+    assert summary["slip_distance_m"] == pytest.approx(2.0)
+    assert summary["slip_energy_j"] == pytest.approx(80.0)
+
+
+def test_a_tractor_beyond_the_path_tolerance_is_lost_even_at_the_end_of_the_path():
+    # the near-hairpin a new user tries: the run ends 2.2 m off the path
+    x = np.linspace(0.0, 10.0, 101)
+    y = np.where(x > 8.0, 1.1 * (x - 8.0), 0.0)
+    tr = judge(LINE, _run(x, y, np.linspace(0, 10, 101)))
+    assert tr.status is Status.LOST
+    assert tr.message.startswith("the tractor left the path: 2.2 m off at t = 10 s "
+                                 "(tolerance 0.1 m)")
+
+
+def test_an_unfinished_run_is_stalled_when_it_stopped_and_incomplete_while_moving():
+    t = np.linspace(0.0, 10.0, 101)
+    stopped = np.minimum(t, 4.0)  # stops at x = 4 m at t = 4 s
+    tr = judge(LINE, _run(stopped, np.zeros(101), t))
+    assert tr.status is Status.STALLED
+    assert tr.message == ("40.0 % of the path covered by t = 10 s; P moved 0 m in the last "
+                          "1 s")
+    tr = judge(LINE, _run(0.5 * t, np.zeros(101), t))
+    assert tr.status is Status.INCOMPLETE and tr.message.startswith("50.0 % of the path")
+    assert not covered_path(tr)
+
+
+def test_a_failure_keeps_its_status_and_records_the_fraction_covered():
+    t = np.linspace(0.0, 0.02, 3)
+    run = _run(1e-3 * t, np.zeros(3), t, status=Status.DIVERGED)
+    run.message = "the robot left the ground"
+    tr = judge(LINE, run)
+    assert (tr.status, tr.message) == (Status.DIVERGED, "the robot left the ground")
+    assert tr.meta["regime"]["path_covered"] < 1e-5 and not tr.meta["regime"]["complete"]
+    assert not covered_path(tr)
+
+
+def test_the_path_tolerance_is_measured_against_the_path_and_its_end_tangents():
+    circle = Circle(radius=2.0, laps=1.0)
+    s = np.linspace(0.0, circle.length, 200)
+    centre = np.asarray(circle.center)
+    xy = circle.position(s) - centre
+    for scale, status in ((1.04, Status.OK), (1.06, Status.LOST)):  # 8 cm and 12 cm off
+        out = centre + scale * xy
+        tr = judge(circle, _run(out[:, 0], out[:, 1], np.linspace(0, 20, 200)))
+        assert tr.status is status
+        assert tr.meta["regime"]["tractor_off_path_max_m"] == pytest.approx(
+            2.0 * (scale - 1.0), rel=1e-6)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"slip_speed": 0.0}, "Criteria.slip_speed = 0.0 is out of range: must be > 0"),
+    ({"completion": 1.5}, r"Criteria.completion = 1.5 is out of range: must be in \(0.0, 1.0\]"),
+])
+def test_bad_criteria_are_refused(kwargs, message):
+    with pytest.raises(ParameterError, match=message):
+        Criteria(**kwargs)

@@ -1,0 +1,130 @@
+"""Stories of the ground patches (mjcf.add_patches, scenarios/ice-patch.toml): a wheel on a
+patch takes the patch's friction and not the floor's, the later of two overlapping patches
+decides, the slip-free plant ignores patches, the ice patch makes MuJoCo's wheels slide where
+it lies, the Coulomb estimate reads the friction under each wheel, and bad patches in a
+scenario file are clear errors."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from ttwr_mj.core.coulomb import coulomb_estimate
+from ttwr_mj.core.errors import ConfigError
+from ttwr_mj.core.ground import region_of
+from ttwr_mj.core.params import WHEELS, GroundPatch, MujocoSettings, RobotParams
+from ttwr_mj.plants.mujoco import mjcf, names
+from ttwr_mj.plants.mujoco.plant import MujocoPlant
+from ttwr_mj.sim.config import SCENARIO_DIR, load_scenario
+from ttwr_mj.sim.run import run_scenario
+
+ICE = SCENARIO_DIR / "ice-patch.toml"
+
+
+def _contact_friction(plant: MujocoPlant) -> dict[str, float]:
+    """Sliding friction of each tire's contact in ``plant.data``, by tire geom name."""
+    m, d = plant.model, plant.data
+    out = {}
+    for con in d.contact[:d.ncon]:
+        for g in (con.geom1, con.geom2):
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+            if name in names.WHEEL_GEOMS.values():
+                out[name] = float(con.friction[0])
+    return out
+
+
+def test_a_wheel_on_a_patch_takes_the_patch_friction_and_not_the_floors():
+    # a patch under the tractor's right wheel only (P at the origin, right wheel at y = -0.1)
+    patch = GroundPatch(center=(0.0, -0.1), size=(0.1, 0.06), friction=0.05)
+    plant = MujocoPlant(RobotParams(), MujocoSettings(friction=0.8), patches=(patch,))
+    plant.reset(0.0, 0.0, 0.0, 0.0)
+    friction = _contact_friction(plant)
+    assert friction[names.WHEEL_GEOMS["tractor_right"]] == 0.05
+    for wheel in WHEELS[1:]:
+        assert friction[names.WHEEL_GEOMS[wheel]] == 0.8
+    # the wheel stands on the mat, not on the floor: one contact, with the patch geom
+    patch_id = plant.model.geom(names.PATCH_GEOM.format(index=0)).id
+    tire = plant.model.geom(names.WHEEL_GEOMS["tractor_right"]).id
+    pairs = {(c.geom1, c.geom2) for c in plant.data.contact[:plant.data.ncon]}
+    assert {p for p in pairs if tire in p} == {(patch_id, tire)}
+    # and the contact column's friction use divides by the patch's friction
+    row = plant.row()
+    assert 0.0 < row["friction_use_tractor_right"] < 1.0
+
+
+def test_the_later_of_two_overlapping_patches_decides():
+    low = GroundPatch(center=(0.0, -0.1), size=(0.4, 0.1), friction=0.3)
+    high = GroundPatch(center=(0.0, -0.1), size=(0.1, 0.06), friction=0.02)
+    plant = MujocoPlant(RobotParams(), MujocoSettings(), patches=(low, high))
+    plant.reset(0.0, 0.0, 0.0, 0.0)
+    assert _contact_friction(plant)[names.WHEEL_GEOMS["tractor_right"]] == 0.02
+    top = [plant.model.geom(names.PATCH_GEOM.format(index=k)) for k in range(2)]
+    tops = [float(g.pos[2] + g.size[2]) for g in top]
+    assert tops == pytest.approx([mjcf.PATCH_THICKNESS, 2 * mjcf.PATCH_THICKNESS])
+
+
+def test_patches_are_tinted_by_their_friction():
+    model = mjcf.build_model(RobotParams(), patches=(
+        GroundPatch(center=(0.0, 0.0), size=(1.0, 1.0), friction=0.01),
+        GroundPatch(center=(3.0, 0.0), size=(1.0, 1.0), friction=1.0)))
+    ice, rough = (model.geom_rgba[model.geom(names.PATCH_GEOM.format(index=k)).id]
+                  for k in range(2))
+    assert ice[2] > rough[2] and ice[0] > rough[0]  # ice is pale blue, 1.0 dark brown
+
+
+def test_the_ice_patch_leaves_the_slip_free_plant_unchanged_and_makes_mujoco_slide():
+    sc = load_scenario(ICE)
+    assert len(sc.patches) == 1 and sc.patches[0].friction == 0.05
+    bare = replace(sc, patches=())
+    with_patch, without = run_scenario(sc, "analytic"), run_scenario(bare, "analytic")
+    for column in without.columns:
+        np.testing.assert_array_equal(with_patch[column], without[column])
+    mj, mj_bare = run_scenario(sc, "mujoco"), run_scenario(bare, "mujoco")
+    lat = np.max([np.abs(mj[f"lat_slip_{w}"]) for w in WHEELS], axis=0)
+    lat_bare = np.max([np.abs(mj_bare[f"lat_slip_{w}"]) for w in WHEELS], axis=0)
+    on = ((region_of(sc.patches, mj.tractor_xy()) >= 0)
+          | (region_of(sc.patches, mj.trailer_xy()) >= 0))
+    assert on.any()
+    # measured: 0.219 m/s on the patch, 5.4e-4 m/s elsewhere and without the patch
+    assert lat[on].max() > 10.0 * lat_bare.max()
+    assert lat[~on].max() < 2.0 * lat_bare.max()
+
+
+def test_the_coulomb_estimate_reads_the_friction_under_each_wheel():
+    sc = load_scenario(ICE)
+    twin = run_scenario(replace(sc, record_period=sc.control_period), "analytic")
+    loads = mjcf.static_loads(sc.robot)
+    alone = coulomb_estimate(sc.robot, twin, loads)
+    split = coulomb_estimate(sc.robot, twin, loads, sc.patches)
+    assert alone.mu_patches is None and alone.mu_floor == alone.mu_required
+    # the start (the largest demand, 0.5) is off the patch; on the patch the wheels need
+    # much less: its breakdown friction is far below the floor's
+    assert split.mu_floor == alone.mu_required
+    assert 0.0 < split.mu_patches < 0.5 * split.mu_floor
+
+
+@pytest.mark.parametrize(("patch", "message"), [
+    ('center = [1.0, 2.0]\nsize = [0.0, 1.0]\nfriction = 0.1',
+     r"\[\[ground.patches\]\]\[0\]: GroundPatch.size\[0\] = 0.0 is out of range: must be > 0"),
+    ('center = [1.0, 2.0]\nsize = [1.0, 1.0]\nfriction = 0.0',
+     r"\[\[ground.patches\]\]\[0\]: GroundPatch.friction = 0.0 is out of range: must be >= "
+     r"1e-05"),
+    ('center = [1.0, 2.0]\nsize = [1.0, 1.0]\nfriction = nan',
+     r"GroundPatch.friction = nan must be a finite number"),
+    ('center = [1.0]\nsize = [1.0, 1.0]\nfriction = 0.1',
+     r"\[\[ground.patches\]\]\[0\].center: expected a pair \[x, y\] of numbers, got \[1.0\]"),
+    ('center = [1.0, 2.0]\nsize = [1.0, 1.0]',
+     r"\[\[ground.patches\]\]\[0\].friction: missing required key"),
+    ('center = [1.0, 2.0]\nsize = [1.0, 1.0]\nfriction = 0.1\nfrction = 0.2',
+     r"\[\[ground.patches\]\]\[0\].frction: unknown key; did you mean 'friction'\?"),
+])
+def test_bad_patches_in_a_scenario_file_are_clear_errors(tmp_path: Path, patch, message):
+    text = ICE.read_text().split("[[ground.patches]]")[0] + "[[ground.patches]]\n" + patch
+    file = tmp_path / "bad.toml"
+    file.write_text(text + "\n")
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(file)

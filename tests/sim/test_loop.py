@@ -1,0 +1,91 @@
+"""Stories of the closed-loop runners (sim/loop.py) at a failure: after a MuJoCo warning the
+engine resets the state to the model's reference pose, and neither runner records that pose
+as the run's last sample (the robot does not jump to the origin in the trajectory); every row
+holds the commanded and the applied torques."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ttwr_mj.core.trajectory import APPLIED_COLUMNS, Status
+from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.loop import run_batch_closed_loop, run_closed_loop
+from ttwr_mj.sim.run import batch_controller, make_controller, make_plant
+
+BREAK_AT = 0.3  # [s] when the test corrupts the state
+
+
+class Corrupting:
+    """The scenario's controller, which sets an infinite velocity into the MuJoCo data once
+    past ``BREAK_AT``: at the next step MuJoCo warns (mjWARN_BADQVEL) and resets the state."""
+
+    def __init__(self, controller, qvel) -> None:
+        self.controller, self.qvel, self.done = controller, qvel, False
+
+    def reset(self) -> None:
+        self.controller.reset()
+        self.done = False
+
+    def __call__(self, t, s, v, omega, phi):
+        if t > BREAK_AT and not self.done:
+            self.qvel[..., 0] = math.inf
+            self.done = True
+        return self.controller(t, s, v, omega, phi)
+
+
+@pytest.fixture
+def in_tmp_dir(tmp_path, monkeypatch):
+    """MuJoCo appends its warnings to MUJOCO_LOG.TXT in the working directory: keep it out."""
+    monkeypatch.chdir(tmp_path)
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_after_a_mujoco_warning_the_last_sample_is_not_the_reset_state():
+    sc = replace(preset("cycloid"), t_end=1.0)
+    plant = make_plant(sc, "mujoco")
+    plant.reset(*sc.path.start_pose(), 0.0)
+    controller = Corrupting(make_controller(sc), plant.data.qvel)
+    traj = run_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
+                           record_period=sc.record_period)
+    assert traj.status is Status.DIVERGED and "mjWARN_BADQVEL" in traj.message
+    # the reset state is P at the origin at time ~0; the last sample is the robot's
+    assert traj["t"][-1] > BREAK_AT - sc.record_period
+    assert np.all(np.diff(traj["t"]) > 0)
+    start = sc.path.start_pose()
+    assert math.hypot(traj["x"][-1] - start[0], traj["y"][-1] - start[1]) < 0.2
+    assert math.hypot(traj["x"][-1], traj["y"][-1]) > 0.25  # not at the origin
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_after_a_mujoco_warning_the_batch_keeps_the_last_sample_of_the_run():
+    sc = replace(preset("cycloid"), t_end=1.0)
+    plant = BatchMujocoPlant([sc.robot] * 2, [sc.mujoco] * 2, motor=sc.drive)
+    plant.reset(*sc.path.start_pose(), 0.0)
+    qvel = plant.batch.bind("qvel")
+    controller = Corrupting(batch_controller(sc, [sc.robot] * 2), qvel[:1])
+    trajs = run_batch_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
+                                  record_period=sc.record_period)
+    bad, good = trajs
+    assert bad.status is Status.DIVERGED and "mjWARN_BADQVEL" in bad.message
+    assert good.status is Status.OK and good["t"][-1] == pytest.approx(1.0)
+    assert np.all(np.diff(bad["t"]) > 0) and bad["t"][-1] > BREAK_AT - sc.record_period
+    assert math.hypot(bad["x"][-1], bad["y"][-1]) > 0.25  # not the reset pose at the origin
+    assert bad["x"][-1] == pytest.approx(np.interp(bad["t"][-1], good["t"], good["x"]),
+                                         abs=1e-9)
+
+
+def test_every_row_holds_the_commanded_and_the_applied_torques():
+    sc = replace(preset("cycloid"), t_end=0.5)
+    plant = make_plant(sc, "analytic")
+    plant.reset(*sc.path.start_pose(), 0.0)
+    traj = run_closed_loop(plant, make_controller(sc), t_end=0.5, s_end=sc.path.length,
+                           record_period=sc.record_period)
+    for column in APPLIED_COLUMNS:
+        assert column in traj.columns
+    # the default drive does not bind on the cycloid: applied = commanded
+    assert np.array_equal(traj["T_r_applied"], traj["T_r"])
