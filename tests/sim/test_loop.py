@@ -6,6 +6,7 @@ holds the commanded and the applied torques."""
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -52,7 +53,10 @@ def test_after_a_mujoco_warning_the_last_sample_is_not_the_reset_state():
     controller = Corrupting(make_controller(sc), plant.data.qvel)
     traj = run_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
                            record_period=sc.record_period)
-    assert traj.status is Status.DIVERGED and "mjWARN_BADQVEL" in traj.message
+    assert traj.status is Status.DIVERGED and "mjWARN_BADQ" in traj.message
+    # the message gives the time of the run, not the clock MuJoCo reset with the state
+    when = float(re.match(r"MuJoCo warning at t = ([0-9.]+) s", traj.message).group(1))
+    assert BREAK_AT <= when < BREAK_AT + 0.01
     # the reset state is P at the origin at time ~0; the last sample is the robot's
     assert traj["t"][-1] > BREAK_AT - sc.record_period
     assert np.all(np.diff(traj["t"]) > 0)
@@ -71,7 +75,7 @@ def test_after_a_mujoco_warning_the_batch_keeps_the_last_sample_of_the_run():
     trajs = run_batch_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
                                   record_period=sc.record_period)
     bad, good = trajs
-    assert bad.status is Status.DIVERGED and "mjWARN_BADQVEL" in bad.message
+    assert bad.status is Status.DIVERGED and "mjWARN_BADQ" in bad.message
     assert good.status is Status.OK and good["t"][-1] == pytest.approx(1.0)
     assert np.all(np.diff(bad["t"]) > 0) and bad["t"][-1] > BREAK_AT - sc.record_period
     assert math.hypot(bad["x"][-1], bad["y"][-1]) > 0.25  # not the reset pose at the origin

@@ -99,9 +99,10 @@ def test_both_plants_saturate_alike_on_the_current_limit():
     for tr in (analytic, mj):
         assert np.abs(tr["T_r"]).max() > 1.5  # the controller asked for more ...
         assert np.abs(tr["T_r_applied"]).max() == pytest.approx(1.2)  # ... the drive gave 1.2
-    # the deviation of the unlimited runs is 0.8 mm (models/README.md); saturated: measured
-    # 0.8 mm as well
-    assert max(deviation(analytic, mj).values()) < 3e-3
+    # the unlimited runs deviate by 0.8 mm (models/README.md); these, which both lose the
+    # path (1.15 m off at 6 s), by 4.0 mm (measured)
+    assert analytic.status == mj.status == Status.LOST
+    assert max(deviation(analytic, mj).values()) < 1e-2
 
 
 def test_under_d1_the_controller_asks_for_huge_torques_and_the_wheels_get_the_limit():

@@ -49,8 +49,8 @@ def test_a_wheel_on_a_patch_takes_the_patch_friction_and_not_the_floors():
     # the wheel stands on the mat, not on the floor: one contact, with the patch geom
     patch_id = plant.model.geom(names.PATCH_GEOM.format(index=0)).id
     tire = plant.model.geom(names.WHEEL_GEOMS["tractor_right"]).id
-    pairs = {(c.geom1, c.geom2) for c in plant.data.contact[:plant.data.ncon]}
-    assert {p for p in pairs if tire in p} == {(patch_id, tire)}
+    pairs = {frozenset((c.geom1, c.geom2)) for c in plant.data.contact[:plant.data.ncon]}
+    assert {p for p in pairs if tire in p} == {frozenset((patch_id, tire))}
     # and the contact column's friction use divides by the patch's friction
     row = plant.row()
     assert 0.0 < row["friction_use_tractor_right"] < 1.0

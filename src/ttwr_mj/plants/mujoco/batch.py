@@ -227,7 +227,7 @@ class BatchMujocoPlant:
             warned = moving & self._warnings.any(axis=1)
             for i in np.flatnonzero(warned & ~self._failed).tolist():
                 self._fail(i, Status.DIVERGED, warning_message(
-                    self._warnings[i].tolist(), float(self._time[i])))
+                    self._warnings[i].tolist(), self._clock))  # MuJoCo reset its clock
         if len(self._failures) > n_failed:  # their last sample: forces of the failed state
             self._forward(np.array(list(self._failures)[n_failed:]))
             self._clock = float(self._time.max())

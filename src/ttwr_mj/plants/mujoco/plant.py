@@ -55,9 +55,11 @@ _cos, _sin, _remainder = math.cos, math.sin, math.remainder
 
 
 def warning_message(counts: Sequence[int], t: float) -> str:
-    """The failure message of MuJoCo's warning counters ``counts`` at time t [s]."""
+    """The failure message of MuJoCo's warning counters ``counts`` raised in the control
+    period that started at time t [s] (the state's own clock is reset with it)."""
     parts = [f"{WARNING_NAMES[i]} x{n}" for i, n in enumerate(counts) if n]
-    return f"MuJoCo warning at t = {t:.6g} s: " + ", ".join(parts)
+    return (f"MuJoCo warning at t = {t:.6g} s (in the control period from then): "
+            + ", ".join(parts))
 
 
 def ground_friction(model: mujoco.MjModel, patches: Sequence[GroundPatch]) -> np.ndarray:
@@ -183,6 +185,7 @@ class MujocoPlant:
         self._theta = theta
         self._theta0 = theta - phi
         self._update()
+        self._t_before = self._t
 
     def measure(self) -> tuple[float, float, float, float, float]:
         """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]) as plain floats.
@@ -201,6 +204,7 @@ class MujocoPlant:
         so that :meth:`sample` has the contact forces of the new state.
         """
         m, d = self.model, self.data
+        self._t_before = self._t  # MuJoCo resets the clock with the state on a bad value
         ctrl = self._ctrl
         ctrl[self._act_r] = torque_right
         ctrl[self._act_l] = torque_left
@@ -233,7 +237,7 @@ class MujocoPlant:
         if self._failure is None:
             if any(self._warnings.tolist()):
                 self._failure = (Status.DIVERGED,
-                                 warning_message(self._warnings.tolist(), self.data.time))
+                                 warning_message(self._warnings.tolist(), self._t_before))
             elif self._bad:
                 self._failure = (Status.DIVERGED, self._bad)
         return self._failure
