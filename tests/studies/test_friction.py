@@ -1,17 +1,22 @@
 """Stories of the friction study: the breakdown criterion and its onset bracket, a case
-rebuilt from its configuration, the LIST syntax of the command line, and a sweep of a
-scenario file."""
+rebuilt from its configuration, the LIST syntax of the command line, a sweep of a
+scenario file, and a sweep of the ground patches' friction with the regime past the onset."""
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 from pathlib import Path
 
 import pytest
 
+from ttwr_mj.cli import main
 from ttwr_mj.cli.args import parse_grid
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.studies.friction.cases import friction_configs, scenario_of
+from ttwr_mj.core.params import MotorParams
+from ttwr_mj.sim.config import SCENARIO_DIR
+from ttwr_mj.studies.friction.cases import friction_configs, group_of, scenario_of
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, case_rows, onsets
 
 
@@ -103,3 +108,39 @@ def test_a_sweep_can_take_a_scenario_file(tmp_path: Path) -> None:
     assert [c["scenario"] for c in configs] == ["wide", "wide"]
     sc = scenario_of(configs[1])
     assert (sc.name, sc.robot.track, sc.mujoco.friction) == ("wide", 0.3, 1.0)
+
+
+def test_a_patch_friction_sweep_varies_the_patches_and_keeps_the_floor() -> None:
+    ice = str(SCENARIO_DIR / "ice-patch.toml")
+    configs = friction_configs([ice], None, [1.0], patch_frictions=[0.02, 0.5])
+    assert [(c["swept"], c["friction"], c["patch_friction"]) for c in configs] == \
+        [("patch_friction", 1.0, 0.02), ("patch_friction", 1.0, 0.5)]
+    assert group_of(configs[0]) == group_of(configs[1])  # one batch, one onset group
+    assert scenario_of(configs[0]).patches[0].friction == 0.02
+    with pytest.raises(ParameterError, match="scenario 'circle' has no ground patches"):
+        friction_configs(["circle"], None, [1.0], patch_frictions=[0.1])
+    with pytest.raises(ParameterError, match=r"GroundPatch\.friction = 0\.0 is out of range"):
+        friction_configs([ice], None, [1.0], patch_frictions=[0.0])
+
+
+@pytest.mark.slow
+def test_a_patch_sweep_reports_the_regime_past_the_onset(tmp_path: Path) -> None:
+    out = tmp_path / "patch"
+    code = main(["sweep", "--config", str(SCENARIO_DIR / "ice-patch.toml"),
+                 "--patch-friction", "0.02,1", "--speed-scale", "1", "--workers", "1",
+                 "--out", str(out)])
+    assert code == 0
+    with (out / "cases.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["patch_friction"]) for r in rows] == [0.02, 1.0]
+    ice, dry = rows
+    assert ice["status"] in ("slipped", "lost") and dry["status"] == "ok"
+    # on ice the wheels slide on the patch: time, distance and energy of the slip
+    assert float(ice["slip_time_s"]) > 0.1 and float(dry["slip_time_s"]) == 0.0
+    assert float(ice["slip_energy_j"]) > 100 * float(dry["slip_energy_j"])
+    assert float(ice["tractor_off_path_max_m"]) > 10 * float(dry["tractor_off_path_max_m"])
+    assert float(ice["spin_max_rps"]) <= 1.01 * MotorParams().no_load_speed
+    onset = json.loads((out / "onset.json").read_text())["onsets"]
+    assert [(o["swept"], o["bracket"]) for o in onset] == [("patch_friction", [0.02, 1.0])]
+    assert 0.0 < onset[0]["predicted"] < 0.5  # the demand on the patch, not at the start
+    assert (out / "regime_ice-patch.png").stat().st_size > 1000

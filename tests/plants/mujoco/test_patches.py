@@ -89,7 +89,7 @@ def test_the_ice_patch_leaves_the_slip_free_plant_unchanged_and_makes_mujoco_sli
     on = ((region_of(sc.patches, mj.tractor_xy()) >= 0)
           | (region_of(sc.patches, mj.trailer_xy()) >= 0))
     assert on.any()
-    # measured: 0.219 m/s on the patch, 5.4e-4 m/s elsewhere and without the patch
+    # measured: 0.059 m/s on the patch, 5.4e-4 m/s elsewhere and without the patch
     assert lat[on].max() > 10.0 * lat_bare.max()
     assert lat[~on].max() < 2.0 * lat_bare.max()
 

@@ -52,6 +52,13 @@ from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses
 #: at one point; a cylinder at two on its rim edges (measured), four allowed. A sensor reports
 #: how many contacts matched, so :meth:`Sampler.decode` detects an overflow.
 CONTACT_SLOTS = {"ellipsoid": 1, "sphere": 1, "cylinder": 4}
+
+
+def contact_slots(wheel_shape: str, patches: bool) -> int:
+    """Contact slots of each wheel's sensors: :data:`CONTACT_SLOTS`, doubled on a ground with
+    patches (a wheel crossing a patch's edge touches the ground below and the edge at once).
+    """
+    return CONTACT_SLOTS[wheel_shape] * (2 if patches else 1)
 #: Contact slots of a caster's sensor (a sphere: one point).
 CASTER_SLOTS = 1
 #: The contact sensors: per wheel a force and a motion sensor, then one force sensor per
@@ -97,12 +104,12 @@ def add_spin_sensors(spec: mujoco.MjSpec) -> None:
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=names.WHEEL_JOINTS[wheel])
 
 
-def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str) -> None:
+def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str, patches: bool = False) -> None:
     """Append the contact sensors to ``spec``, after the model's own sensors (which keep
     their addresses).
 
     Between the ground (the world body, first) and each tire (second),
-    ``CONTACT_SLOTS[wheel_shape]`` slots
+    :func:`contact_slots` slots
     each of ``{wheel}_contact_force`` (``data="found force"``, ``reduce="maxforce"``,
     evaluated with the accelerations: the forces of the last constraint solve in the contact
     frame, normal first) and ``{wheel}_contact_motion`` (``data="found normal tangent
@@ -110,7 +117,7 @@ def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str) -> None:
     current collision and the tire's velocity at the contact point relative to the floor);
     ``data="found force"`` (``CASTER_SLOTS``) for each caster. They add no state.
     """
-    slots = CONTACT_SLOTS[wheel_shape]
+    slots = contact_slots(wheel_shape, patches)
     for wheel in WHEELS:
         geom = names.WHEEL_GEOMS[wheel]
         _add_sensor(spec, FORCE_SENSORS[wheel], geom, _FOUND | _FORCE, _MAXFORCE, slots)
@@ -165,7 +172,8 @@ class Sampler:
     def __init__(self, index: ModelIndex, wheel_shape: str, constants: CaseConstants) -> None:
         m = index.model
         self.shape = wheel_shape
-        self.slots = k = CONTACT_SLOTS[wheel_shape]
+        # the slots the model's sensors hold (contact_slots: more with ground patches)
+        self.slots = k = index.sensor_dim(FORCE_SENSORS[WHEELS[0]]) // _FORCE_SLOT
         self.constants = constants
         sensors = SensorAddresses.of(index)
         force = [np.arange(index.sensor(FORCE_SENSORS[w]),

@@ -36,10 +36,11 @@ CASTER_DAMPING_RATIO = 0.5  # of the tractor's pitch mode on the two caster spri
 BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch inertias
 LINK_MASS = 1e-3  # [kg]: Section 3.3 neglects it; conditioning does not depend on it (README)
 LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll inertia)
-#: Thickness [m] of a ground patch: a mat on the floor, so that a wheel on it touches the
-#: patch and not the floor (a resting wheel sinks 3 um, README step 12); the k-th patch of a
-#: scenario lies (k + 1) x this high, so a later patch lies on an earlier one it overlaps.
-PATCH_THICKNESS = 1e-4
+#: Thickness [m] of a ground patch: a mat on the floor, thick enough that a wheel on it
+#: touches the patch and not the floor (a resting wheel sinks 3 um, README step 12), thin
+#: enough that its edge is no bump (README step 17: measured on the ice-patch cycloid); the
+#: k-th patch of a scenario lies (k + 1) x this high, so a later patch lies on an earlier one.
+PATCH_THICKNESS = 2e-5
 
 _INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -421,7 +422,7 @@ def build_spec(
 
     # -- contact sensors of the contact columns and the drives' spin rates (after the
     #    model's own sensors)
-    add_contact_sensors(spec, settings.wheel_shape)
+    add_contact_sensors(spec, settings.wheel_shape, bool(patches))
     add_spin_sensors(spec)
     return spec
 
