@@ -39,7 +39,8 @@ def compute(name: str, engines: Sequence[str]) -> dict[str, Any]:
         "fig8": lambda: fig.polynomial_figure(engines=engines),
         "fig9": lambda: fig.circle_figure(engines),
         "checks": lambda: {"hitch_angle": fig.hitch_angle_check(),
-                           "kinematic": fig.kinematic_check()},
+                           "kinematic": fig.kinematic_check(),
+                           "saturation": fig.saturation_check(engines)},
     }
     return makers[name]()
 

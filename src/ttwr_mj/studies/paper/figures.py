@@ -407,6 +407,38 @@ def circle_figure(engines: Sequence[str] = ("analytic",), mus: Sequence[float] =
     return out
 
 
+# -- the controller under saturation -------------------------------------------------------
+
+#: The controller's options under saturation (ControllerParams: anti_windup, allocation).
+SATURATION_OPTIONS = {"printed": (False, "wheel"), "anti-windup": (True, "wheel"),
+                      "steering first": (False, "steering"),
+                      "anti-windup, steering first": (True, "steering")}
+
+
+def saturation_check(engines: Sequence[str] = ("analytic",)) -> dict:
+    """The paper's d1 cycloid (dynamic target) with the default DC-motor drives, on the
+    slip-free plant and (where run) on MuJoCo, for each option of :data:`SATURATION_OPTIONS`:
+    ``runs[option][plant]`` is :func:`run_summary` plus the largest commanded and applied
+    torques and the thinned tractor path (plants: ``analytic``, ``mujoco``)."""
+    base = replace(preset("cycloid"), disturbance="d1", actuator="motor")
+    plants = ["analytic", *(["mujoco"] if any(e != "analytic" for e in engines) else [])]
+    out: dict[str, Any] = {"path": target_xy(base.path), "runs": {}}
+    for option, (anti_windup, allocation) in SATURATION_OPTIONS.items():
+        sc = replace(base, controller=replace(base.controller, anti_windup=anti_windup,
+                                              allocation=allocation))
+        out["runs"][option] = {}
+        for plant in plants:
+            tr = run_scenario(sc, plant)
+            out["runs"][option][plant] = {
+                **run_summary(sc.path, tr, sc.speed_target),
+                "path_covered": tr.meta["regime"]["path_covered"],
+                "torque_commanded_max_nm": float(np.abs([tr["T_r"], tr["T_l"]]).max()),
+                "torque_applied_max_nm": float(np.abs([tr["T_r_applied"],
+                                                       tr["T_l_applied"]]).max()),
+                "tractor": xy_points(tr, "x", "y")}
+    return out
+
+
 # -- checks before calling anything a disagreement -----------------------------------------
 
 

@@ -185,6 +185,30 @@ def _engines_markdown(figs: Mapping[str, Any], engines: Sequence[str]) -> str:
                       table])
 
 
+def _saturation_markdown(figs: Mapping[str, Any]) -> str:
+    sat = figs.get("checks", {}).get("saturation")
+    if not sat:
+        return ""
+    rows = []
+    for option, plants in sat["runs"].items():
+        for plant, r in plants.items():
+            rows.append([option, plant, r["status"], r["t_end_s"], r["path_covered"],
+                         r["tractor_max_m"], r["torque_commanded_max_nm"],
+                         r["torque_applied_max_nm"]])
+    table = markdown_table(
+        ["controller", "plant", "status", "run time [s]", "path covered", "tractor max [m]",
+         "largest commanded torque [N m]", "largest applied torque [N m]"], rows)
+    return "\n".join([
+        "## The controller under saturation (d1 cycloid, default DC-motor drives)", "",
+        "The paper's claim that the tractor stays on the path under d1 rests on unbounded "
+        "torque. With the default drives (2.55 N m, 32 rad/s per wheel) on both plants: the "
+        "paper's controller as printed (each drive clips its own torque), with the "
+        "anti-windup (its reference waits while the speed channel saturates, the sliding "
+        "surface's integral is held while the steering channel does), with the torque "
+        "allocation that keeps the torque difference before the sum, and with both "
+        "(docs/choices.md, \"The controller under saturation\").", "", table, ""])
+
+
 def reproduction_markdown(figs: Mapping[str, Any], meta: Mapping[str, Any]) -> str:
     """The text of ``results/paper/REPRODUCTION.md`` from the figure data and the run's
     metadata (engines, MuJoCo status, versions, command)."""
@@ -231,7 +255,8 @@ def reproduction_markdown(figs: Mapping[str, Any], meta: Mapping[str, Any]) -> s
         "", "## Claims", "", table, _disagreements_markdown(figs, rows),
         "## Optimal mu (ttwr_mj.optimal.optimal_mu)", "",
         "Coarse vectorised scan of mu, then bounded Brent refinement (xatol 1e-3); J_r in "
-        "m^2.", "", opt, _checks_markdown(figs), _engines_markdown(figs, engines),
+        "m^2.", "", opt, _checks_markdown(figs), _saturation_markdown(figs),
+        _engines_markdown(figs, engines),
         "## Figures", "",
         "fig3.png / fig4.png (d1 / d2: yaw-rate error, speed error, tractor paths), "
         "fig5.png / fig6.png (trailer paths, a = 0.2 / 0.4 m), fig7.png (J_r contours with "
