@@ -30,7 +30,9 @@ def axle_forces(robot: RobotParams, traj: Trajectory) -> dict[str, np.ndarray]:
 
     Newton-Euler on each body of the slip-free model (the paper's Section 3.3 mass
     distribution: each body's centre of mass on its axle midpoint, P or Q; the link
-    massless), along a trajectory with the columns phi, v, omega, T_r, T_l.
+    massless), along a trajectory with the columns phi, v, omega and the torques the wheels
+    received: ``T_r_applied``, ``T_l_applied`` where the trajectory has them (a run with
+    motors: the drives' output, not the controller's command), else ``T_r``, ``T_l``.
 
     Frames: t_T = (cos theta, sin theta), n_T = (-sin theta, cos theta) for the tractor,
     t_R, n_R likewise with theta0 for the trailer; the link points from Q to P along
@@ -77,7 +79,10 @@ def axle_forces(robot: RobotParams, traj: Trajectory) -> dict[str, np.ndarray]:
     """
     model = SlipFreeModel(robot)
     phi, v, om = traj["phi"], traj["v"], traj["omega"]
-    v_dot, om_dot, phi_dot = model.accelerations(phi, v, om, traj["T_r"], traj["T_l"], np)
+    applied = "T_r_applied" in traj.columns
+    torque_r = traj["T_r_applied"] if applied else traj["T_r"]
+    torque_l = traj["T_l_applied"] if applied else traj["T_l"]
+    v_dot, om_dot, phi_dot = model.accelerations(phi, v, om, torque_r, torque_l, np)
     c, g, _ = model.trailer_velocity(phi, 1.0, 0.0, np)
     step = 1e-6
     c_hi, g_hi, _ = model.trailer_velocity(phi + step, 1.0, 0.0, np)
@@ -96,8 +101,8 @@ def axle_forces(robot: RobotParams, traj: Trajectory) -> dict[str, np.ndarray]:
     m_trailer = robot.trailer_mass + 2.0 * robot.wheel_mass
     trailer_lat = m_trailer * v0 * om0 + p_n
     tractor_lat = m_tractor * v * om + p_t * np.sin(phi) - p_n * np.cos(phi)
-    f_r = (traj["T_r"] - iw * (v_dot + 0.5 * d * om_dot) / r) / r
-    f_l = (traj["T_l"] - iw * (v_dot - 0.5 * d * om_dot) / r) / r
+    f_r = (torque_r - iw * (v_dot + 0.5 * d * om_dot) / r) / r
+    f_l = (torque_l - iw * (v_dot - 0.5 * d * om_dot) / r) / r
     f0_r = -iw * (v0_dot + 0.5 * d * om0_dot) / r**2
     f0_l = -iw * (v0_dot - 0.5 * d * om0_dot) / r**2
     j_tractor = robot.tractor_yaw_inertia + 2.0 * robot.wheel_yaw_inertia \
