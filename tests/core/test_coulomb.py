@@ -11,6 +11,7 @@ import pytest
 
 from ttwr_mj.core.coulomb import axle_forces, coulomb_estimate
 from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.params import MotorParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
 from ttwr_mj.plants.mujoco.mjcf import static_loads
 from ttwr_mj.sim.config import preset
@@ -65,3 +66,26 @@ def test_the_coulomb_estimate_of_a_steady_circle_is_v_squared_over_r_per_body() 
     assert estimate.mu_required == pytest.approx(expected, rel=1e-7)
     assert estimate.mu_lateral == pytest.approx(expected, rel=1e-7)
     assert estimate.peak_speed_mps == speed
+
+
+def test_with_saturating_motors_the_forces_come_from_the_applied_torques() -> None:
+    # a 1.2 N m drive clips the cycloid's start: the wheels get the drive's torque, not the
+    # controller's command, and only the applied torques give the twin's acceleration
+    sc = replace(preset("cycloid"), motor=MotorParams(current_limit=1.6), t_end=4.0,
+                 record_period=2e-3)
+    traj = run_scenario(sc, "analytic")
+    assert np.abs(traj["T_r"] - traj["T_r_applied"]).max() > 0.3
+    model = SlipFreeModel(sc.robot)
+    measured = np.gradient(traj["v"], traj["t"])[5:-5]  # central differences, 2 ms samples
+    for torques, error in ((("T_r_applied", "T_l_applied"), 0.02), (("T_r", "T_l"), None)):
+        v_dot = model.accelerations(traj["phi"], traj["v"], traj["omega"],
+                                    traj[torques[0]], traj[torques[1]], np)[0][5:-5]
+        if error is None:  # the commanded torques: 2.3 m/s^2 off (measured)
+            assert np.abs(v_dot - measured).max() > 1.0
+        else:  # the applied ones: 5.4e-3 m/s^2 (the differences' error at torque steps)
+            assert np.abs(v_dot - measured).max() < error
+    commanded = Trajectory({k: v for k, v in traj.data.items()
+                            if k not in ("T_r_applied", "T_l_applied")})
+    wrong = axle_forces(sc.robot, commanded)["long_tractor_right"]
+    right = axle_forces(sc.robot, traj)["long_tractor_right"]
+    assert np.abs(wrong - right).max() > 3.0  # [N]: axle_forces reads the applied torques
