@@ -45,14 +45,14 @@ from ttwr_mj.studies.mismatch.spreads import (
     resolve_spreads,
 )
 
-#: The statuses of a run that finished in a physical regime. Issue 12 splits a finished run
-#: into "rolled" and "slipped"; then this set names those two instead of "ok".
-FINISHED = frozenset({Status.OK})
+#: The statuses of a run that covered the path on it: rolled (``ok``) or slipped.
+FINISHED = frozenset({Status.OK, Status.SLIPPED})
 
 
 def finished(status: str | Status) -> bool:
-    """Whether a run with ``status`` finished in a physical regime (:data:`FINISHED`); any
-    other run (diverged, singular, an error or a timeout) counts as a failure."""
+    """Whether a run with ``status`` finished on the path (:data:`FINISHED`); any other run
+    (lost, stalled, incomplete, diverged, singular, an error or a timeout) counts as a
+    failure of the controller or of the run."""
     return Status(status) in FINISHED
 
 
