@@ -184,7 +184,7 @@ def test_a_zero_spread_on_mujoco_gives_every_case_the_nominal_run() -> None:
     plan = plan_monte_carlo("cycloid", "mujoco", 2, 0, spread_scale=0.0, sensitivity=False,
                             t_end=0.5)
     outcomes = run_mismatch_cases(plan.configs())
-    assert [o.status for o in outcomes] == ["ok"] * 3
+    assert [o.status for o in outcomes] == ["incomplete"] * 3  # stopped by t_end, on the path
     assert all(o.metrics == outcomes[0].metrics for o in outcomes)
 
 

@@ -45,14 +45,16 @@ from ttwr_mj.studies.mismatch.spreads import (
     resolve_spreads,
 )
 
-#: The statuses of a run that covered the path on it: rolled (``ok``) or slipped.
-FINISHED = frozenset({Status.OK, Status.SLIPPED})
+#: The statuses of a run that stayed on the path: it rolled (``ok``) or slipped to the end,
+#: or was still moving along it when its time limit ended it (``incomplete``: ``--t-end``
+#: shorter than the path takes).
+FINISHED = frozenset({Status.OK, Status.SLIPPED, Status.INCOMPLETE})
 
 
 def finished(status: str | Status) -> bool:
     """Whether a run with ``status`` finished on the path (:data:`FINISHED`); any other run
-    (lost, stalled, incomplete, diverged, singular, an error or a timeout) counts as a
-    failure of the controller or of the run."""
+    (lost, stalled, diverged, singular, an error or a timeout) counts as a failure of the
+    controller or of the run."""
     return Status(status) in FINISHED
 
 
