@@ -21,7 +21,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.model import SlipFreeModel
+from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.output.video import RunView, open_renderer, record, video_frames, write_video
@@ -84,8 +84,7 @@ def mujoco_closed_loop(quick: bool) -> dict[str, float]:
     def closed_loop(record_period: float) -> tuple[float, Trajectory]:
         plant.reset(x, y, heading, sc.phi0)
         start = time.perf_counter()
-        traj = run_closed_loop(plant, controller, t_end=sc.duration, s_end=sc.path.length,
-                               record_period=record_period)
+        traj = run_closed_loop(plant, controller, sc, record_period=record_period)
         return time.perf_counter() - start, traj
 
     _, traj = closed_loop(sc.record_period)
@@ -151,18 +150,21 @@ def grid(quick: bool = False, loop_cases: int | None = None) -> dict[str, Any]:
 
 
 class _TorqueLog:
-    """A controller that also keeps every torque it returns (for an open-loop replay)."""
+    """A vectorised controller that also keeps every torque it returns (for an open-loop
+    replay)."""
+
+    vectorised = True
 
     def __init__(self, controller: Any) -> None:
         self.controller = controller
         self.torques: list[tuple[np.ndarray, np.ndarray]] = []
 
-    def reset(self) -> None:
-        self.controller.reset()
+    def reset(self, scenario: Scenario) -> None:
+        self.controller.reset(scenario)
         self.torques = []
 
-    def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
-        right, left = self.controller(t, s, v, omega, phi)
+    def __call__(self, obs: Observation) -> tuple[Any, Any]:
+        right, left = self.controller(obs)
         self.torques.append((right, left))  # new arrays each call: no copy needed
         return right, left
 
@@ -178,8 +180,8 @@ class _BatchTimer:
         self.scenario = sc = scenarios[0]
         robots = [s.robot for s in scenarios]
         self.plant = BatchMujocoPlant(robots, [s.mujoco for s in scenarios], nthread=nthread)
-        self.controller = _TorqueLog(batch_controller(sc, robots) if controller_robot is None
-                                     else make_controller(sc, SlipFreeModel(controller_robot)))
+        self.scenarios = list(scenarios)
+        self.controller = _TorqueLog(batch_controller(sc, robots, controller_robot))
         self.periods = np.zeros(len(scenarios), dtype=int)  # control periods each case ran
         self.steps = 0  # physics steps of one closed loop, summed over the simulations
 
@@ -195,8 +197,7 @@ class _BatchTimer:
         sc, plant = self.scenario, self.plant
         plant.reset(*sc.path.start_pose(), sc.phi0)
         start = time.perf_counter()
-        run_batch_closed_loop(plant, self.controller, t_end=sc.duration, s_end=sc.path.length,
-                              record_period=sc.record_period)
+        run_batch_closed_loop(plant, self.controller, self.scenarios)
         seconds = time.perf_counter() - start
         # a case stopped by a failure ran fewer periods; its clock says how many
         self.periods = np.rint(plant.batch.bind("time") / sc.control_period).astype(int)

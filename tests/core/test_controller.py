@@ -120,10 +120,11 @@ def test_controller_on_arrays_equals_the_controller_on_floats() -> None:
     scalar = []
     for s, v, om, phi in states:
         ctrl.reset()
-        scalar.append([ctrl(t, s + 0.1 * t, v, om, phi) for t in (0.0, 0.5, 1.0)])
+        scalar.append([ctrl.torques(t, s + 0.1 * t, v, om, phi) for t in (0.0, 0.5, 1.0)])
     ctrl.reset()
     arr = np.array(states).T
-    vector = [ctrl(t, arr[0] + 0.1 * t, arr[1], arr[2], arr[3]) for t in (0.0, 0.5, 1.0)]
+    vector = [ctrl.torques(t, arr[0] + 0.1 * t, arr[1], arr[2], arr[3])
+              for t in (0.0, 0.5, 1.0)]
     for i in range(4):
         for j in range(3):
             assert scalar[i][j][0] == pytest.approx(vector[j][0][i], rel=1e-6, abs=1e-9)

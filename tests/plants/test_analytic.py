@@ -107,5 +107,4 @@ def test_the_runner_wants_one_meta_dict_per_case() -> None:
     sc = preset("cycloid")
     plant = BatchAnalyticPlant([sc.robot, sc.robot])
     with pytest.raises(ParameterError, match=r"run_batch_closed_loop: 1 meta dicts for 2 cases"):
-        run_batch_closed_loop(plant, make_controller(sc), t_end=1.0, s_end=1.0,
-                              record_period=0.01, meta=[{}])
+        run_batch_closed_loop(plant, make_controller(sc), [sc, sc], t_end=1.0, meta=[{}])

@@ -23,8 +23,7 @@ ROUNDING = 1e-11
 def _alone(plant, scenario: Scenario):
     """The scalar run of ``plant`` under the controller of ``scenario``'s own robot."""
     plant.reset(*scenario.path.start_pose(), scenario.phi0)
-    return run_closed_loop(plant, make_controller(scenario), t_end=scenario.duration,
-                           s_end=scenario.path.length, record_period=scenario.record_period)
+    return run_closed_loop(plant, make_controller(scenario), scenario)
 
 
 def _other(scenario: Scenario):

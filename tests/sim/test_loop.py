@@ -25,18 +25,20 @@ class Corrupting:
     """The scenario's controller, which sets an infinite velocity into the MuJoCo data once
     past ``BREAK_AT``: at the next step MuJoCo warns (mjWARN_BADQVEL) and resets the state."""
 
+    vectorised = True  # in a batch: the wrapped paper controller on arrays
+
     def __init__(self, controller, qvel) -> None:
         self.controller, self.qvel, self.done = controller, qvel, False
 
-    def reset(self) -> None:
-        self.controller.reset()
+    def reset(self, scenario) -> None:
+        self.controller.reset(scenario)
         self.done = False
 
-    def __call__(self, t, s, v, omega, phi):
-        if t > BREAK_AT and not self.done:
+    def __call__(self, obs):
+        if obs.t > BREAK_AT and not self.done:
             self.qvel[..., 0] = math.inf
             self.done = True
-        return self.controller(t, s, v, omega, phi)
+        return self.controller(obs)
 
 
 @pytest.fixture
@@ -51,8 +53,7 @@ def test_after_a_mujoco_warning_the_last_sample_is_not_the_reset_state():
     plant = make_plant(sc, "mujoco")
     plant.reset(*sc.path.start_pose(), 0.0)
     controller = Corrupting(make_controller(sc), plant.data.qvel)
-    traj = run_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
-                           record_period=sc.record_period)
+    traj = run_closed_loop(plant, controller, sc)
     assert traj.status is Status.DIVERGED and "mjWARN_BADQ" in traj.message
     # the message gives the time of the run, not the clock MuJoCo reset with the state
     when = float(re.match(r"MuJoCo warning at t = ([0-9.]+) s", traj.message).group(1))
@@ -72,8 +73,7 @@ def test_after_a_mujoco_warning_the_batch_keeps_the_last_sample_of_the_run():
     plant.reset(*sc.path.start_pose(), 0.0)
     qvel = plant.batch.bind("qvel")
     controller = Corrupting(batch_controller(sc, [sc.robot] * 2), qvel[:1])
-    trajs = run_batch_closed_loop(plant, controller, t_end=1.0, s_end=sc.path.length,
-                                  record_period=sc.record_period)
+    trajs = run_batch_closed_loop(plant, controller, [sc] * 2)
     bad, good = trajs
     assert bad.status is Status.DIVERGED and "mjWARN_BADQ" in bad.message
     assert good.status is Status.OK and good["t"][-1] == pytest.approx(1.0)
@@ -87,8 +87,7 @@ def test_every_row_holds_the_commanded_and_the_applied_torques():
     sc = replace(preset("cycloid"), t_end=0.5)
     plant = make_plant(sc, "analytic")
     plant.reset(*sc.path.start_pose(), 0.0)
-    traj = run_closed_loop(plant, make_controller(sc), t_end=0.5, s_end=sc.path.length,
-                           record_period=sc.record_period)
+    traj = run_closed_loop(plant, make_controller(sc), sc)
     for column in APPLIED_COLUMNS:
         assert column in traj.columns
     # the default drive does not bind on the cycloid: applied = commanded

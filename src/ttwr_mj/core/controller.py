@@ -1,10 +1,12 @@
 """The paper's torque controller (Section 5): LQR on the tangential motion with a preview
 term, integral sliding mode on the yaw rate, and the torque map of Eq. 28.
 
-The controller sees only the measured state (t, s, v, omega, phi) and returns the wheel
-torques (T_r, T_l); it does not know which plant it drives. It works on plain floats (one
-robot, the per-step path of a simulation) or on numpy arrays of states (many cases sharing the
-path, the speed profile and the gains: the vectorised grids and batched sweeps).
+The controller implements the controller contract (:mod:`ttwr_mj.core.contract`): called on
+an observation it reads only the measured state (t, s, v, omega, phi) of it
+(:meth:`Controller.torques`, the law itself) and returns the wheel torques (T_r, T_l); it
+does not know which plant it drives, and never sees a position. It works on plain floats
+(one robot, the per-step path of a simulation) or on numpy arrays of states (many cases
+sharing the path, the speed profile and the gains: the vectorised grids and batched sweeps).
 
 Disturbances (Eq. 37) enter the tangential error system Delta X = (s - s~, v - v~) exactly as
 Eq. 37 writes them, at the controller-plant interface so that they act on any plant:
@@ -42,6 +44,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
@@ -118,7 +121,9 @@ class Preview:
 
 
 class Controller:
-    """LQR + integral sliding mode torque controller (Eq. 17-28).
+    """LQR + integral sliding mode torque controller (Eq. 17-28), a
+    :class:`~ttwr_mj.core.contract.TorqueController` (vectorised: it accepts observations
+    of many cases as arrays).
 
     Parameters
     ----------
@@ -141,6 +146,8 @@ class Controller:
         The drives of the driven wheels (their envelope is what ``params.allocation`` and
         ``params.anti_windup`` work with), or None for ideal actuators.
     """
+
+    vectorised = True
 
     def __init__(
         self, model: SlipFreeModel, path: Curve, speed: SpeedProfile, params: ControllerParams,
@@ -175,9 +182,11 @@ class Controller:
         self._saturating = self._steering or self._anti_windup
         self.reset()
 
-    def reset(self) -> None:
+    def reset(self, scenario: Any = None) -> None:
         """Forget the run: the next call starts a new one (omega(0), e(0), odometry, the
-        anti-windup's clock and held integral)."""
+        anti-windup's clock and held integral). ``scenario`` (the contract's argument) is not
+        read: the controller was built for its scenario
+        (:func:`ttwr_mj.sim.run.make_controller`)."""
         self._started = False
         self._e0: Any = 0.0
         self._s_offset: Any = 0.0
@@ -202,7 +211,12 @@ class Controller:
             return kdk.real, kdk.imag
         return self._curvature_at(s)
 
-    def __call__(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
+    def __call__(self, obs: Observation) -> tuple[Any, Any]:
+        """Wheel torques (T_r, T_l) [N m] for the observation ``obs``: :meth:`torques` of its
+        measured state (t, s, v, omega, phi)."""
+        return self.torques(obs.t, obs.s, obs.v, obs.omega, obs.phi)
+
+    def torques(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:
         """Wheel torques (T_r, T_l) [N m] for the measured state at time t [s].
 
         ``s`` [m], ``v`` [m/s], ``omega`` [rad/s], ``phi`` [rad] are floats, or arrays of the

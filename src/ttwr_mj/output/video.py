@@ -47,6 +47,7 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.params import WHEELS, RobotParams
 from ttwr_mj.core.regime import CRITERIA
@@ -232,6 +233,15 @@ class FrameRecorder:
     def __getattr__(self, name: str) -> Any:
         return getattr(self.plant, name)
 
+    @property
+    def path(self) -> Curve | None:
+        """The wrapped plant's :attr:`~ttwr_mj.plants.base.Plant.path` (the runner sets it)."""
+        return self.plant.path
+
+    @path.setter
+    def path(self, path: Curve | None) -> None:
+        self.plant.path = path
+
     def reset(self, x: float, y: float, theta: float, phi: float) -> None:
         self.plant.reset(x, y, theta, phi)
         self.qpos.clear()
@@ -239,10 +249,10 @@ class FrameRecorder:
         self._snapshot()
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> tuple[float, float, float, float, float] | None:
+                ) -> Observation | None:
         measured = self.plant.advance(torque_right, torque_left, record_next)
         due = len(self.samples) * self.frame_period - 0.5 * self.plant.control_period
-        if measured is not None and measured[0] >= due:
+        if measured is not None and measured.t >= due:
             self._snapshot()
         return measured
 

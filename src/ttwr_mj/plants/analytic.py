@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 
 from ttwr_mj import __version__
+from ttwr_mj.core.contract import Observation
+from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_positive
 from ttwr_mj.core.model import BETA_LIMIT, SlipFreeModel
 from ttwr_mj.core.motor import Envelope, wheel_spins
@@ -33,6 +35,7 @@ from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
 
 STATE_COLUMNS = (*(c for c in BASE_COLUMNS if c not in ("T_r", "T_l")), *SPIN_COLUMNS)
+_new = tuple.__new__
 
 
 def rk4_step(rhs: Callable[[list], list], state: list, h: float) -> list:
@@ -73,6 +76,7 @@ class AnalyticPlant:
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"AnalyticPlant.substeps = {substeps!r} must be an integer >= 1")
         self.substeps = substeps
+        self.path: Curve | None = None
         self._failure: tuple[Status, str] | None = None
         self.reset(0.0, 0.0, 0.0, 0.0)
 
@@ -82,9 +86,13 @@ class AnalyticPlant:
         self._failure = None
         self._check()
 
-    def measure(self) -> tuple[float, float, float, float, float]:
-        _, _, _, phi, v, om, s = self.state
-        return self.t, s, v, om, phi
+    def measure(self) -> Observation:
+        """The observation of the state: Q and theta0 from Theorem 1's geometry
+        (:meth:`SlipFreeModel.trailer_pose`) and beta = mu phi, as the trajectory's rows."""
+        x, y, th, phi, v, om, s = self.state
+        x0, y0, th0 = self.model.trailer_pose(x, y, th, phi)
+        return _new(Observation, (self.t, s, v, om, phi, self.model.mu * phi, x, y, th, x0, y0,
+                                  th0, self.path))
 
     def _rhs(self, st: list[float], tr: float, tl: float) -> list[float]:
         _, _, th, phi, v, om, _ = st
@@ -98,7 +106,7 @@ class AnalyticPlant:
         return [v * math.cos(th), v * math.sin(th), om, dphi, dv, dom, v]
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> tuple[float, float, float, float, float] | None:
+                ) -> Observation | None:
         if self._failure is not None:
             return None
         h = self.control_period / self.substeps
@@ -192,6 +200,7 @@ class BatchAnalyticPlant:
             raise ParameterError(f"BatchAnalyticPlant.substeps = {substeps!r} must be an "
                                  "integer >= 1")
         self.substeps = substeps
+        self.path: Curve | None = None
         self.reset(0.0, 0.0, 0.0, 0.0)
 
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
@@ -205,9 +214,11 @@ class BatchAnalyticPlant:
         self._failures: dict[int, tuple[Status, str]] = {}
         self._check(np.ones(n, dtype=bool))
 
-    def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        _, _, _, phi, v, om, s = self.state
-        return self.clock, s, v, om, phi
+    def measure(self) -> Observation:
+        x, y, th, phi, v, om, s = self.state
+        x0, y0, th0 = self.model.trailer_pose(x, y, th, phi, np)
+        return Observation(self.clock, s, v, om, phi, self.model.mu * phi, x, y, th, x0, y0,
+                           th0, self.path)
 
     def _rhs(self, st: list[np.ndarray], tr: np.ndarray, tl: np.ndarray,
              singular: np.ndarray) -> list[np.ndarray]:

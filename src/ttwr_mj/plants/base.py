@@ -5,6 +5,10 @@ A plant is a simulated robot advanced under the two wheel torques. The closed-lo
 (:func:`ttwr_mj.sim.loop.run_closed_loop` and :func:`ttwr_mj.sim.loop.run_batch_closed_loop`)
 only use these interfaces, so every study and metric works on every plant.
 
+What a controller sees is the plant's :class:`~ttwr_mj.core.contract.Observation`, returned
+by ``measure`` and (on the scalar plant) by ``advance``; it carries the plant's ``path``, the
+target curve that the runners set before a run.
+
 Recording is in two steps on both: :meth:`Plant.sample` copies the raw state cheaply once per
 recorded period, and :meth:`Plant.decode` turns many samples into trajectory rows at once,
 so that recording costs little on the per-step path.
@@ -17,6 +21,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ttwr_mj.core.contract import Observation
+from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import Status
 
@@ -33,6 +39,9 @@ class Plant(Protocol):
         (:mod:`ttwr_mj.core.motor`), or None for ideal torque sources.
     control_period:
         Time [s] one :meth:`advance` call moves the plant forward (torques held constant).
+    path:
+        The target curve its observations carry (:attr:`Observation.path`), or None; the
+        runners set it to their scenario's path.
     columns:
         Names of the values of each row of :meth:`decode`: every column of
         :data:`ttwr_mj.core.trajectory.BASE_COLUMNS` except ``T_r`` and ``T_l``, the driven
@@ -43,18 +52,20 @@ class Plant(Protocol):
     robot: RobotParams
     motor: MotorParams | None
     control_period: float
+    path: Curve | None
     columns: tuple[str, ...]
 
     def reset(self, x: float, y: float, theta: float, phi: float) -> None:
         """Place the robot at rest: P at (x, y) [m], tractor yaw theta, hitch angle phi [rad]."""
         ...
 
-    def measure(self) -> tuple[float, float, float, float, float]:
-        """Return what the controller sees: (t [s], s [m], v [m/s], omega [rad/s], phi [rad])."""
+    def measure(self) -> Observation:
+        """Return what the controller sees (:class:`~ttwr_mj.core.contract.Observation`:
+        t [s], s [m], v [m/s], omega [rad/s], phi, beta [rad], P, Q [m], their yaws, path)."""
         ...
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> tuple[float, float, float, float, float] | None:
+                ) -> Observation | None:
         """Hold the wheel torques T_r, T_l [N m] for one control period and return the new
         :meth:`measure`, or None once the plant has failed (:meth:`failure` says why).
         ``record_next`` says that :meth:`sample` follows (a plant may prepare the sample in
@@ -97,6 +108,8 @@ class BatchPlant(Protocol):
         The drives of every case (:attr:`Plant.motor`), or None.
     control_period:
         Time [s] one :meth:`advance` call moves the active cases forward (torques held).
+    path:
+        The target curve of every case (:attr:`Plant.path`).
     columns:
         Names of the values of each row of :meth:`decode`: those of :attr:`Plant.columns`.
     """
@@ -104,6 +117,7 @@ class BatchPlant(Protocol):
     size: int
     motor: MotorParams | None
     control_period: float
+    path: Curve | None
     columns: tuple[str, ...]
 
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
@@ -111,8 +125,9 @@ class BatchPlant(Protocol):
         (floats for all cases or arrays (N,))."""
         ...
 
-    def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(t [s] of the active cases, s [m], v [m/s], omega [rad/s], phi [rad])."""
+    def measure(self) -> Observation:
+        """The :class:`~ttwr_mj.core.contract.Observation` of every case: ``t`` [s] of the
+        active cases (a float), the other fields but ``path`` arrays (N,)."""
         ...
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,

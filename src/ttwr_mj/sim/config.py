@@ -1,7 +1,8 @@
 """Scenario files: TOML, read with :mod:`tomllib`, validated whole before anything runs.
 
 A file has the sections ``[robot]``, ``[path]`` (required, with ``kind``), ``[speed]``
-(required, with ``kind``), ``[static_speed]``, ``[controller]``, ``[run]``, ``[mujoco]``,
+(required, with ``kind``), ``[static_speed]``, ``[controller]`` (the paper's gains, or
+``class = "FILE.py:ClassName"`` and that class's keyword arguments), ``[run]``, ``[mujoco]``,
 ``[motor]`` and ``[ground]`` (its array of tables ``[[ground.patches]]``); see
 ``docs/scenario-files.md`` for every key and ``scenarios/*.toml`` for the shipped ones.
 Any error (syntax, unknown key, wrong type, missing key, value out of range, bad waypoint
@@ -29,6 +30,8 @@ from ttwr_mj.core.params import (
     RobotParams,
 )
 from ttwr_mj.core.target import CycloidNatural, RampCruise, RestToRest, SpeedProfile
+from ttwr_mj.sim.controllers import FORMAT as CONTROLLER_FORMAT
+from ttwr_mj.sim.controllers import ControllerClass, resolve
 from ttwr_mj.sim.scenario import Scenario
 
 #: The scenario files that ship with the package (package data ``ttwr_mj.scenarios``, built
@@ -193,6 +196,29 @@ class _Reader:
                               m=args.pop("gear_ratio"), **args)
         return self.build("[robot]", RobotParams, **args)
 
+    def controller(self, table: Any) -> tuple[ControllerParams, ControllerClass | None]:
+        """The paper's gains and the user's controller of a ``[controller]`` table: with
+        ``class = "FILE.py:ClassName"`` (a file relative to the scenario file's folder) or
+        ``"module:ClassName"``, the other keys are that class's keyword arguments (the gains
+        stay the defaults); without ``class`` (or ``class = "paper"``) they are the paper's
+        gains (:class:`ControllerParams`)."""
+        where = "[controller]"
+        if not isinstance(table, dict):
+            raise self.fail(where, f"expected a table, got {table!r}")
+        rest = {k: v for k, v in table.items() if k != "class"}
+        source = table.get("class", "paper")
+        if not isinstance(source, str):
+            raise self.fail(f"{where}.class", f"expected {STRING} ({CONTROLLER_FORMAT}), got "
+                                              f"{source!r}")
+        try:
+            resolved = resolve(source, self.file.parent)
+            if resolved is not None:
+                return ControllerParams(), ControllerClass(resolved, rest)
+        except ConfigError as exc:
+            raise self.fail(f"{where}.class", str(exc)) from None
+        schema = {"class": STRING, **_dataclass_keys(ControllerParams)}
+        return self.build(where, ControllerParams, **self.check(where, rest, schema)), None
+
     def patches(self, table: Any) -> tuple[GroundPatch, ...]:
         """The ``[[ground.patches]]`` of a ``[ground]`` table, each checked and built."""
         ground = self.check("[ground]", table, GROUND_KEYS)
@@ -231,8 +257,7 @@ def load_scenario(file: str | Path) -> Scenario:
     static = rd.speed("[static_speed]", doc["static_speed"], path) if "static_speed" in doc \
         else None
     robot = rd.robot(doc.get("robot", {}))
-    controller = rd.build("[controller]", ControllerParams, **rd.check(
-        "[controller]", doc.get("controller", {}), _dataclass_keys(ControllerParams)))
+    controller, controller_class = rd.controller(doc.get("controller", {}))
     mujoco = rd.build("[mujoco]", MujocoSettings, **rd.check(
         "[mujoco]", doc.get("mujoco", {}), _dataclass_keys(MujocoSettings)))
     motor = rd.build("[motor]", MotorParams, **rd.check(
@@ -243,7 +268,7 @@ def load_scenario(file: str | Path) -> Scenario:
         run = {**run, "control_period": mujoco.control_period}
     return rd.build("[run]", Scenario, name=name, path=path, speed=speed, static_speed=static,
                     robot=robot, controller=controller, mujoco=mujoco, motor=motor,
-                    patches=patches, **run)
+                    patches=patches, controller_class=controller_class, **run)
 
 
 def scenario_file(name: str) -> Path:

@@ -1,11 +1,14 @@
 """The closed loop: one controller, any plant, one trajectory record; for one robot
 (:func:`run_closed_loop`) and for N robots advanced together (:func:`run_batch_closed_loop`).
 
-The two runners do the same thing in the same order, case by case: call the controller on
-the measured state, record a sample every ``record_period`` (rounded to whole control
-periods) and at the last step, stop at ``t_end`` or at the end of the path ``s_end``, and stop
-a case whose plant fails or whose controller returns a non-finite torque, with its status and
-message, its state at the failure recorded when it is one of the run
+The two runners do the same thing in the same order, case by case: reset the controller for
+the scenario, call it on the plant's observation (:class:`~ttwr_mj.core.contract.Observation`,
+the controller contract of :mod:`ttwr_mj.core.contract`), record a sample every
+``record_period`` (rounded to whole control periods) and at the last step, stop at ``t_end``
+or at the end of the scenario's path, and stop a case whose plant fails, whose controller
+returns a non-finite torque (``diverged``) or whose controller raises or returns anything but
+two torques (``error``, a message naming the controller: never a traceback), with its status
+and message, its state at the failure recorded when it is one of the run
 (:meth:`~ttwr_mj.plants.base.Plant.recordable`: finite, and not the reference pose MuJoCo
 resets to after a warning). In a batch a stopped case is frozen while the others go on.
 Samples are kept raw (:meth:`~ttwr_mj.plants.base.Plant.sample`) and decoded into rows in
@@ -22,12 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from ttwr_mj.core.controller import Controller
+from ttwr_mj.core.contract import Observation, TorqueController, controller_name
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.motor import Envelope
 from ttwr_mj.core.params import MotorParams
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Status, Trajectory
 from ttwr_mj.plants.base import BatchPlant, Plant
+from ttwr_mj.sim.scenario import Scenario
 
 
 def with_applied(data: dict[str, np.ndarray], motor: MotorParams | None) -> dict[str, np.ndarray]:
@@ -43,36 +47,85 @@ def with_applied(data: dict[str, np.ndarray], motor: MotorParams | None) -> dict
     return {**data, **dict(zip(APPLIED_COLUMNS, applied, strict=True))}
 
 
+def _raised(controller: Any, t: float, exc: BaseException, where: str = "") -> str:
+    return (f"t = {t:.4f} s: controller {controller_name(controller)} raised{where} "
+            f"{type(exc).__name__}: {exc}")
+
+
+def _malformed(controller: Any, t: float, result: Any) -> str:
+    text = repr(result)
+    text = text if len(text) <= 80 else text[:77] + "..."
+    return (f"t = {t:.4f} s: controller {controller_name(controller)} returned {text}, not "
+            "two torques (T_r, T_l) [N m]")
+
+
+def _non_finite(controller: Any, t: float) -> str:
+    return f"t = {t:.4f} s: controller {controller_name(controller)} returned non-finite torques"
+
+
+def _reset(controller: Any, scenario: Scenario) -> str | None:
+    """``controller.reset(scenario)``; the failure message if it raised, else None."""
+    try:
+        controller.reset(scenario)
+    except Exception as exc:  # a user's controller: the run is flagged, never a traceback
+        return _raised(controller, 0.0, exc, " in reset(scenario):")
+    return None
+
+
+#: The torques recorded at a sample where the controller gave none (it raised).
+NO_TORQUE = (math.nan, math.nan)
+
+
 def run_closed_loop(
-    plant: Plant, controller: Controller, *, t_end: float, s_end: float, record_period: float,
+    plant: Plant, controller: TorqueController, scenario: Scenario, *,
+    t_end: float | None = None, record_period: float | None = None,
     meta: dict[str, Any] | None = None,
 ) -> Trajectory:
-    """Drive ``plant`` with ``controller`` until t_end [s] or arc length s_end [m].
+    """Drive ``plant`` with ``controller`` along ``scenario``'s path until t_end [s] or the
+    end of the path.
 
-    Samples are recorded every ``record_period`` (rounded to whole control periods) and at
-    the last step. A plant failure (singularity, divergence) or a non-finite torque stops the
-    run; the trajectory so far is returned with the status and the message.
+    The runner sets the plant's ``path`` to the scenario's (the observations carry it), calls
+    ``controller.reset(scenario)``, then the controller on every observation. Samples are
+    recorded every ``record_period`` [s] (rounded to whole control periods; default the
+    scenario's) and at the last step; ``t_end`` defaults to the scenario's duration. A plant
+    failure (singularity, divergence) or a non-finite torque (``diverged``), or a controller
+    that raises or returns anything but two torques (``error``), stops the run: the
+    trajectory so far is returned with the status and a message naming the controller (the
+    torques of the sample where the controller raised are NaN).
     """
+    t_end = scenario.duration if t_end is None else t_end
+    record_period = scenario.record_period if record_period is None else record_period
+    s_end = scenario.path.length
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
-    controller.reset()
+    plant.path = scenario.path
     samples: list[Any] = []
     torques: list[tuple[float, float]] = []
     status, message = Status.OK, ""
     advance, sample, isfinite = plant.advance, plant.sample, math.isfinite  # the hot loop's
-    t, s, v, omega, phi = plant.measure()
+    obs = plant.measure()
+    failed = _reset(controller, scenario)
     step = 0
-    while True:
-        torque_right, torque_left = controller(t, s, v, omega, phi)
-        done = step >= n_steps or s >= s_end
+    while failed is None:
+        try:
+            result = controller(obs)
+        except Exception as exc:  # a user's controller: the run is flagged, never a traceback
+            failed = _raised(controller, obs.t, exc)
+            break
+        try:
+            torque_right, torque_left = result
+            finite = isfinite(torque_right) and isfinite(torque_left)
+        except (TypeError, ValueError):
+            failed = _malformed(controller, obs.t, result)
+            break
+        done = step >= n_steps or obs.s >= s_end
         if step % n_record == 0 or done:
             samples.append(sample())
             torques.append((torque_right, torque_left))
         if done:
             break
-        if not (isfinite(torque_right) and isfinite(torque_left)):
-            status = Status.DIVERGED
-            message = f"t = {t:.4f} s: the controller returned non-finite torques"
+        if not finite:
+            status, message = Status.DIVERGED, _non_finite(controller, obs.t)
             break
         step += 1
         measured = advance(torque_right, torque_left, step % n_record == 0)
@@ -82,7 +135,11 @@ def run_closed_loop(
                 samples.append(sample())
                 torques.append((torque_right, torque_left))
             break
-        t, s, v, omega, phi = measured
+        obs = measured
+    if failed is not None:
+        status, message = Status.ERROR, failed
+        samples.append(sample())
+        torques.append(NO_TORQUE)
     table = np.column_stack([plant.decode(samples), np.array(torques, dtype=float)])
     columns = [*plant.columns, "T_r", "T_l"]
     data = {name: table[:, i].copy() for i, name in enumerate(columns)}
@@ -132,34 +189,154 @@ class _Recorder:
         return {name: self.store[c, case, :k] for c, name in enumerate(self.columns)}
 
 
+class _CaseByCase:
+    """Torques of the N cases of a batch: one call of a vectorised controller on the
+    observation of arrays, or one call per active case of its own scalar controller.
+
+    ``__call__(obs, active)`` returns (T_r, T_l, failures): arrays (N,) and a dict of the
+    cases whose controller raised or returned anything but two torques (shape (N,) each for
+    a vectorised one), ``{case: message}``; their torques are NaN. A non-finite torque is
+    left in the arrays (the runner flags it as ``diverged``).
+    """
+
+    def __init__(self, controller: TorqueController | Sequence[TorqueController],
+                 n: int) -> None:
+        self.n = n
+        self.shape = (n,)
+        if isinstance(controller, Sequence):
+            if len(controller) != n:
+                raise ParameterError(f"run_batch_closed_loop: {len(controller)} controllers "
+                                     f"for {n} cases")
+            self.cases: list[TorqueController] | None = list(controller)
+        else:
+            if not getattr(controller, "vectorised", False):
+                raise ParameterError(
+                    f"run_batch_closed_loop: controller {controller_name(controller)} is not "
+                    "vectorised (no vectorised = True): give one instance per case")
+            self.cases = None
+        self.controller = controller
+
+    def reset(self, scenarios: Sequence[Scenario]) -> dict[int, str]:
+        """Reset each controller for its case's scenario (a vectorised one for the first);
+        the failures, as from :meth:`__call__`."""
+        if self.cases is None:
+            failed = _reset(self.controller, scenarios[0])
+            return {} if failed is None else dict.fromkeys(range(self.n), failed)
+        out = {}
+        for i, (ctrl, sc) in enumerate(zip(self.cases, scenarios, strict=True)):
+            failed = _reset(ctrl, sc)
+            if failed is not None:
+                out[i] = failed
+        return out
+
+    def __call__(self, obs: Observation, active: np.ndarray
+                 ) -> tuple[np.ndarray, np.ndarray, dict[int, str]]:
+        if self.cases is None:
+            return self._vectorised(obs, active)
+        right, left = np.zeros(self.n), np.zeros(self.n)
+        failures = {}
+        rows = list(zip(*(np.asarray(a).tolist() for a in obs[1:12]), strict=True))
+        t, path = float(obs.t), obs.path
+        for i in np.flatnonzero(active).tolist():
+            ctrl = self.cases[i]
+            try:
+                result = ctrl(tuple.__new__(Observation, (t, *rows[i], path)))
+            except Exception as exc:  # a user's controller: flagged, never a traceback
+                failures[i] = _raised(ctrl, t, exc)
+                continue
+            try:
+                right[i], left[i] = result
+            except (TypeError, ValueError):
+                failures[i] = _malformed(ctrl, t, result)
+        for i in failures:
+            right[i] = left[i] = math.nan
+        return right, left, failures
+
+    def _vectorised(self, obs: Observation, active: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, dict[int, str]]:
+        ctrl = self.controller
+        try:
+            result = ctrl(obs)
+        except Exception as exc:
+            failed = _raised(ctrl, obs.t, exc)
+        else:
+            try:
+                right, left = result
+            except (TypeError, ValueError):
+                right = left = None
+            if getattr(right, "shape", None) == self.shape \
+                    and getattr(left, "shape", None) == self.shape:
+                return right, left, {}
+            failed = _malformed(ctrl, obs.t, result)
+        nan = np.full(self.n, math.nan)
+        return nan, nan.copy(), dict.fromkeys(np.flatnonzero(active).tolist(), failed)
+
+
 def run_batch_closed_loop(
-    plant: BatchPlant, controller: Controller, *, t_end: float, s_end: float,
-    record_period: float, meta: Sequence[dict[str, Any]] | None = None,
+    plant: BatchPlant, controller: TorqueController | Sequence[TorqueController],
+    scenarios: Sequence[Scenario], *, t_end: float | None = None,
+    record_period: float | None = None, meta: Sequence[dict[str, Any]] | None = None,
 ) -> list[Trajectory]:
-    """Drive the N cases of ``plant`` with ``controller`` (called on arrays) until each
-    reaches t_end [s] or arc length s_end [m] or fails; one trajectory per case.
+    """Drive the N cases of ``plant`` until each reaches t_end [s] or the end of the path
+    or fails; one trajectory per case.
+
+    ``controller`` is a vectorised controller (``vectorised = True``: called once per control
+    period on the observation of arrays, reset for ``scenarios[0]``) or a sequence of N
+    controllers, one per case (each reset for its case's scenario and called on its case's
+    scalar observation while the case runs). ``scenarios`` holds the scenario of each case;
+    they share the path (the first's is the plant's), ``t_end`` (default the first's
+    duration) and ``record_period`` (default the first's).
 
     Case by case this is :func:`run_closed_loop`: samples every
-    ``record_period`` (rounded to whole control periods) and at the last step; a failure or a
-    non-finite torque stops the case with its status and message, its last finite sample
-    recorded. A stopped case is frozen while the others go on; the loop ends when none is
-    left. ``meta`` holds one metadata dict per case.
+    ``record_period`` (rounded to whole control periods) and at the last step; a failure, a
+    non-finite torque or a controller error stops the case with its status and message, its
+    last finite sample recorded. A stopped case is frozen while the others go on; the loop
+    ends when none is left. ``meta`` holds one metadata dict per case.
     """
     n = plant.size
     if meta is not None and len(meta) != n:
         raise ParameterError(f"run_batch_closed_loop: {len(meta)} meta dicts for {n} cases")
+    if len(scenarios) != n:
+        raise ParameterError(f"run_batch_closed_loop: {len(scenarios)} scenarios for {n} "
+                             "cases")
+    first = scenarios[0]
+    t_end = first.duration if t_end is None else t_end
+    record_period = first.record_period if record_period is None else record_period
+    s_end = first.path.length
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
-    controller.reset()
+    command = _CaseByCase(controller, n)
+    plant.path = first.path
     recorder = _Recorder(plant, n, n_steps // n_record + 3)
     status = [Status.OK] * n
     message = [""] * n
     active = np.ones(n, dtype=bool)
     step = 0
+
+    def stop(failures: dict[int, str]) -> None:
+        """Stop the cases whose controller failed (raised, or gave no torques) at the current
+        state: their sample recorded with NaN torques, status ``error``."""
+        if not failures:
+            return
+        stopped = np.zeros(n, dtype=bool)
+        stopped[list(failures)] = True
+        nan = np.full(n, math.nan)
+        recorder.add(stopped & active, plant.sample(), nan, nan)
+        for i, text in failures.items():
+            status[i], message[i] = Status.ERROR, text
+        active[stopped] = False
+
     with np.errstate(all="ignore"):  # frozen and failing cases are detected per case below
-        t, s, v, omega, phi = plant.measure()
-        while True:
-            torque_right, torque_left = controller(t, s, v, omega, phi)
+        obs = plant.measure()
+        stop(command.reset(scenarios))
+        running = bool(active.any())
+        while running:
+            torque_right, torque_left, failures = command(obs, active)
+            if failures:
+                stop(failures)
+                if not active.any():
+                    break
+            s = obs.s
             if step >= n_steps:
                 done = active.copy()
             elif s.max() >= s_end:  # some case is at the end of the path (or frozen there)
@@ -177,7 +354,8 @@ def run_batch_closed_loop(
                 bad = active & ~(np.isfinite(torque_right) & np.isfinite(torque_left))
                 for i in np.flatnonzero(bad):
                     status[i] = Status.DIVERGED
-                    message[i] = f"t = {t:.4f} s: the controller returned non-finite torques"
+                    message[i] = _non_finite(command.cases[i] if command.cases else controller,
+                                             obs.t)
                 active &= ~bad
                 ending = True
             if ending and not active.any():
@@ -193,7 +371,7 @@ def run_batch_closed_loop(
                 active &= ~newly
                 if not active.any():
                     break
-            t, s, v, omega, phi = plant.measure()
+            obs = plant.measure()
             step += 1
     metas = meta or [{} for _ in range(n)]
     return [Trajectory(data=with_applied(recorder.data(i), plant.motor), meta=dict(metas[i]),

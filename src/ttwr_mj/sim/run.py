@@ -1,9 +1,13 @@
-"""Runs of scenarios: the plant of an engine, the paper's controller for a scenario, and one
-run (:func:`run_scenario`) or many runs of one scenario at once on the batched plants
-(:func:`run_batch_scenario` slip-free, :func:`run_batch` on MuJoCo), each with its metadata
-and the status of its physical regime (:func:`ttwr_mj.core.regime.judge`). The batched runs
-may drive every case with the controller of one nominal robot (``controller_robot``): plants
-whose parameters differ from the model the controller knows.
+"""Runs of scenarios: the plant of an engine, the controller of a scenario (the paper's, or
+the user's class of ``Scenario.controller_class``), and one run (:func:`run_scenario`) or
+many runs of one scenario at once on the batched plants (:func:`run_batch_scenario`
+slip-free, :func:`run_batch` on MuJoCo), each with its metadata and the status of its
+physical regime (:func:`ttwr_mj.core.regime.judge`). The batched runs may drive every case
+with the controller of one nominal robot (``controller_robot``): plants whose parameters
+differ from the model the controller knows (a user's controller is reset with scenarios of
+that robot). A batch calls the paper's controller (or a user's class that declares
+``vectorised = True``) once per control period on arrays, and any other user's controller
+case by case, one instance per case.
 
 The scenario's ``actuator`` decides the drives of both plants and what the controller knows
 of them (:attr:`Scenario.drive`); its ground patches reach the MuJoCo plant only.
@@ -18,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.contract import TorqueController
 from ttwr_mj.core.controller import Controller
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
@@ -56,9 +61,13 @@ def make_plant(scenario: Scenario, engine: str) -> Plant:
     raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
 
 
-def make_controller(scenario: Scenario, model: SlipFreeModel | None = None) -> Controller:
-    """The paper's controller for the scenario, computed from the slip-free model of its robot
-    (or from ``model``, e.g. a :meth:`SlipFreeModel.batch` model for many robots at once)."""
+def make_controller(scenario: Scenario, model: SlipFreeModel | None = None
+                    ) -> TorqueController:
+    """The controller of the scenario: a new instance of its ``controller_class``, or the
+    paper's controller computed from the slip-free model of its robot (or from ``model``,
+    e.g. a :meth:`SlipFreeModel.batch` model for many robots at once)."""
+    if scenario.controller_class is not None:
+        return scenario.controller_class.build()
     return Controller(
         model or SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
         scenario.controller, target=scenario.target, disturbance=scenario.disturbance,
@@ -86,11 +95,8 @@ def run_scenario(
         "plant": plant.meta(),
         "versions": versions(),
     }
-    return judge(scenario.path, run_closed_loop(
-        plant, controller, t_end=scenario.duration if t_end is None else t_end,
-        s_end=scenario.path.length,
-        record_period=scenario.record_period, meta=meta,
-    ))
+    return judge(scenario.path, run_closed_loop(plant, controller, scenario, t_end=t_end,
+                                                meta=meta))
 
 
 def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams], phi0: Any = None,
@@ -121,24 +127,41 @@ def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams], phi0: 
     phis = np.broadcast_to(np.asarray(phi0, dtype=float), (len(robots),))
     plant = BatchAnalyticPlant(robots, control_period=scenario.control_period,
                                motor=scenario.drive)
-    controller = make_controller(scenario, plant.model if controller_robot is None
-                                 else SlipFreeModel(controller_robot))
     x, y, heading = scenario.path.start_pose()
     plant.reset(x, y, heading, phis)
-    meta = [{"engine": "analytic",
-             "scenario": replace(scenario, robot=r, phi0=float(p)).describe(),
-             "plant": plant.meta(i), **_controller_meta(controller_robot)}
-            for i, (r, p) in enumerate(zip(robots, phis, strict=True))]
-    trajs = run_batch_closed_loop(plant, controller, t_end=scenario.duration,
-                                  s_end=scenario.path.length,
-                                  record_period=scenario.record_period, meta=meta)
+    cases = [replace(scenario, robot=r, phi0=float(p)) for r, p in zip(robots, phis,
+                                                                       strict=True)]
+    meta = [{"engine": "analytic", "scenario": sc.describe(), "plant": plant.meta(i),
+             **_controller_meta(controller_robot)} for i, sc in enumerate(cases)]
+    controller = batch_controller(scenario, robots, controller_robot, model=plant.model)
+    trajs = run_batch_closed_loop(plant, controller, _seen(cases, controller_robot),
+                                  meta=meta)
     return [judge(scenario.path, tr) for tr in trajs]
 
 
-def batch_controller(scenario: Scenario, robots: Sequence[RobotParams]) -> Controller:
-    """The paper's controller of ``scenario`` on arrays: the torque map of each case's robot
-    (:meth:`SlipFreeModel.batch`), the scenario's path, speed target and gains."""
-    return make_controller(scenario, SlipFreeModel.batch(list(robots)))
+def batch_controller(scenario: Scenario, robots: Sequence[RobotParams],
+                     controller_robot: RobotParams | None = None, *,
+                     model: SlipFreeModel | None = None
+                     ) -> TorqueController | list[TorqueController]:
+    """The controller of a batch of ``scenario`` with one case per robot: the paper's on
+    arrays (the torque map of each case's robot, :meth:`SlipFreeModel.batch` or ``model``,
+    or of ``controller_robot`` for every case; the scenario's path, speed target and gains),
+    one instance of a user's vectorised class, or one instance per case of any other."""
+    user = scenario.controller_class
+    if user is not None:
+        return user.build() if user.vectorised else [user.build() for _ in robots]
+    if controller_robot is not None:
+        return make_controller(scenario, SlipFreeModel(controller_robot))
+    return make_controller(scenario, model or SlipFreeModel.batch(list(robots)))
+
+
+def _seen(scenarios: Sequence[Scenario], controller_robot: RobotParams | None
+          ) -> list[Scenario]:
+    """The scenarios the controllers are reset with: the cases', with ``controller_robot``
+    as their robot when one is given (a user's controller then knows only that one)."""
+    if controller_robot is None:
+        return list(scenarios)
+    return [replace(sc, robot=controller_robot) for sc in scenarios]
 
 
 def _controller_meta(controller_robot: RobotParams | None) -> dict[str, Any]:
@@ -209,14 +232,12 @@ def run_batch(
     plant = BatchMujocoPlant(robots, [sc.mujoco for sc in scenarios], nthread=nthread,
                              deadline=deadline, motor=first.drive,
                              patches=[sc.patches for sc in scenarios])
-    controller = batch_controller(first, robots) if controller_robot is None \
-        else make_controller(first, SlipFreeModel(controller_robot))
+    controller = batch_controller(first, robots, controller_robot)
     x, y, heading = first.path.start_pose()
     plant.reset(x, y, heading, first.phi0)
     metas = [{"engine": "mujoco", "scenario": sc.describe(), "plant": plant.meta(i),
               **_controller_meta(controller_robot), **(meta(i) if meta else {})}
              for i, sc in enumerate(scenarios)]
-    trajs = run_batch_closed_loop(plant, controller, t_end=first.duration,
-                                  s_end=first.path.length, record_period=first.record_period,
+    trajs = run_batch_closed_loop(plant, controller, _seen(scenarios, controller_robot),
                                   meta=metas)
     return [judge(first.path, tr) for tr in trajs]

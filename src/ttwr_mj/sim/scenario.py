@@ -23,6 +23,7 @@ from ttwr_mj.core.params import (
     RobotParams,
 )
 from ttwr_mj.core.target import SpeedProfile, check_target
+from ttwr_mj.sim.controllers import ControllerClass
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,9 @@ class Scenario:
     and divides ``t_end``. A run ends at the end of the path or at t_end, whichever is first.
     ``actuator`` is ``"motor"`` (the drives of ``motor`` on both plants, the default) or
     ``"ideal"`` (the paper's unlimited torque sources); ``patches`` are the ground patches of
-    the MuJoCo floor (the slip-free plant ignores them).
+    the MuJoCo floor (the slip-free plant ignores them). ``controller_class`` is a user's
+    controller (:class:`~ttwr_mj.sim.controllers.ControllerClass`) that drives the run
+    instead of the paper's, whose gains ``controller`` then holds unused; None: the paper's.
     """
 
     name: str
@@ -55,6 +58,7 @@ class Scenario:
     actuator: str = "motor"
     motor: MotorParams = field(default_factory=MotorParams)
     patches: tuple[GroundPatch, ...] = ()
+    controller_class: ControllerClass | None = None
 
     def __post_init__(self) -> None:
         owner = f"Scenario({self.name!r})"
@@ -65,6 +69,9 @@ class Scenario:
         for patch in self.patches:
             if not isinstance(patch, GroundPatch):
                 raise ParameterError(f"{owner}.patches: {patch!r} is not a GroundPatch")
+        if not isinstance(self.controller_class, ControllerClass | None):
+            raise ParameterError(f"{owner}.controller_class = {self.controller_class!r} is "
+                                 "not a ControllerClass (or None: the paper's controller)")
         check_target(self.target)
         check_disturbance(self.disturbance)
         require_finite(owner, "phi0", self.phi0)
@@ -99,7 +106,10 @@ class Scenario:
         return self.t_end / self.speed_scale
 
     def describe(self) -> dict[str, Any]:
-        """JSON-serialisable record of the scenario."""
+        """JSON-serialisable record of the scenario (with ``controller_class`` only when a
+        user's controller drives it)."""
+        user = {} if self.controller_class is None else {
+            "controller_class": self.controller_class.describe()}
         return {
             "name": self.name,
             "path": self.path.describe(),
@@ -118,4 +128,5 @@ class Scenario:
             "actuator": self.actuator,
             "motor": self.motor.to_dict(),
             "patches": [p.to_dict() for p in self.patches],
+            **user,
         }

@@ -359,7 +359,7 @@ def test_gear_equality_holds_after_driving(mu):
         if i % 10 == 0:
             worst = max(worst, plant.row()["gear_residual"])
     assert plant.failure() is None
-    _, _, v, omega, phi = plant.measure()
+    _, _, v, omega, phi = plant.measure()[:5]
     assert v > 0.2 and omega > 0.1 and abs(phi) > 0.01  # the hitch really moved
     assert worst < 1e-4  # |beta - mu phi| from the world poses of the bodies [rad]
 

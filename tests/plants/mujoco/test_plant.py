@@ -49,7 +49,7 @@ def _drive_circle(robot: RobotParams, settings: MujocoSettings) -> Run:
     iv = iw = 0.0
     rows, v0 = [], []
     for _ in range(round(T_END / dt)):
-        t, _, v, w, _ = plant.measure()
+        t, _, v, w, _ = plant.measure()[:5]
         v_ref = SPEED * min(1.0, t / 2.0)
         w_ref = v_ref / RADIUS
         iv += (v_ref - v) * dt
@@ -97,7 +97,7 @@ def test_reset_puts_the_robot_at_rest_where_asked(x, y, theta, phi):
     plant = MujocoPlant(robot)
     plant.advance(1.0, 0.5)  # reset must clear any previous motion
     plant.reset(x, y, theta, phi)
-    t, s, v, omega, phi_m = plant.measure()
+    t, s, v, omega, phi_m = plant.measure()[:5]
     assert (t, s) == (0.0, 0.0)
     assert abs(v) < 1e-9 and abs(omega) < 1e-9
     assert phi_m == pytest.approx(phi, abs=1e-9)
@@ -127,7 +127,7 @@ def test_equal_torques_drive_straight(mu):
     plant.reset(1.0, 2.0, 0.3, 0.0)
     for _ in range(round(2.0 / plant.control_period)):
         plant.advance(0.4, 0.4)
-    t, s, v, omega, phi = plant.measure()
+    t, s, v, omega, phi = plant.measure()[:5]
     row = plant.row()
     assert t == pytest.approx(2.0) and v > 0.3
     assert abs(omega) < 1e-9 and abs(phi) < 1e-9 and abs(row["beta"]) < 1e-9
@@ -166,7 +166,8 @@ def test_row_and_measure_do_not_alias_mujoco_data():
     row, measured = plant.row(), plant.measure()
     kept_row, kept_measured = dict(row), tuple(measured)
     assert all(type(value) is float for value in row.values())
-    assert all(type(value) is float for value in measured)
+    assert all(type(value) is float for value in measured[:-1])  # all but the path
+    assert measured.path is None  # no runner gave the plant one
     for _ in range(50):
         plant.advance(0.6, 0.4)
     assert row == kept_row and measured == kept_measured
@@ -429,10 +430,10 @@ def test_theorem_1_holds_in_closed_loop_on_the_paper_circle(mu):
     controller = make_controller(scenario)
     x, y, heading = scenario.path.start_pose()
     plant.reset(x, y, heading, scenario.phi0)
-    controller.reset()
+    controller.reset(scenario)
     rows, v0 = [], []
     for _ in range(round(20.0 / plant.control_period)):
-        plant.advance(*controller(*plant.measure()))
+        plant.advance(*controller(plant.measure()))
         assert plant.failure() is None
         rows.append(plant.sample())
         v0.append(plant.trailer_speed())

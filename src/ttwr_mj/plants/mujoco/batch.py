@@ -42,6 +42,8 @@ import mujoco.batch
 import numpy as np
 
 from ttwr_mj.core.angles import wrap_array, yaw_array
+from ttwr_mj.core.contract import Observation
+from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import GroundPatch, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import Status
@@ -108,6 +110,7 @@ class BatchMujocoPlant:
         self.robots = tuple(robots)
         self.settings = tuple(settings)
         self.motor = motor
+        self.path: Curve | None = None
         self.plants = [MujocoPlant(r, s, scene, motor, g)
                        for r, s, g in zip(robots, settings, grounds, strict=True)]
         self.models = [plant.model for plant in self.plants]
@@ -132,12 +135,13 @@ class BatchMujocoPlant:
         self._act_r, self._act_l = first.index.actuators(names.MOTORS)
         self.sensors = sen = first.sensors
         # the sensors read every control period: quaternions, the velocity of P, the yaw
-        # rate, the heights of P and Q
+        # rate, the heights of P and Q, the positions of P and Q
         self._hot = np.array([*range(sen.tractor_quat, sen.tractor_quat + 4),
                               *range(sen.trailer_quat, sen.trailer_quat + 4),
                               sen.tractor_linvel, sen.tractor_linvel + 1,
                               sen.tractor_angvel + 2, sen.tractor_pos + 2,
-                              sen.trailer_pos + 2])
+                              sen.trailer_pos + 2, sen.tractor_pos, sen.tractor_pos + 1,
+                              sen.trailer_pos, sen.trailer_pos + 1])
         self._mu = np.array([r.mu for r in robots])
         self._r = np.array([r.wheel_radius for r in robots])
         self.sampler = Sampler(first.index, settings[0].wheel_shape, CaseConstants(
@@ -179,9 +183,12 @@ class BatchMujocoPlant:
         self._clock = float(self._time.max())
         self._forces_current = False  # the last step ended with mj_forward (see advance)
 
-    def measure(self) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]); arrays (N,), views: do not edit."""
-        return self._clock, self._s, self._v, self._omega, self._phi
+    def measure(self) -> Observation:
+        """The :class:`~ttwr_mj.core.contract.Observation` of every case (those of
+        :meth:`MujocoPlant.measure`); arrays (N,), views: do not edit."""
+        x, y, x0, y0 = self._pq
+        return Observation(self._clock, self._s, self._v, self._omega, self._phi, self._beta,
+                           x, y, self._yaw[0], x0, y0, self._yaw[1], self.path)
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
                 active: np.ndarray, record_next: bool = False) -> None:
@@ -273,12 +280,13 @@ class BatchMujocoPlant:
 
     # ------------------------------------------------------------------ internals
     def _update(self, cases: np.ndarray) -> None:
-        """Refresh v, omega, phi, the continuous yaws and the state checks of ``cases``.
+        """Refresh v, omega, phi, beta, P, Q, the continuous yaws and the state checks of
+        ``cases``.
 
         The arithmetic of :meth:`MujocoPlant._update`, elementwise. A case that was not
         stepped has unchanged sensors, so its values are unchanged too.
         """
-        vals = self._sd[:, self._hot].T  # (13, N): the sensors read every control period
+        vals = self._sd[:, self._hot].T  # (17, N): the sensors read every control period
         q = vals[:8].reshape(2, 4, -1)  # quaternions (w, x, y, z) of tractor and trailer
         qx, qy = q[:, 1], q[:, 2]
         yaw = yaw_array(q[:, 0], qx, qy, q[:, 3])  # (2, N)
@@ -289,6 +297,8 @@ class BatchMujocoPlant:
         self._phi = turn[0]
         self._yaw = self._yaw + turn[1:]
         self._raw = yaw
+        self._pq = px, py, qx0, qy0 = vals[13:17]
+        self._beta = wrap_array(np.arctan2(py - qy0, px - qx0) - yaw[1])
         tilt = qx * qx + qy * qy
         bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
         if bad.any() or not math.isfinite(vals.sum()):  # the rare path: find the cases

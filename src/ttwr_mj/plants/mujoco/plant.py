@@ -33,6 +33,8 @@ import mujoco
 import numpy as np
 
 from ttwr_mj.core.angles import TWO_PI, wrap, yaw
+from ttwr_mj.core.contract import Observation
+from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_finite
 from ttwr_mj.core.params import GroundPatch, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
@@ -51,7 +53,8 @@ WARNING_NAMES = [mujoco.mjtWarning(i).name for i in range(int(mujoco.mjtWarning.
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
 _step, _step1, _step2 = mujoco.mj_step, mujoco.mj_step1, mujoco.mj_step2
 _forward_skip = mujoco.mj_forwardSkip
-_cos, _sin, _remainder = math.cos, math.sin, math.remainder
+_cos, _sin, _atan2, _remainder = math.cos, math.sin, math.atan2, math.remainder
+_new = tuple.__new__
 
 
 def warning_message(counts: Sequence[int], t: float) -> str:
@@ -111,6 +114,7 @@ class MujocoPlant:
         self.settings = settings
         self.motor = motor
         self.patches = tuple(patches)
+        self.path: Curve | None = None
         self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
         self.model = m = build_model(robot, settings, self.model_file, motor, self.patches)
         self.data = mujoco.MjData(m)
@@ -187,16 +191,20 @@ class MujocoPlant:
         self._update()
         self._t_before = self._t
 
-    def measure(self) -> tuple[float, float, float, float, float]:
-        """(t [s], s [m], v [m/s], omega [rad/s], phi [rad]) as plain floats.
+    def measure(self) -> Observation:
+        """The :class:`~ttwr_mj.core.contract.Observation` of the state, plain floats.
 
         v is the velocity of P along the tractor heading, omega the tractor's world-z angular
-        velocity, phi = wrap(theta - theta0) from the two bodies' world orientations.
+        velocity, phi = wrap(theta - theta0) from the two bodies' world orientations, beta the
+        direction of the link QP relative to the trailer heading; P, Q, theta and theta0 are
+        the trajectory row's.
         """
-        return self._t, self._s, self._v, self._omega, self._phi
+        return _new(Observation, (self._t, self._s, self._v, self._omega, self._phi,
+                                  self._beta, self._x, self._y, self._theta, self._x0,
+                                  self._y0, self._theta0, self.path))
 
     def advance(self, torque_right: float, torque_left: float, record_next: bool = False
-                ) -> tuple[float, float, float, float, float] | None:
+                ) -> Observation | None:
         """Hold T_r, T_l [N m] for ``control_substeps`` physics steps, integrate s and return
         :meth:`measure`, or None once :meth:`failure` is set.
 
@@ -224,7 +232,9 @@ class MujocoPlant:
         self._s += 0.5 * (v_prev + self._v) * self.control_period
         if self._bad or any(self._warnings.tolist()):
             return None
-        return self._t, self._s, self._v, self._omega, self._phi
+        return _new(Observation, (self._t, self._s, self._v, self._omega, self._phi,
+                                  self._beta, self._x, self._y, self._theta, self._x0,
+                                  self._y0, self._theta0, self.path))
 
     def failure(self) -> tuple[Status, str] | None:
         """None while valid, else ``(Status.DIVERGED, message)``; sticky until :meth:`reset`.
@@ -312,17 +322,20 @@ class MujocoPlant:
 
     # ------------------------------------------------------------------ internals
     def _update(self) -> None:
-        """Read the pose sensors once and refresh t, v, omega, phi, the angles and the
-        state check."""
+        """Read the pose sensors once and refresh t, v, omega, phi, beta, P, Q, the angles and
+        the state check."""
         # the pose sensors in the order SensorAddresses.of checked: P (position, quaternion,
         # linear and angular velocity), then Q (position, quaternion; velocities not read)
-        (_, _, zp, qw, qx, qy, qz, vx, vy, _, _, _, wz,
-         _, _, zq, rw, rx, ry, rz) = self._pose[:20].tolist()
+        (xp, yp, zp, qw, qx, qy, qz, vx, vy, _, _, _, wz,
+         xq, yq, zq, rw, rx, ry, rz) = self._pose[:20].tolist()
         theta = yaw(qw, qx, qy, qz)
         theta0 = yaw(rw, rx, ry, rz)
         self._v = vx * _cos(theta) + vy * _sin(theta)
         self._omega = wz
         self._phi = _remainder(theta - theta0, TWO_PI)
+        # beta as the decoded row has it (contacts.Sampler.decode): QP against the trailer
+        self._beta = _remainder(_atan2(yp - yq, xp - xq) - theta0, TWO_PI)
+        self._x, self._y, self._x0, self._y0 = xp, yp, xq, yq
         self._theta += _remainder(theta - self._theta_raw, TWO_PI)
         self._theta0 += _remainder(theta0 - self._theta0_raw, TWO_PI)
         self._theta_raw = theta
