@@ -19,6 +19,7 @@ import numpy as np
 from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathError
 from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
+from ttwr_mj.sim.controllers import from_spec
 from ttwr_mj.sim.run import ENGINES
 from ttwr_mj.sim.scenario import Scenario
 
@@ -28,19 +29,48 @@ RESULTS = Path(os.environ.get("TTWR_RESULTS", "results"))
 BOUNDARY_ERRORS = (ParameterError, PathError, ModelError, ConfigError)
 
 
-def add_actuator_argument(parser: argparse.ArgumentParser) -> None:
-    """``--actuator {motor,ideal}``: the drives of every run of the command."""
+def add_actuator_argument(parser: argparse.ArgumentParser, *, controller: bool = True
+                          ) -> None:
+    """``--actuator {motor,ideal}``: the drives of every run of the command (and
+    ``--controller``, :func:`add_controller_argument`, unless ``controller`` is false)."""
     parser.add_argument("--actuator", choices=ACTUATORS,
                         help="motor: the DC-motor drives of the scenario's [motor] (torque and "
                              "speed limits, the default); ideal: the paper's unlimited torque "
                              "sources (default: the scenario's, motor unless it says ideal)")
+    if controller:
+        add_controller_argument(parser)
 
 
 def with_actuator(scenario: Scenario, args: argparse.Namespace) -> Scenario:
-    """``scenario`` with the ``--actuator`` of ``args`` (unchanged without it)."""
-    if getattr(args, "actuator", None) is None:
+    """``scenario`` with the ``--actuator`` and ``--controller`` of ``args`` (unchanged
+    without them)."""
+    if getattr(args, "actuator", None) is not None:
+        scenario = replace(scenario, actuator=args.actuator)
+    return with_controller(scenario, getattr(args, "controller", None))
+
+
+def add_controller_argument(parser: argparse.ArgumentParser) -> None:
+    """``--controller FILE.py:ClassName`` (or ``module:ClassName``, ``paper``,
+    ``baseline``): the controller of every run of the command."""
+    parser.add_argument("--controller", metavar="SPEC",
+                        help="the controller: FILE.py:ClassName or module:ClassName (a class "
+                             "with reset(scenario) and __call__(obs) -> (T_r, T_l), "
+                             "docs/controllers.md), paper (the paper's) or baseline (the "
+                             "position-feedback baseline); replaces the scenario's, without "
+                             "its [controller] keyword arguments (default: the scenario's)")
+
+
+def with_controller(scenario: Scenario, spec: str | None) -> Scenario:
+    """``scenario`` driven by the controller ``spec`` (``--controller``; None: unchanged).
+
+    Raises
+    ------
+    ConfigError
+        The controller does not load or does not build (:mod:`ttwr_mj.sim.controllers`).
+    """
+    if spec is None:
         return scenario
-    return replace(scenario, actuator=args.actuator)
+    return replace(scenario, controller_class=from_spec(spec))
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True) -> None:

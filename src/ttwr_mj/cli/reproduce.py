@@ -35,7 +35,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="recompute only these; the others are read from OUT")
     parser.add_argument("--replot", action="store_true",
                         help="recompute nothing: redraw and rewrite REPRODUCTION.md from OUT")
-    add_actuator_argument(parser)
+    add_actuator_argument(parser, controller=False)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:

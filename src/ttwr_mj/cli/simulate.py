@@ -44,7 +44,9 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             f"mu = {scenario.robot.mu}"
     save_figure(path_figure(scenario.path, {args.engine: traj}, title), out / "path.png")
     m = summary["metrics"]
-    print(f"{scenario.name} on {args.engine} ({scenario.actuator} actuators): status "
+    driver = "" if scenario.controller_class is None else \
+        f", controller {scenario.controller_class.source}"
+    print(f"{scenario.name} on {args.engine} ({scenario.actuator} actuators{driver}): status "
           f"{traj.status} {traj.message}")
     partial = "" if regime["complete"] else (
         f" [run ended early: {100.0 * regime['path_covered']:.1f} % of the path covered; "

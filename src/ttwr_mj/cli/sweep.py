@@ -85,7 +85,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
-                                   patch_frictions=patch)
+                                   patch_frictions=patch, controller=args.controller)
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         result = run_sweep(sweep, configs, args.out, workers=args.workers,
                            scheduler=args.scheduler, resume=args.resume)

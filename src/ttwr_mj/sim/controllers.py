@@ -156,3 +156,16 @@ class ControllerClass:
     def describe(self) -> dict[str, Any]:
         """JSON-serialisable record: ``{"class": source, "kwargs": {...}}``."""
         return {"class": self.source, "kwargs": dict(self.kwargs)}
+
+
+def from_spec(spec: str, folder: Path | None = None) -> ControllerClass | None:
+    """The controller that ``spec`` names (``--controller``: :func:`resolve`, no keyword
+    arguments), or None for the paper's.
+
+    Raises
+    ------
+    ConfigError
+        As :func:`resolve` and :class:`ControllerClass`.
+    """
+    source = resolve(spec, folder)
+    return None if source is None else ControllerClass(source)

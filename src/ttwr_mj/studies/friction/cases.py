@@ -34,6 +34,7 @@ from ttwr_mj.core.regime import slip_summary
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor, static_loads
 from ttwr_mj.sim.config import named_scenario
+from ttwr_mj.sim.controllers import from_spec
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
@@ -51,10 +52,12 @@ SWEPT = ("friction", "patch_friction")
 def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
                   mu: float | None = None, link: float | None = None,
                   t_end: float | None = None, actuator: str | None = None,
-                  patch_friction: float | None = None) -> Scenario:
+                  patch_friction: float | None = None, controller: str | None = None
+                  ) -> Scenario:
     """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
     friction (None: the scenario's), speed scale and the given overrides; ``patch_friction``
-    replaces the friction of every ground patch.
+    replaces the friction of every ground patch, ``controller`` (``--controller``,
+    :func:`~ttwr_mj.sim.controllers.from_spec`) the scenario's controller.
 
     Raises
     ------
@@ -62,7 +65,7 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
         Unknown scenario, friction below MuJoCo's smallest, speed scale not > 0, mu >= 1,
         link <= 0, t_end <= 0, an unknown actuator, a patch friction without patches.
     ConfigError
-        A bad scenario file.
+        A bad scenario file or controller.
     """
     sc = named_scenario(scenario)
     robot = sc.robot
@@ -77,6 +80,8 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
         changes["t_end"] = t_end
     if actuator is not None:
         changes["actuator"] = actuator
+    if controller is not None:
+        changes["controller_class"] = from_spec(controller)
     if patch_friction is not None:
         if not sc.patches:
             raise ParameterError(f"--patch-friction: scenario {sc.name!r} has no ground "
@@ -89,6 +94,7 @@ def friction_configs(
     scenarios: Sequence[str], frictions: Sequence[float] | None, speed_scales: Sequence[float],
     *, mu: float | None = None, link: float | None = None, t_end: float | None = None,
     actuator: str | None = None, patch_frictions: Sequence[float] | None = None,
+    controller: str | None = None,
 ) -> list[dict[str, Any]]:
     """One configuration per (scenario, speed scale, friction[, patch friction]),
     scenario-major. ``frictions`` None keeps each scenario's floor friction (a patch-friction
@@ -97,7 +103,8 @@ def friction_configs(
     A configuration holds the grid values, ``swept`` (``"friction"``, or
     ``"patch_friction"`` when ``patch_frictions`` is given) and ``setup``, the full
     description of the case's scenario (:meth:`Scenario.describe`): the case's identity for
-    the sweep runner.
+    the sweep runner; with ``controller`` (:func:`case_scenario`) also ``controller``, its
+    resolved source.
 
     Raises
     ------
@@ -118,14 +125,18 @@ def friction_configs(
             for f in [None] if frictions is None else frictions:
                 for pf in [None] if patch_frictions is None else patch_frictions:
                     sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end,
-                                       actuator=actuator, patch_friction=pf)
+                                       actuator=actuator, patch_friction=pf,
+                                       controller=controller)
+                    user = {} if controller is None else {"controller": (
+                        "paper" if sc.controller_class is None
+                        else sc.controller_class.source)}
                     configs.append({
                         "scenario": sc.name, "source": name,
                         "friction": sc.mujoco.friction, "patch_friction": pf,
                         "swept": swept, "speed_scale": kappa,
                         "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
                         "actuator": sc.actuator,
-                        "setup": json.loads(json.dumps(sc.describe())),
+                        "setup": json.loads(json.dumps(sc.describe())), **user,
                     })
     return configs
 
@@ -135,7 +146,8 @@ def scenario_of(config: Mapping[str, Any]) -> Scenario:
     (the preset changed since the sweep was planned)."""
     sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
                        mu=config["mu"], link=config["link"], t_end=config["t_end"],
-                       actuator=config["actuator"], patch_friction=config["patch_friction"])
+                       actuator=config["actuator"], patch_friction=config["patch_friction"],
+                       controller=config.get("controller"))
     if json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")
