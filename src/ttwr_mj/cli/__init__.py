@@ -25,6 +25,7 @@ COMMANDS = {
     "optimal-mu": "optimal_mu",
     "bench": "bench",
     "compare": "compare",
+    "controllers": "controllers",
 }
 
 

@@ -159,8 +159,10 @@ class PoseTracker:
             return right, left
         spin_r, spin_l = wheel_spins(obs.v, obs.omega, self._r, self._d)
         out_r, out_l = self._envelope.steering_first(right, left, spin_r, spin_l)
-        # hold an integrator while its channel could not deliver what it asked and its error
-        # would wind it further the same way
-        self._hold_v = (total - (out_r + out_l)) * e_v > 0.0
-        self._hold_w = (diff - (out_r - out_l)) * e_w > 0.0
+        # hold an integrator while its channel could not deliver what it asked (beyond the
+        # rounding of the allocation's sum and difference) and its error would wind it
+        # further the same way
+        short_v, short_w = total - (out_r + out_l), diff - (out_r - out_l)
+        self._hold_v = abs(short_v) > 1e-9 * (1.0 + abs(total)) and short_v * e_v > 0.0
+        self._hold_w = abs(short_w) > 1e-9 * (1.0 + abs(diff)) and short_w * e_w > 0.0
         return out_r, out_l

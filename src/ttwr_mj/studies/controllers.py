@@ -1,0 +1,234 @@
+"""The paper's controller against the position-feedback baseline
+(:class:`ttwr_mj.core.tracking.PoseTracker`) on the paper's three paths, on both plants, on
+the bare floor (friction 1) and across an ice patch (``ttwr-mj controllers``).
+
+compute (:func:`compare_controllers`: every run and its metrics) -> verdicts
+(:func:`verdicts`: which controller tracks closer, which returns to the path after the slip)
+-> figure and markdown (:func:`error_figure`, :func:`report_markdown`); :func:`write`
+writes the folder: ``runs.json``, ``runs.csv``, ``REPORT.md`` and ``cross_track.png``.
+
+The grounds: ``floor`` is each preset as it ships (friction 1); ``ice`` adds one ground patch
+of the size and friction of ``scenarios/ice-patch.toml`` (0.8 m along the path, 1.2 m across,
+friction 0.05) centred on the path at half its length and turned with the path's heading
+there (:func:`placed_patch`). On the cycloid that rule gives the file's patch (the top of the
+arch, heading 0) to 2e-16 m and 5e-16 rad, and the file's patch itself is used: a slip is a
+sharp event, and that difference alone moves the baseline's largest error from 5.1 to 8.2 mm
+(measured while writing). On the circle's three laps the robot crosses the patch three
+times. The slip-free plant ignores patches, so it runs the floor only.
+
+Returning to the path: a run that slipped (:func:`ttwr_mj.core.regime.slipping`) returns
+when the tractor's cross-track error comes back within :data:`RETURN_TOLERANCE` of the path
+at some sample after its last slipping sample.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ttwr_mj.core.files import atomic_write_json, atomic_write_text
+from ttwr_mj.core.metrics import cross_track, path_metrics
+from ttwr_mj.core.params import GroundPatch
+from ttwr_mj.core.regime import slip_summary, slipping
+from ttwr_mj.core.trajectory import APPLIED_COLUMNS, FAILURES, Trajectory
+from ttwr_mj.output.figures import plt, save_figure
+from ttwr_mj.output.tables import csv_text, markdown_table
+from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
+from ttwr_mj.sim.controllers import NAMED, ControllerClass
+from ttwr_mj.sim.run import run_scenario, versions
+from ttwr_mj.sim.scenario import Scenario
+
+#: The controllers compared: the paper's (None) and the baseline.
+CONTROLLERS = {"paper": None, "baseline": NAMED["baseline"]}
+#: The grounds: the bare floor, and the floor with the ice patch.
+GROUNDS = ("floor", "ice")
+#: The shipped scenario whose patch the ``ice`` ground copies.
+ICE_FILE = "ice-patch"
+#: [m] within which a tractor that slipped counts as back on the path: three times the
+#: largest cross-track error of either controller on the bare MuJoCo floor of the cycloid
+#: (0.6 mm each, measured while writing).
+RETURN_TOLERANCE = 2e-3
+
+
+def ice_patch(scenario: Scenario) -> GroundPatch:
+    """The ice patch of the ``ice`` ground on ``scenario``'s path (module notes): that of
+    :data:`ICE_FILE` on its own path, its copy at half the path's length on any other."""
+    ice = load_scenario(scenario_file(ICE_FILE))
+    if scenario.path.describe() == ice.path.describe():
+        return ice.patches[0]
+    return placed_patch(ice.patches[0], scenario.path)
+
+
+def placed_patch(template: GroundPatch, path: Any) -> GroundPatch:
+    """``template`` centred on ``path`` at half its length, turned with its heading there."""
+    half = 0.5 * path.length
+    x, y = (float(c) for c in path.position(half))
+    return replace(template, center=(x, y), yaw=float(path.heading(half)))
+
+
+def case_scenario(path: str, ground: str, controller: str, t_end: float | None = None
+                  ) -> Scenario:
+    """The preset ``path`` on ``ground`` driven by ``controller`` (a key of
+    :data:`CONTROLLERS`), with ``t_end`` [s] if given."""
+    sc = preset(path)
+    source = CONTROLLERS[controller]
+    changes: dict[str, Any] = {
+        "controller_class": None if source is None else ControllerClass(source)}
+    if ground == "ice":
+        changes["patches"] = (ice_patch(sc),)
+    if t_end is not None:
+        changes["t_end"] = t_end
+    return replace(sc, **changes)
+
+
+def recovery(path: Any, traj: Trajectory) -> dict[str, Any]:
+    """How the tractor came back after the run's last slip: ``slipped`` (any sample
+    slipping), ``slip_end_s`` (its last slipping sample), ``returned`` (None without a slip)
+    and ``return_s`` (the first later sample within :data:`RETURN_TOLERANCE`, or None)."""
+    slip = slipping(traj)
+    if not slip.any():
+        return {"slipped": False, "slip_end_s": None, "returned": None, "return_s": None}
+    last = int(np.flatnonzero(slip)[-1])
+    error = cross_track(path, traj.tractor_xy())[last + 1:]
+    back = np.flatnonzero(error <= RETURN_TOLERANCE)
+    t = traj["t"]
+    return {"slipped": True, "slip_end_s": float(t[last]), "returned": bool(back.size),
+            "return_s": float(t[last + 1 + back[0]]) if back.size else None}
+
+
+def run_metrics(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
+    """The numbers of one run: cross-track RMS and max of tractor and trailer, the RMS of
+    the applied torques (both wheels), status, path covered, slip time, recovery."""
+    metrics = path_metrics(scenario.path, traj)
+    torques = np.concatenate([traj[c] for c in APPLIED_COLUMNS])
+    return {
+        "status": str(traj.status), "message": traj.message,
+        "path_covered": traj.meta["regime"]["path_covered"],
+        "tractor_rms_m": metrics["tractor"]["cross_track_rms_m"],
+        "tractor_max_m": metrics["tractor"]["cross_track_max_m"],
+        "trailer_rms_m": metrics["trailer"]["cross_track_rms_m"],
+        "trailer_max_m": metrics["trailer"]["cross_track_max_m"],
+        "torque_rms_nm": float(np.sqrt(np.mean(np.square(torques)))),
+        "slip_time_s": slip_summary(traj)["slip_time_s"],
+        **recovery(scenario.path, traj),
+    }
+
+
+def compare_controllers(paths: Sequence[str] = PRESETS, *, t_end: float | None = None
+                        ) -> tuple[list[dict[str, Any]], dict[tuple, Trajectory]]:
+    """Run every (path, plant, ground, controller) case; the rows (JSON-ready) and the
+    trajectories by (path, engine, ground, controller)."""
+    rows, runs = [], {}
+    for path in paths:
+        for engine, grounds in (("analytic", ("floor",)), ("mujoco", GROUNDS)):
+            for ground in grounds:
+                for controller in CONTROLLERS:
+                    sc = case_scenario(path, ground, controller, t_end)
+                    traj = run_scenario(sc, engine)
+                    runs[path, engine, ground, controller] = traj
+                    rows.append({"path": path, "engine": engine, "ground": ground,
+                                 "controller": controller, **run_metrics(sc, traj)})
+    return rows, runs
+
+
+def verdicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per (path, plant, ground): which controller keeps the tractor and the trailer closer
+    to the path (by the max), and which of them returned after a slip."""
+    out = []
+    keys = list(dict.fromkeys((r["path"], r["engine"], r["ground"]) for r in rows))
+    for key in keys:
+        pair = {r["controller"]: r for r in rows if (r["path"], r["engine"], r["ground"]) == key}
+        paper, base = pair["paper"], pair["baseline"]
+        failed = [c for c, r in pair.items() if r["status"] in FAILURES]
+        entry = {"path": key[0], "engine": key[1], "ground": key[2], "failed": failed}
+        for body in ("tractor", "trailer"):
+            p, b = paper[f"{body}_max_m"], base[f"{body}_max_m"]
+            entry[f"closer_{body}"] = "baseline" if b < p else "paper"
+            entry[f"{body}_max_ratio"] = p / b if b > 0.0 else math.inf
+        entry["returned"] = {c: r["returned"] for c, r in pair.items()}
+        out.append(entry)
+    return out
+
+
+def error_figure(paths: Sequence[str], runs: dict[tuple, Trajectory]) -> plt.Figure:
+    """The tractor's cross-track error over time on the ice patch (MuJoCo), one panel per
+    path, both controllers, the return tolerance dashed."""
+    fig, axes = plt.subplots(len(paths), 1, figsize=(8, 2.6 * len(paths)), squeeze=False)
+    for ax, path in zip(axes[:, 0], paths, strict=True):
+        curve = preset(path).path
+        for controller in CONTROLLERS:
+            traj = runs[path, "mujoco", "ice", controller]
+            ax.semilogy(traj["t"], np.maximum(cross_track(curve, traj.tractor_xy()), 1e-6),
+                        label=controller)
+        ax.axhline(RETURN_TOLERANCE, color="grey", ls="--", lw=0.8)
+        ax.set_title(f"{path}: MuJoCo, ice patch")
+        ax.set_ylabel("tractor cross-track [m]")
+        ax.legend()
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.tight_layout()
+    return fig
+
+
+def _returned(row: dict[str, Any]) -> str:
+    if row["returned"] is None:
+        return "no slip"
+    if row["returned"]:
+        return f"yes, {row['return_s'] - row['slip_end_s']:.2f} s after"
+    return "no"
+
+
+def report_markdown(rows: Sequence[dict[str, Any]], verdict: Sequence[dict[str, Any]],
+                    command: str) -> str:
+    """``REPORT.md``: the table of every run and the verdicts."""
+    header = ["path", "plant", "ground", "controller", "status", "tractor RMS [m]",
+              "tractor max [m]", "trailer RMS [m]", "trailer max [m]", "torque RMS [N m]",
+              "back on the path after the slip"]
+    table = [[r["path"], r["engine"], r["ground"], r["controller"], r["status"],
+              r["tractor_rms_m"], r["tractor_max_m"], r["trailer_rms_m"], r["trailer_max_m"],
+              r["torque_rms_nm"], _returned(r)] for r in rows]
+    text = "# The paper's controller against the position-feedback baseline\n\n"
+    text += (f"Produced by `{command}`. Cross-track errors are distances to the target curve "
+             "(extended by its end tangents), over the whole run; the torque RMS is that of "
+             "the torques the drives applied, both wheels. The baseline is "
+             "`ttwr_mj.core.tracking.PoseTracker` (Kanayama's pose tracking with PI velocity "
+             "loops). The ice patch: 0.8 m x 1.2 m of friction 0.05 across the path at half "
+             "its length (on the cycloid, `scenarios/ice-patch.toml`'s). Back on the path: "
+             f"the tractor within {RETURN_TOLERANCE * 1e3:g} mm of the path after its last "
+             "slipping sample.\n\n")
+    text += markdown_table(header, table)
+    text += "\n## Verdicts\n\n"
+    for v in verdict:
+        back = ", ".join(f"{c}: {'no slip' if r is None else 'back' if r else 'not back'}"
+                         for c, r in v["returned"].items())
+        failed = f"; failed: {', '.join(v['failed'])}" if v["failed"] else ""
+        text += (f"- {v['path']}, {v['engine']}, {v['ground']}: tractor closer with the "
+                 f"{v['closer_tractor']} (paper/baseline max = {v['tractor_max_ratio']:.3g}), "
+                 f"trailer closer with the {v['closer_trailer']} "
+                 f"({v['trailer_max_ratio']:.3g}); {back}{failed}\n")
+    return text
+
+
+COLUMNS = ("path", "engine", "ground", "controller", "status", "path_covered",
+           "tractor_rms_m", "tractor_max_m", "trailer_rms_m", "trailer_max_m",
+           "torque_rms_nm", "slip_time_s", "slipped", "slip_end_s", "returned", "return_s")
+
+
+def write(out: str | Path, command: str, paths: Sequence[str] = PRESETS, *,
+          t_end: float | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Run the comparison and write ``runs.json``, ``runs.csv``, ``REPORT.md`` and
+    ``cross_track.png`` into ``out``; return the rows and the verdicts."""
+    out = Path(out)
+    rows, runs = compare_controllers(paths, t_end=t_end)
+    verdict = verdicts(rows)
+    save_figure(error_figure(paths, runs), out / "cross_track.png")
+    atomic_write_json(out / "runs.json", {"runs": rows, "verdicts": verdict,
+                                          "return_tolerance_m": RETURN_TOLERANCE,
+                                          "command": command, "versions": versions()})
+    atomic_write_text(out / "runs.csv", csv_text(COLUMNS, rows))
+    atomic_write_text(out / "REPORT.md", report_markdown(rows, verdict, command))
+    return rows, verdict
