@@ -91,7 +91,8 @@ def test_make_vec_steps_several_copies():
     assert obs.shape == (2, envs.single_observation_space.shape[0])
     assert obs[0, 0] != obs[1, 0]  # each copy has its own seeded start
     obs, reward, terminated, truncated, _ = envs.step(np.zeros((2, 2)))
-    assert obs.shape[0] == 2 and reward.shape == (2,) and not terminated.any()
+    assert obs.shape[0] == 2 and reward.shape == (2,)
+    assert not terminated.any() and not truncated.any()
     envs.close()
 
 
