@@ -26,7 +26,7 @@ def test_the_baseline_follows_the_cycloid_within_a_millimetre_on_the_slip_free_p
     sc = replace(preset("cycloid"), controller_class=BASELINE)
     traj = run_scenario(sc, "analytic")
     assert traj.status == "ok"
-    # measured 0.58 mm (the paper's controller, which inverts the exact model: 0.02 mm)
+    # measured 0.60 mm (the paper's controller, which inverts the exact model: 0.02 mm)
     assert cross_track(sc.path, traj.tractor_xy()).max() < 1.5e-3
 
 

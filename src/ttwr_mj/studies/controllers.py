@@ -12,9 +12,10 @@ of the size and friction of ``scenarios/ice-patch.toml`` (0.8 m along the path, 
 friction 0.05) centred on the path at half its length and turned with the path's heading
 there (:func:`placed_patch`). On the cycloid that rule gives the file's patch (the top of the
 arch, heading 0) to 2e-16 m and 5e-16 rad, and the file's patch itself is used: a slip is a
-sharp event, and that difference alone moves the baseline's largest error from 5.1 to 8.2 mm
-(measured while writing). On the circle's three laps the robot crosses the patch three
-times. The slip-free plant ignores patches, so it runs the floor only.
+sharp event (before the baseline held its integrators only beyond rounding, that difference
+alone moved its largest error from 5.1 to 8.2 mm; ``docs/choices.md``, "Controllers"). On
+the circle's three laps the robot crosses the patch three times. The slip-free plant ignores
+patches, so it runs the floor only.
 
 Returning to the path: a run that slipped (:func:`ttwr_mj.core.regime.slipping`) returns
 when the tractor's cross-track error comes back within :data:`RETURN_TOLERANCE` of the path
@@ -51,7 +52,7 @@ GROUNDS = ("floor", "ice")
 ICE_FILE = "ice-patch"
 #: [m] within which a tractor that slipped counts as back on the path: three times the
 #: largest cross-track error of either controller on the bare MuJoCo floor of the cycloid
-#: (0.6 mm each, measured while writing).
+#: (0.57 mm each, measured while writing).
 RETURN_TOLERANCE = 2e-3
 
 
