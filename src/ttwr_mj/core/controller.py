@@ -37,7 +37,6 @@ speeds (v +- omega d/2) / r; the drive applies the true envelope at the true whe
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
@@ -77,17 +76,25 @@ def lqr_gain(params: ControllerParams) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(k), np.asarray(p)
 
 
-@dataclass(frozen=True)
 class Preview:
-    """The preview term b(t) of Eq. 24 tabulated on a uniform time grid.
+    """The preview term b(t) of Eq. 24 tabulated on a uniform time grid t_i = i dt.
 
     b solves db/dt = -(A - B B^T P / w_c)^T b - P eta, b(+inf) = 0, with eta = A X~ - dX~/dt
-    = (0, -dv~/dt). Only B^T b = b[1] enters h1; it is tabulated from t = 0 to ``horizon`` and
-    taken as 0 beyond (where dv~/dt has died out).
+    = (0, -dv~/dt). Only B^T b = b[1] enters h1; it is tabulated from t = 0 to the horizon
+    and taken as 0 beyond (where dv~/dt has died out). The table is filled from the dense
+    output of one backward solve in blocks of ``BLOCK`` points as the run reaches them, so
+    its memory follows the simulated time, not the horizon (a run that ends at the end of
+    its path long before a large t_end tabulates only what it used).
     """
 
-    dt: float
-    table: tuple[float, ...]  # b[1](i dt), plain floats for the per-step path
+    #: Grid points evaluated at a time (65.5 s of b at dt = 1 ms, 0.5 MB).
+    BLOCK = 65536
+
+    def __init__(self, solution: Any, dt: float, size: int) -> None:
+        self._solution = solution  # b(t) of the backward solve (scipy OdeSolution)
+        self.dt = dt  # grid spacing [s]
+        self.size = size  # grid points from t = 0 to the horizon
+        self._table: list[float] = []  # b[1](i dt), plain floats for the per-step path
 
     @classmethod
     def solve(
@@ -104,18 +111,28 @@ class Preview:
             eta1 = -speed(t)[1]
             return m @ b - riccati[:, 1] * eta1
 
-        times = np.arange(0.0, horizon + 2.0 * dt, dt)
         sol = solve_ivp(rhs, (t_far, 0.0), [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
                         dense_output=True)
-        return cls(dt=dt, table=tuple(sol.sol(times)[1].tolist()))
+        # the grid of np.arange(0, horizon + 2 dt, dt): t_i = i * dt
+        return cls(sol.sol, dt, math.ceil((horizon + 2.0 * dt) / dt))
+
+    def _extend(self, need: int) -> list[float]:
+        """The table filled to at least ``need`` points (at most ``size``)."""
+        tab = self._table
+        stop = min(self.size, max(need, len(tab) + self.BLOCK))
+        times = np.arange(len(tab), stop, dtype=float) * self.dt
+        tab.extend(self._solution(times)[1].tolist())
+        return tab
 
     def at(self, t: float) -> float:
-        """b[1](t) by linear interpolation (plain float; 0 past the table)."""
+        """b[1](t) by linear interpolation (plain float; 0 past the horizon)."""
         x = t / self.dt
         i = int(x)
-        tab = self.table
+        tab = self._table
         if i >= len(tab) - 1:
-            return 0.0
+            if i >= self.size - 1:
+                return 0.0
+            tab = self._extend(i + 2)
         f = x - i
         return tab[i] + f * (tab[i + 1] - tab[i])
 

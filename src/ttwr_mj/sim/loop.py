@@ -20,7 +20,7 @@ motor at the row's wheel spin rates; equal to the commanded ones with ideal actu
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -79,7 +79,7 @@ NO_TORQUE = (math.nan, math.nan)
 def run_closed_loop(
     plant: Plant, controller: TorqueController, scenario: Scenario, *,
     t_end: float | None = None, record_period: float | None = None,
-    meta: dict[str, Any] | None = None,
+    meta: dict[str, Any] | None = None, progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Drive ``plant`` with ``controller`` along ``scenario``'s path until t_end [s] or the
     end of the path.
@@ -87,7 +87,8 @@ def run_closed_loop(
     The runner sets the plant's ``path`` to the scenario's (the observations carry it), calls
     ``controller.reset(scenario)``, then the controller on every observation. Samples are
     recorded every ``record_period`` [s] (rounded to whole control periods; default the
-    scenario's) and at the last step; ``t_end`` defaults to the scenario's duration. A plant
+    scenario's) and at the last step; ``progress``, if given, is called with the simulated
+    time [s] at each; ``t_end`` defaults to the scenario's duration. A plant
     failure (singularity, divergence) or a non-finite torque (``diverged``), or a controller
     that raises or returns anything but two torques (``error``), stops the run: the
     trajectory so far is returned with the status and a message naming the controller (the
@@ -122,6 +123,8 @@ def run_closed_loop(
         if step % n_record == 0 or done:
             samples.append(sample())
             torques.append((torque_right, torque_left))
+            if progress is not None:
+                progress(obs.t)
         if done:
             break
         if not finite:
@@ -148,16 +151,22 @@ def run_closed_loop(
 
 
 class _Recorder:
-    """Per-case sample tables in one preallocated block (columns, cases, samples).
+    """Per-case sample tables in one block (columns, cases, samples) that grows as samples
+    come, up to ``limit`` samples a case, so that memory follows the simulated time, not the
+    time limit.
 
     Samples are kept raw (:meth:`BatchPlant.sample`) and decoded ``chunk`` control periods at
     a time, so that the per-period cost of recording is one copy of the raw sample.
     """
 
-    def __init__(self, plant: BatchPlant, cases: int, capacity: int, chunk: int = 64) -> None:
+    #: Samples per case of the first block (10 s at the 10 ms record period).
+    FIRST = 1024
+
+    def __init__(self, plant: BatchPlant, cases: int, limit: int, chunk: int = 64) -> None:
         self.plant = plant
         self.columns = [*plant.columns, "T_r", "T_l"]
-        self.store = np.empty((len(self.columns), cases, capacity))
+        self.limit = limit
+        self.store = np.empty((len(self.columns), cases, min(self.FIRST, limit)))
         self.count = np.zeros(cases, dtype=int)
         self.chunk = chunk
         self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
@@ -178,10 +187,17 @@ class _Recorder:
         self._pending = []
         table = np.concatenate([self.plant.decode(samples), tr[..., None], tl[..., None]],
                                axis=-1)  # (periods, N, columns)
+        added = masks.sum(axis=0)
+        need = int((self.count + added).max())
+        if need > self.store.shape[2]:  # double the block (amortised O(1) per sample)
+            size = min(max(need, 2 * self.store.shape[2]), self.limit)
+            grown = np.empty((*self.store.shape[:2], size))
+            grown[:, :, :self.store.shape[2]] = self.store
+            self.store = grown
         at = self.count + np.cumsum(masks, axis=0) - 1  # slot of each recorded sample
         period, case = np.nonzero(masks)
         self.store[:, case, at[period, case]] = table[period, case].T
-        self.count += masks.sum(axis=0)
+        self.count += added
 
     def data(self, case: int) -> dict[str, np.ndarray]:
         self.flush()
