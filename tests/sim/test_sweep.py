@@ -207,7 +207,14 @@ def test_a_sweep_on_a_dask_local_cluster_gives_the_aggregate_of_the_local_runner
 
 
 @pytest.mark.parametrize(("args", "match"), [
-    (["--friction", "0,1"], "MujocoSettings.friction = 0.0 is out of range: must be > 0"),
+    (["--friction", "0,1"], "--friction '0,1': 0.0 is out of range: each value must be a "
+                            "finite number > 0"),
+    (["--friction", "-0.5,1"], "--friction '-0.5,1': -0.5 is out of range"),  # not argparse's
+    (["--friction", "0.5,1,0.5"], "--friction '0.5,1,0.5' gives 0.5 more than once"),
+    (["--speed-scale", "nan"], "--speed-scale 'nan': nan is out of range"),
+    (["--link", "1e-4"], "--link 0.0001: RobotParams.link_length = 0.0001 is out of range for "
+                         "the MuJoCo plant: must be > 0.01386 m"),
+    (["--mu", "1"], "--mu 1.0: RobotParams.mu = 1.0 is out of range: must be < 1"),
     (["--friction", ""], "--friction is empty"),
     (["--friction", "0.1:1:x"], "--friction '0.1:1:x' is not a LIST"),
     (["--speed-scale", "0.5,fast"], "--speed-scale '0.5,fast' is not a LIST"),
@@ -223,3 +230,69 @@ def test_the_script_rejects_bad_input_with_exit_status_2_and_writes_nothing(
     assert stop.value.code == 2
     assert match in capsys.readouterr().err
     assert not out.exists()
+
+
+# -- the workers die with the sweep ---------------------------------------------------------
+def _session(sid: int) -> list[str]:
+    """The live (not zombie) processes of session ``sid``: the sweep, its fork server,
+    workers and resource tracker all are, as they are started from it."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            stat = Path(f"/proc/{pid}/stat").read_text()
+            command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:  # ended meanwhile
+            continue
+        state, _, _, session = stat[stat.rindex(")") + 2:].split()[:4]
+        if int(session) == sid and state != "Z":
+            found.append(f"{pid} {command[:120]}")
+    return found
+
+
+def _started_sweep(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
+    """A two-worker sweep in a session of its own, once its workers run; output to files
+    (a pipe held open by an orphan would hang the test)."""
+    log = tmp_path / "stderr.txt"
+    with open(log, "w") as err:
+        proc = subprocess.Popen(
+            [sys.executable, str(ROOT / "scripts" / "sweep_friction.py"), "--scenario",
+             "circle", "--friction", "0.5,1", "--speed-scale", "1", "--t-end", "60",
+             "--batch", "1", "--workers", "2", "--out", str(tmp_path / "sweep")],
+            stdout=subprocess.DEVNULL, stderr=err, start_new_session=True)
+    deadline = time.monotonic() + 60.0
+    while len(_session(proc.pid)) < 5 and time.monotonic() < deadline:  # + forkserver,
+        time.sleep(0.05)                                     # tracker and two workers
+    assert len(_session(proc.pid)) >= 5, _session(proc.pid)
+    time.sleep(0.5)  # the workers are inside their cases
+    return proc, log
+
+
+def _left_after(sid: int, seconds: float) -> list[str]:
+    deadline = time.monotonic() + seconds
+    while _session(sid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = _session(sid)
+    for line in left:  # do not leave them to the next test
+        os.kill(int(line.split()[0]), signal.SIGKILL)
+    return left
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads Linux's /proc")
+def test_a_sigkilled_sweep_leaves_no_process_behind(tmp_path: Path) -> None:
+    proc, _ = _started_sweep(tmp_path)
+    os.kill(proc.pid, signal.SIGKILL)  # the coordinator only, as an OOM killer would
+    proc.wait(timeout=10)
+    assert _left_after(proc.pid, 5.0) == []  # measured: gone within 0.5 s
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads Linux's /proc")
+def test_ctrl_c_stops_a_sweep_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
+    proc, log = _started_sweep(tmp_path)
+    os.killpg(proc.pid, signal.SIGINT)  # what a terminal sends on Ctrl-C: the whole group
+    assert proc.wait(timeout=30) == 130
+    assert _left_after(proc.pid, 5.0) == []
+    stderr = log.read_text()
+    assert "Traceback" not in stderr
+    assert stderr.rstrip().endswith(f"--out {tmp_path / 'sweep'} --resume"), stderr

@@ -30,7 +30,11 @@ Execution
 ---------
 Calls are submitted to an executor and their outcomes written as they complete. By default
 the executor is a pool of ``workers`` processes (forked from a fork server; all cores by
-default). With
+default) that die with the process that started them: each watches it
+(:func:`_watch_parent`) and exits when it ends, even by SIGKILL, after which the fork server
+and multiprocessing's resource tracker exit too; the workers ignore Ctrl-C, and an
+interrupted sweep terminates them before it returns (``KeyboardInterrupt`` propagates; the
+finished cases are on disk for ``resume``). With
 ``scheduler`` the same calls go to Dask distributed: ``"local"`` starts a
 ``LocalCluster`` of ``workers`` single-threaded processes, ``"tcp://HOST:PORT"`` connects to an
 existing scheduler. Dask is imported only then (``pip install -e '.[cluster]'``). Every call
@@ -54,6 +58,7 @@ import json
 import math
 import multiprocessing
 import os
+import select
 import signal
 import sys
 import threading
@@ -78,7 +83,7 @@ CASES_DIR = "cases"
 RETRY_STATUSES = frozenset({Status.ERROR, Status.TIMEOUT})
 #: Modules the local pool's fork server imports once (with the case function's module, where
 #: the server can import it), so that its workers start without importing them.
-PRELOAD = ("mujoco", "ttwr_mj.simulate")
+PRELOAD = ("mujoco", "ttwr_mj.sim.run")
 #: Seconds to wait for a Dask scheduler before calling it unreachable.
 CONNECT_TIMEOUT_S = 5.0
 
@@ -189,7 +194,9 @@ def plan(configs: Sequence[Mapping[str, Any]], versions: Mapping[str, str]) -> l
             raise SweepError(f"case {i}: configuration {config!r} must be a mapping")
         key = case_key(plain, versions)
         if key in seen:
-            raise SweepError(f"case {i} repeats case {seen[key]}: {plain!r}")
+            brief = {k: v for k, v in plain.items() if not isinstance(v, dict | list)}
+            raise SweepError(f"case {i} repeats case {seen[key]} (every case must differ): "
+                             f"{json.dumps(brief)}")
         seen[key] = i
         cases.append(Case(key, plain))
     return cases
@@ -307,7 +314,7 @@ class Executor(Protocol):
 
     def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]: ...
 
-    def close(self) -> None: ...
+    def close(self, abort: bool = False) -> None: ...
 
 
 def worker_context(preload: Sequence[str] = ()) -> Any:
@@ -319,16 +326,48 @@ def worker_context(preload: Sequence[str] = ()) -> Any:
     return context
 
 
+def _watch_parent(parent: int) -> None:
+    """Block until process ``parent`` has ended, then end this process at once.
+
+    A pool's workers wait on queues whose write ends they hold themselves, and each holds the
+    fork server's liveness pipe, so without this they, the fork server and the resource
+    tracker would outlive a killed coordinator forever. A pidfd (Linux >= 5.3) wakes at the
+    parent's exit; elsewhere the parent is polled every half second.
+    """
+    try:
+        handle = os.pidfd_open(parent)
+    except ProcessLookupError:
+        os._exit(1)
+    except (AttributeError, OSError):  # no pidfd on this system: poll
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(parent, 0)
+            except ProcessLookupError:
+                os._exit(1)
+    select.select([handle], [], [])
+    os._exit(1)
+
+
+def _start_worker(parent: int) -> None:
+    """Initializer of a local worker: ignore Ctrl-C (the coordinator stops the pool) and exit
+    as soon as the coordinator ``parent`` ends (:func:`_watch_parent`)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(parent,), name="watch-coordinator",
+                     daemon=True).start()
+
+
 class LocalExecutor:
     """A pool of ``workers`` processes, each call on a worker's main thread.
 
     Workers are forked from a single-threaded fork server (``forkserver``: no threads of this
     process are copied), which imports ``preload`` once, so a new pool starts in milliseconds
-    after the first.
+    after the first. They die with this process (:func:`_start_worker`).
     """
 
     def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
-        self._pool = ProcessPoolExecutor(workers, mp_context=worker_context(preload))
+        self._pool = ProcessPoolExecutor(workers, mp_context=worker_context(preload),
+                                         initializer=_start_worker, initargs=(os.getpid(),))
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
         return self._pool.submit(fn, *args)
@@ -336,7 +375,14 @@ class LocalExecutor:
     def as_completed(self, futures: Sequence[Future]) -> Iterator[Future]:
         return as_completed(futures)
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
+        """Wait for the running calls and stop the workers; ``abort``: terminate them first
+        (an interrupted sweep does not wait for its running calls)."""
+        if abort:
+            # ProcessPoolExecutor has no public way to stop running calls before Python 3.14
+            # (terminate_workers); its worker processes are in _processes
+            for process in list((getattr(self._pool, "_processes", None) or {}).values()):
+                process.terminate()
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -377,7 +423,7 @@ class DaskExecutor:
     def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]:
         return iter(self._distributed.as_completed(futures))
 
-    def close(self) -> None:
+    def close(self, abort: bool = False) -> None:
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
@@ -482,6 +528,7 @@ def run_sweep(
     workers = check_workers(workers)
     out = Path(out)
     executor = open_executor(workers, scheduler, preload=[sweep.run.__module__])
+    finished = False
     try:
         todo, skipped, corrupt = _pending(out, cases, resume, sweep.max_attempts)
         (out / CASES_DIR).mkdir(parents=True, exist_ok=True)
@@ -504,7 +551,8 @@ def run_sweep(
                 for (case, attempt), outcome in zip(call, outcomes, strict=True):
                     write_case(out, case, versions, outcome, attempt, wall / len(call))
                 bar.update(len(call))
+        finished = True
     finally:
-        executor.close()
+        executor.close(abort=not finished)
     return SweepResult(records=collect(out, cases), ran=len(todo), skipped=skipped,
                        corrupt=corrupt)
