@@ -1,16 +1,21 @@
 """Every command in the docs runs, so the docs cannot rot.
 
-Fenced ``bash`` blocks of README.md and docs/*.md are run line by line from the repository
-root (``pip install`` steps are left out: the test environment is installed already, and
-``pytest`` is left out: this is it), with results redirected to a temporary folder through
-``TTWR_RESULTS``. ``python`` blocks of a page are executed in order in one namespace, and
-``toml`` blocks are loaded as scenario files (a path-only snippet gets a default speed).
+Fenced ``bash`` blocks of README.md and docs/*.md are run line by line (``pip install``
+steps are left out: the test environment is installed already, and ``pytest`` is left out:
+this is it). The README's commands, a new user's first ones, run with their true default
+outputs (``--out`` left out) in a git repository holding a copy of the checkout's
+``results/``, and leave ``git status`` clean: a quick run never writes into the committed
+results. The other pages' commands run from the repository root with their outputs
+redirected to a temporary folder through ``TTWR_RUNS``. ``python`` blocks of a page are
+executed in order in one namespace, and ``toml`` blocks are loaded as scenario files (a
+path-only snippet gets a default speed).
 """
 
 from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -43,17 +48,58 @@ def commands() -> list[tuple[str, str]]:
     return out
 
 
+#: What the README's commands may need of the checkout, copied into the test repository.
+CHECKOUT = (".gitignore", "scripts", "scenarios", "results")
+
+
+def git(*args: str, cwd: Path) -> str:
+    return subprocess.run(["git", "-c", "user.name=test", "-c", "user.email=test@example.com",
+                           *args], cwd=cwd, capture_output=True, text=True, check=True).stdout
+
+
+@pytest.fixture(scope="module")
+def checkout(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A git repository with a committed copy of the checkout's ``.gitignore``, ``scripts/``,
+    ``scenarios/`` and ``results/`` (the tracked files, as they are on disk)."""
+    try:
+        tracked = git("ls-files", "-z", *CHECKOUT, cwd=ROOT).split("\0")
+    except (OSError, subprocess.CalledProcessError):
+        pytest.skip("the checkout is not a git repository")
+    repo = tmp_path_factory.mktemp("checkout")
+    for name in filter(None, tracked):
+        (repo / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(ROOT / name, repo / name)
+    git("init", "-q", cwd=repo)
+    git("add", "-A", cwd=repo)
+    git("commit", "-q", "-m", "the checkout", cwd=repo)
+    return repo
+
+
+def with_default_outputs(command: str) -> str:
+    """``command`` without its ``--out`` and ``--poster`` options."""
+    return re.sub(r"\s--(?:out|poster)(?:=|\s+)\S+", "", command)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("page", "command"), commands())
-def test_a_documented_command_runs(page: str, command: str, tmp_path: Path) -> None:
+def test_a_documented_command_runs(page: str, command: str, tmp_path: Path,
+                                   checkout: Path) -> None:
     bin_dir = str(Path(sys.executable).parent)  # the environment's console scripts (dask)
-    env = {**os.environ, "TTWR_RESULTS": str(tmp_path / "results"), "MUJOCO_GL": "egl",
-           "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "")}
-    command = command.replace("/tmp/ttwr-doc", str(tmp_path / "doc"))
+    env = {k: v for k, v in os.environ.items() if k != "TTWR_RUNS"}
+    env.update({"MUJOCO_GL": "egl", "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "")})
+    if page == "README.md":  # true defaults, in the copy of the checkout
+        command, cwd = with_default_outputs(command), checkout
+    else:
+        env["TTWR_RUNS"] = str(tmp_path / "runs")
+        command, cwd = command.replace("/tmp/ttwr-doc", str(tmp_path / "doc")), ROOT
     command = re.sub(r"(^|; )python ", rf"\1{sys.executable} ", command)
-    proc = subprocess.run(command, shell=True, cwd=ROOT, env=env, capture_output=True,
+    proc = subprocess.run(command, shell=True, cwd=cwd, env=env, capture_output=True,
                           text=True, timeout=600)
     assert proc.returncode == 0, f"{page}: `{command}` failed:\n{proc.stdout}\n{proc.stderr}"
+    if page == "README.md":
+        changed = git("status", "--porcelain", "--untracked-files=all", cwd=checkout)
+        assert changed == "", f"`{command}` left in the checkout (results/ or not ignored):\n" \
+                              f"{changed}"
 
 
 @pytest.mark.parametrize("page", [p for p in PAGES if blocks(p, "python")], ids=lambda p: p.name)

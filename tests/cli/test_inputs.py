@@ -9,12 +9,22 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
+import mujoco
 import pytest
 
+from ttwr_mj.cli import main
 from ttwr_mj.core.curves import WaypointSpline
 from ttwr_mj.core.errors import ParameterError, PathError
 from ttwr_mj.core.params import ControllerParams, MujocoSettings, RobotParams
 from ttwr_mj.core.target import RestToRest
+from ttwr_mj.output import gl
+from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.mjcf import (
+    MAX_LINK_LENGTH,
+    MIN_LINK_LENGTH,
+    build_model,
+    check_robot,
+)
 from ttwr_mj.sim.config import preset
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,6 +40,9 @@ ROOT = Path(__file__).resolve().parents[2]
     ({"wheel_mass": -2.0}, r"RobotParams\.wheel_mass = -2\.0 is out of range: must be > 0"),
     ({"trailer_yaw_inertia": -0.1}, r"trailer_yaw_inertia = -0\.1 is out of range"),
     ({"tractor_mass": "6"}, r"tractor_mass = '6' must be a finite number"),
+    ({"link_length": 1.4e154}, r"link_length = 1\.4e\+154 is out of range: its size must be "
+                               r"at most 1e\+06"),  # a^2 would overflow
+    ({"mu": -2e6}, r"RobotParams\.mu = -2000000\.0 is out of range: its size must be at most"),
 ])
 def test_robot_parameters_are_validated_on_construction(kwargs: dict, match: str) -> None:
     with pytest.raises(ParameterError, match=match):
@@ -82,18 +95,76 @@ def run_script(*args: str, cwd: Path) -> subprocess.CompletedProcess:
 
 
 @pytest.mark.parametrize(("args", "match"), [
-    (["--mu", "1.0"], "RobotParams.mu = 1.0 is out of range"),
-    (["--link", "0"], "RobotParams.link_length = 0.0 is out of range"),
+    (["--mu", "1.0"], "--mu 1.0: RobotParams.mu = 1.0 is out of range: must be < 1"),
+    (["--link", "0"], "--link 0.0: RobotParams.link_length = 0.0 is out of range: must be > 0"),
     (["--scenario", "spiral"], "--scenario 'spiral' is not one of cycloid"),
-    (["--t-end", "-1"], "t_end = -1.0 is out of range"),
-    (["--friction", "nan"], "MujocoSettings.friction = nan must be a finite number"),
-    (["--speed-scale", "0"], "speed_scale = 0.0 is out of range"),
+    (["--t-end", "-1"], "--t-end -1.0: Scenario('cycloid').t_end = -1.0 is out of range"),
+    (["--friction", "nan"], "--friction nan: MujocoSettings.friction = nan must be a finite "
+                            "number"),
+    (["--friction", "-0.5"], "--friction -0.5: MujocoSettings.friction = -0.5 is out of range"),
+    (["--speed-scale", "0"], "--speed-scale 0.0: Scenario('cycloid').speed_scale = 0.0 is out "
+                             "of range"),
+    (["--engine", "mujoco", "--link", "1e-4"],  # not the compiler's "A + B >= C" traceback
+     "--link 0.0001: RobotParams.link_length = 0.0001 is out of range for the MuJoCo plant: "
+     "must be > 0.01386 m (sqrt(3) x the link rod's radius 0.008 m, for its inertias to "
+     "satisfy A + B >= C)"),
 ])
-def test_simulate_script_rejects_bad_options_before_any_work(args: list, match: str,
-                                                            tmp_path: Path) -> None:
+def test_simulate_script_rejects_bad_options_before_any_work_naming_the_option(
+        args: list, match: str, tmp_path: Path) -> None:
     out = tmp_path / "run"
     proc = run_script("simulate.py", *args, "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 2
-    assert match in proc.stderr
+    assert f"ttwr-mj simulate: error: {match}" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not out.exists()
+
+
+def test_the_shortest_link_the_mujoco_plant_takes_compiles_and_a_shorter_one_is_refused(
+        ) -> None:
+    """The bound of check_robot is MuJoCo's own: just above it the model compiles."""
+    assert MIN_LINK_LENGTH == pytest.approx(math.sqrt(3.0) * 0.008)
+    build_model(RobotParams(link_length=MIN_LINK_LENGTH * (1.0 + 1e-9)))
+    for robot in (RobotParams(link_length=MIN_LINK_LENGTH),
+                  RobotParams(wheel_spin_inertia=0.0101, wheel_yaw_inertia=0.005)):
+        with pytest.raises(ParameterError, match="out of range for the MuJoCo plant"):
+            check_robot(robot)
+        with pytest.raises(ParameterError):  # before the compiler's "A + B >= C"
+            build_model(robot)
+    assert check_robot(RobotParams()) == RobotParams()  # spin = 2 x yaw inertia: a disc
+
+
+def test_a_negative_number_reaches_the_options_own_check(capsys: pytest.CaptureFixture) -> None:
+    """argparse alone reads ``-0.5,1`` as an unknown option ("expected one argument")."""
+    with pytest.raises(SystemExit):
+        main(["render", "--montage-friction", "-0.5,1", "--out", "/nonexistent/x.mp4"])
+    err = capsys.readouterr().err
+    assert "'-0.5,1': -0.5 is out of range: each friction must be > 0" in err
+    assert "expected one argument" not in err
+
+
+def test_a_failed_gl_backend_is_never_suggested_again() -> None:
+    for backend in ("egl", "osmesa", "glfw"):
+        advice = gl.advice(backend)
+        assert advice.startswith("set MUJOCO_GL=")
+        assert f"MUJOCO_GL={backend} " not in advice
+    assert gl.advice("osmesa") == "set MUJOCO_GL=egl (a GPU driver or Mesa's llvmpipe)"
+
+
+def test_the_longest_link_of_the_mujoco_plant_starts_the_trailer_on_the_floor() -> None:
+    spec = mujoco.MjSpec.from_file(str(names.DEFAULT_MODEL))
+    floor = next(g for g in spec.geoms if g.name == names.FLOOR_GEOM)
+    assert MAX_LINK_LENGTH == floor.size[0] == floor.size[1]  # half-sizes [m]
+    check_robot(RobotParams(link_length=MAX_LINK_LENGTH))
+    with pytest.raises(ParameterError, match=r"link_length = 25\.5 is out of range for the "
+                                             r"MuJoCo plant: must be <= 25 m"):
+        check_robot(RobotParams(link_length=25.5))
+
+
+def test_a_run_shorter_than_a_control_period_or_a_speed_that_overflows_is_refused() -> None:
+    with pytest.raises(ParameterError, match=r"t_end = 0\.001 is out of range at speed_scale "
+                                             r"= 1\.0: the run would last .* less than one "
+                                             r"control period"):
+        replace(preset("cycloid"), t_end=1e-3)
+    with pytest.raises(ParameterError, match=r"speed_scale = 1e\+160 is out of range: the "
+                                             r"speed target .* is not finite"):
+        replace(preset("cycloid"), t_end=1e300, speed_scale=1e160)

@@ -166,14 +166,20 @@ def test_an_unusable_gl_backend_is_named_without_a_traceback(tmp_path: Path) -> 
     assert not (tmp_path / "x.mp4").exists()
 
 
-def test_a_failing_gl_context_becomes_a_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize(("backend", "other"), [("egl", "osmesa"), ("osmesa", "egl")])
+def test_a_failing_gl_context_becomes_a_clear_error_that_suggests_another_backend(
+        monkeypatch: pytest.MonkeyPatch, backend: str, other: str) -> None:
     def no_context(*args: object, **kwargs: object) -> None:
         raise mujoco.FatalError("gladLoadGL error")
 
     monkeypatch.setattr(mujoco, "Renderer", no_context)
-    monkeypatch.setenv("MUJOCO_GL", "egl")
+    monkeypatch.setenv("MUJOCO_GL", backend)
     model = make_plant(preset("circle"), "mujoco").model
-    with pytest.raises(render.GLUnavailableError,
-                       match=r"no offscreen OpenGL context with MUJOCO_GL='egl' \(FatalError: "
-                             r"gladLoadGL error\); set MUJOCO_GL=egl"):
+    with pytest.raises(render.GLUnavailableError) as failed:
         render.open_renderer(model, 160, 120)
+    message = str(failed.value)
+    assert message.startswith(f"no offscreen OpenGL context with MUJOCO_GL='{backend}' "
+                              "(FatalError: gladLoadGL error); set ")
+    advice = message.split("); set ", 1)[1]
+    assert f"MUJOCO_GL={other}" in advice
+    assert backend not in advice  # never the backend that just failed

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import pytest
+from matplotlib.colors import to_rgb
 
 from ttwr_mj.cli import main
 from ttwr_mj.cli.args import parse_grid
@@ -18,6 +19,7 @@ from ttwr_mj.core.params import MotorParams
 from ttwr_mj.sim.config import SCENARIO_DIR
 from ttwr_mj.studies.friction.cases import friction_configs, group_of, scenario_of
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, case_rows, onsets
+from ttwr_mj.studies.friction.plots import heatmap_figure, slip_figure
 
 
 def _record(friction: float, slip: float, *, status: str = "ok", deviation: float = 0.1,
@@ -146,3 +148,31 @@ def test_a_patch_sweep_reports_the_regime_past_the_onset(tmp_path: Path) -> None
     assert [(o["swept"], o["bracket"]) for o in onset] == [("patch_friction", [0.02, 1.0])]
     assert 0.0 < onset[0]["predicted"] < 0.5  # the demand on the patch, not at the start
     assert (out / "regime_ice-patch.png").stat().st_size > 1000
+
+
+def test_a_case_that_failed_at_once_is_not_drawn_as_the_least_slip() -> None:
+    """A run stopped within milliseconds has almost no slip: drawn on the curve it would read
+    as the best case. It is left out of the curves and crossed along the top instead."""
+    records = [_record(0.01, 1e-9, status="diverged"), _record(0.1, 3e-3),
+               _record(1.0, 2e-4)]
+    rows = case_rows(records)
+    found = onsets(rows)
+    fig = slip_figure(rows, found, "circle")
+    slip_axes = fig.axes[0]
+    curve = next(line for line in slip_axes.lines if line.get_label() == "speed x1")
+    assert list(curve.get_xdata()) == [0.1, 1.0]
+    assert min(curve.get_ydata()) == 2e-4
+    crosses = [line for line in slip_axes.lines if line.get_marker() == "x"]
+    assert [list(c.get_xdata()) for c in crosses] == [[0.01]]
+    assert crosses[0].get_ydata()[0] > 0.5  # in axes coordinates: along the top
+    assert "x along the top = stopped early" in slip_axes.get_title()
+
+
+def test_the_heat_maps_measured_onset_and_coulomb_estimate_look_different() -> None:
+    rows = case_rows([_record(0.01, 1e-1), _record(0.1, 3e-3), _record(1.0, 2e-4)])
+    fig = heatmap_figure(rows, onsets(rows), ["circle"])
+    lines = {line.get_label(): line for line in fig.axes[0].lines}
+    measured, predicted = lines["measured onset"], lines["Coulomb estimate"]
+    assert measured.get_marker() != predicted.get_marker()
+    assert measured.get_linestyle() != predicted.get_linestyle()
+    assert to_rgb(measured.get_color()) != to_rgb(predicted.get_color())

@@ -15,14 +15,16 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from ttwr_mj.cli import main
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError, PathError
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
 from ttwr_mj.sim.config import preset
-from ttwr_mj.studies.optimal import circle_mu, optimal_mu, scan_errors
-from ttwr_mj.studies.paper import claims, figures, measures, report
+from ttwr_mj.studies import optimal
+from ttwr_mj.studies.optimal import check_settle, circle_mu, optimal_mu, scan_errors
+from ttwr_mj.studies.paper import claims, figures, measures, plots, report
 from ttwr_mj.studies.paper.figures import FIG7_LINK, FIG7_MU, grid_robots
 
 
@@ -86,6 +88,59 @@ def test_a_failed_run_scores_infinitely_badly() -> None:
     sc = replace(preset("circle"), path=Circle(radius=0.4, laps=2.0))  # singular for a = 1
     errors = scan_errors(sc, [0.5], "rms")
     assert errors.tolist() == [math.inf]
+
+
+@pytest.mark.parametrize("settle", [math.nan, -1.0, math.inf, 26.66, 100.0])
+def test_a_settle_point_off_the_path_is_refused_before_any_run(
+        settle: float, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(optimal, "scan_errors", None)  # a run would fail the test
+    sc = preset("circle")  # 26.657 m long
+    with pytest.raises(ParameterError, match=rf"optimal_mu.settle = {settle!r} is out of "
+                                             r"range: must be in \[0, 26.6573\) m"):
+        optimal_mu(sc, settle=settle)
+    assert check_settle(sc, 26.0) == 26.0
+
+
+def test_a_run_that_ends_before_the_settle_point_scores_infinitely_badly() -> None:
+    sc = replace(preset("circle"), t_end=1.0)  # 0.2 m of the 26.7 m path
+    assert scan_errors(sc, [0.5], "rms", settle=20.0).tolist() == [math.inf]
+
+
+@pytest.mark.parametrize(("best", "edge"), [(0, True), (1, False), (2, True)])
+def test_an_optimum_at_either_end_of_the_scan_is_flagged(best: int, edge: bool) -> None:
+    errors = [1.0, 1.0, 1.0]
+    errors[best] = 0.5
+    opt = optimal.OptimalMu(mu=0.0, error=0.5, metric="rms", settle=0.0,
+                            scan_mu=(-8.0, 0.0, 0.9), scan_error=tuple(errors), evaluations=3)
+    assert opt.at_edge is edge
+
+
+def test_the_command_flags_an_edge_optimum_and_a_link_longer_than_the_diameter(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture) -> None:
+    import ttwr_mj.cli.optimal_mu as command
+
+    at_edge = optimal.OptimalMu(mu=-8.0, error=0.47, metric="rms", settle=0.0,
+                                scan_mu=(-8.0, 0.0, 0.9), scan_error=(0.47, 0.6, math.inf),
+                                evaluations=3)
+    monkeypatch.setattr(command, "optimal_mu", lambda *args, **kwargs: at_edge)
+    monkeypatch.setattr(command, "trailer_error_at", lambda *args, **kwargs: math.inf)
+    assert main(["optimal-mu", "--scenario", "circle", "--link", "3"]) == 0
+    out = " ".join(capsys.readouterr().out.split())
+    assert out.startswith("note: a = 3 m >= 2R = 2.828 m: no mu puts the trailer on the "
+                          "tractor's circle")  # before the work
+    assert "mu_opt = -8 note: mu_opt is at the edge of the scan [-8, 0.9]" in out
+    assert "at the paper's mu = 0.5: none (the run did not end ok)" in out
+    assert out.endswith("closed form on a circle: none for a >= 2R")
+
+
+def test_the_command_refuses_a_bad_settle_point_naming_the_option(
+        capsys: pytest.CaptureFixture) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["optimal-mu", "--scenario", "circle", "--settle", "nan"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "error: --settle nan: optimal_mu.settle = nan is out of range" in err
+    assert "Traceback" not in err
 
 
 # -- helpers of the figure data ------------------------------------------------------------
@@ -285,3 +340,23 @@ def test_grid_robots_run_a_major_and_cover_the_fig7_grid() -> None:
     assert robots[len(FIG7_MU)].link_length == FIG7_LINK[1]
     for value in (0.0, 0.8, -4.0, -5.6, -8.0):  # the mu of Fig. 5 and 6 lie on the grid
         assert any(math.isclose(m, value, abs_tol=1e-12) for m in FIG7_MU)
+
+
+def test_a_mujoco_curve_that_stops_early_says_why_on_the_plot() -> None:
+    def run(status: str, message: str, t_end: float) -> dict:
+        t = np.linspace(0.0, t_end, 5).tolist()
+        return {"status": status, "message": message, "t": t, "yaw_error": t,
+                "speed_error": t, "tractor": {"x": t, "y": t}}
+
+    data = {"disturbance": "d1", "path": {"x": [0.0, 1.0], "y": [0.0, 1.0]}, "runs": {
+        "analytic": {"dynamic": run("ok", "", 2.0), "static": run("ok", "", 1.4)},
+        "mujoco": {"dynamic": run("ok", "", 2.0), "static": run(
+            "diverged", "the robot left the ground at t = 0.784 s: height of P 0.1251 m",
+            0.784)}}}
+    fig = plots.draw(data=data, name="fig3")
+    texts = [t.get_text() for t in fig.texts]
+    assert "Stopped early: x: static (mujoco) diverged at t = 0.78 s: the robot left the " \
+           "ground" in texts
+    crosses = [line for ax in fig.axes for line in ax.lines if line.get_marker() == "x"]
+    assert len(crosses) == 3  # the end of the stopped curve in each panel
+    assert plots.stop_reason(data["runs"]["analytic"]["static"]) is None  # ended ok

@@ -4,6 +4,10 @@ Each command module has a docstring (its ``--help`` description), ``configure(pa
 (its options) and ``run(args, parser) -> int`` (the exit status: 0 on success, 1 when a run
 did not end as asked, 2 for bad input through ``parser.error``). The scripts in ``scripts/``
 call :func:`main` with their command's name.
+
+Whatever a command raises at the boundary ends in one line on stderr, no traceback: a bad
+output path (:class:`~ttwr_mj.core.errors.OutputError`, status 2), a failed write such as a
+full disk (:class:`OSError`, status 1) and Ctrl-C (status 130).
 """
 
 from __future__ import annotations
@@ -11,8 +15,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import shlex
 import sys
+
+from ttwr_mj.core.errors import OutputError
+from ttwr_mj.output.gl import advice
 
 #: Command name -> module of :mod:`ttwr_mj.cli`, in the order ``--help`` lists them.
 COMMANDS = {
@@ -36,9 +44,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import mujoco  # noqa: F401 (loads the OpenGL backend that MUJOCO_GL names)
     except Exception as exc:  # an unusable MUJOCO_GL fails inside mujoco's import
-        print(f"ttwr-mj: error: mujoco does not import with MUJOCO_GL="
-              f"{os.environ['MUJOCO_GL']!r} ({type(exc).__name__}: {exc}); set MUJOCO_GL=egl "
-              "(a GPU driver or Mesa's llvmpipe) or MUJOCO_GL=osmesa", file=sys.stderr)
+        backend = os.environ["MUJOCO_GL"]
+        print(f"ttwr-mj: error: mujoco does not import with MUJOCO_GL={backend!r} "
+              f"({type(exc).__name__}: {exc}); {advice(backend)}", file=sys.stderr)
         return 1
     parser = argparse.ArgumentParser(
         prog="ttwr-mj", description=__doc__.split("\n\n")[0],
@@ -54,9 +62,29 @@ def main(argv: list[str] | None = None) -> int:
         doc = module.__doc__ or ""
         command = sub.add_parser(name, help=doc.split("\n")[0], description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
+        # a value that starts with a minus and a digit is a value, not an option
+        # (--friction -0.5,1 reaches the option's own check; argparse would take it for an
+        # unknown option and say "expected one argument")
+        command._negative_number_matcher = _VALUE
         module.configure(command)
         modules[name] = (module, command)
     args = parser.parse_args(argv)
     args.command_line = shlex.join(["ttwr-mj", *argv])  # recorded with the results
     module, command = modules[args.command]
-    return module.run(args, command)
+    try:
+        return module.run(args, command)
+    except OutputError as exc:
+        print(f"{command.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a full disk, a folder removed under the run, ...
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"{command.prog}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"{command.prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+#: Arguments argparse reads as values although they start with "-": a minus, then a digit, a
+#: point or an infinity or NaN (-0.5, -.5, -1e-3, -0.5,1, -inf).
+_VALUE = re.compile(r"^-(\.?\d|inf|nan)", re.IGNORECASE)

@@ -1,32 +1,87 @@
-"""Every argparse helper of the command line: scenario options, video options and grid
-lists, validated at parse time.
+"""Every argparse helper of the command line: scenario options, video options, grid lists
+and output paths, validated at parse time.
 
 Every bad value becomes ``parser.error`` (exit status 2, a one-line message naming the option,
-the value and the valid range) before any simulation starts.
+the value and the valid range) before any simulation starts; an error about a parameter the
+user set on the command line names the option (:func:`name_option`).
+
+Outputs: by default every command writes under :data:`RUNS` (``runs/``, git-ignored); the
+committed ``results/`` is written only where ``--out`` names it. An output folder holds one
+run's files (:class:`~ttwr_mj.core.files.OutputFolder`), checked before the work.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
-from collections.abc import Callable
+import re
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathError
+from ttwr_mj.core.files import OutputFolder
 from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.controllers import from_spec
-from ttwr_mj.sim.run import ENGINES
+from ttwr_mj.sim.run import ENGINES, check_engine
 from ttwr_mj.sim.scenario import Scenario
 
-#: Where commands write by default: ``results/`` of the working directory, or
-#: ``$TTWR_RESULTS``.
-RESULTS = Path(os.environ.get("TTWR_RESULTS", "results"))
+#: Where commands write by default: ``runs/`` of the working directory (git-ignored), or
+#: ``$TTWR_RUNS``. The committed ``results/`` is written only where ``--out`` names it.
+RUNS = Path(os.environ.get("TTWR_RUNS", "runs"))
+#: Bad input, reported through ``parser.error``; a bad output path (OutputError) is reported
+#: by :func:`ttwr_mj.cli.main` in one line.
 BOUNDARY_ERRORS = (ParameterError, PathError, ModelError, ConfigError)
+
+#: The option that sets each parameter, as error messages name it (``Owner.field = value``).
+OPTIONS = {
+    ("RobotParams", "mu"): "mu",
+    ("RobotParams", "link_length"): "link",
+    ("Scenario", "t_end"): "t_end",
+    ("Scenario", "speed_scale"): "speed_scale",
+    ("MujocoSettings", "friction"): "friction",
+    ("optimal_mu", "settle"): "settle",
+}
+_PARAMETER = re.compile(r"^(\w+)(?:\(.*?\))?\.(\w+) = ")
+
+
+def name_option(exc: Exception, args: argparse.Namespace) -> str:
+    """The message of a boundary error, led by the option and the value the user typed where
+    the error is about a parameter set on the command line (``--mu 1.0: RobotParams.mu =
+    1.0 is out of range: must be < 1``)."""
+    text = str(exc)
+    found = _PARAMETER.match(text)
+    dest = OPTIONS.get(found.groups()) if found else None
+    value = getattr(args, dest, None) if dest else None
+    if value is None or isinstance(value, list | tuple):
+        return text
+    return f"--{dest.replace('_', '-')} {value!r}: {text}"
+
+
+def output_folder(out: str | Path | None, default: Path, owns: Sequence[str]) -> OutputFolder:
+    """The output folder ``--out`` (or ``default``), checked before any work: a folder that
+    can be written and holds nothing but earlier files of this command (``owns``, see
+    :class:`~ttwr_mj.core.files.OutputFolder`); raises
+    :class:`~ttwr_mj.core.errors.OutputError` naming it."""
+    folder = default if out is None else Path(out)
+    what = f"--out {folder}" if out is not None else f"the output folder {folder} (the default)"
+    return OutputFolder(folder, what, owns)
+
+
+@functools.cache
+def _presets() -> tuple[Scenario, ...]:
+    return tuple(preset(name) for name in PRESETS)
+
+
+def preset_values(read: Callable[[Scenario], Any]) -> str:
+    """``cycloid 0, polynomial 0.6, circle 0.5``: a parameter of each preset, for --help."""
+    return ", ".join(f"{sc.name} {read(sc):g}" for sc in _presets())
 
 
 def add_actuator_argument(parser: argparse.ArgumentParser, *, controller: bool = True
@@ -78,28 +133,43 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
     if engine:
         parser.add_argument("--engine", choices=ENGINES, default="analytic",
                             help="plant: slip-free analytic model or MuJoCo (default analytic)")
-    parser.add_argument("--scenario", default="cycloid",
+    parser.add_argument("--scenario", default="cycloid", metavar="{" + ",".join(PRESETS) + "}",
                         help=f"paper scenario: {', '.join(PRESETS)} (default cycloid)")
     parser.add_argument("--config", metavar="FILE",
                         help="scenario file (TOML, see docs/scenario-files.md); replaces "
                              "--scenario, and the options below override it")
-    parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 (beta = mu phi)")
-    parser.add_argument("--link", type=float, help="link length a > 0 [m]")
+    add_parameter_arguments(parser, "the scenario's")
     parser.add_argument("--target", choices=("dynamic", "static"),
-                        help="tracking target: dynamic (Eq. 36) or static (Eq. 35)")
+                        help="tracking target: dynamic (Eq. 36) or static (Eq. 35) (default: "
+                             "the scenario's, dynamic for the paper's three)")
     parser.add_argument("--disturbance", choices=("none", "d1", "d2"),
-                        help="disturbance of Eq. 37 (Section 6.1)")
+                        help="disturbance of Eq. 37 (Section 6.1) (default: the scenario's, "
+                             "none for the paper's three)")
     parser.add_argument("--speed-scale", type=float,
-                        help="multiplies the tangential speed target (same path, faster)")
-    parser.add_argument("--t-end", type=float, help="time limit [s] at speed scale 1")
+                        help="multiplies the tangential speed target (same path, faster; "
+                             "default: the scenario's, 1 for the paper's three)")
     parser.add_argument("--friction", type=float,
-                        help="ground friction coefficient of the MuJoCo plant (>= 1e-5, "
-                             "MuJoCo's smallest)")
+                        help="ground friction coefficient of the MuJoCo plant, >= "
+                             f"{MIN_FRICTION:g} (MuJoCo's smallest; default: the scenario's, 1 "
+                             "for the paper's three)")
     add_actuator_argument(parser)
 
 
-def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Scenario:
-    """Build the scenario the options describe, or exit through ``parser.error``."""
+def add_parameter_arguments(parser: argparse.ArgumentParser, default: str) -> None:
+    """--mu, --link and --t-end, which replace the scenario's values; ``default`` says whose
+    values they are otherwise ("the scenario's", "each scenario's")."""
+    for option, text, read in (
+            ("--mu", "steering coefficient mu < 1, beta = mu phi", lambda sc: sc.robot.mu),
+            ("--link", "link length a > 0 [m]", lambda sc: sc.robot.link_length),
+            ("--t-end", "time limit [s] at speed scale 1", lambda sc: sc.t_end)):
+        parser.add_argument(option, type=float,
+                            help=f"{text} (default: {default}: {preset_values(read)})")
+
+
+def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
+                       engine: str = "analytic") -> Scenario:
+    """Build the scenario the options describe and check that ``engine`` can run it
+    (:func:`~ttwr_mj.sim.run.check_engine`), or exit through ``parser.error``."""
     try:
         if args.config:
             sc = load_scenario(args.config)
@@ -120,9 +190,11 @@ def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser
                 changes[name] = value
         if args.friction is not None:
             changes["mujoco"] = replace(sc.mujoco, friction=args.friction)
-        return with_actuator(replace(sc, **changes), args)
+        sc = with_actuator(replace(sc, **changes), args)
+        check_engine(sc, engine)
+        return sc
     except BOUNDARY_ERRORS as exc:
-        parser.error(str(exc))
+        parser.error(name_option(exc, args))
         raise  # unreachable: parser.error exits
 
 
@@ -195,10 +267,10 @@ def add_video_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--montage-friction", type=_parse_frictions, metavar="F1,F2,...",
                         help="one panel per ground friction, side by side (e.g. "
                              "1.0,0.3,0.1,0.03: a 2 x 2 grid)")
-    parser.add_argument("--out", type=Path, help="video file (default "
-                        "results/videos/SCENARIO-CAMERA[-montage].mp4)")
+    parser.add_argument("--out", type=Path, help="video file, .mp4 (default "
+                        f"{RUNS}/videos/SCENARIO-CAMERA[-montage].mp4)")
     parser.add_argument("--poster", type=Path,
-                        help="PNG of the last frame (default the video's name with .png)")
+                        help="PNG of the last frame, .png (default the video's name with .png)")
 
 
 def frictions_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,
@@ -230,14 +302,28 @@ def add_runner_arguments(parser: argparse.ArgumentParser, *, batch: int | None,
 
 def parse_grid(text: str, option: str, *, log: bool) -> list[float]:
     """Values of a LIST option: comma-separated numbers, or ``START:STOP:N``, N values from
-    START to STOP inclusive, log-spaced if ``log`` else linearly spaced.
+    START to STOP inclusive, log-spaced if ``log`` else linearly spaced; each finite, > 0
+    and given once.
 
     Raises
     ------
     ParameterError
-        Naming the option: empty, not a number, N not an integer >= 1, or (log) START or
-        STOP not > 0.
+        Naming the option: empty, not a number, N not an integer >= 1, (log) START or STOP
+        not > 0, a value not finite and > 0, or a value given twice.
     """
+    values = _grid_values(text, option, log=log)
+    bad = [v for v in values if not (math.isfinite(v) and v > 0.0)]
+    if bad:
+        raise ParameterError(f"{option} {text.strip()!r}: {bad[0]!r} is out of range: each "
+                             "value must be a finite number > 0")
+    twice = sorted({v for v in values if values.count(v) > 1})
+    if twice:
+        raise ParameterError(f"{option} {text.strip()!r} gives {twice[0]:g} more than once: "
+                             "each value must be different")
+    return values
+
+
+def _grid_values(text: str, option: str, *, log: bool) -> list[float]:
     text = text.strip()
     if not text:
         raise ParameterError(f"{option} is empty: give comma-separated values or START:STOP:N")
@@ -247,6 +333,8 @@ def parse_grid(text: str, option: str, *, log: bool) -> list[float]:
             if len(parts) != 3:
                 raise ValueError("a range is START:STOP:N")
             start, stop, count = float(parts[0]), float(parts[1]), parts[2]
+            if not (math.isfinite(start) and math.isfinite(stop)):
+                raise ValueError("START and STOP must be finite numbers")
             if not count.strip().isdigit() or int(count) < 1:
                 raise ValueError(f"N = {count!r} must be an integer >= 1")
             n = int(count)

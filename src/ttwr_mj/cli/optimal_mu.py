@@ -4,7 +4,9 @@ Scans mu on the slip-free analytic plant (all cases in one vectorised run), refi
 scan interval by bounded Brent, and prints "mu_opt = VALUE" on a line of its own, then the
 trailer's error there and at the paper's value (where the paper gives one), on the engine
 chosen (analytic, or MuJoCo to check the analytic optimum on the contact model). On a circle
-it also prints the closed-form answer, mu = 1/2 (ttwr_mj.studies.optimal.circle_mu).
+it also prints the closed-form answer, mu = 1/2 (ttwr_mj.studies.optimal.circle_mu), which
+exists for a link shorter than the circle's diameter (a < 2R). An optimum at the first or
+last mu of the scan is flagged: the error may fall further outside the scanned interval.
 
 Examples:
   ttwr-mj optimal-mu --scenario cycloid --link 0.4
@@ -15,18 +17,34 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import sys
 from dataclasses import replace
 
 import numpy as np
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, add_actuator_argument, with_actuator
+from ttwr_mj.cli.args import (
+    BOUNDARY_ERRORS,
+    add_actuator_argument,
+    name_option,
+    preset_values,
+    with_actuator,
+)
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
-from ttwr_mj.sim.run import ENGINES
-from ttwr_mj.studies.optimal import METRICS, MU_BOUNDS, circle_mu, optimal_mu, trailer_error_at
+from ttwr_mj.sim.run import ENGINES, check_engine
+from ttwr_mj.studies.optimal import (
+    METRICS,
+    MU_BOUNDS,
+    check_settle,
+    circle_mu,
+    optimal_mu,
+    trailer_error_at,
+)
 from ttwr_mj.studies.paper.figures import paper_mu
 
 UNITS = {"rms": "m", "jr": "m^2"}
+#: Most mu of the coarse scan (its runs are one vectorised batch in memory).
+MAX_SCAN = 1000
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -35,37 +53,56 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--config", metavar="FILE",
                         help="scenario file (TOML) instead of --scenario")
     parser.add_argument("--link", type=float,
-                        help="link length a > 0 [m] (default: the scenario's)")
+                        help="link length a > 0 [m] (default: the scenario's: "
+                             f"{preset_values(lambda sc: sc.robot.link_length)})")
     parser.add_argument("--metric", choices=METRICS, default="rms",
                         help="trailer error: RMS cross-track (default) or J_r of Eq. 38")
     parser.add_argument("--engine", choices=ENGINES, default="analytic",
                         help="plant that evaluates the optimum and the paper's value")
     parser.add_argument("--settle", type=float, default=0.0,
-                        help="tractor arc length [m] before which the error is not scored")
+                        help="tractor arc length [m], in [0, path length), before which the "
+                             "error is not scored (default 0)")
     parser.add_argument("--scan", type=int, default=23,
-                        help=f"number of mu of the coarse scan over {MU_BOUNDS} (>= 3)")
+                        help=f"number of mu of the coarse scan over {MU_BOUNDS}, 3 to "
+                             f"{MAX_SCAN} (default %(default)s)")
     add_actuator_argument(parser)
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    if args.scan < 3:
-        parser.error(f"--scan {args.scan} must be >= 3")
-    if args.settle < 0.0:
-        parser.error(f"--settle {args.settle} must be >= 0")
+    if not 3 <= args.scan <= MAX_SCAN:
+        parser.error(f"--scan {args.scan} is out of range: must be an integer in [3, "
+                     f"{MAX_SCAN}] (one vectorised run per mu)")
     try:
         sc = with_actuator(load_scenario(args.config) if args.config
                            else preset(args.scenario), args)
         if args.link is not None:
             sc = replace(sc, robot=replace(sc.robot, link_length=args.link))
+        check_engine(sc, args.engine)
+        check_settle(sc, args.settle)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(name_option(exc, args))
+    link = sc.robot.link_length
+    chord = isinstance(sc.path, Circle) and link < 2.0 * sc.path.radius
+    if isinstance(sc.path, Circle) and not chord:
+        print(f"note: a = {link:g} m >= 2R = {2.0 * sc.path.radius:.4g} m: no mu puts the "
+              "trailer on the tractor's circle (the chord QP is at most the diameter); the "
+              "scan finds the least error anyway", flush=True)
+    try:
         opt = optimal_mu(sc, args.metric, scan=np.linspace(*MU_BOUNDS, args.scan),
                          settle=args.settle)
     except BOUNDARY_ERRORS as exc:
-        parser.error(str(exc))
+        parser.error(name_option(exc, args))
+    except ArithmeticError as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 1
     unit = UNITS[args.metric]
-    link = sc.robot.link_length
     print(f"scenario {sc.name}, a = {link:g} m, metric {args.metric}, "
           f"{opt.evaluations} refinement runs after a {len(opt.scan_mu)}-point scan")
     print(f"mu_opt = {opt.mu:.6g}")
+    if opt.at_edge:
+        print(f"  note: mu_opt is at the edge of the scan [{opt.scan_mu[0]:g}, "
+              f"{opt.scan_mu[-1]:g}]: the error may fall further outside it, so this is only "
+              "the best mu within the scan")
     print(f"  analytic error at mu_opt: {opt.error:.6g} {unit}")
     if args.engine != "analytic":
         err = trailer_error_at(sc, opt.mu, args.metric, args.engine, args.settle)
@@ -75,7 +112,10 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         print(f"  the paper gives no best mu for {sc.name} at a = {link:g} m")
     else:
         err = trailer_error_at(sc, reference, args.metric, args.engine, args.settle)
-        print(f"  {args.engine} error at the paper's mu = {reference:g}: {err:.6g} {unit}")
-    if isinstance(sc.path, Circle):
+        text = f"{err:.6g} {unit}" if np.isfinite(err) else "none (the run did not end ok)"
+        print(f"  {args.engine} error at the paper's mu = {reference:g}: {text}")
+    if chord:
         print(f"  closed form on a circle (a < 2R): mu = {circle_mu(sc.path.radius, link)}")
+    elif isinstance(sc.path, Circle):
+        print("  closed form on a circle: none for a >= 2R")
     return 0

@@ -7,8 +7,11 @@ hitch and steering angles, largest slip speed and friction. Frames are the MuJoC
 t_k = k / fps of simulated time, whatever the physics step. --montage-friction runs the
 scenario at several ground frictions and tiles the runs in one video.
 
-Writes OUT (default results/videos/SCENARIO-CAMERA[-montage].mp4), the poster (the last
-frame, with the full traces) and OUT with .json (options, scenario, run statuses, versions).
+Writes OUT (default runs/videos/SCENARIO-CAMERA[-montage].mp4; git-ignored), the poster (the
+last frame, with the full traces; default OUT with .png) and OUT with .json (options,
+scenario, run statuses, versions). Every path is checked before the first frame: OUT must
+end in .mp4 and the poster in .png, neither may be a folder, and their folders must be
+writable.
 Offscreen rendering uses MUJOCO_GL (default here: egl, which also runs on Mesa's llvmpipe).
 
 Examples:
@@ -22,18 +25,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
-
-import mediapy
 
 from ttwr_mj.cli.args import (
-    RESULTS,
+    RUNS,
     add_scenario_arguments,
     add_video_arguments,
     frictions_from_args,
     scenario_from_args,
 )
-from ttwr_mj.core.files import atomic_write_json
+from ttwr_mj.core.files import atomic_write_json, check_file
 from ttwr_mj.output import video
 from ttwr_mj.sim.run import versions
 
@@ -44,13 +44,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    scenario = scenario_from_args(args, parser)
+    scenario = scenario_from_args(args, parser, "mujoco")
     frictions = frictions_from_args(args, parser, scenario)
     montage = args.montage_friction is not None
-    out = args.out or RESULTS / "videos" / (
+    out = args.out or RUNS / "videos" / (
         f"{scenario.name}-{args.camera}{'-montage' if montage else ''}.mp4")
-    out = Path(out)
-    poster = args.poster or out.with_suffix(".png")
+    out = check_file(out, f"--out {out}", ".mp4")
+    poster = check_file(args.poster or out.with_suffix(".png"),
+                        f"--poster {args.poster or out.with_suffix('.png')}", ".png")
+    record = check_file(out.with_suffix(".json"), f"the record {out.with_suffix('.json')}",
+                        ".json")
     start = time.perf_counter()
     try:
         recordings, last = video.render_frictions(
@@ -60,10 +63,9 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         print(f"ttwr-mj render: error: {exc}", file=sys.stderr)
         return 1
     wall = time.perf_counter() - start
-    poster.parent.mkdir(parents=True, exist_ok=True)
-    mediapy.write_image(poster, last)
+    video.write_image(poster, last)
     frames = max(len(r) for r in recordings)
-    atomic_write_json(out.with_suffix(".json"), {
+    atomic_write_json(record, {
         "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,
         "frame_size": [int(last.shape[1]), int(last.shape[0])], "camera": args.camera,
         "quality": args.quality, "duration_s": args.duration,
@@ -74,7 +76,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         "command": args.command_line,
     })
     for r in recordings:
-        print(f"friction {r.friction:g}: {len(r)} frames, status {r.status} {r.message}")
+        end = f": {r.message}" if r.message else ""
+        print(f"friction {r.friction:g}: {len(r)} frames, status {r.status}{end}")
     print(f"wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB) and {poster} "
           f"in {wall:.1f} s")
     return 0

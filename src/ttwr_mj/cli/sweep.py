@@ -6,7 +6,10 @@ MuJoCo plant (batched with the other frictions of its scenario and speed scale) 
 it with its analytic twin (the same scenario on the slip-free plant). Writes, under --out:
 cases/<key>.json (one file per case, written atomically; git-ignored), cases.csv (one row per
 case), onset.json (measured and predicted onset per scenario and speed scale), summary.md,
-slip_<scenario>.png and heatmap.png. An interrupted sweep continues with --resume.
+slip_<scenario>.png and heatmap.png. OUT defaults to runs/friction (git-ignored); a folder
+holding an earlier sweep is replaced whole (its case files too, except those this sweep
+resumes from), one holding other files is refused. An interrupted sweep (Ctrl-C, or a
+killed process: its workers exit with it) continues with --resume.
 
 A LIST is comma-separated values (0.05,0.1,1) or START:STOP:N: N values from START to STOP,
 log-spaced for --friction and --patch-friction, linearly spaced for --speed-scale.
@@ -17,25 +20,28 @@ each value, the floor keeps the scenario's friction (or --friction), and the ons
 patches'. Runs use the scenarios' drives (motor by default; --actuator ideal for the paper's
 unlimited torques).
 
-Example: ttwr-mj sweep --scenario circle --friction 0.01:1.5:8 --speed-scale 1,2 \\
-    --out results/tmp-friction
+Example: ttwr-mj sweep --scenario circle --friction 0.01:1.5:8 --speed-scale 1,2
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import replace
 
 from ttwr_mj.cli.args import (
     BOUNDARY_ERRORS,
-    RESULTS,
+    RUNS,
     add_actuator_argument,
+    add_parameter_arguments,
     add_runner_arguments,
+    name_option,
+    output_folder,
     parse_grid,
 )
 from ttwr_mj.sim.config import PRESETS
-from ttwr_mj.sim.sweep import run_sweep
+from ttwr_mj.sim.sweep import case_path, run_sweep
 from ttwr_mj.studies import friction
 from ttwr_mj.studies.friction.cases import (
     DEFAULT_FRICTIONS,
@@ -62,14 +68,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         metavar="LIST",
                         help="speed scales > 0 (same path, kappa times faster); START:STOP:N "
                              "is linearly spaced (default 0.5,1,2,3)")
-    parser.add_argument("--mu", type=float, help="steering coefficient mu < 1 for every case "
-                                                 "(default: each scenario's)")
-    parser.add_argument("--link", type=float, help="link length a > 0 [m] for every case "
-                                                   "(default: each scenario's)")
-    parser.add_argument("--t-end", type=float,
-                        help="time limit [s] at speed scale 1 (default: each scenario's)")
-    parser.add_argument("--out", default=str(RESULTS / "friction"),
-                        help="output folder (default %(default)s)")
+    add_parameter_arguments(parser, "each scenario's")
+    parser.add_argument("--out", help=f"output folder (default {RUNS / 'friction'})")
     add_runner_arguments(parser, batch=FRICTION_SWEEP.batch_size,
                          batch_help="most cases per MuJoCo batch (default %(default)s)")
     add_actuator_argument(parser)
@@ -87,12 +87,23 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
                                    patch_frictions=patch, controller=args.controller)
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
-        result = run_sweep(sweep, configs, args.out, workers=args.workers,
+        folder = output_folder(args.out, RUNS / "friction", friction.FILES)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(name_option(exc, args))
+    try:
+        result = run_sweep(sweep, configs, folder.path, workers=args.workers,
                            scheduler=args.scheduler, resume=args.resume)
     except BOUNDARY_ERRORS as exc:
-        parser.error(str(exc))
+        parser.error(name_option(exc, args))
+    except KeyboardInterrupt:
+        again = args.command_line if args.resume else f"{args.command_line} --resume"
+        print(f"{parser.prog}: interrupted; the finished cases are kept in "
+              f"{folder.path / 'cases'}/: continue with\n  {again}", file=sys.stderr)
+        return 130
+    out = folder.path
     names = list(dict.fromkeys(c["scenario"] for c in configs))
-    onset = friction.write(args.out, result.records, names, args.command_line)
+    onset = friction.write(out, result.records, names, args.command_line)
+    folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
     print(f"{len(configs)} cases: {result.ran} run, {result.skipped} already finished, "
           f"{result.corrupt} corrupt case files rerun")
     print(onset_table(onset))
@@ -101,5 +112,5 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         where = {k: rec["config"][k] for k in ("scenario", "friction", "patch_friction",
                                                 "speed_scale")}
         print(f"  {rec['status']}: {json.dumps(where)} {rec['message']}")
-    print(f"wrote {args.out}/")
+    print(f"wrote {out}/")
     return 1 if failed else 0

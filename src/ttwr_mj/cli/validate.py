@@ -5,7 +5,9 @@ Writes OUT/summary.json (per scenario: each plant's metrics under "analytic" and
 their deviation, the largest lateral slip and gear residual), summary.md (the table),
 <scenario>_paths.png (target, analytic and MuJoCo paths) and <scenario>_slip.png (slip and
 gear residual over time), and prints the table. Exits 1 when a run failed (diverged; a
-physical regime such as slipped or lost is a result).
+physical regime such as slipped or lost is a result). OUT defaults to runs/validate
+(git-ignored); a folder holding an earlier validate run is replaced whole, one holding other
+files is refused.
 
 Example: ttwr-mj validate --scenario circle --engine analytic
 """
@@ -14,11 +16,17 @@ from __future__ import annotations
 
 import argparse
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_actuator_argument, with_actuator
+from ttwr_mj.cli.args import (
+    BOUNDARY_ERRORS,
+    RUNS,
+    add_actuator_argument,
+    output_folder,
+    with_actuator,
+)
 from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
-from ttwr_mj.sim.run import ENGINES
-from ttwr_mj.studies.validation import summary_markdown, validate
+from ttwr_mj.sim.run import ENGINES, check_engine
+from ttwr_mj.studies.validation import FILES, summary_markdown, validate
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -28,8 +36,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="scenario files (TOML) to validate instead of the presets")
     parser.add_argument("--engine", nargs="+", choices=ENGINES, default=list(ENGINES),
                         help="plants (default: both)")
-    parser.add_argument("--out", default=str(RESULTS / "validate"),
-                        help="output folder (default %(default)s)")
+    parser.add_argument("--out", help=f"output folder (default {RUNS / 'validate'})")
     add_actuator_argument(parser)
 
 
@@ -38,11 +45,16 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         scenarios = [with_actuator(sc, args) for sc in (
             [load_scenario(f) for f in args.config] if args.config
             else [preset(name) for name in args.scenario])]
+        for scenario in scenarios:
+            for engine in args.engine:
+                check_engine(scenario, engine)
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
-    summary = validate(scenarios, args.engine, args.out)
+    folder = output_folder(args.out, RUNS / "validate", FILES)
+    summary = validate(scenarios, args.engine, folder.path)
+    folder.finish()
     print(summary_markdown(summary))
-    print(f"wrote {args.out}/")
+    print(f"wrote {folder.path}/")
     bad = [n for n, e in summary.items() for eng in args.engine
            if e[eng]["status"] in FAILURES]
     return 1 if bad else 0

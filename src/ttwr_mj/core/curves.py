@@ -91,7 +91,8 @@ class Curve(abc.ABC):
       ``QUAD_PANELS``, at most ``QUAD_MAX_PANEL_ARC`` m of arc each, breaking at the
       :meth:`_breakpoints` where the curve is only piecewise smooth): s(t) to ~1e-15 relative;
     * rejects a curve whose speed falls below ``MIN_SPEED_RATIO`` times its mean speed
-      anywhere on [t0, t1] (a cusp or a stop), naming the t where it happens;
+      anywhere on [t0, t1] (a cusp or a stop), naming the t where it happens, and one longer
+      than ``MAX_LENGTH`` m (its tables would not fit in memory);
     * builds a uniform table in s (``TABLE_MIN_SAMPLES`` samples or more, spacing at most
       ``TABLE_MAX_SPACING`` m) of t, position, unwrapped heading, curvature
       k = (x'y'' - x''y') / |r'|^3 (Section 4) and dk/ds = (dk/dt) / |r'| with
@@ -106,6 +107,9 @@ class Curve(abc.ABC):
     QUAD_PANELS = 4096
     QUAD_MAX_PANEL_ARC = 0.05  # [m]
     MIN_SPEED_RATIO = 1e-6
+    #: Longest curve [m]: its table has a sample every TABLE_MAX_SPACING, so memory and the
+    #: time to build it grow with the length (1 km: 0.6 GB and 4 s; 10 km: 5.6 GB, 45 s).
+    MAX_LENGTH = 1000.0
 
     # -- what a concrete curve provides ------------------------------------------------------
 
@@ -165,6 +169,10 @@ class Curve(abc.ABC):
                 raise PathError(f"{type(self).__name__}: r'(t) is not finite at t = {bad:.9g}")
             arc = 0.5 * np.diff(edges) * (speed @ _GL_W)
             length = math.fsum(arc)
+            if not length <= self.MAX_LENGTH:  # before the tables that grow with it
+                raise PathError(f"{type(self).__name__}: the curve is {length:.6g} m long: "
+                                f"at most {self.MAX_LENGTH:g} m (its tables sample it every "
+                                f"{self.TABLE_MAX_SPACING * 1e3:g} mm)")
             wanted = math.ceil(length / self.QUAD_MAX_PANEL_ARC)
             if wanted <= n_panels:
                 break

@@ -1,4 +1,4 @@
-"""Typed exceptions raised at the boundary (parameters, files, command line).
+"""Typed exceptions raised at the boundary (parameters, files, outputs, command line).
 
 Each subclasses a builtin so callers may catch ``ValueError`` as usual, and each message
 names the parameter, the value it got and the valid range.
@@ -24,6 +24,11 @@ class ModelError(ValueError):
 
 class ConfigError(ValueError):
     """A scenario file is malformed: syntax, unknown key, wrong type, missing key."""
+
+
+class OutputError(ValueError):
+    """An output path cannot take a run's files: the wrong kind (file or folder) or extension,
+    not writable, or a folder that holds files the run does not write."""
 
 
 def require_finite(owner: str, name: str, value: float,

@@ -22,6 +22,11 @@ DRIVEN_WHEELS = WHEELS[:2]
 MIN_FRICTION = 1e-5
 
 
+#: Largest size of a robot parameter (SI units): the slip-free model multiplies up to four
+#: lengths, masses and gear ratios, which must stay far inside double precision.
+MAX_MAGNITUDE = 1e6
+
+
 @dataclass(frozen=True)
 class RobotParams:
     """Physical parameters of the TTWR (Table 1 and Table 2 of the paper).
@@ -55,6 +60,12 @@ class RobotParams:
                 f"{owner}.mu = {self.mu!r} is out of range: must be < 1 "
                 "(mu = 1 - m with the gear ratio m > 0, Eq. 4)"
             )
+        for f in fields(self):
+            if abs(getattr(self, f.name)) > MAX_MAGNITUDE:
+                raise ParameterError(
+                    f"{owner}.{f.name} = {getattr(self, f.name)!r} is out of range: its size "
+                    f"must be at most {MAX_MAGNITUDE:g} (SI units; beyond, the model's "
+                    "products of lengths, masses and gear ratios overflow)")
 
     @property
     def gear_ratio(self) -> float:

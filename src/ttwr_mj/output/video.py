@@ -31,6 +31,7 @@ tinted by their friction (:func:`~ttwr_mj.plants.mujoco.mjcf.patch_rgba`: pale i
 from __future__ import annotations
 
 import copy
+import io
 import itertools
 import math
 import os
@@ -49,9 +50,11 @@ from PIL import Image, ImageDraw, ImageFont
 
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.files import atomic_write_bytes
 from ttwr_mj.core.params import WHEELS, RobotParams
 from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.core.trajectory import Status, Trajectory
+from ttwr_mj.output import gl
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.index import ModelIndex
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
@@ -118,8 +121,7 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int,
         backend = os.environ.get("MUJOCO_GL", "")
         raise GLUnavailableError(
             f"no offscreen OpenGL context with MUJOCO_GL={backend!r} "
-            f"({type(exc).__name__}: {exc}); set MUJOCO_GL=egl (a GPU driver or Mesa's "
-            "llvmpipe) or MUJOCO_GL=osmesa"
+            f"({type(exc).__name__}: {exc}); {gl.advice(backend)}"
         ) from exc
     for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX"):
         renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = full
@@ -479,7 +481,14 @@ def use_ffmpeg() -> None:
 
 def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> np.ndarray:
     """Encode ``frames`` (all the same size) to an H.264 MP4 at ``fps``; returns the last
-    frame. The file is written whole or not at all (a temporary name, then renamed)."""
+    frame. The file is written whole or not at all (a temporary name, then renamed).
+
+    Raises
+    ------
+    OSError
+        ffmpeg could not write the file (a full disk): ``filename`` is ``path``, the message
+        ffmpeg's last line; no temporary file is left.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     use_ffmpeg()
@@ -493,9 +502,21 @@ def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> n
             for last in frames:  # the last one is returned
                 writer.add_image(last)
         os.replace(tmp, path)
+    except (RuntimeError, BrokenPipeError) as exc:  # mediapy's report of a failed ffmpeg
+        lines = [line for line in str(exc).splitlines() if line.strip()]
+        raise OSError(None, f"ffmpeg could not write the video: "
+                            f"{lines[-1] if lines else type(exc).__name__}", str(path)) from exc
     finally:
         tmp.unlink(missing_ok=True)
     return last
+
+
+def write_image(path: str | Path, pixels: np.ndarray) -> None:
+    """Write an RGB image (H, W, 3) as PNG, atomically
+    (:func:`~ttwr_mj.core.files.atomic_write_bytes`)."""
+    buf = io.BytesIO()
+    Image.fromarray(pixels).save(buf, format="png")
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def render_frictions(scenario: Scenario, frictions: Sequence[float], out: str | Path, *,

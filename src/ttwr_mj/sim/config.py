@@ -235,9 +235,13 @@ def load_scenario(file: str | Path) -> Scenario:
     """Read and validate a scenario file; nothing is run on a half-valid file."""
     file = Path(file)
     try:
-        doc = tomllib.loads(file.read_text())
+        doc = tomllib.loads(file.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"{file}: no such scenario file") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{file}: not a text file (TOML is UTF-8): {exc}") from None
+    except OSError as exc:  # a folder, no permission, ...
+        raise ConfigError(f"{file}: cannot read the scenario file: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{file}: TOML syntax error: {exc}") from None
     rd = _Reader(file)

@@ -46,19 +46,31 @@ def _check_mujoco_period(scenario: Scenario) -> None:
             f"control period timestep * control_substeps = {settings.control_period!r} s")
 
 
+def check_engine(scenario: Scenario, engine: str) -> Scenario:
+    """Return ``scenario`` if ``engine`` ('analytic' or 'mujoco') can run it: on MuJoCo, the
+    control period is whole physics steps and the robot can be compiled
+    (:func:`~ttwr_mj.plants.mujoco.mjcf.check_robot`); else raise ParameterError."""
+    if engine not in ENGINES:
+        raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
+    if engine == "mujoco":
+        from ttwr_mj.plants.mujoco.mjcf import check_robot
+
+        _check_mujoco_period(scenario)
+        check_robot(scenario.robot)
+    return scenario
+
+
 def make_plant(scenario: Scenario, engine: str) -> Plant:
     """The plant of ``engine`` ('analytic' or 'mujoco') for the scenario's robot, drives and
     (MuJoCo only) ground patches."""
+    check_engine(scenario, engine)
     if engine == "analytic":
         return AnalyticPlant(scenario.robot, control_period=scenario.control_period,
                              motor=scenario.drive)
-    if engine == "mujoco":
-        from ttwr_mj.plants.mujoco.plant import MujocoPlant
+    from ttwr_mj.plants.mujoco.plant import MujocoPlant
 
-        _check_mujoco_period(scenario)
-        return MujocoPlant(scenario.robot, scenario.mujoco, motor=scenario.drive,
-                           patches=scenario.patches)
-    raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
+    return MujocoPlant(scenario.robot, scenario.mujoco, motor=scenario.drive,
+                       patches=scenario.patches)
 
 
 def make_controller(scenario: Scenario, model: SlipFreeModel | None = None
@@ -77,13 +89,14 @@ def make_controller(scenario: Scenario, model: SlipFreeModel | None = None
 
 def run_scenario(
     scenario: Scenario, engine: str = "analytic", *, plant: Plant | None = None,
-    t_end: float | None = None,
+    t_end: float | None = None, progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Run the scenario on one plant and return its trajectory (with full metadata).
 
     ``plant`` replaces the plant of ``engine`` (e.g. a wrapper that records frames), and
     ``t_end`` [s] the scenario's time limit (the controller's preview still spans the
-    scenario's duration).
+    scenario's duration); ``progress(t)`` is called at each recorded sample (simulated time
+    t [s]).
     """
     plant = plant or make_plant(scenario, engine)
     controller = make_controller(scenario)
@@ -96,7 +109,7 @@ def run_scenario(
         "versions": versions(),
     }
     return judge(scenario.path, run_closed_loop(plant, controller, scenario, t_end=t_end,
-                                                meta=meta))
+                                                meta=meta, progress=progress))
 
 
 def run_batch_scenario(scenario: Scenario, robots: Sequence[RobotParams], phi0: Any = None,

@@ -88,6 +88,18 @@ class Scenario:
                 f"{owner}.record_period = {self.record_period!r} must be >= control_period "
                 f"= {self.control_period!r}"
             )
+        if not self.duration >= self.control_period:
+            raise ParameterError(
+                f"{owner}.t_end = {self.t_end!r} is out of range at speed_scale = "
+                f"{self.speed_scale!r}: the run would last t_end / speed_scale = "
+                f"{self.duration:.3g} s, less than one control period ({self.control_period!r} s)"
+            )
+        for t in (0.0, self.control_period, self.duration):
+            if not all(math.isfinite(x) for x in self.speed_target(t)):
+                raise ParameterError(
+                    f"{owner}.speed_scale = {self.speed_scale!r} is out of range: the speed "
+                    f"target (v~, dv~/dt, s~) = {self.speed_target(t)} is not finite at "
+                    f"t = {t:g} s (dv~/dt grows as speed_scale^2)")
 
     @property
     def speed_target(self) -> SpeedProfile:

@@ -50,12 +50,14 @@ def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
     are left out (the transient from the initial hitch angle; one lap on a circle measures
     the steady state). A run that did not cover its path (it failed, stopped at the
     singularity or ended short: :func:`ttwr_mj.core.regime.covered_path`) scores +inf, as
-    does J_r on a trailer path that is not a graph y(x).
+    do a run that ended before ``settle`` and J_r on a trailer path that is not a graph y(x).
     """
     check_metric(metric)
     if not covered_path(traj):
         return math.inf
     points = traj.trailer_xy()[traj["s"] >= settle]
+    if len(points) == 0:  # the run ended before the tractor reached ``settle``
+        return math.inf
     if metric == "rms":
         return float(np.sqrt(np.mean(np.square(cross_track(path, points)))))
     try:
@@ -94,6 +96,13 @@ class OptimalMu:
     scan_mu: tuple[float, ...]
     scan_error: tuple[float, ...]
     evaluations: int
+
+    @property
+    def at_edge(self) -> bool:
+        """Whether the best point of the scan is its first or its last: the error may fall
+        further outside the scanned interval, so ``mu`` is only the best within it."""
+        best = int(np.argmin(self.scan_error))
+        return best in (0, len(self.scan_mu) - 1)
 
 
 def scan_errors(scenario: Scenario, mus: np.ndarray | Sequence[float], metric: str = "rms",
@@ -138,13 +147,15 @@ def optimal_mu(
     as part of the result to show that.
     """
     check_metric(metric)
+    check_settle(scenario, settle)
     mus = np.linspace(*MU_BOUNDS, 23) if scan is None else np.asarray(scan, dtype=float)
     if mus.ndim != 1 or len(mus) < 3 or np.any(np.diff(mus) <= 0.0) or mus[-1] >= 1.0:
         raise ParameterError(f"optimal_mu: scan = {scan!r} must hold at least 3 increasing "
                              "values of mu, all < 1")
     errors = scan_errors(scenario, mus, metric, settle)
     if not np.isfinite(errors).any():
-        raise ArithmeticError(f"optimal_mu: every run of the scan failed on {scenario.name!r}")
+        raise ArithmeticError(f"optimal_mu: every run of the scan on {scenario.name!r} failed "
+                              f"or ended before the tractor reached settle = {settle:g} m")
     best = int(np.argmin(errors))
     left, right = mus[max(best - 1, 0)], mus[min(best + 1, len(mus) - 1)]
     res = minimize_scalar(lambda m: trailer_error_at(scenario, m, metric, settle=settle),
@@ -155,6 +166,18 @@ def optimal_mu(
     return OptimalMu(mu=mu, error=error, metric=metric, settle=float(settle),
                      scan_mu=tuple(float(m) for m in mus),
                      scan_error=tuple(float(e) for e in errors), evaluations=int(res.nfev))
+
+
+def check_settle(scenario: Scenario, settle: float) -> float:
+    """Return ``settle`` [m] if it is a tractor arc length on the scenario's path, in
+    [0, path length), else raise ParameterError."""
+    length = scenario.path.length
+    if isinstance(settle, bool) or not isinstance(settle, int | float) \
+            or not (math.isfinite(settle) and 0.0 <= settle < length):
+        raise ParameterError(
+            f"optimal_mu.settle = {settle!r} is out of range: must be in [0, {length:.6g}) m, "
+            f"a tractor arc length on the {scenario.name!r} path, so that samples remain after it")
+    return float(settle)
 
 
 def circle_mu(radius: float, link: float) -> float:

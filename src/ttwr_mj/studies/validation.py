@@ -16,7 +16,13 @@ from tqdm import tqdm
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.core.trajectory import Trajectory
-from ttwr_mj.output.figures import path_figure, plt, save_figure, time_series_figure
+from ttwr_mj.output.figures import (
+    path_figure,
+    plt,
+    save_figure,
+    scenario_title,
+    time_series_figure,
+)
 from ttwr_mj.output.tables import markdown_table
 from ttwr_mj.sim.run import run_scenario, versions
 from ttwr_mj.sim.scenario import Scenario
@@ -44,7 +50,7 @@ def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict,
 def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, plt.Figure]:
     """``<scenario>_paths.png`` (target and each plant's paths) and, with a MuJoCo run,
     ``<scenario>_slip.png`` (lateral slip and gear residual over time)."""
-    title = f"{scenario.name}: a = {scenario.robot.link_length} m, mu = {scenario.robot.mu}"
+    title = scenario_title(scenario, list(runs))
     out = {f"{scenario.name}_paths.png": path_figure(scenario.path, runs, title)}
     if "mujoco" in runs:
         traj = runs["mujoco"]
@@ -87,6 +93,10 @@ def summary_markdown(summary: dict[str, dict]) -> str:
         text += markdown_table(["scenario", "plant", "trailer radius [m]", "hitch angle [rad]"],
                                rows)
     return text
+
+
+#: The files :func:`validate` writes (patterns; relative to its folder).
+FILES = ("summary.json", "summary.md", "*_paths.png", "*_slip.png")
 
 
 def validate(

@@ -41,6 +41,12 @@ LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll iner
 #: enough that its edge is no bump (README step 17: measured on the ice-patch cycloid); the
 #: k-th patch of a scenario lies (k + 1) x this high, so a later patch lies on an earlier one.
 PATCH_THICKNESS = 2e-5
+#: Shortest link [m]: the rod's inertias (:func:`link_inertia`) satisfy MuJoCo's triangle
+#: inequality A + B >= C only for 2 m a^2 / 12 > m r^2 / 2, a > sqrt(3) r.
+MIN_LINK_LENGTH = math.sqrt(3.0) * LINK_RADIUS
+#: Longest link [m]: the half-size of the scene's floor (models/scene.xml), so that the
+#: trailer, which starts a behind P at the origin, starts on it.
+MAX_LINK_LENGTH = 25.0
 
 _INTEGRATORS = {
     "Euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -212,6 +218,38 @@ def link_inertia(length: float) -> tuple[float, float, float]:
     return (LINK_MASS * LINK_RADIUS**2 / 2.0, across, across)
 
 
+def check_robot(robot: RobotParams) -> RobotParams:
+    """Return ``robot`` if it can be built in the MuJoCo scene, whose compiler asks every
+    body's principal inertias to satisfy A + B >= C.
+
+    The chassis boxes, casters and the link's roll satisfy it for any positive parameters;
+    the link rod needs a > :data:`MIN_LINK_LENGTH`, and each wheel (spin inertia I_w about
+    its axle, I_wd about the other two axes) I_w <= 2 I_wd, as every rigid disc does. The
+    trailer must start on the floor: a <= :data:`MAX_LINK_LENGTH`.
+
+    Raises
+    ------
+    ParameterError
+        Naming the parameter, its value and the range the model needs.
+    """
+    if not robot.link_length > MIN_LINK_LENGTH:
+        raise ParameterError(
+            f"RobotParams.link_length = {robot.link_length!r} is out of range for the MuJoCo "
+            f"plant: must be > {MIN_LINK_LENGTH:.4g} m (sqrt(3) x the link rod's radius "
+            f"{LINK_RADIUS:g} m, for its inertias to satisfy A + B >= C)")
+    if robot.link_length > MAX_LINK_LENGTH:
+        raise ParameterError(
+            f"RobotParams.link_length = {robot.link_length!r} is out of range for the MuJoCo "
+            f"plant: must be <= {MAX_LINK_LENGTH:g} m (the half-size of the scene's floor, "
+            "where the trailer starts)")
+    if robot.wheel_spin_inertia > 2.0 * robot.wheel_yaw_inertia:
+        raise ParameterError(
+            f"RobotParams.wheel_spin_inertia = {robot.wheel_spin_inertia!r} is out of range "
+            f"for the MuJoCo plant: must be <= 2 x wheel_yaw_inertia = "
+            f"{2.0 * robot.wheel_yaw_inertia!r} kg m^2 (a wheel's inertias satisfy A + B >= C)")
+    return robot
+
+
 def _check_inputs(robot: Any, settings: Any, motor: Any, patches: Any) -> None:
     if not isinstance(robot, RobotParams):
         raise ParameterError(f"robot = {robot!r} must be a RobotParams")
@@ -221,6 +259,7 @@ def _check_inputs(robot: Any, settings: Any, motor: Any, patches: Any) -> None:
         raise ParameterError(f"motor = {motor!r} must be a MotorParams or None (ideal)")
     if not all(isinstance(p, GroundPatch) for p in patches):
         raise ParameterError(f"patches = {patches!r} must be GroundPatch records")
+    check_robot(robot)
 
 
 def patch_rgba(friction: float) -> tuple[float, float, float, float]:
@@ -295,8 +334,9 @@ def build_spec(
     ModelError
         Unknown file, a missing element (named with the file), or inconsistent priorities.
     ParameterError
-        Arguments of the wrong type, or a tractor yaw inertia below M_f e^2
-        (:func:`tractor_com_yaw_inertia`).
+        Arguments of the wrong type, a tractor yaw inertia below M_f e^2
+        (:func:`tractor_com_yaw_inertia`), or a robot the MuJoCo compiler rejects
+        (:func:`check_robot`).
     """
     patches = tuple(patches)
     _check_inputs(robot, settings, motor, patches)

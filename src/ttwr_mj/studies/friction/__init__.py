@@ -15,9 +15,15 @@ from typing import Any
 
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
+from ttwr_mj.sim.sweep import CASES_DIR
 from ttwr_mj.studies.friction.onset import case_rows, sweep_aggregate
 from ttwr_mj.studies.friction.plots import heatmap_figure, regime_figure, slip_figure
 from ttwr_mj.studies.friction.report import summary_markdown
+
+#: The files of a friction sweep's folder (patterns): the case files of the sweep runner and
+#: what :func:`write` writes.
+FILES = (f"{CASES_DIR}/*.json", "cases.csv", "onset.json", "slip_*.png", "heatmap.png",
+         "summary.md")
 
 
 def write(out: str | Path, records: Sequence[Mapping[str, Any]], scenarios: Sequence[str],

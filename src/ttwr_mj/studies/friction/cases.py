@@ -35,7 +35,7 @@ from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor, static_loads
 from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.controllers import from_spec
-from ttwr_mj.sim.run import run_batch, run_scenario
+from ttwr_mj.sim.run import check_engine, run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
 
@@ -63,7 +63,8 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
     ------
     ParameterError
         Unknown scenario, friction below MuJoCo's smallest, speed scale not > 0, mu >= 1,
-        link <= 0, t_end <= 0, an unknown actuator, a patch friction without patches.
+        link <= 0, t_end <= 0, an unknown actuator, a patch friction without patches, a
+        robot the MuJoCo plant cannot build (:func:`~ttwr_mj.sim.run.check_engine`).
     ConfigError
         A bad scenario file or controller.
     """
@@ -87,7 +88,7 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
             raise ParameterError(f"--patch-friction: scenario {sc.name!r} has no ground "
                                  "patches ([[ground.patches]] in its file)")
         changes["patches"] = tuple(replace(p, friction=patch_friction) for p in sc.patches)
-    return replace(sc, **changes)
+    return check_engine(replace(sc, **changes), "mujoco")
 
 
 def friction_configs(

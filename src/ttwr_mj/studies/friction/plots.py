@@ -11,6 +11,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from matplotlib.transforms import blended_transform_factory
 
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output.figures import plt
@@ -36,8 +37,12 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
                 scenario: str) -> Any:
     """Largest lateral slip and path deviation against friction (log axes) for one scenario,
     one colour per speed scale; the measured onset (solid) and the Coulomb prediction
-    (dashed) marked; crosses: cases that are not ok."""
+    (dashed) marked. Cases that are not ok stopped early, so their slip and deviation are
+    not comparable with the others' (a run that failed within milliseconds has almost
+    none): they are left out of the curves and drawn as crosses along the top of each
+    panel, one row per speed scale."""
     fig, (ax_slip, ax_dev) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    top = [blended_transform_factory(ax.transData, ax.transAxes) for ax in (ax_slip, ax_dev)]
     for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
         color = f"C{i}"
         f = np.array([swept_value(r) for r in group])
@@ -45,15 +50,14 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
         slip = np.array([r["max_lateral_slip_mps"] for r in group])
         dev = np.array([max(r["tractor_deviation_max_m"], r["trailer_deviation_max_m"])
                         for r in group])
-        ax_slip.plot(f, slip, "-", color=color, lw=1, label=f"speed x{kappa:g}")
-        ax_slip.plot(f[ok], slip[ok], "o", color=color, ms=4)
-        ax_slip.plot(f[~ok], slip[~ok], "x", color=color, ms=7)
+        ax_slip.plot(f[ok], slip[ok], "-o", color=color, lw=1, ms=4, label=f"speed x{kappa:g}")
         floor = group[0]["floor_mps"]
         if math.isfinite(floor):
             ax_slip.axhline(ONSET_SLIP_FACTOR * floor, color=color, lw=0.6, ls=":")
-        ax_dev.plot(f, dev, "-", color=color, lw=1)
-        ax_dev.plot(f[ok], dev[ok], "o", color=color, ms=4)
-        ax_dev.plot(f[~ok], dev[~ok], "x", color=color, ms=7)
+        ax_dev.plot(f[ok], dev[ok], "-o", color=color, lw=1, ms=4)
+        for ax, where in zip((ax_slip, ax_dev), top, strict=True):
+            ax.plot(f[~ok], np.full((~ok).sum(), 0.97 - 0.04 * i), "x", color=color, ms=7,
+                    transform=where, clip_on=False)
         for on in found:
             if on["scenario"] == scenario and on["speed_scale"] == kappa:
                 for ax in (ax_slip, ax_dev):
@@ -70,7 +74,8 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
         ax.grid(alpha=0.3, which="both")
     ax_slip.legend(fontsize=8, loc="best")
     ax_slip.set_title(f"{scenario}: solid = measured onset, dashed = Coulomb estimate, "
-                      f"dotted = {ONSET_SLIP_FACTOR:g} x floor, x = not ok", fontsize=9)
+                      f"dotted = {ONSET_SLIP_FACTOR:g} x floor;\nx along the top = stopped "
+                      "early (not ok: its slip is not comparable, so not drawn)", fontsize=9)
     return fig
 
 
@@ -128,7 +133,8 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
                    scenarios: Sequence[str]) -> Any:
     """Per scenario, log10(largest lateral slip / floor) over friction x speed scale (cases
     that are not ok, crossed, at the top of the scale: they stopped before their slip grew);
-    the measured boundary (white, solid) and the Coulomb prediction (white, dashed)."""
+    the measured boundary (white, solid, squares) and the Coulomb prediction (red, dashed,
+    triangles)."""
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.8),
                              squeeze=False, sharey=True)
     image = None
@@ -149,11 +155,12 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
                               cmap="viridis", vmin=-0.5, vmax=_HEAT_MAX, shading="flat")
         mine = sorted((on for on in found if on["scenario"] == scenario),
                       key=lambda on: on["speed_scale"])
-        ax.plot([on["predicted"] for on in mine], [on["speed_scale"] for on in mine], "w--o",
-                ms=3, lw=1.4, label="Coulomb estimate")
+        ax.plot([on["predicted"] for on in mine], [on["speed_scale"] for on in mine], "--^",
+                color=PREDICTED_COLOR, mec="k", mew=0.5, ms=6, lw=1.4,
+                label="Coulomb estimate")
         meas = [on for on in mine if on["measured"] is not None]
-        ax.plot([on["measured"] for on in meas], [on["speed_scale"] for on in meas], "w-s",
-                ms=3, lw=1.6, label="measured onset")
+        ax.plot([on["measured"] for on in meas], [on["speed_scale"] for on in meas], "-s",
+                color="w", mec="k", mew=0.5, ms=5, lw=1.6, label="measured onset")
         ax.set_xscale("log")
         ax.set_xlim(_edges(frictions, log=True)[[0, -1]])
         ax.set_title(scenario)
@@ -167,6 +174,7 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
 
 
 _HEAT_MAX = 3.0  # top of the heat map's colour scale [log10 of slip / floor]
+PREDICTED_COLOR = "#ff5a36"  # the Coulomb estimate on the heat map (the onset is white)
 
 
 def _edges(centres: np.ndarray, *, log: bool) -> np.ndarray:

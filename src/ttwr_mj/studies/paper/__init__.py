@@ -26,6 +26,8 @@ from ttwr_mj.studies.paper.report import reproduction_markdown
 #: The figure data files of a reproduction, in order (``checks``: the hitch-angle scan and
 #: the kinematic integration).
 FIGURES = ("fig3", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "checks")
+#: The files of a reproduction's folder (patterns).
+FILES = ("fig*.json", "fig*.png", "checks.json", "meta.json", "REPRODUCTION.md")
 
 
 def compute(name: str, engines: Sequence[str]) -> dict[str, Any]:
@@ -49,7 +51,8 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool
               only: Sequence[str] | None = None, replot: bool = False,
               log: Callable[[str], None] = print) -> list[dict[str, str]]:
     """Compute the figure data (all, or ``only`` these, reading the others from ``out``),
-    draw ``figN.png``, write ``meta.json`` and ``REPRODUCTION.md``; return the claims.
+    draw ``figN.png``, write ``meta.json`` and ``REPRODUCTION.md``; return the claims (with
+    ``only``: those the figures asked for bear on, :func:`asked_rows`).
 
     ``replot`` recomputes nothing: it redraws and rewrites ``REPRODUCTION.md`` from the data
     in ``out``. MuJoCo is used where it works (:func:`figures.mujoco_status`) unless
@@ -85,7 +88,8 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool
         elif file.exists():
             figs[name] = json.loads(file.read_text())
         else:
-            log(f"{name}: no data ({file} missing); its rows read n/a")
+            if not only:  # with --only, the figures not asked for are not reported
+                log(f"{name}: no data ({file} missing); its rows read n/a")
             continue
         figure = draw(name, figs[name])
         if figure is not None:
@@ -93,4 +97,14 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool
     if not replot:
         atomic_write_json(meta_file, meta)
     atomic_write_text(out / "REPRODUCTION.md", reproduction_markdown(figs, meta))
-    return claim_rows(figs, meta["engines"])
+    rows = claim_rows(figs, meta["engines"])
+    return asked_rows(rows, figs, only, meta["engines"]) if only else rows
+
+
+def asked_rows(rows: Sequence[dict[str, str]], figs: dict[str, Any], asked: Sequence[str],
+               engines: Sequence[str]) -> list[dict[str, str]]:
+    """The claim rows (of ``claim_rows(figs, engines)``) that the figures ``asked`` bear on:
+    those whose values with the data of ``asked`` alone differ from those with no data."""
+    alone = claim_rows({k: v for k, v in figs.items() if k in asked}, engines)
+    empty = claim_rows({}, engines)
+    return [row for row, a, e in zip(rows, alone, empty, strict=True) if a != e]

@@ -24,10 +24,22 @@ def _finish(ax: plt.Axes, title: str) -> None:
     ax.set_title(title, fontsize=9)
 
 
+def stop_reason(run: Mapping[str, Any]) -> str | None:
+    """Why a run stopped early, for a plot (``diverged at t = 0.78 s: the robot left the
+    ground``), or None for a run that ended ok."""
+    if run["status"] == "ok":
+        return None
+    cause = run.get("message", "").split(" at t")[0]
+    return f"{run['status']} at t = {run['t'][-1]:.2f} s" + (f": {cause}" if cause else "")
+
+
 def draw_tracking(data: Mapping[str, Any], number: int) -> plt.Figure:
+    """Fig. 3/4: yaw-rate and speed errors over time and the tractor paths; a run that
+    stopped early ends in a cross, and the panels say why."""
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
     colors = {"dynamic": "C3", "static": "C0"}
     _target(axes[2], data["path"])
+    stopped = []
     for engine, runs in data["runs"].items():
         for target, run in runs.items():
             style, label = ENGINE_STYLE[engine], f"{target} ({engine})"
@@ -37,6 +49,17 @@ def draw_tracking(data: Mapping[str, Any], number: int) -> plt.Figure:
                          label=label)
             axes[2].plot(run["tractor"]["x"], run["tractor"]["y"], style,
                          color=colors[target], lw=1.2, label=f"tractor, {label}")
+            reason = stop_reason(run)
+            if reason is not None:
+                stopped.append(f"x: {label} {reason}")
+                for ax, (x, y) in zip(axes, (
+                        (run["t"][-1], run["yaw_error"][-1]),
+                        (run["t"][-1], run["speed_error"][-1]),
+                        (run["tractor"]["x"][-1], run["tractor"]["y"][-1])), strict=True):
+                    ax.plot([x], [y], "x", color=colors[target], ms=8, mew=2)
+    if stopped:
+        fig.text(0.01, -0.02, "Stopped early: " + "; ".join(stopped), fontsize=8,
+                 va="top", wrap=True)
     for ax, ylabel in zip(axes[:2], ("omega - k(s~) v~ [rad/s]", "v - v~ [m/s]"), strict=True):
         ax.set_xlabel("t [s]")
         ax.set_ylabel(ylabel)
