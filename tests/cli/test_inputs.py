@@ -138,7 +138,7 @@ def test_a_negative_number_reaches_the_options_own_check(capsys: pytest.CaptureF
     with pytest.raises(SystemExit):
         main(["render", "--montage-friction", "-0.5,1", "--out", "/nonexistent/x.mp4"])
     err = capsys.readouterr().err
-    assert "'-0.5,1': -0.5 is out of range: each friction must be > 0" in err
+    assert "'-0.5,1': -0.5 is out of range: each friction must be >= 1e-05" in err
     assert "expected one argument" not in err
 
 

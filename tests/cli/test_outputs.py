@@ -19,9 +19,10 @@ import ttwr_mj.cli.simulate
 import ttwr_mj.cli.sweep
 import ttwr_mj.cli.validate
 from ttwr_mj.cli import main
+from ttwr_mj.core.files import OutputFolder
 from ttwr_mj.output import video
 from ttwr_mj.sim.config import preset
-from ttwr_mj.studies import paper
+from ttwr_mj.studies import friction, paper
 
 
 @pytest.fixture
@@ -164,6 +165,7 @@ def test_reproduce_only_prints_the_figures_asked_for(tmp_path: Path,
     assert len(claims) == 3, out  # the three claims of Section 6.3
     assert all("] 6.3" in line for line in claims)
     assert "n/a (not run)" not in out and "no data" not in out
+    OutputFolder(tmp_path, "--out", paper.FILES)  # FILES names all it wrote: a rerun may
 
 
 def test_a_one_case_sweep_over_a_bigger_one_leaves_only_its_own_files(
@@ -176,7 +178,9 @@ def test_a_one_case_sweep_over_a_bigger_one_leaves_only_its_own_files(
     assert main(["sweep", "--scenario", "circle", "--friction", "1", "--speed-scale", "1",
                  "--t-end", "0.3", "--workers", "1", "--out", str(tmp_path)]) == 0
     files = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.glob("*") if p.is_file())
-    assert files == ["cases.csv", "heatmap.png", "onset.json", "slip_circle.png", "summary.md"]
+    assert files == ["cases.csv", "heatmap.png", "onset.json", "regime_circle.png",
+                     "slip_circle.png", "summary.md"]
     cases = list((tmp_path / "cases").iterdir())
     assert len(cases) == 1 and cases[0].name != Path(earlier[-1]).name
     assert len((tmp_path / "cases.csv").read_text().splitlines()) == 2  # header, one case
+    OutputFolder(tmp_path, "--out", friction.FILES)  # FILES names all it wrote: a rerun may

@@ -17,6 +17,7 @@ import functools
 import math
 import os
 import re
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -72,6 +73,16 @@ def output_folder(out: str | Path | None, default: Path, owns: Sequence[str]) ->
     folder = default if out is None else Path(out)
     what = f"--out {folder}" if out is not None else f"the output folder {folder} (the default)"
     return OutputFolder(folder, what, owns)
+
+
+def interrupted(parser: argparse.ArgumentParser, args: argparse.Namespace,
+                folder: OutputFolder) -> int:
+    """Report a sweep stopped by Ctrl-C (its finished cases are on disk) with the command that
+    continues it; return the exit status 130."""
+    again = args.command_line if args.resume else f"{args.command_line} --resume"
+    print(f"{parser.prog}: interrupted; the finished cases are kept in "
+          f"{folder.path / 'cases'}/: continue with\n  {again}", file=sys.stderr)
+    return 130
 
 
 @functools.cache

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ttwr_mj.core.files import atomic_write_json
+from ttwr_mj.core.files import atomic_write_json, check_file
 from ttwr_mj.studies.compare import FLOOR, compare_markdown, compare_trees, within
 
 
@@ -27,13 +27,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "(e.g. slip_free) and column")
     parser.add_argument("--rtol", type=float,
                         help="exit 1 unless every file agrees to this relative tolerance")
-    parser.add_argument("--out", type=Path, help="write the comparison as JSON here")
+    parser.add_argument("--out", type=Path, help="write the comparison as JSON here (.json)")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     for label, folder in (("OLD", args.old), ("NEW", args.new)):
         if not folder.is_dir():
             parser.error(f"{label} {str(folder)!r} is not a folder")
+    if args.out:
+        check_file(args.out, f"--out {args.out}", ".json")
     report = compare_trees(args.old, args.new, args.floor, args.group_by)
     report["command"] = args.command_line
     print(compare_markdown(report))

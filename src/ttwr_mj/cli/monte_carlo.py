@@ -10,7 +10,10 @@ scrambled Sobol' sequence, and every case runs on the batched plants. The cases 
 parameters) go through the crash-safe sweep runner. Writes, under --out: cases/<key>.json
 (one file per run, atomically; git-ignored), cases.csv, summary.json (statistics with
 bootstrap intervals, failure probability, sensitivities), summary.md, histograms.png and
-tornado.png. An interrupted run continues with --resume.
+tornado.png. OUT defaults to runs/mismatch/SCENARIO-ENGINE (git-ignored); a folder holding
+an earlier Monte Carlo is replaced whole (its case files too, except those this run resumes
+from), one holding other files is refused. An interrupted run (Ctrl-C, or a killed process:
+its workers exit with it) continues with --resume.
 
 A spread file (TOML) holds one key per parameter: a number is a half-width (a fraction of
 the nominal value for masses, inertias, wheel radius and track; in the parameter's unit
@@ -25,10 +28,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ttwr_mj.cli.args import BOUNDARY_ERRORS, RESULTS, add_runner_arguments
+from ttwr_mj.cli.args import (
+    BOUNDARY_ERRORS,
+    RUNS,
+    add_runner_arguments,
+    interrupted,
+    name_option,
+    output_folder,
+)
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.sim.run import ENGINES
-from ttwr_mj.sim.sweep import run_sweep
+from ttwr_mj.sim.sweep import case_path, run_sweep
 from ttwr_mj.studies import mismatch
 from ttwr_mj.studies.mismatch.cases import BATCH_SIZES, plan_monte_carlo, sweep_of
 from ttwr_mj.studies.mismatch.report import metric_table
@@ -55,7 +65,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-sensitivity", action="store_true",
                         help="only the N cases, no Sobol' indices (N (d + 1) runs fewer)")
     parser.add_argument("--out", type=Path,
-                        help="output folder (default results/mismatch/SCENARIO-ENGINE)")
+                        help=f"output folder (default {RUNS}/mismatch/SCENARIO-ENGINE)")
     add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default "
                          f"{BATCH_SIZES['mujoco']} on MuJoCo, {BATCH_SIZES['analytic']} "
                          "analytic)")
@@ -67,12 +77,20 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         plan = plan_monte_carlo(args.scenario, args.engine, args.cases, args.seed,
                                 spreads=spreads, spread_scale=args.spread_scale,
                                 sensitivity=not args.no_sensitivity, t_end=args.t_end)
-        out = args.out or RESULTS / "mismatch" / f"{plan.nominal.name}-{args.engine}"
+        folder = output_folder(args.out, RUNS / "mismatch" / f"{plan.nominal.name}-{args.engine}",
+                               mismatch.FILES)
+    except BOUNDARY_ERRORS as exc:
+        parser.error(name_option(exc, args))
+    out = folder.path
+    try:
         result = run_sweep(sweep_of(args.engine, args.batch), plan.configs(), out,
                            workers=args.workers, scheduler=args.scheduler, resume=args.resume)
     except BOUNDARY_ERRORS as exc:
-        parser.error(str(exc))
+        parser.error(name_option(exc, args))
+    except KeyboardInterrupt:
+        return interrupted(parser, args, folder)
     summary = mismatch.write(out, plan, result.records, args.command_line)
+    folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
     print(f"{summary['runs']} runs: {result.ran} run, {result.skipped} already finished, "
           f"{result.corrupt} corrupt case files rerun")
     fp = summary["failure_probability"]

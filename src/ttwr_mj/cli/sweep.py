@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from dataclasses import replace
 
 from ttwr_mj.cli.args import (
@@ -36,6 +35,7 @@ from ttwr_mj.cli.args import (
     add_actuator_argument,
     add_parameter_arguments,
     add_runner_arguments,
+    interrupted,
     name_option,
     output_folder,
     parse_grid,
@@ -96,10 +96,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:
-        again = args.command_line if args.resume else f"{args.command_line} --resume"
-        print(f"{parser.prog}: interrupted; the finished cases are kept in "
-              f"{folder.path / 'cases'}/: continue with\n  {again}", file=sys.stderr)
-        return 130
+        return interrupted(parser, args, folder)
     out = folder.path
     names = list(dict.fromkeys(c["scenario"] for c in configs))
     onset = friction.write(out, result.records, names, args.command_line)

@@ -22,8 +22,8 @@ from ttwr_mj.studies.friction.report import summary_markdown
 
 #: The files of a friction sweep's folder (patterns): the case files of the sweep runner and
 #: what :func:`write` writes.
-FILES = (f"{CASES_DIR}/*.json", "cases.csv", "onset.json", "slip_*.png", "heatmap.png",
-         "summary.md")
+FILES = (f"{CASES_DIR}/*.json", "cases.csv", "onset.json", "slip_*.png", "regime_*.png",
+         "heatmap.png", "summary.md")
 
 
 def write(out: str | Path, records: Sequence[Mapping[str, Any]], scenarios: Sequence[str],

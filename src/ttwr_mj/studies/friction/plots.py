@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from matplotlib.transforms import blended_transform_factory
 
-from ttwr_mj.core.trajectory import Status
+from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.output.figures import plt
 from ttwr_mj.studies.friction.cases import swept_value
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR
@@ -23,6 +23,11 @@ def _axis_label(rows: Sequence[Mapping[str, Any]]) -> str:
     swept = rows[0]["swept"] if rows else "friction"
     return ("ground patches' friction coefficient" if swept == "patch_friction"
             else "ground friction coefficient")
+
+
+#: Statuses of a run that stopped early, on a failure or at the singularity: its slip and
+#: deviation describe the part before it stopped, not a whole run.
+STOPPED = FAILURES | {Status.SINGULAR}
 
 
 def _by_speed(rows: Sequence[Mapping[str, Any]], scenario: str) -> dict[float, list]:
@@ -37,16 +42,16 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
                 scenario: str) -> Any:
     """Largest lateral slip and path deviation against friction (log axes) for one scenario,
     one colour per speed scale; the measured onset (solid) and the Coulomb prediction
-    (dashed) marked. Cases that are not ok stopped early, so their slip and deviation are
-    not comparable with the others' (a run that failed within milliseconds has almost
-    none): they are left out of the curves and drawn as crosses along the top of each
-    panel, one row per speed scale."""
+    (dashed) marked. Cases that stopped early (:data:`STOPPED`) have slip and deviation not
+    comparable with the others' (a run that failed within milliseconds has almost none):
+    they are left out of the curves and drawn as crosses along the top of each panel, one
+    row per speed scale."""
     fig, (ax_slip, ax_dev) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     top = [blended_transform_factory(ax.transData, ax.transAxes) for ax in (ax_slip, ax_dev)]
     for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
         color = f"C{i}"
         f = np.array([swept_value(r) for r in group])
-        ok = np.array([r["status"] == Status.OK for r in group])
+        ok = np.array([r["status"] not in STOPPED for r in group])
         slip = np.array([r["max_lateral_slip_mps"] for r in group])
         dev = np.array([max(r["tractor_deviation_max_m"], r["trailer_deviation_max_m"])
                         for r in group])
@@ -75,7 +80,8 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
     ax_slip.legend(fontsize=8, loc="best")
     ax_slip.set_title(f"{scenario}: solid = measured onset, dashed = Coulomb estimate, "
                       f"dotted = {ONSET_SLIP_FACTOR:g} x floor;\nx along the top = stopped "
-                      "early (not ok: its slip is not comparable, so not drawn)", fontsize=9)
+                      "early (failed or singular: its slip is not comparable, so not drawn)",
+                      fontsize=9)
     return fig
 
 
@@ -132,7 +138,8 @@ def regime_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str
 def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, Any]],
                    scenarios: Sequence[str]) -> Any:
     """Per scenario, log10(largest lateral slip / floor) over friction x speed scale (cases
-    that are not ok, crossed, at the top of the scale: they stopped before their slip grew);
+    that stopped early, :data:`STOPPED`, crossed, at the top of the scale: they stopped before
+    their slip grew);
     the measured boundary (white, solid, squares) and the Coulomb prediction (red, dashed,
     triangles)."""
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.8),
@@ -148,7 +155,7 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
                 floor = row["floor_mps"]
                 base = floor if math.isfinite(floor) else row["floor_predicted_mps"]
                 ratio[i, j] = math.log10(max(row["max_lateral_slip_mps"], 1e-12) / base)
-                if row["status"] != Status.OK:  # stopped early: drawn as broken
+                if row["status"] in STOPPED:  # stopped early: drawn as broken
                     ratio[i, j] = _HEAT_MAX
                     ax.plot(swept_value(row), kappas[i], "kx", ms=5)
         image = ax.pcolormesh(_edges(frictions, log=True), _edges(kappas, log=False), ratio,
@@ -169,7 +176,8 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
     axes[0, 0].legend(fontsize=7, loc="upper left")
     if image is not None:
         fig.colorbar(image, ax=axes[0].tolist(),
-                     label="log10(largest lateral slip / floor)\n(x: not ok, drawn at the top)")
+                     label="log10(largest lateral slip / floor)\n(x: stopped early, drawn at "
+                           "the top)")
     return fig
 
 

@@ -18,10 +18,16 @@ from typing import Any
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
 from ttwr_mj.output.tables import csv_text
+from ttwr_mj.sim.sweep import CASES_DIR
 from ttwr_mj.studies.mismatch.cases import MonteCarlo
 from ttwr_mj.studies.mismatch.plots import histogram_figure, tornado_figure
 from ttwr_mj.studies.mismatch.report import summary_markdown
 from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
+
+#: The files of a Monte Carlo's folder (patterns): the case files of the sweep runner and
+#: what :func:`write` writes.
+FILES = (f"{CASES_DIR}/*.json", "cases.csv", "summary.json", "summary.md", "histograms.png",
+         "tornado.png")
 
 
 def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
