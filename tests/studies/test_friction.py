@@ -176,3 +176,11 @@ def test_the_heat_maps_measured_onset_and_coulomb_estimate_look_different() -> N
     assert measured.get_marker() != predicted.get_marker()
     assert measured.get_linestyle() != predicted.get_linestyle()
     assert to_rgb(measured.get_color()) != to_rgb(predicted.get_color())
+
+
+def test_a_sweep_whose_every_case_stopped_early_still_has_its_slip_figure(tmp_path: Path) -> None:
+    rows = case_rows([_record(0.01, 1e-9, status="diverged"),
+                      _record(0.1, 2e-9, status="diverged")])
+    fig = slip_figure(rows, onsets(rows), "circle")
+    fig.savefig(tmp_path / "slip.png")  # a log axis without data would raise here
+    assert "no case ran its course" in [t.get_text() for t in fig.axes[0].texts]

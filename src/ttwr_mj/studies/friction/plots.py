@@ -70,9 +70,14 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
                         ax.axvline(on["measured"], color=color, lw=1.4)
                     ax.axvline(on["predicted"], color=color, lw=1.2, ls="--")
     ax_slip.set_xscale("log")
-    ax_slip.set_yscale("log")
+    for ax in (ax_slip, ax_dev):
+        if any(np.any(np.asarray(line.get_ydata(), dtype=float) > 0.0) for line in ax.lines
+               if line.get_transform() == ax.transData):
+            ax.set_yscale("log")
+        else:  # every case stopped early: nothing to draw on a log scale
+            ax.text(0.5, 0.5, "no case ran its course", transform=ax.transAxes,
+                    ha="center", va="center", color="0.4")
     ax_slip.set_ylabel("largest lateral wheel slip [m/s]")
-    ax_dev.set_yscale("log")
     ax_dev.set_ylabel("largest deviation from the twin [m]\n(max of tractor, trailer)")
     ax_dev.set_xlabel(_axis_label(rows))
     for ax in (ax_slip, ax_dev):
