@@ -183,3 +183,30 @@ def test_a_failing_gl_context_becomes_a_clear_error_that_suggests_another_backen
     advice = message.split("); set ", 1)[1]
     assert f"MUJOCO_GL={other}" in advice
     assert backend not in advice  # never the backend that just failed
+
+
+def test_a_video_ffmpeg_cannot_write_is_an_oserror_naming_it_and_leaves_no_file(
+        monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    class FullDisk:  # what mediapy raises when ffmpeg exits on a full disk
+        def __init__(self, path: Path, **kwargs: object) -> None:
+            path.write_bytes(b"half a video")
+
+        def __enter__(self) -> FullDisk:
+            return self
+
+        def __exit__(self, *exc: object) -> None:
+            raise RuntimeError("Error writing 'x.mp4': av_interleaved_write_frame(): No space "
+                               "left on device\n")
+
+        def add_image(self, image: np.ndarray) -> None:
+            pass
+
+    monkeypatch.setattr(mediapy, "VideoWriter", FullDisk)
+    frames = [np.zeros((16, 16, 3), dtype=np.uint8)] * 2
+    with pytest.raises(OSError) as failed:
+        render.write_video(tmp_path / "clip.mp4", frames, fps=10.0)
+    assert failed.value.filename == str(tmp_path / "clip.mp4")
+    assert failed.value.strerror == ("ffmpeg could not write the video: Error writing "
+                                     "'x.mp4': av_interleaved_write_frame(): No space left on "
+                                     "device")
+    assert list(tmp_path.iterdir()) == []  # neither the video nor its temporary file
