@@ -62,9 +62,9 @@ def main(argv: list[str] | None = None) -> int:
         doc = module.__doc__ or ""
         command = sub.add_parser(name, help=doc.split("\n")[0], description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-        # a value that starts with a minus and a digit is a value, not an option
-        # (--friction -0.5,1 reaches the option's own check; argparse would take it for an
-        # unknown option and say "expected one argument")
+        # a value that starts with a minus and a number is a value, not an option (_VALUE:
+        # --friction -0.5,1 reaches the option's own check; argparse alone would take it for
+        # an unknown option and say "expected one argument")
         command._negative_number_matcher = _VALUE
         module.configure(command)
         modules[name] = (module, command)
