@@ -4,7 +4,9 @@ on both plants, on the bare floor and across an ice patch.
 The baseline is Kanayama's pose-tracking law with PI velocity loops
 (ttwr_mj.core.tracking.PoseTracker, docs/controllers.md). Writes OUT/runs.json and runs.csv
 (tractor and trailer cross-track RMS and max, torque RMS, status, whether the tractor came
-back to the path after a slip), OUT/REPORT.md and OUT/cross_track.png.
+back to the path after a slip), OUT/REPORT.md and OUT/cross_track.png. OUT defaults to
+runs/controllers (git-ignored); a folder holding an earlier comparison is replaced whole, one
+holding other files is refused.
 
 Example: ttwr-mj controllers --out /tmp/controllers
 """
@@ -13,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 
-from ttwr_mj.cli.args import RESULTS
+from ttwr_mj.cli.args import RUNS, output_folder
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.studies import controllers
 
@@ -23,14 +25,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="paper paths (default all)")
     parser.add_argument("--t-end", type=float,
                         help="time limit [s] of every run (default each scenario's)")
-    parser.add_argument("--out", default=str(RESULTS / "controllers"),
-                        help="output folder (default %(default)s)")
+    parser.add_argument("--out", help=f"output folder (default {RUNS / 'controllers'})")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.t_end is not None and not args.t_end > 0.0:
         parser.error(f"--t-end {args.t_end!r} is out of range: must be > 0")
-    rows, _ = controllers.write(args.out, args.command_line, args.scenario, t_end=args.t_end)
+    folder = output_folder(args.out, RUNS / "controllers", controllers.FILES)
+    rows, _ = controllers.write(folder.path, args.command_line, args.scenario,
+                                t_end=args.t_end)
+    folder.finish()
     print(controllers.report_markdown(rows, controllers.verdicts(rows), args.command_line))
-    print(f"wrote {args.out}/")
+    print(f"wrote {folder.path}/")
     return 1 if any(r["status"] in ("diverged", "error", "timeout") for r in rows) else 0

@@ -219,6 +219,10 @@ COLUMNS = ("path", "engine", "ground", "controller", "status", "path_covered",
            "torque_rms_nm", "slip_time_s", "slipped", "slip_end_s", "returned", "return_s")
 
 
+#: The files :func:`write` writes (its folder holds these and nothing else).
+FILES = ("runs.json", "runs.csv", "REPORT.md", "cross_track.png")
+
+
 def write(out: str | Path, command: str, paths: Sequence[str] = PRESETS, *,
           t_end: float | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """Run the comparison and write ``runs.json``, ``runs.csv``, ``REPORT.md`` and
