@@ -1,7 +1,12 @@
 """Property-based stories of the command line: any values of the options, typed as a user
 would, give a run (exit status 0 or 1) or a clear error (status 2, one ``error:`` line, no
 traceback), never an exception. Runs are kept short (at most 0.3 s of simulated time) and
-the examples few, so that the whole file takes seconds."""
+the examples few, so that the whole file takes seconds.
+
+numpy's RuntimeWarnings stay warnings here, as they are on the command line (printed, not
+raised): an unstable run (a link so short, or a gear ratio so small, that RK4 at the control
+period blows the slip-free plant up) overflows in its metrics; its status is the regime
+classification's to give, and the property here is that the command ends, with a status."""
 
 from __future__ import annotations
 
@@ -68,6 +73,7 @@ def runs_or_refuses(argv: list[str], capsys: pytest.CaptureFixture) -> None:
     assert "Traceback" not in err
 
 
+@pytest.mark.filterwarnings("default::RuntimeWarning")
 @FEW
 @given(argv=options("analytic"))
 def test_simulate_runs_or_refuses_any_options(argv: list[str], tmp_path: Path,
@@ -75,6 +81,7 @@ def test_simulate_runs_or_refuses_any_options(argv: list[str], tmp_path: Path,
     runs_or_refuses(["simulate", *argv, "--out", str(tmp_path / "run")], capsys)
 
 
+@pytest.mark.filterwarnings("default::RuntimeWarning")
 @settings(FEW, max_examples=8)
 @given(argv=options("mujoco"))
 def test_simulate_on_mujoco_runs_or_refuses_any_options(argv: list[str], tmp_path: Path,
