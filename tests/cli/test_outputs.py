@@ -19,9 +19,10 @@ import ttwr_mj.cli.simulate
 import ttwr_mj.cli.sweep
 import ttwr_mj.cli.validate
 from ttwr_mj.cli import main
+from ttwr_mj.cli.args import preset_values
 from ttwr_mj.core.files import OutputFolder
 from ttwr_mj.output import video
-from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.config import PRESETS, preset
 from ttwr_mj.studies import friction, paper
 
 
@@ -155,6 +156,13 @@ def test_help_lists_the_scenarios_and_the_defaults_of_the_parameters(
     assert "(default: the scenario's: cycloid 0.2, polynomial 1, circle 1)" in text  # --link
     assert "(default: the scenario's: cycloid 20, polynomial 40, circle 60)" in text  # --t-end
     assert "(default runs/simulate/SCENARIO-ENGINE)" in text
+
+
+def test_the_defaults_help_reads_from_the_files_are_those_of_the_presets() -> None:
+    for name, read in (("mu", lambda sc: sc.robot.mu),
+                       ("link_length", lambda sc: sc.robot.link_length),
+                       ("t_end", lambda sc: sc.t_end)):
+        assert preset_values(name) == ", ".join(f"{p} {read(preset(p)):g}" for p in PRESETS)
 
 
 def test_reproduce_only_prints_the_figures_asked_for(tmp_path: Path,

@@ -77,7 +77,7 @@ def test_a_run_with_t_end_1e5_that_ends_with_its_path_costs_what_a_default_run_c
                           env={**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")})
     assert proc.returncode == 0, proc.stderr
     default, long = (int(line) for line in proc.stdout.splitlines() if line.isdigit())
-    # measured: 195.8 MB after the long run against 194.6 MB after the default one (7.6 GB
+    # measured: 201 MB after the long run against 191 MB after the default one (7.6 GB
     # when the preview was tabulated over the whole --t-end); 25 % allows for the allocator
     assert long < 1.25 * default, f"{long / 1e3:.0f} MB after {default / 1e3:.0f} MB"
     for run in ("60", "1e5"):  # both end at the end of the path

@@ -13,22 +13,21 @@ run's files (:class:`~ttwr_mj.core.files.OutputFolder`), checked before the work
 from __future__ import annotations
 
 import argparse
-import functools
 import math
 import os
 import re
 import sys
+import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathError
 from ttwr_mj.core.files import OutputFolder
-from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION
-from ttwr_mj.sim.config import PRESETS, load_scenario, preset
+from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION, RobotParams
+from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
 from ttwr_mj.sim.controllers import from_spec
 from ttwr_mj.sim.run import ENGINES, check_engine
 from ttwr_mj.sim.scenario import Scenario
@@ -85,14 +84,23 @@ def interrupted(parser: argparse.ArgumentParser, args: argparse.Namespace,
     return 130
 
 
-@functools.cache
-def _presets() -> tuple[Scenario, ...]:
-    return tuple(preset(name) for name in PRESETS)
+#: Where --help reads each parameter's default in a scenario file: (section, key, the
+#: value where the file leaves it out).
+PARAMETERS = {"mu": ("robot", "mu", RobotParams.mu),
+              "link_length": ("robot", "link_length", RobotParams.link_length),
+              "t_end": ("run", "t_end", Scenario.t_end)}
 
 
-def preset_values(read: Callable[[Scenario], Any]) -> str:
-    """``cycloid 0, polynomial 0.6, circle 0.5``: a parameter of each preset, for --help."""
-    return ", ".join(f"{sc.name} {read(sc):g}" for sc in _presets())
+def preset_values(name: str) -> str:
+    """``cycloid 0, polynomial 0.6, circle 0.5``: the parameter ``name`` (a key of
+    :data:`PARAMETERS`) of each preset, for --help, read from its file (a few milliseconds,
+    where building the presets would take a tenth of a second at every start)."""
+    section, key, default = PARAMETERS[name]
+    values = []
+    for preset_name in PRESETS:
+        doc = tomllib.loads(scenario_file(preset_name).read_text(encoding="utf-8"))
+        values.append(f"{preset_name} {doc.get(section, {}).get(key, default):g}")
+    return ", ".join(values)
 
 
 def add_actuator_argument(parser: argparse.ArgumentParser, *, controller: bool = True
@@ -169,12 +177,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
 def add_parameter_arguments(parser: argparse.ArgumentParser, default: str) -> None:
     """--mu, --link and --t-end, which replace the scenario's values; ``default`` says whose
     values they are otherwise ("the scenario's", "each scenario's")."""
-    for option, text, read in (
-            ("--mu", "steering coefficient mu < 1, beta = mu phi", lambda sc: sc.robot.mu),
-            ("--link", "link length a > 0 [m]", lambda sc: sc.robot.link_length),
-            ("--t-end", "time limit [s] at speed scale 1", lambda sc: sc.t_end)):
+    for option, text, name in (
+            ("--mu", "steering coefficient mu < 1, beta = mu phi", "mu"),
+            ("--link", "link length a > 0 [m]", "link_length"),
+            ("--t-end", "time limit [s] at speed scale 1", "t_end")):
         parser.add_argument(option, type=float,
-                            help=f"{text} (default: {default}: {preset_values(read)})")
+                            help=f"{text} (default: {default}: {preset_values(name)})")
 
 
 def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser,

@@ -54,7 +54,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="scenario file (TOML) instead of --scenario")
     parser.add_argument("--link", type=float,
                         help="link length a > 0 [m] (default: the scenario's: "
-                             f"{preset_values(lambda sc: sc.robot.link_length)})")
+                             f"{preset_values('link_length')})")
     parser.add_argument("--metric", choices=METRICS, default="rms",
                         help="trailer error: RMS cross-track (default) or J_r of Eq. 38")
     parser.add_argument("--engine", choices=ENGINES, default="analytic",
