@@ -108,3 +108,19 @@ def test_the_runner_wants_one_meta_dict_per_case() -> None:
     plant = BatchAnalyticPlant([sc.robot, sc.robot])
     with pytest.raises(ParameterError, match=r"run_batch_closed_loop: 1 meta dicts for 2 cases"):
         run_batch_closed_loop(plant, make_controller(sc), [sc, sc], t_end=1.0, meta=[{}])
+
+
+def test_a_hitch_mode_too_stiff_for_the_step_is_a_numerical_failure_not_a_regime() -> None:
+    # The hitch relaxes at v g'(phi) ~ v / (a (1 - mu)); RK4 at h = 2 ms diverges once that
+    # times h passes 2.785. On the cycloid (v up to 1.36 m/s) a 0.8 mm link crosses it at
+    # t = 1.0 s: the run must stop as diverged, naming the stiffness, on both plants, and a
+    # 2 mm link (v h / a = 1.4) must still run to the end of the path.
+    sc = preset("cycloid")
+    short = replace(sc, robot=replace(sc.robot, link_length=0.0008))
+    alone = run_scenario(short, "analytic")
+    assert alone.status == Status.DIVERGED
+    assert "too stiff for the integration step" in alone.message
+    assert float(np.abs(alone["v"]).max()) < 2.0  # stopped before the state blew up
+    batch = run_batch_scenario(sc, [short.robot, replace(sc.robot, link_length=0.002)])
+    assert batch[0].status == Status.DIVERGED and batch[0].message == alone.message
+    assert batch[1].status == Status.OK

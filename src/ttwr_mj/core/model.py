@@ -114,6 +114,17 @@ class SlipFreeModel:
         omega0 = g * v + self.h * omega
         return v0, omega0, omega - omega0
 
+    def hitch_rate(self, phi: Any, v: Any, lib: ModuleType = math) -> Any:
+        """d(phi_dot)/d(phi) [1/s] at fixed v, omega: the eigenvalue of the hitch mode,
+        -v g'(phi) with g(phi) = sin(phi) / (a (1 - mu) cos(beta)) (Eq. 10). Negative while the
+        trailer settles behind a tractor driving forward; its magnitude is the stiffness an
+        explicit integrator must resolve."""
+        beta = self.mu * phi
+        cb = lib.cos(beta)
+        g_p = (lib.cos(phi) * cb + self.mu * lib.sin(phi) * lib.sin(beta)) \
+            / (self.a_one_minus_mu * cb * cb)
+        return -v * g_p
+
     def S(self, q: np.ndarray) -> np.ndarray:
         """Eq. 13: q_dot = S(q) V for q = (x, y, theta, phi, theta_r, theta_l); shape (6, 2)."""
         _, _, theta, phi, _, _ = q

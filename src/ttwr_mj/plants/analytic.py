@@ -34,6 +34,10 @@ from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
 
+#: |lambda h| beyond which classical Runge-Kutta diverges on a decaying mode (the stability
+#: region of RK4 meets the negative real axis at -2.785): a numerical failure, not physics.
+RK4_STABILITY = 2.785
+
 STATE_COLUMNS = (*(c for c in BASE_COLUMNS if c not in ("T_r", "T_l")), *SPIN_COLUMNS)
 _new = tuple.__new__
 
@@ -76,6 +80,7 @@ class AnalyticPlant:
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
             raise ParameterError(f"AnalyticPlant.substeps = {substeps!r} must be an integer >= 1")
         self.substeps = substeps
+        self._h = self.control_period / substeps  # the Runge-Kutta step [s]
         self.path: Curve | None = None
         self._failure: tuple[Status, str] | None = None
         self.reset(0.0, 0.0, 0.0, 0.0)
@@ -123,8 +128,12 @@ class AnalyticPlant:
         return None if self._failure is not None else self.measure()
 
     def _check(self) -> None:
+        phi, v = self.state[3], self.state[4]
         if not all(math.isfinite(v) for v in self.state):
             self._failure = (Status.DIVERGED, f"t = {self.t:.4f} s: non-finite state {self.state}")
+        elif -self.model.hitch_rate(phi, v) * self._h > RK4_STABILITY:
+            self._failure = (Status.DIVERGED, stiff_message(
+                self.t, -self.model.hitch_rate(phi, v) * self._h))
         elif abs(self.model.mu * self.state[3]) >= BETA_LIMIT:
             beta = self.model.mu * self.state[3]
             self._failure = (
@@ -200,6 +209,7 @@ class BatchAnalyticPlant:
             raise ParameterError(f"BatchAnalyticPlant.substeps = {substeps!r} must be an "
                                  "integer >= 1")
         self.substeps = substeps
+        self._h = self.control_period / substeps  # the Runge-Kutta step [s]
         self.path: Curve | None = None
         self.reset(0.0, 0.0, 0.0, 0.0)
 
@@ -262,9 +272,12 @@ class BatchAnalyticPlant:
         with np.errstate(invalid="ignore"):
             beta = self.model.mu * state[3]
             singular = finite & (np.abs(beta) >= BETA_LIMIT)
+            stiffness = -self.model.hitch_rate(state[3], state[4], np) * self._h
         for i in np.flatnonzero(cases & ~finite):
             self._fail(int(i), Status.DIVERGED,
                        f"t = {self._t[i]:.4f} s: non-finite state {state[:, i].tolist()}")
+        for i in np.flatnonzero(cases & finite & (stiffness > RK4_STABILITY)):
+            self._fail(int(i), Status.DIVERGED, stiff_message(self._t[i], stiffness[i]))
         for i in np.flatnonzero(cases & singular):
             b = float(beta[i])
             self._fail(int(i), Status.SINGULAR,
@@ -312,3 +325,10 @@ def _rows(model: SlipFreeModel, samples: np.ndarray) -> np.ndarray:
         beta = model.mu * phi
         spin_r, spin_l = wheel_spins(v, om, model.r, model.d)
     return np.stack([t, x, y, th, x0, y0, th0, phi, beta, v, om, s, spin_r, spin_l], axis=-1)
+
+
+def stiff_message(t: float, stiffness: float) -> str:
+    """The failure message of a hitch mode too stiff for the Runge-Kutta step."""
+    return (f"t = {t:.4f} s: the hitch mode is too stiff for the integration step: "
+            f"|v g'(phi)| h = {stiffness:.3g} > {RK4_STABILITY} (RK4's stability limit; the "
+            "link a (1 - mu) is short for this speed: use more substeps or a shorter period)")
