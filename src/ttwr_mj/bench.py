@@ -406,6 +406,29 @@ def _cpu_seconds() -> float:
     return t.user + t.system + t.children_user + t.children_system
 
 
+def settings() -> dict[str, Any]:
+    """What the benchmarks ran: the cycloid preset's MuJoCo settings, control period and
+    drives (every benchmark's model), and the offscreen GL backend with its renderer."""
+    sc = preset("cycloid")
+    return {"scenario": "cycloid", "mujoco": sc.mujoco.to_dict(),
+            "control_period_s": sc.control_period, "actuator": sc.actuator,
+            "gl": {"MUJOCO_GL": os.environ.get("MUJOCO_GL"), "renderer": _gl_renderer()}}
+
+
+def _gl_renderer() -> str | None:
+    """The OpenGL renderer string of an offscreen context (None where none can be made)."""
+    try:
+        context = mujoco.GLContext(16, 16)
+        context.make_current()
+        from OpenGL import GL
+
+        renderer = GL.glGetString(GL.GL_RENDERER)
+        context.free()
+        return renderer.decode() if renderer else None
+    except Exception:  # no GL backend: the render benchmark reports it on its own
+        return None
+
+
 def machine() -> dict[str, Any]:
     """Where the numbers were measured."""
     return {"cpu_count": os.cpu_count(), "machine": platform.machine(),

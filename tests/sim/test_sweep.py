@@ -193,7 +193,10 @@ def test_a_sweep_killed_half_way_resumes_without_losing_or_duplicating_a_case(
     assert uninterrupted.returncode == 0, stderr
     assert "case/s" not in stderr  # no progress bar when stderr is not a terminal
     assert (killed / "cases.csv").read_text() == (whole / "cases.csv").read_text()
-    assert (killed / "onset.json").read_text() == (whole / "onset.json").read_text()
+    onsets = [json.loads((folder / "onset.json").read_text()) for folder in (killed, whole)]
+    for onset in onsets:  # the provenance names the run (its command line, its date)
+        onset.pop("provenance")
+    assert onsets[0] == onsets[1]
 
 
 @pytest.mark.slow

@@ -53,8 +53,10 @@ def _monte_carlo(out: Path, *args: str) -> dict:
 def test_the_same_seed_gives_an_identical_summary(tmp_path: Path) -> None:
     first = _monte_carlo(tmp_path / "a", "--cases", "4", "--seed", "3")
     again = _monte_carlo(tmp_path / "b", "--cases", "4", "--seed", "3")
-    assert (tmp_path / "a" / "summary.json").read_bytes() == \
-        (tmp_path / "b" / "summary.json").read_bytes()
+    assert (tmp_path / "a" / "cases.csv").read_bytes() == \
+        (tmp_path / "b" / "cases.csv").read_bytes()
+    # the provenance names the run (its date, its folder), not its outcome
+    assert first.pop("provenance")["command"] != again.pop("provenance")["command"]
     assert first == again
     # what the summary holds: the tables, and N (d + 2) + 1 runs in cases.csv
     d = len(first["parameters"])

@@ -34,6 +34,7 @@ COMMANDS = {
     "bench": "bench",
     "compare": "compare",
     "controllers": "controllers",
+    "regenerate": "regenerate",
 }
 
 

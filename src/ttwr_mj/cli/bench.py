@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 
 from ttwr_mj import bench
 from ttwr_mj.cli.args import RUNS
 from ttwr_mj.core.errors import OutputError
 from ttwr_mj.core.files import atomic_write_json, check_file
-from ttwr_mj.sim.run import versions
+from ttwr_mj.sim.provenance import provenance
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -42,8 +41,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if not isinstance(results, dict):
         raise OutputError(f"--out {out} holds JSON that is not a benchmark record: give a "
                           "new file or an earlier bench.json")
-    results.update({"quick": args.quick, "machine": bench.machine(), "versions": versions(),
-                    "date": time.strftime("%Y-%m-%d %H:%M:%S"), "command": args.command_line})
+    results.update({"quick": args.quick, "machine": bench.machine(),
+                    "settings": bench.settings(), "provenance": provenance(args.command_line)})
     for name in args.only or benches:
         print(f"[bench] {name} ...", flush=True)
         measured = benches[name](args.quick)

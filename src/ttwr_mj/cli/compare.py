@@ -14,6 +14,7 @@ import argparse
 from pathlib import Path
 
 from ttwr_mj.core.files import atomic_write_json, check_file
+from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.studies.compare import FLOOR, compare_markdown, compare_trees, within
 
 
@@ -37,7 +38,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.out:
         check_file(args.out, f"--out {args.out}", ".json")
     report = compare_trees(args.old, args.new, args.floor, args.group_by)
-    report["command"] = args.command_line
+    report["provenance"] = provenance(args.command_line)
     print(compare_markdown(report))
     for side in ("only_old", "only_new"):
         if report[side]:

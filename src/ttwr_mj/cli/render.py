@@ -35,7 +35,7 @@ from ttwr_mj.cli.args import (
 )
 from ttwr_mj.core.files import atomic_write_json, check_file
 from ttwr_mj.output import video
-from ttwr_mj.sim.run import versions
+from ttwr_mj.sim.provenance import provenance
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -72,8 +72,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         "slip_threshold_m_per_s": video.slip_threshold(),
         "runs": [{"friction": r.friction, "frames": len(r), "status": str(r.status),
                   "message": r.message} for r in recordings],
-        "scenario": scenario.describe(), "versions": versions(),
-        "command": args.command_line,
+        "scenario": scenario.describe(), "provenance": provenance(args.command_line),
     })
     for r in recordings:
         end = f": {r.message}" if r.message else ""

@@ -31,6 +31,7 @@ from ttwr_mj.core.metrics import path_metrics
 from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.output.figures import path_figure, save_figure, scenario_title
 from ttwr_mj.output.tables import metrics_text
+from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
@@ -83,13 +84,15 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     finally:
         if bar is not None:
             bar.close()
+    traj.meta["provenance"] = provenance(args.command_line)
     traj.save(out)
     regime = traj.meta["regime"]
     metrics = path_metrics(scenario.path, traj, scenario.speed_target)
     atomic_write_json(out / "summary.json", {"engine": args.engine,
                                              "scenario": scenario.describe(),
                                              "metrics": metrics, "message": traj.message,
-                                             "regime": regime})
+                                             "regime": regime,
+                                             "provenance": traj.meta["provenance"]})
     figure = path_figure(scenario.path, {args.engine: traj}, scenario_title(scenario,
                                                                             [args.engine]))
     save_figure(figure, out / "path.png")

@@ -51,7 +51,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
     folder = output_folder(args.out, RUNS / "validate", FILES)
-    summary = validate(scenarios, args.engine, folder.path)
+    summary = validate(scenarios, args.engine, folder.path, command=args.command_line)
     folder.finish()
     print(summary_markdown(summary))
     print(f"wrote {folder.path}/")

@@ -2,9 +2,10 @@
 it had uncommitted changes), the versions of the package and of every library that computes,
 Python and the machine, the command line, and the time.
 
-Every writer of ``results/`` records :func:`provenance` under the key ``provenance`` (a CSV
-table in a JSON sidecar of the same name); the settings that produced the file are recorded
-beside it by the writer (the scenario, the sweep's grid, the benchmark's options).
+Every JSON file a command writes records :func:`provenance` under the key ``provenance``; a
+CSV table gets a sidecar ``NAME.meta.json`` (:func:`write_sidecar`) with it. The settings that
+produced a file are recorded beside it by its writer (the scenarios, the sweep's grid, the
+benchmark's options).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ttwr_mj import __version__
+from ttwr_mj.core.files import atomic_write_json
 
 #: The libraries whose versions a result depends on (distribution names).
 LIBRARIES = ("mujoco", "numpy", "scipy", "control", "matplotlib", "mediapy", "imageio-ffmpeg",
@@ -86,3 +88,20 @@ def provenance(command: str | None = None) -> dict[str, Any]:
         "command": command if command is not None else shlex.join(sys.argv),
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
     }
+
+
+def sidecar_path(table: str | Path) -> Path:
+    """The provenance sidecar of a CSV table: ``cases.csv`` -> ``cases.meta.json``."""
+    table = Path(table)
+    return table.with_name(f"{table.stem}.meta.json")
+
+
+def write_sidecar(table: str | Path, command: str | None, settings: dict[str, Any]) -> None:
+    """Write the sidecar of ``table``: the table's name, its columns, the settings that
+    produced it and :func:`provenance`."""
+    table = Path(table)
+    with open(table, newline="") as fh:
+        columns = fh.readline().strip().split(",")
+    atomic_write_json(sidecar_path(table), {"table": table.name, "columns": columns,
+                                            "settings": settings,
+                                            "provenance": provenance(command)})

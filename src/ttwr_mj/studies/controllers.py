@@ -41,7 +41,8 @@ from ttwr_mj.output.figures import plt, save_figure
 from ttwr_mj.output.tables import csv_text, markdown_table
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
 from ttwr_mj.sim.controllers import NAMED, ControllerClass
-from ttwr_mj.sim.run import run_scenario, versions
+from ttwr_mj.sim.provenance import provenance, write_sidecar
+from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
 #: The controllers compared: the paper's (None) and the baseline.
@@ -220,20 +221,22 @@ COLUMNS = ("path", "engine", "ground", "controller", "status", "path_covered",
 
 
 #: The files :func:`write` writes (its folder holds these and nothing else).
-FILES = ("runs.json", "runs.csv", "REPORT.md", "cross_track.png")
+FILES = ("runs.json", "runs.csv", "runs.meta.json", "REPORT.md", "cross_track.png")
 
 
 def write(out: str | Path, command: str, paths: Sequence[str] = PRESETS, *,
           t_end: float | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Run the comparison and write ``runs.json``, ``runs.csv``, ``REPORT.md`` and
-    ``cross_track.png`` into ``out``; return the rows and the verdicts."""
+    """Run the comparison and write ``runs.json``, ``runs.csv`` (with ``runs.meta.json``),
+    ``REPORT.md`` and ``cross_track.png`` into ``out``; return the rows and the verdicts."""
     out = Path(out)
     rows, runs = compare_controllers(paths, t_end=t_end)
     verdict = verdicts(rows)
     save_figure(error_figure(paths, runs), out / "cross_track.png")
     atomic_write_json(out / "runs.json", {"runs": rows, "verdicts": verdict,
                                           "return_tolerance_m": RETURN_TOLERANCE,
-                                          "command": command, "versions": versions()})
+                                          "provenance": provenance(command)})
     atomic_write_text(out / "runs.csv", csv_text(COLUMNS, rows))
+    write_sidecar(out / "runs.csv", command, {"paths": list(paths), "t_end": t_end,
+                                              "return_tolerance_m": RETURN_TOLERANCE})
     atomic_write_text(out / "REPORT.md", report_markdown(rows, verdict, command))
     return rows, verdict

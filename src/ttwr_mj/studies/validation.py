@@ -24,7 +24,8 @@ from ttwr_mj.output.figures import (
     time_series_figure,
 )
 from ttwr_mj.output.tables import markdown_table
-from ttwr_mj.sim.run import run_scenario, versions
+from ttwr_mj.sim.provenance import provenance
+from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
 
@@ -101,9 +102,10 @@ FILES = ("summary.json", "summary.md", "*_paths.png", "*_slip.png")
 
 def validate(
     scenarios: Sequence[Scenario], engines: Sequence[str], out: str | Path,
-    progress: bool | None = None,
+    progress: bool | None = None, command: str | None = None,
 ) -> dict[str, dict]:
-    """Validate every scenario and write ``summary.json``, ``summary.md`` and the plots."""
+    """Validate every scenario and write ``summary.json`` (with the provenance of
+    ``command``, :func:`ttwr_mj.sim.provenance.provenance`), ``summary.md`` and the plots."""
     out = Path(out)
     summary: dict[str, dict] = {}
     bar = tqdm(scenarios, desc="validate", unit="scenario",
@@ -114,6 +116,6 @@ def validate(
         summary[scenario.name] = entry
         for name, figure in scenario_figures(scenario, runs).items():
             save_figure(figure, out / name)
-    atomic_write_json(out / "summary.json", {**summary, "versions": versions()})
+    atomic_write_json(out / "summary.json", {**summary, "provenance": provenance(command)})
     atomic_write_text(out / "summary.md", summary_markdown(summary))
     return summary

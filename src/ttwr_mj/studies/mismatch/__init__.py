@@ -18,6 +18,7 @@ from typing import Any
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
 from ttwr_mj.output.tables import csv_text
+from ttwr_mj.sim.provenance import provenance, write_sidecar
 from ttwr_mj.sim.sweep import CASES_DIR
 from ttwr_mj.studies.mismatch.cases import MonteCarlo
 from ttwr_mj.studies.mismatch.plots import histogram_figure, tornado_figure
@@ -26,20 +27,24 @@ from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
 
 #: The files of a Monte Carlo's folder (patterns): the case files of the sweep runner and
 #: what :func:`write` writes.
-FILES = (f"{CASES_DIR}/*.json", "cases.csv", "summary.json", "summary.md", "histograms.png",
-         "tornado.png")
+FILES = (f"{CASES_DIR}/*.json", "cases.csv", "cases.meta.json", "summary.json", "summary.md",
+         "histograms.png", "tornado.png")
 
 
 def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
           command: str) -> dict[str, Any]:
-    """Write a Monte Carlo's ``summary.json``, ``cases.csv``, ``histograms.png``,
+    """Write a Monte Carlo's ``summary.json``, ``cases.csv`` (with ``cases.meta.json``),
+    ``histograms.png``,
     ``tornado.png`` (with a sensitivity analysis) and ``summary.md`` from its case records;
     return the summary."""
     out = Path(out)
     summary = summarize(plan, records)
     rows = case_rows(records)
-    atomic_write_json(out / "summary.json", summary)
+    atomic_write_json(out / "summary.json", {**summary, "provenance": provenance(command)})
     atomic_write_text(out / "cases.csv", csv_text(csv_columns(plan), rows))
+    write_sidecar(out / "cases.csv", command, {
+        key: summary[key] for key in ("scenario", "source", "engine", "seed", "spread_scale",
+                                      "t_end", "cases", "runs", "parameters")})
     save_figure(histogram_figure(rows, summary), out / "histograms.png")
     if summary["sensitivity"] is not None:
         save_figure(tornado_figure(summary), out / "tornado.png")

@@ -17,7 +17,7 @@ from typing import Any
 
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
-from ttwr_mj.sim.run import versions
+from ttwr_mj.sim.provenance import provenance, versions
 from ttwr_mj.studies.paper import figures as fig
 from ttwr_mj.studies.paper.claims import claim_rows
 from ttwr_mj.studies.paper.plots import draw
@@ -50,8 +50,9 @@ def compute(name: str, engines: Sequence[str]) -> dict[str, Any]:
 def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool = True,
               only: Sequence[str] | None = None, replot: bool = False,
               log: Callable[[str], None] = print) -> list[dict[str, str]]:
-    """Compute the figure data (all, or ``only`` these, reading the others from ``out``),
-    draw ``figN.png``, write ``meta.json`` and ``REPRODUCTION.md``; return the claims (with
+    """Compute the figure data (all, or ``only`` these, reading the others from ``out``;
+    each data file with the provenance of the command that computed it), draw ``figN.png``,
+    write ``meta.json`` and ``REPRODUCTION.md``; return the claims (with
     ``only``: those the figures asked for bear on, :func:`asked_rows`).
 
     ``replot`` recomputes nothing: it redraws and rewrites ``REPRODUCTION.md`` from the data
@@ -72,7 +73,8 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool
             engines.append("mujoco_motor")
         log(f"engines: {', '.join(engines)} (MuJoCo: {status['reason']})")
         meta = {"command": command, "date": time.strftime("%Y-%m-%d %H:%M:%S"),
-                "versions": versions(), "engines": engines, "mujoco": status, "seconds": {}}
+                "versions": versions(), "engines": engines, "mujoco": status, "seconds": {},
+                "provenance": provenance(command)}
         if meta_file.exists() and only:
             meta["seconds"] = json.loads(meta_file.read_text()).get("seconds", {})
         todo = only or FIGURES
@@ -83,7 +85,7 @@ def reproduce(out: str | Path, *, command: str, mujoco: bool = True, motor: bool
             start = time.perf_counter()
             figs[name] = compute(name, meta["engines"])
             meta["seconds"][name] = round(time.perf_counter() - start, 1)
-            atomic_write_json(file, figs[name])
+            atomic_write_json(file, {**figs[name], "provenance": provenance(command)})
             log(f"{name}: {meta['seconds'][name]} s")
         elif file.exists():
             figs[name] = json.loads(file.read_text())

@@ -1,0 +1,45 @@
+"""`ttwr-mj regenerate` runs the commands that made results/: every step is a command line
+its command accepts, and the steps cover every folder and file of results/ that a command
+writes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ttwr_mj.cli import COMMANDS, main
+from ttwr_mj.cli.regenerate import STEPS, commands
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("step", list(STEPS))
+def test_every_step_is_a_command_line_its_command_accepts(step, capsys):
+    """argparse reads the whole line (each option known, each value of its type) and stops at
+    --help without running anything."""
+    (_, argv), = commands(Path("results"), only=[step])
+    assert argv[0] in COMMANDS
+    with pytest.raises(SystemExit) as exit_:
+        main([*argv, "--help"])
+    assert exit_.value.code == 0
+    assert "error" not in capsys.readouterr().err
+
+
+def test_the_steps_write_into_the_folder_asked_for_and_cover_results():
+    """Each step writes under --out; results/ holds nothing a step does not write but the
+    version comparisons (written once per version change, results/versions/README.md)."""
+    out = Path("/somewhere/results")
+    targets = set()
+    for _, argv in commands(out):
+        target = Path(argv[argv.index("--out") + 1])
+        assert out in target.parents
+        targets.add(target.relative_to(out).parts[0])
+    committed = {p.name for p in (ROOT / "results").iterdir()} - {"versions", "mutation"}
+    assert committed <= targets
+
+
+def test_only_and_skip_choose_the_steps():
+    assert [name for name, _ in commands(Path("r"), only=["bench", "validate"])] == [
+        "validate", "bench"]
+    assert "bench" not in [name for name, _ in commands(Path("r"), skip=["bench"])]
