@@ -9,12 +9,15 @@ as the reduced model of ``ttwr_mj.model``.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
+
+ROOT = Path(__file__).resolve().parents[2]
 
 ROBOTS = [
     RobotParams(link_length=0.2, mu=0.0),
@@ -144,8 +147,9 @@ class FullCoordinates:
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: f"a={r.link_length},mu={r.mu}")
 def test_reduced_dynamics_equal_the_full_coordinate_lagrange_dae(robot: RobotParams) -> None:
-    # Tolerance 1e-6 relative: the DAE uses nested central differences (h = 1e-7 for the
-    # Jacobians, 1e-5 for their derivatives), whose truncation error is ~1e-9 of the terms.
+    # The DAE differentiates the mass and constraint matrices by central differences
+    # (h = 1e-5), whose truncation error is ~1e-9 of the terms: measured 4.2e-9 relative (to
+    # max(|ref|, 0.1)); bound 2e-8 relative, 2e-9 absolute (4.7x).
     rng = np.random.default_rng(1)
     model, full = SlipFreeModel(robot), FullCoordinates(robot)
     for state in random_states(rng, 6):
@@ -153,7 +157,7 @@ def test_reduced_dynamics_equal_the_full_coordinate_lagrange_dae(robot: RobotPar
         _, _, _, phi, v, om = state
         ours = np.array(model.accelerations(phi, v, om, *torques)[:2])
         ref = full.accelerations(state, torques)
-        assert ours == pytest.approx(ref, rel=1e-6, abs=1e-7)
+        assert ours == pytest.approx(ref, rel=2e-8, abs=2e-9)
 
 
 def test_reduced_mass_matrix_is_the_kinetic_energy_of_every_body() -> None:
@@ -180,37 +184,76 @@ def test_constraint_matrix_annihilates_the_kinematics(robot: RobotParams) -> Non
         assert np.abs(model.F(q) @ model.S(q)).max() < 1e-12
 
 
-def test_theorem_1_trailer_moves_without_lateral_slip_and_keeps_the_link_length() -> None:
+def test_theorem_1_trailer_moves_without_lateral_slip_along_its_heading() -> None:
     # Integrate P along q_dot = S V, rebuild Q from the geometry (P, theta, phi), and check that
-    # Q's velocity is v0 along the trailer heading (Eq. 8-10, 30) and |PQ| = a throughout.
+    # Q's velocity is v0 along the trailer heading (Eq. 8-10, 30) and zero across it. The
+    # velocity is a one-step difference of Q (dt = 1e-5 s) against the values at the step's
+    # midpoint: error O(dt^2 |d3Q/dt3|), measured 2.2e-11 m/s along and 6.8e-12 m/s across;
+    # bounds 1e-10 (4.5x) and 3e-11 (4.4x).
     robot = RobotParams(link_length=0.6, mu=-1.5)
     model = SlipFreeModel(robot)
     x, y, th, phi, dt = 0.0, 0.0, 0.3, 0.1, 1e-5
+    checked = 0
     for step in range(2000):
         t = step * dt
         v, om = 1.0 + 0.5 * math.sin(3 * t), 0.8 * math.cos(2 * t)
-        v0, _, phid = model.trailer_velocity(phi, v, om)
         q_before = np.array(model.trailer_pose(x, y, th, phi)[:2])
         # midpoint step of the kinematics
+        _, _, phid = model.trailer_velocity(phi, v, om)
         thm, phim = th + 0.5 * dt * om, phi + 0.5 * dt * phid
-        _, _, phidm = model.trailer_velocity(phim, v, om)
+        v0m, _, phidm = model.trailer_velocity(phim, v, om)
         x, y = x + dt * v * math.cos(thm), y + dt * v * math.sin(thm)
         th, phi = th + dt * om, phi + dt * phidm
         q_after = np.array(model.trailer_pose(x, y, th, phi)[:2])
         if step % 400 == 0:
             vel = (q_after - q_before) / dt
             th0 = thm - phim
-            assert vel @ [math.cos(th0), math.sin(th0)] == pytest.approx(v0, abs=1e-3)
-            assert vel @ [-math.sin(th0), math.cos(th0)] == pytest.approx(0.0, abs=1e-3)
-    assert math.hypot(x - q_after[0], y - q_after[1]) == pytest.approx(0.6, abs=1e-12)
+            assert vel @ [math.cos(th0), math.sin(th0)] == pytest.approx(v0m, abs=1e-10)
+            assert vel @ [-math.sin(th0), math.cos(th0)] == pytest.approx(0.0, abs=3e-11)
+            checked += 1
+    assert checked == 5 and abs(phi - 0.1) > 0.004  # the hitch angle moved (by 0.005 rad)
 
 
-def test_trailer_speed_is_positive_behind_a_forward_tractor() -> None:
-    # Eq. 30 prints v0 = -cos(beta - phi)/cos(beta) v: with phi = 0 that would drive the trailer
-    # backwards while the tractor pulls it forwards. Eq. 8/9 (no minus) is the right one.
-    model = SlipFreeModel(RobotParams(mu=0.3))
-    v0, omega0, _ = model.trailer_velocity(0.0, 1.0, 0.0)
-    assert v0 == 1.0 and omega0 == 0.0
+def trailer_from_geometry(a: float, mu: float, x: float, y: float, theta: float,
+                          phi: float) -> np.ndarray:
+    """Q of Eq. 7 written out here: the link QP has direction theta - phi + mu phi."""
+    psi = theta - phi + mu * phi
+    return np.array([x - a * math.cos(psi), y - a * math.sin(psi)])
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: f"a={r.link_length},mu={r.mu}")
+def test_theorem_1_is_the_only_trailer_motion_the_geometry_allows_without_lateral_slip(
+        robot: RobotParams) -> None:
+    # Independent of Eq. 8-10: move P with (v, omega) and the hitch with a trial rate p for a
+    # time h, rebuild Q from the geometry alone, and find the p for which Q does not move
+    # across its heading (Q's velocity is affine in p: two trials fix it). That p is phi_dot,
+    # Q's velocity along the heading is v0, and omega - p is omega0. Central differences
+    # (h = 1e-5) err by ~h^2 |d3Q/dt3| + eps / h: measured 3.2e-10 (phi_dot, relative to
+    # max(1, |phi_dot|)), 4.1e-10 m/s (v0), 3.0e-10 (omega0); bound 1.5e-9 (3.7x to 5x).
+    model = SlipFreeModel(robot)
+    a, mu, h = robot.link_length, robot.mu, 1e-5
+    rng = np.random.default_rng(7)
+    for x, y, th, phi, v, om in random_states(rng, 8):
+        def q_velocity(p: float, state=(x, y, th, phi, v, om)) -> np.ndarray:
+            x, y, th, phi, v, om = state
+            ends = [trailer_from_geometry(a, mu, x + e * h * v * math.cos(th),
+                                          y + e * h * v * math.sin(th), th + e * h * om,
+                                          phi + e * h * p) for e in (-1.0, 1.0)]
+            return (ends[1] - ends[0]) / (2 * h)
+
+        th0 = th - phi
+        heading, normal = np.array([math.cos(th0), math.sin(th0)]), np.array(
+            [-math.sin(th0), math.cos(th0)])
+        lat0, lat1 = q_velocity(0.0) @ normal, q_velocity(1.0) @ normal
+        p = -lat0 / (lat1 - lat0)
+        v0, omega0, phi_dot = model.trailer_velocity(phi, v, om)
+        assert phi_dot == pytest.approx(p, rel=1.5e-9, abs=1.5e-9)
+        assert v0 == pytest.approx(q_velocity(p) @ heading, abs=1.5e-9)
+        assert omega0 == pytest.approx(om - p, rel=1.5e-9, abs=1.5e-9)
+        # Eq. 30 as printed, v0 = -cos(beta - phi) / cos(beta) v, has the opposite sign: it
+        # would drive the trailer backwards behind a forward tractor (docs/model.md, #3).
+        beta = mu * phi
+        assert -math.cos(beta - phi) / math.cos(beta) * v == pytest.approx(-v0, rel=1e-12)
 
 
 def test_torque_map_inverts_the_forward_dynamics() -> None:
@@ -221,14 +264,27 @@ def test_torque_map_inverts_the_forward_dynamics() -> None:
         assert (dv, dom) == pytest.approx((h1, h2), rel=1e-12, abs=1e-12)
 
 
-def test_printed_torque_map_a1_is_singular_and_ours_inverts_s_transpose_e() -> None:
-    # Eq. 28 prints A_1 = [[r/2, -r/d], [r/2, -r/d]]: two equal rows, no inverse of anything.
-    r, d = 0.1, 0.2
+@pytest.mark.parametrize("robot", ROBOTS, ids=lambda r: f"a={r.link_length},mu={r.mu}")
+def test_the_torque_map_is_the_inverse_of_s_transpose_e_and_the_printed_a1_is_not(
+        robot: RobotParams) -> None:
+    # Eq. 28: T = A_1 (Mbar H + C) with A_1 = (S^T E)^-1, S^T E the wheel rows of S (Eq. 13)
+    # transposed. The map must satisfy S^T E T = Mbar H + C (to rounding: measured 5.3e-16
+    # relative, bound 2e-15). The printed A_1 = [[r/2, -r/d], [r/2, -r/d]] has two equal rows:
+    # it gives T_r = T_l whatever yaw acceleration is asked for.
+    model = SlipFreeModel(robot)
+    r, d = robot.wheel_radius, robot.track
     printed = np.array([[r / 2, -r / d], [r / 2, -r / d]])
-    assert abs(np.linalg.det(printed)) < 1e-15
-    s_t_e = np.array([[1 / r, 1 / r], [d / (2 * r), -d / (2 * r)]])
-    ours = np.array([[r / 2, r / d], [r / 2, -r / d]])
-    assert ours @ s_t_e == pytest.approx(np.eye(2))
+    rng = np.random.default_rng(5)
+    for x, y, th, phi, v, om in random_states(rng, 5):
+        h1, h2 = rng.uniform(-2, 2, 2)
+        s_t_e = model.S(np.array([x, y, th, phi, 0.0, 0.0]))[4:6].T
+        m11, m12, m22, c1, c2, _ = model.terms(phi, v, om)
+        wanted = np.array([m11 * h1 + m12 * h2 + c1, m12 * h1 + m22 * h2 + c2])
+        torques = np.array(model.torques(phi, v, om, h1, h2))
+        np.testing.assert_allclose(s_t_e @ torques, wanted, rtol=2e-15,
+                                   atol=2e-15 * np.abs(wanted).max())
+        tr, tl = printed @ wanted
+        assert tr == tl and abs(torques[0] - torques[1]) > 1e-3
 
 
 @pytest.mark.parametrize("torques", [(0.0, 0.0), (0.4, 0.35)])
@@ -268,10 +324,74 @@ def test_energy_balance_kinetic_energy_change_equals_wheel_work(torques: tuple) 
 def test_circle_steady_state_closed_form_matches_fig_9() -> None:
     # a = 1, R = sqrt(2): mu = 0 gives the unit circle, mu = 0.5 puts Q on the tractor's circle.
     for mu, r0 in ((0.0, 1.0), (0.5, math.sqrt(2.0))):
-        phi, radius = SlipFreeModel(RobotParams(link_length=1.0, mu=mu)).circle_steady_state(
+        _, radius = SlipFreeModel(RobotParams(link_length=1.0, mu=mu)).circle_steady_state(
             math.sqrt(2.0))
         assert radius == pytest.approx(r0, abs=1e-12)
-        assert math.sin(phi) == pytest.approx(math.cos(mu * phi) / math.sqrt(2.0), abs=1e-12)
+
+
+@pytest.mark.parametrize(("mu", "link", "radius"), [
+    (0.0, 1.0, math.sqrt(2.0)), (0.5, 1.0, math.sqrt(2.0)), (0.0, 0.95, 1.0),
+    (0.2, 0.5, 1.0), (0.2, 0.95, 1.0), (-4.0, 0.4, 1.0),
+    (-10.0, 0.9, 1.0),  # three roots below pi/2: the steady state is the first
+    (0.5, 1.6, 1.0),  # phi past pi/2
+])
+def test_circle_steady_state_puts_both_axles_on_concentric_circles(
+        mu: float, link: float, radius: float) -> None:
+    # The geometry, not the residual the code solves: P at (R, 0) heading +y (a left turn about
+    # the origin) with the returned phi puts Q (Eq. 7) at the returned R0 from the centre with
+    # its heading theta - phi tangent to that circle, so that both bodies turn about the
+    # centre; and no smaller hitch angle does (the trailer settles at the first one it meets
+    # growing from phi = 0). Rounding of the geometry: measured 3.3e-16; bound 1e-15 (3x).
+    phi, r0 = SlipFreeModel(RobotParams(link_length=link, mu=mu)).circle_steady_state(radius)
+    theta = 0.5 * math.pi
+
+    def misalignment(p: float) -> float:  # Q . trailer heading: 0 when tangent
+        q = trailer_from_geometry(link, mu, radius, 0.0, theta, p)
+        return float(q @ [math.cos(theta - p), math.sin(theta - p)])
+
+    q = trailer_from_geometry(link, mu, radius, 0.0, theta, phi)
+    assert math.hypot(*q) == pytest.approx(r0, abs=1e-15)
+    assert misalignment(phi) == pytest.approx(0.0, abs=1e-15)
+    assert abs(mu * phi) < 0.5 * math.pi
+    below = np.linspace(0.0, phi, 2001)[1:-1]
+    assert all(misalignment(float(p)) * misalignment(float(below[0])) > 0 for p in below)
+
+
+@pytest.mark.parametrize(("radius", "message"), [
+    (0.0, r"radius = 0\.0 must be a finite number > 0"),
+    (-1.0, r"radius = -1\.0 must be a finite number > 0"),
+    (math.inf, r"radius = inf must be a finite number > 0"),
+    (math.nan, r"radius = nan must be a finite number > 0"),
+    (0.4, r"no steady hitch angle on a circle of radius 0\.4 m for a = 1\.0 m, mu = 0\.5"),
+])
+def test_circle_steady_state_refuses_a_circle_it_has_no_answer_for(radius, message) -> None:
+    with pytest.raises(ValueError, match=message):
+        SlipFreeModel(RobotParams(link_length=1.0, mu=0.5)).circle_steady_state(radius)
+
+
+def test_a_batch_model_is_each_robots_model_evaluated_at_once() -> None:
+    # SlipFreeModel.batch: every parameter an array over the robots, the same formulas on
+    # arrays with lib=numpy; case i must be robot i's own model (measured: bit-identical; the
+    # bound 1e-14 allows numpy's vectorised functions a different rounding).
+    batch = SlipFreeModel.batch(ROBOTS)
+    assert batch.robot is ROBOTS[0]
+    rng = np.random.default_rng(6)
+    states = np.array(random_states(rng, len(ROBOTS)))
+    x, y, th, phi, v, om = states.T
+    tr, tl = rng.uniform(-2, 2, (2, len(ROBOTS)))
+    h1, h2 = rng.uniform(-2, 2, (2, len(ROBOTS)))
+    arrays = [batch.trailer_pose(x, y, th, phi, np), batch.trailer_velocity(phi, v, om, np),
+              batch.accelerations(phi, v, om, tr, tl, np), batch.torques(phi, v, om, h1, h2, np),
+              (batch.kinetic_energy(phi, v, om, np),)]
+    for i, robot in enumerate(ROBOTS):
+        one = SlipFreeModel(robot)
+        floats = [one.trailer_pose(x[i], y[i], th[i], phi[i]),
+                  one.trailer_velocity(phi[i], v[i], om[i]),
+                  one.accelerations(phi[i], v[i], om[i], tr[i], tl[i]),
+                  one.torques(phi[i], v[i], om[i], h1[i], h2[i]),
+                  (one.kinetic_energy(phi[i], v[i], om[i]),)]
+        for got, want in zip(arrays, floats, strict=True):
+            np.testing.assert_allclose([g[i] for g in got], want, rtol=1e-14, atol=1e-15)
 
 
 def printed_lagrangian_mass(robot: RobotParams, phi: float) -> np.ndarray:
@@ -291,10 +411,22 @@ def printed_lagrangian_mass(robot: RobotParams, phi: float) -> np.ndarray:
     return a
 
 
+def printed_u41(robot: RobotParams, phi: float, v: float) -> float:
+    """u41 of Appendix B as printed: 2/cos^3(beta) m' cos(phi - beta) [mu sin(phi) -
+    sin(phi - beta) cos(beta)] v^2."""
+    p, r = robot, robot.wheel_radius
+    beta = p.mu * phi
+    m_prime = 2 * p.wheel_mass + p.trailer_mass + 2 * p.wheel_spin_inertia / r**2
+    return (2 / math.cos(beta) ** 3 * m_prime * math.cos(phi - beta)
+            * (p.mu * math.sin(phi) - math.sin(phi - beta) * math.cos(beta)) * v * v)
+
+
 def printed_lagrangian_accelerations(
-    robot: RobotParams, state: tuple, torques: tuple
+    robot: RobotParams, state: tuple, torques: tuple, u41: str = "derived"
 ) -> np.ndarray:
-    """Eq. 14-16 applied to the printed Lagrangian, with U derived from it exactly."""
+    """Eq. 14-16 applied to the printed Lagrangian, with U derived from it exactly (or, with
+    ``u41="printed"``, its fourth entry as Appendix B prints it; its u11 and u21 are the
+    derived ones)."""
     x, y, th, phi, v, om = state
     model = SlipFreeModel(robot)
     q, vel = np.array([x, y, th, phi, 0.0, 0.0]), np.array([v, om])
@@ -305,6 +437,8 @@ def printed_lagrangian_accelerations(
     da = (mass(robot, phi + h) - mass(robot, phi - h)) / (2 * h)
     u = da * qd[3] @ qd  # dA/dt q_dot
     u[3] -= 0.5 * qd @ da @ qd  # - dL/dphi
+    if u41 == "printed":
+        u[3] = printed_u41(robot, phi, v)
     s_dot = np.zeros_like(s)
     for k in (2, 3):
         dq = np.zeros(6)
@@ -331,8 +465,29 @@ def test_substituting_eq_8_into_the_lagrangian_gives_wrong_dynamics_unless_mu_is
         assert np.abs(printed - full.accelerations(state, (0.3, -0.1))).max() > 0.1
     half = RobotParams(link_length=1.0, mu=0.5)
     state = (0.3, 0.2, 1.0, 0.2, 1.0, 0.5)
+    # the finite differences of both: measured 1.8e-10 relative here; bound 1e-9 (5.7x)
     assert printed_lagrangian_accelerations(half, state, (0.3, -0.1)) == pytest.approx(
-        FullCoordinates(half).accelerations(state, (0.3, -0.1)), rel=1e-6)
+        FullCoordinates(half).accelerations(state, (0.3, -0.1)), rel=1e-9)
+
+
+def test_model_md_quotes_the_printed_dynamics_computed_here() -> None:
+    # docs/model.md, departure #4-5, quotes omega_dot at one state (mu = 0, a = 0.2 m,
+    # phi = 0.2 rad, v = 1 m/s, omega = 0.5 rad/s, T = (0.3, -0.1) N m) for the printed
+    # Lagrangian with U derived from it, for the printed u41, for the DAE and for ours.
+    robot, state, torques = ROBOTS[0], (0.3, 0.2, 1.0, 0.2, 1.0, 0.5), (0.3, -0.1)
+    derived = printed_lagrangian_accelerations(robot, state, torques)[1]
+    printed = printed_lagrangian_accelerations(robot, state, torques, u41="printed")[1]
+    dae = FullCoordinates(robot).accelerations(state, torques)[1]
+    ours = SlipFreeModel(robot).accelerations(*state[3:], *torques)[1]
+    assert ours == pytest.approx(dae, rel=2e-8)
+    # the printed u41 is -2 times the one derived from the printed L (#5)
+    u_derived = -(printed_lagrangian_mass(robot, 0.2 + 1e-6)
+                  - printed_lagrangian_mass(robot, 0.2 - 1e-6))[0, 0] / 2e-6 * 0.5
+    assert printed_u41(robot, 0.2, 1.0) == pytest.approx(-2 * u_derived, rel=1e-8)
+    row = next(line for line in (ROOT / "docs" / "model.md").read_text().splitlines()
+               if line.startswith("| 4 |"))
+    for value in (f"{derived:.1f}", f"{printed:.1f}", f"{dae:.2f}"):
+        assert f"= {value} rad/s²" in row or f" {value} " in row, (value, row)
 
 
 def test_circle_steady_state_beyond_a_right_hitch_angle() -> None:

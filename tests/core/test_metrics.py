@@ -1,0 +1,202 @@
+"""The metrics on trajectories whose answers are known by construction: points at a known
+distance from a circle and off the ends of a line, J_r of offset and sampled graphs (Eq. 38),
+the curvature error of a run on a circle (Eq. 31), the speed error, the steady radii of the
+last lap, the deviation of two runs at equal arc length, and the contact metrics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from ttwr_mj.core.curves import Circle, Polynomial
+from ttwr_mj.core.errors import PathError
+from ttwr_mj.core.metrics import (
+    KE_MIN_SPEED,
+    circle_steady_state,
+    contact_metrics,
+    cross_track,
+    curvature_error,
+    deviation,
+    j_r,
+    path_metrics,
+    speed_error,
+)
+from ttwr_mj.core.target import RampCruise
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
+
+LINE = Polynomial((0.0, 0.5), (0.0, 4.0))  # y = x / 2 for x in [0, 4]
+HEADING = math.atan(0.5)
+
+
+def trajectory(**columns: np.ndarray) -> Trajectory:
+    """A trajectory with the given columns, zeros elsewhere."""
+    n = len(next(iter(columns.values())))
+    data = {c: np.zeros(n) for c in BASE_COLUMNS}
+    data.update({k: np.asarray(v, dtype=float) for k, v in columns.items()})
+    return Trajectory(data=data)
+
+
+def circle_run(radius: float, speed: float, laps: float, tractor: float, trailer: float,
+               n: int = 2001) -> tuple[Circle, Trajectory]:
+    """A run at constant speed along a left circle of ``radius`` about its centre (0, R), P
+    at radius ``tractor`` and Q at ``trailer`` from the centre."""
+    path = Circle(radius=radius, laps=laps)
+    t = np.linspace(0.0, laps * 2 * math.pi * radius / speed, n)
+    angle = speed * t / radius
+    s = speed * t
+    cx, cy = path.center
+    return path, trajectory(
+        t=t, s=s, v=np.full(n, speed), omega=np.full(n, speed / radius),
+        x=cx + tractor * np.sin(angle), y=cy - tractor * np.cos(angle),
+        x0=cx + trailer * np.sin(angle - 0.3), y0=cy - trailer * np.cos(angle - 0.3),
+        phi=np.full(n, 0.25))
+
+
+def test_cross_track_is_the_distance_to_the_curve_and_to_its_end_tangents() -> None:
+    normal = np.array([-math.sin(HEADING), math.cos(HEADING)])
+    tangent = np.array([math.cos(HEADING), math.sin(HEADING)])
+    end = np.array([4.0, 2.0])
+    points = np.array([
+        [2.0, 1.0] + 0.3 * normal,  # beside the middle: 0.3
+        [0.0, 0.0] - 1.0 * tangent + 0.2 * normal,  # before the start: 0.2 from the tangent
+        end + 2.0 * tangent - 0.4 * normal,  # past the end: 0.4 from the end tangent
+        [0.0, 0.0] - 0.5 * tangent,  # on the start tangent, behind the start: 0
+    ])
+    np.testing.assert_allclose(cross_track(LINE, points), [0.3, 0.2, 0.4, 0.0], atol=1e-12)
+    # on a circle (centre (0, 2)): the radial distance, outside or inside
+    circle = Circle(radius=2.0)
+    angle = np.array([0.5, 2.0, 4.0])
+    radius = np.array([2.1, 1.8, 2.5])
+    ring = np.column_stack([radius * np.sin(angle), 2.0 - radius * np.cos(angle)])
+    np.testing.assert_allclose(cross_track(circle, ring), [0.1, 0.2, 0.5], atol=1e-12)
+
+
+def test_j_r_sums_the_squared_offset_over_the_common_x_window() -> None:
+    # Eq. 38 with h = 1e-4: a trailer 0.1 above y = x / 2 over x in [1, 3] sums 20001 squares
+    # of 0.1; the target covers [0, 4], so the window is the trailer's.
+    x = np.linspace(1.0, 3.0, 41)
+    assert j_r(LINE, np.column_stack([x, x / 2 + 0.1])) == pytest.approx(20001 * 0.01, rel=1e-9)
+    # a trailer on the curve but past its end: only [3, 4] counts, where the offset is x - 3
+    x = np.linspace(3.0, 6.0, 3001)
+    jr = j_r(LINE, np.column_stack([x, x / 2 + np.maximum(x - 3.0, 0.0) * (x <= 4.0)]))
+    k = np.arange(30000, 40001) * 1e-4
+    assert jr == pytest.approx(float(np.sum((k - 3.0) ** 2)), rel=1e-6)
+    # with a coarser step the sum has fewer terms
+    assert j_r(LINE, np.column_stack([x, x / 2 + 0.1]), step=1e-2) == pytest.approx(
+        101 * 0.01, rel=1e-9)
+
+
+def test_j_r_refuses_paths_that_are_not_graphs() -> None:
+    with pytest.raises(PathError, match=r"needs a target curve that is a graph y\(x\)"):
+        j_r(Circle(radius=1.0), np.array([[0.0, 0.0], [1.0, 1.0]]))
+    with pytest.raises(PathError, match="whose x increases monotonically"):
+        j_r(LINE, np.array([[0.0, 0.0], [1.0, 0.5], [0.5, 0.3]]))
+    with pytest.raises(PathError, match="whose x increases monotonically"):
+        j_r(LINE, np.array([[1.0, 0.5]]))
+
+
+def test_curvature_error_is_omega_over_v_minus_k_where_the_robot_moves() -> None:
+    path, traj = circle_run(radius=2.0, speed=0.5, laps=0.5, tractor=2.0, trailer=1.9)
+    traj.data["omega"] = traj["omega"] + 0.02  # omega / v - k = 0.04 1/m
+    traj.data["v"][:5] = KE_MIN_SPEED  # not moving enough: left out
+    ke = curvature_error(path, traj)
+    assert len(ke) == len(traj) - 5
+    np.testing.assert_allclose(ke, 0.04, rtol=1e-9)
+
+
+def test_speed_error_is_v_minus_the_target_at_each_sample() -> None:
+    speed = RampCruise(speed=0.8, alpha=1.3)
+    t = np.linspace(0.0, 5.0, 11)
+    target = np.array([speed(ti)[0] for ti in t])
+    traj = trajectory(t=t, v=target + 0.05 * t)
+    np.testing.assert_allclose(speed_error(speed, traj), 0.05 * t, atol=1e-15)
+
+
+def test_path_metrics_of_a_run_on_a_circle() -> None:
+    path, traj = circle_run(radius=2.0, speed=0.5, laps=2.0, tractor=2.03, trailer=1.6)
+    speed = RampCruise(speed=0.5, alpha=1.0)
+    m = path_metrics(path, traj, speed)
+    assert m["status"] == "ok"
+    assert (m["t_end_s"], m["s_end_m"]) == (traj["t"][-1], traj["s"][-1])
+    assert m["path_length_m"] == path.length
+    assert m["tractor"]["cross_track_rms_m"] == pytest.approx(0.03, abs=1e-9)
+    assert m["tractor"]["cross_track_max_m"] == pytest.approx(0.03, abs=1e-9)
+    assert m["trailer"]["cross_track_max_m"] == pytest.approx(0.4, abs=1e-9)
+    assert m["trailer"]["J_r"] is None  # a circle is no graph y(x)
+    assert m["curvature_error_max_per_m"] == pytest.approx(0.0, abs=1e-12)
+    dv = speed_error(speed, traj)
+    assert m["speed_error_rms_mps"] == pytest.approx(math.sqrt(np.mean(dv**2)), rel=1e-12)
+    assert m["speed_error_max_mps"] == pytest.approx(np.abs(dv).max(), rel=1e-12)
+    assert m["circle"]["tractor_radius_m"] == pytest.approx(2.03, rel=1e-12)
+    # a graph has a J_r, and no speed target means no speed error
+    x = np.linspace(0.0, 4.0, 81)
+    line = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2 + 0.1, v=np.ones(81),
+                                         s=x * math.hypot(1.0, 0.5)))
+    assert line["trailer"]["J_r"] == pytest.approx(40001 * 0.01, rel=1e-9)
+    assert "speed_error_rms_mps" not in line and "circle" not in line
+
+
+def test_rms_is_the_root_of_the_mean_square() -> None:
+    x = np.linspace(0.0, 4.0, 5)
+    normal = np.array([-math.sin(HEADING), math.cos(HEADING)])
+    offsets = np.array([0.1, -0.2, 0.3, 0.0, 0.4])
+    pts = np.column_stack([x, x / 2]) + offsets[:, None] * normal
+    m = path_metrics(LINE, trajectory(x=pts[:, 0], y=pts[:, 1], x0=x, y0=x / 2,
+                                      s=np.arange(5.0), v=np.ones(5)))
+    assert m["tractor"]["cross_track_rms_m"] == pytest.approx(
+        math.sqrt(np.mean(offsets**2)), rel=1e-12)
+    assert m["tractor"]["cross_track_max_m"] == pytest.approx(0.4, rel=1e-12)
+
+
+def test_circle_steady_state_averages_the_last_lap_only() -> None:
+    path, traj = circle_run(radius=1.5, speed=1.0, laps=3.0, tractor=1.5, trailer=1.2)
+    lap = 2 * math.pi * 1.5
+    early = traj["s"] < traj["s"][-1] - lap
+    traj.data["x0"][early] += 5.0  # the transient before the last lap does not count
+    traj.data["phi"][early] = 1.0
+    traj.data["phi"][~early] = np.linspace(0.2, 0.3, int((~early).sum()))
+    steady = circle_steady_state(path, traj)
+    assert steady["tractor_radius_m"] == pytest.approx(1.5, rel=1e-12)
+    assert steady["trailer_radius_m"] == pytest.approx(1.2, rel=1e-12)
+    assert steady["trailer_radius_spread_m"] == pytest.approx(0.0, abs=1e-12)
+    assert steady["hitch_angle_rad"] == pytest.approx(0.25, rel=1e-12)
+    traj.data["y0"][~early] += np.linspace(0.0, 0.1, int((~early).sum()))
+    assert circle_steady_state(path, traj)["trailer_radius_spread_m"] > 0.05
+
+
+def test_deviation_compares_two_runs_at_equal_arc_length() -> None:
+    # the same straight path sampled at different s; the second run's trailer is 0.2 m off
+    # where s > 2 and its tractor 0.1 m off at s = 3.5 (a spike between its samples)
+    s_a = np.linspace(0.0, 4.0, 9)
+    s_b = np.linspace(0.0, 5.0, 21)
+    a = trajectory(s=s_a, x=s_a, y=0 * s_a, x0=s_a - 1.0, y0=0 * s_a)
+    y_b = np.where(np.isclose(s_b, 3.5), 0.1, 0.0)
+    b = trajectory(s=s_b, x=s_b, y=y_b, x0=s_b - 1.0, y0=np.where(s_b > 2.0, 0.2, 0.0))
+    dev = deviation(a, b)
+    assert dev["tractor_max_m"] == pytest.approx(0.1, rel=1e-3)
+    assert dev["trailer_max_m"] == pytest.approx(0.2, rel=1e-12)
+    assert deviation(b, a) == pytest.approx(dev, rel=1e-12)
+    assert deviation(a, a) == {"tractor_max_m": 0.0, "trailer_max_m": 0.0}
+    with pytest.raises(ValueError, match="arc length s never decreases"):
+        deviation(a, trajectory(s=s_a[::-1], x=s_a, y=s_a, x0=s_a, y0=s_a))
+    with pytest.raises(ValueError, match="arc length s never decreases"):
+        deviation(trajectory(s=s_a[::-1], x=s_a, y=s_a, x0=s_a, y0=s_a), a)
+
+
+def test_contact_metrics_read_the_contact_columns_and_are_empty_without_them() -> None:
+    assert contact_metrics(trajectory(t=np.zeros(3))) == {}
+    slips = {"lat_slip_a": [1e-4, -3e-4, 2e-4], "lat_slip_b": [0.0, 1e-4, -1e-4]}
+    traj = trajectory(t=np.zeros(3), **slips, long_slip_a=[0.0, 2e-5, 0.0],
+                      friction_use_a=[0.1, 0.5, 0.2], friction_use_b=[0.7, 0.1, 0.0],
+                      gear_residual=[1e-6, -4e-6, 2e-6])
+    m = contact_metrics(traj)
+    assert m["max_lateral_slip_mps"] == pytest.approx(3e-4)
+    assert m["rms_lateral_slip_mps"] == pytest.approx(math.sqrt(16e-8 / 6), rel=1e-12)
+    assert (m["max_lat_slip_a"], m["max_lat_slip_b"]) == (pytest.approx(3e-4),
+                                                          pytest.approx(1e-4))
+    assert m["max_longitudinal_slip_mps"] == pytest.approx(2e-5)
+    assert m["rms_longitudinal_slip_mps"] == pytest.approx(math.sqrt(4e-10 / 3), rel=1e-12)
+    assert m["max_friction_use"] == 0.7
+    assert m["max_gear_residual_rad"] == pytest.approx(4e-6)
