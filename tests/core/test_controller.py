@@ -10,7 +10,8 @@ import pytest
 
 from ttwr_mj.core.controller import Controller, lqr_gain
 from ttwr_mj.core.curves import Circle
-from ttwr_mj.core.metrics import cross_track, deviation, path_metrics
+from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.metrics import cross_track, deviation, path_metrics, speed_error
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import ControllerParams, RobotParams
 from ttwr_mj.core.trajectory import Status
@@ -18,44 +19,60 @@ from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_scenario
 
 
-def tractor_max(scenario) -> float:
-    traj = run_scenario(scenario)
+def tractor_max(scenario, traj=None) -> float:
+    traj = run_scenario(scenario) if traj is None else traj
     assert traj.status == Status.OK, traj.message
     return float(cross_track(scenario.path, traj.tractor_xy()).max())
 
 
 def test_lqr_gain_solves_the_riccati_equation_of_the_double_integrator() -> None:
     # Closed form for A = [[0,1],[0,0]], B = [0,1]^T:
-    # K = [sqrt(q_s/w), sqrt(q_v/w + 2 sqrt(q_s/w))].
+    # K = [sqrt(q_s/w), sqrt(q_v/w + 2 sqrt(q_s/w))]. Both to rounding: measured 1.3e-15
+    # relative (K) and 1.2e-14 (the Riccati residual); bounds 1e-14 (7.5x, a few ulp of
+    # another LAPACK) and 5e-14 (4.3x).
     p = ControllerParams(q_s=4.0, q_v=9.0, w_c=0.5)
     k, ric = lqr_gain(p)
     ks = math.sqrt(p.q_s / p.w_c)
-    assert k.ravel() == pytest.approx([ks, math.sqrt(p.q_v / p.w_c + 2 * ks)], rel=1e-9)
+    assert k.ravel() == pytest.approx([ks, math.sqrt(p.q_v / p.w_c + 2 * ks)], rel=1e-14)
     a, b = np.array([[0, 1], [0, 0.0]]), np.array([[0], [1.0]])
     residual = -ric @ a - a.T @ ric + ric @ b @ b.T @ ric / p.w_c - np.diag([p.q_s, p.q_v])
-    assert np.abs(residual).max() < 1e-9
+    assert np.abs(residual).max() < 5e-14
 
 
 def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:
-    # Fig. 3-4: within 1 cm undisturbed, within 5 cm under d1 and under d2 ...
+    # Fig. 3-4 on the slip-free plant. Measured tractor errors: 2.30e-5 m undisturbed,
+    # 2.09e-3 m under d1, 2.30e-5 m under d2; bounds 1e-4 (4.3x), 8e-3 (3.8x), 1e-4 (4.3x).
     cycloid = preset("cycloid")
-    assert tractor_max(cycloid) < 0.01
+    undisturbed = run_scenario(cycloid)
+    assert tractor_max(cycloid, undisturbed) < 1e-4
     dynamic_d1 = tractor_max(replace(cycloid, disturbance="d1"))
-    assert dynamic_d1 < 0.05
-    assert tractor_max(replace(cycloid, disturbance="d2")) < 0.05
-    # ... while the static target under d1 leaves the path at least ten times further.
+    assert dynamic_d1 < 8e-3
+    d2 = replace(cycloid, disturbance="d2")
+    disturbed = run_scenario(d2)
+    assert tractor_max(d2, disturbed) < 1e-4
+    # d2 acted: it moves the arc length and the speed, not the path. Measured: the speed
+    # error grows from 0.0122 to 0.0733 m/s (6x) and s(t) moves by up to 0.225 m.
+    speed = cycloid.speed_target
+    assert np.abs(speed_error(speed, disturbed)).max() > 3 * np.abs(
+        speed_error(speed, undisturbed)).max()
+    n = min(len(disturbed), len(undisturbed))
+    assert np.abs(disturbed["s"][:n] - undisturbed["s"][:n]).max() > 0.1
+    # ... while the static target under d1 leaves the path at least ten times further
+    # (measured 3.12 m, 1490 times the dynamic target's error).
     static_d1 = tractor_max(replace(cycloid, target="static", disturbance="d1"))
-    assert static_d1 > 10 * max(dynamic_d1, 0.01)
+    assert static_d1 > 10 * dynamic_d1
 
 
 def test_d1_makes_the_speed_error_grow_but_not_the_curvature_error() -> None:
     # Section 6.1: with d1 "both the yaw rate error and the tangential speed error become
-    # arbitrarily large", while the ratio omega / v still follows k(s) (Eq. 31).
+    # arbitrarily large", while the ratio omega / v still follows k(s) (Eq. 31). Measured: a
+    # speed error of 26.9 m/s (against 0.012 m/s undisturbed) and a curvature error of
+    # 0.0071 1/m on a path whose |k| is 0.25-0.65 1/m; bounds > 10 m/s and < 0.025 1/m (3.5x).
     sc = replace(preset("cycloid"), disturbance="d1")
     traj = run_scenario(sc)
     m = path_metrics(sc.path, traj, sc.speed_target)
-    assert m["speed_error_max_mps"] > 5.0
-    assert m["curvature_error_max_per_m"] < 0.05
+    assert m["speed_error_max_mps"] > 10.0
+    assert m["curvature_error_max_per_m"] < 0.025
 
 
 @pytest.mark.parametrize(("mu", "radius"), [(0.0, 1.0), (0.5, math.sqrt(2.0))])
@@ -63,10 +80,13 @@ def test_circle_steady_trailer_radius_matches_fig_9(mu: float, radius: float) ->
     sc = replace(preset("circle"), robot=RobotParams(link_length=1.0, mu=mu))
     traj = run_scenario(sc)
     steady = path_metrics(sc.path, traj)["circle"]
-    assert steady["trailer_radius_m"] == pytest.approx(radius, abs=1e-3)
+    # The last lap's mean keeps what is left of the transient from phi(0) = 0 and the RK4
+    # error: measured 3.2e-7 m and 3.2e-7 rad (mu = 0), 3.5e-10 m (mu = 1/2); bound 1e-6
+    # (3.1x of the larger).
+    assert steady["trailer_radius_m"] == pytest.approx(radius, abs=1e-6)
     phi_ss, r0 = SlipFreeModel(sc.robot).circle_steady_state(math.sqrt(2.0))
-    assert steady["trailer_radius_m"] == pytest.approx(r0, abs=1e-4)
-    assert steady["hitch_angle_rad"] == pytest.approx(phi_ss, abs=1e-4)
+    assert steady["trailer_radius_m"] == pytest.approx(r0, abs=1e-6)
+    assert steady["hitch_angle_rad"] == pytest.approx(phi_ss, abs=1e-6)
 
 
 def test_run_ends_at_the_end_of_the_path_or_at_t_end() -> None:
@@ -82,10 +102,13 @@ def test_run_ends_at_the_end_of_the_path_or_at_t_end() -> None:
 def test_speed_scale_covers_the_same_path_faster() -> None:
     base, fast = preset("cycloid"), replace(preset("cycloid"), speed_scale=2.0)
     slow_traj, fast_traj = run_scenario(base), run_scenario(fast)
+    # the LQR lags more at double speed: the top speed is 1.3 % short of twice (bound 2 %)
     assert fast_traj["v"].max() == pytest.approx(2 * slow_traj["v"].max(), rel=0.02)
-    assert fast_traj["t"][-1] == pytest.approx(slow_traj["t"][-1] / 2, rel=1e-6)
+    # the clocks sum 10^4 control periods: 1.1e-14 apart (bound 1e-12, the rounding of the sum)
+    assert fast_traj["t"][-1] == pytest.approx(slow_traj["t"][-1] / 2, rel=1e-12)
     # The targets cover the same arc length; the LQR (gains fixed in time) lags a little more
-    # at double speed, so the fast run ends a few centimetres shorter.
+    # at double speed, so the fast run ends a few centimetres shorter (measured 2.6 cm against
+    # 0.6 cm at speed scale 1; bound 5 cm).
     assert fast.speed_target(fast.duration)[2] == pytest.approx(
         base.speed_target(base.duration)[2], rel=1e-12)
     assert base.path.length - fast_traj["s"][-1] < 0.05
@@ -117,19 +140,132 @@ def test_controller_on_arrays_equals_the_controller_on_floats() -> None:
     ctrl.reset()
     arr = np.array(states).T
     vector = [ctrl(t, arr[0] + 0.1 * t, arr[1], arr[2], arr[3]) for t in (0.0, 0.5, 1.0)]
+    # measured: bit-identical (the smallest torque is 0.044 N m); the bound 1e-12 allows
+    # np.interp a different rounding than the scalar table lookup
     for i in range(4):
         for j in range(3):
-            assert scalar[i][j][0] == pytest.approx(vector[j][0][i], rel=1e-6, abs=1e-9)
-            assert scalar[i][j][1] == pytest.approx(vector[j][1][i], rel=1e-6, abs=1e-9)
+            assert scalar[i][j][0] == pytest.approx(vector[j][0][i], rel=1e-12)
+            assert scalar[i][j][1] == pytest.approx(vector[j][1][i], rel=1e-12)
 
 
-@pytest.mark.parametrize("name", ["cycloid", "polynomial", "circle"])
-def test_a_2_ms_control_period_changes_no_result(name: str) -> None:
+@pytest.mark.parametrize(("name", "bound"), [
+    ("cycloid", 1e-4), ("polynomial", 7e-4), ("circle", 5e-6)])
+def test_a_2_ms_control_period_changes_no_result(name: str, bound: float) -> None:
     # The default control period is two physics steps (docs/choices.md); against 1 ms the
-    # tractor and trailer paths move by well under a millimetre.
+    # torques are held twice as long. Measured largest deviations (tractor / trailer):
+    # cycloid 1.9e-5 / 1.9e-5 m, polynomial 2.2e-4 / 2.1e-4 m, circle 1.0e-6 / 1.1e-6 m;
+    # bounds 1e-4 (5.3x), 7e-4 (3.1x), 5e-6 (4.6x).
     sc = preset(name)
     assert sc.control_period == 2e-3
     fine = replace(sc, control_period=1e-3, mujoco=replace(sc.mujoco, control_substeps=1))
     dev = deviation(run_scenario(sc), run_scenario(fine))
-    assert dev["tractor_max_m"] < 1e-3
-    assert dev["trailer_max_m"] < 1e-3
+    assert dev["tractor_max_m"] < bound
+    assert dev["trailer_max_m"] < bound
+
+
+# ------------------------------------------------------------------ the control law itself
+class PaperLaw:
+    """Eq. 17-28 and 37 written out from the paper, step by step, for one robot: the
+    reference the controller is checked against (curvature from the exact curve, not the
+    controller's table)."""
+
+    def __init__(self, sc, disturbance: str, target: str) -> None:
+        self.sc, self.disturbance, self.target = sc, disturbance, target
+        self.model = SlipFreeModel(sc.robot)
+        _, self.p = lqr_gain(sc.controller)
+        self.e0 = None
+        self.drift, self.d_s, self.t_prev = 0.0, 0.0, 0.0
+
+    def __call__(self, ctrl: Controller, t, s, v, omega, phi):
+        g, path = self.sc.controller, self.sc.path
+        vt, dvt, st = self.sc.speed_target(t)
+        if self.e0 is not None:
+            self.drift += self.d_s * (t - self.t_prev)  # d/dt s_c = v + d_s (Eq. 37)
+        self.t_prev = t
+        ds_err, dv_err = s - (st - self.drift), v - vt
+        b1 = ctrl.preview.at(t)
+        h1 = -(self.p[1, 0] * ds_err + self.p[1, 1] * dv_err + b1) / g.w_c  # Eq. 24
+        d_v = 0.0
+        if self.disturbance == "d1":
+            self.d_s, d_v = 5.0 * ds_err, 10.5 * dv_err
+        elif self.disturbance == "d2":
+            self.d_s, d_v = 0.2 * math.sin(t), 0.4 * math.cos(t)
+        accel = h1 + d_v
+        if self.target == "dynamic":  # Eq. 17: omega~ = k(s) v
+            k, dk = float(path.curvature(s)), float(path.curvature_rate(s))
+            w_t, dw_t = k * v, dk * v * v + k * accel
+        else:  # Eq. 35: omega~ = k(s~) v~
+            k, dk = float(path.curvature(st)), float(path.curvature_rate(st))
+            w_t, dw_t = k * vt, dk * vt * vt + k * dvt
+        e = omega - w_t
+        if self.e0 is None:
+            self.e0 = e
+        sign = math.copysign(1.0, e - self.e0) if e != self.e0 else 0.0
+        h2 = dw_t - g.lam * e - (g.gamma / g.zeta + g.epsilon * abs(e)) * sign  # Eq. 25-27
+        return self.model.torques(phi, v, omega, accel, h2)
+
+
+STATES = [(0.0, 0.3, 0.2, -0.4, 0.05), (0.1, 0.42, 0.35, -0.1, 0.08),
+          (0.35, 0.47, 0.55, -0.7, 0.02), (0.8, 0.93, 0.6, -0.35, -0.03),
+          (1.5, 1.44, 0.71, -0.2, 0.1)]
+
+
+@pytest.mark.parametrize("target", ["dynamic", "static"])
+@pytest.mark.parametrize("disturbance", ["none", "d1", "d2"])
+def test_the_controller_computes_the_papers_law_step_by_step(target, disturbance) -> None:
+    # A sequence of measured states through both the controller and PaperLaw: the torques
+    # agree to the controller's curvature table (linear in steps of 1e-3 m, error
+    # ds^2/8 |k''| ~ 1e-7 1/m), measured 7.5e-8 of the larger torque; bound 3e-7 (4x).
+    sc = replace(preset("cycloid"), robot=RobotParams(link_length=0.4, mu=-2.0),
+                 controller=ControllerParams(gamma=0.3, epsilon=0.7, lam=25.0, zeta=1.7,
+                                             q_s=2.0, q_v=30.0, w_c=0.6))
+    ctrl = Controller(SlipFreeModel(sc.robot), sc.path, sc.speed_target, sc.controller,
+                      target=target, disturbance=disturbance, horizon=5.0)
+    law = PaperLaw(sc, disturbance, target)
+    for _ in range(2):  # reset forgets omega(0), e(0) and the odometry drift: twice the same
+        ctrl.reset()
+        law = PaperLaw(sc, disturbance, target)
+        for state in STATES:
+            got, want = ctrl(*state), law(ctrl, *state)
+            np.testing.assert_allclose(got, want, rtol=0, atol=3e-7 * max(map(abs, want)),
+                                       err_msg=str(state))
+
+
+def test_the_preview_is_the_backward_integral_of_eq_24() -> None:
+    # b solves db/dt = -(A - B K)^T b - P eta with b(inf) = 0, eta = (0, -dv~/dt), i.e.
+    # b(t) = int_t^inf exp(A_cl^T (tau - t)) P eta(tau) dtau: evaluated here by quadrature,
+    # exp through the eigenvectors of A_cl^T. The table is the ODE solved at rtol 1e-10:
+    # measured 4.6e-12 relative; bound 2e-11 (4.3x).
+    from scipy.integrate import quad
+
+    sc = preset("cycloid")
+    ctrl = Controller(SlipFreeModel(sc.robot), sc.path, sc.speed_target, sc.controller,
+                      horizon=20.0)
+    a_cl = np.array([[0.0, 1.0], [0.0, 0.0]]) - np.array([[0.0], [1.0]]) @ ctrl.gain
+    rates, vectors = np.linalg.eig(a_cl.T)
+    row = np.linalg.inv(vectors)
+
+    def b1(t: float) -> float:
+        def integrand(tau: float) -> float:
+            eta = np.array([0.0, -sc.speed_target(tau)[1]])
+            grow = (vectors[1] * np.exp(rates * (tau - t))) @ row
+            return float((grow @ ctrl.riccati @ eta).real)
+
+        return quad(integrand, t, t + 60.0, limit=400, epsabs=1e-14, epsrel=1e-13)[0]
+
+    for t in (0.0, 0.7, 2.5, 6.0, 13.3):
+        assert ctrl.preview.at(t) == pytest.approx(b1(t), rel=2e-11), t
+    # beyond the tabulated horizon the preview is 0; between samples it is linear
+    assert ctrl.preview.at(25.0) == 0.0
+    tab, dt = ctrl.preview.table, ctrl.preview.dt
+    assert ctrl.preview.at(3.25 * dt) == pytest.approx(tab[3] + 0.25 * (tab[4] - tab[3]),
+                                                       rel=1e-12)
+
+
+def test_an_unknown_disturbance_or_target_is_refused_naming_the_choices() -> None:
+    sc = preset("cycloid")
+    args = (SlipFreeModel(sc.robot), sc.path, sc.speed_target, sc.controller)
+    with pytest.raises(ParameterError, match=r"^disturbance = 'd3' is not one of none, d1, d2$"):
+        Controller(*args, disturbance="d3")
+    with pytest.raises(ParameterError, match=r"^target = 'fixed' is not one of dynamic, static$"):
+        Controller(*args, target="fixed")
