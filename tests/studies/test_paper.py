@@ -159,11 +159,14 @@ def test_fig4_data_show_the_dynamic_target_holding_the_path_under_d2(small_figs)
         assert len(run["t"]) <= measures.MAX_POINTS + 1
         assert finite(run["yaw_error"]) and finite(run["speed_error"])
         assert finite(run["tractor"]["x"])
-    # The speed error oscillates with the disturbance (period 2 pi s), bounded, ...
+    # The speed error oscillates with the disturbance (period 2 pi s: measured 1.9 % longer,
+    # the spectrum's resolution over a 20 s run), bounded (measured 0.073 m/s; bound 0.25,
+    # 3.4x), ...
     assert runs["dynamic"]["speed_error_period_s"] == pytest.approx(2 * math.pi, rel=0.2)
-    assert runs["dynamic"]["speed_error_max_mps"] < 1.0
-    # ... and only the static target lets the tractor leave the path.
-    assert runs["dynamic"]["tractor_max_m"] < 0.01
+    assert runs["dynamic"]["speed_error_max_mps"] < 0.25
+    # ... and only the static target lets the tractor leave the path (measured 2.3e-5 m
+    # against 0.090 m; bound 1e-4, 4.3x).
+    assert runs["dynamic"]["tractor_max_m"] < 1e-4
     assert runs["static"]["tractor_max_m"] > 3 * runs["dynamic"]["tractor_max_m"]
 
 
@@ -174,7 +177,6 @@ def test_fig5_6_data_put_each_trailer_on_its_side_of_the_cycloid(small_figs) -> 
     for run in [*short.values(), *long.values()]:
         assert run["status"] == "ok"
         assert finite(run["trailer"]["x"]) and finite(run["trailer"]["y"])
-        assert 0.0 < run["trailer_rms_m"] < 1.0
     # The cycloid turns right: mu = 0.8 > 1/2 puts the trailer outside (left), negative mu
     # inside (right), further the more negative (the text of Fig. 5).
     assert short["0.8"]["trailer_side_m"] > 0.0
@@ -199,21 +201,31 @@ def test_fig9_data_match_the_closed_form_steady_state(small_figs) -> None:
     f = small_figs["fig9"]
     for mu in ("0", "0.5"):
         run = f["runs"]["analytic"][mu]
+        # the last lap keeps what is left of the transient: measured 3.2e-7 m (mu = 0) and
+        # 3.5e-10 m (mu = 1/2); bound 1e-6 (3.1x)
         assert run["circle"]["trailer_radius_m"] == pytest.approx(
-            f["closed_form"][mu]["trailer_radius_m"], abs=1e-3)
+            f["closed_form"][mu]["trailer_radius_m"], abs=1e-6)
     assert f["closed_form"]["0"]["trailer_radius_m"] == pytest.approx(1.0, abs=1e-12)
-    assert f["long_link"]["circle"]["trailer_radius_m"] == pytest.approx(math.sqrt(2), abs=1e-3)
+    # a = 1.8 m > R: measured 2.4e-8 m off sqrt(2); bound 1e-7 (4.1x)
+    assert f["long_link"]["circle"]["trailer_radius_m"] == pytest.approx(math.sqrt(2), abs=1e-7)
 
 
 def test_the_trailer_path_is_kinematics_only(small_figs) -> None:
-    # J_r from integrating Eq. 10 along the exact curve equals the closed loop's to 1 %:
-    # speed profile, masses and gains do not move the trailer (they only move the tractor,
-    # and the controller keeps it on the curve to a millimetre).
-    kin = small_figs["checks"]["kinematic"]["links"][0]
-    closed = small_figs["fig6"]["runs"]["analytic"]
-    assert kin["jr_m2"][0] == pytest.approx(closed["-5.6"]["trailer_jr_m2"], rel=0.01)
-    assert kin["jr_m2"][1] == pytest.approx(closed["0"]["trailer_jr_m2"], rel=0.01)
-    assert 0.4 < kin["best_mu"] < 0.6
+    # J_r from integrating Eq. 10 along the exact curve (no controller, no dynamics, no speed
+    # profile) equals the closed loop's for every run of Fig. 5 and 6: speed profile, masses
+    # and gains do not move the trailer (they only move the tractor, which the controller
+    # keeps on the curve to 2e-5 m). Measured differences: 0.06-0.55 % of J_r, 0.008 m^2 where
+    # J_r is smallest (a = 0.2 m, mu = 0.8: 1.49 m^2); bound 0.5 % + 0.03 m^2 (3.2x to 5.3x).
+    kin = figures.kinematic_check(links=(0.2, 0.4), mus=(-8.0, -5.6, -4.0, 0.0, 0.8))
+    compared = 0
+    for fig, link in (("fig5", kin["links"][0]), ("fig6", kin["links"][1])):
+        for mu, jr in zip(kin["mus"], link["jr_m2"], strict=True):
+            closed = small_figs[fig]["runs"]["analytic"].get(f"{mu:g}")
+            if closed is not None:
+                assert closed["trailer_jr_m2"] == pytest.approx(jr, rel=5e-3, abs=0.03), (fig, mu)
+                compared += 1
+    assert compared == 8
+    assert 0.4 < small_figs["checks"]["kinematic"]["links"][0]["best_mu"] < 0.6
 
 
 def test_the_hitch_angle_scan_includes_the_straight_start(small_figs) -> None:
@@ -264,7 +276,12 @@ def test_fig8_data_scan_mu_and_refine_the_optimum() -> None:
     scan = f["scan"]
     assert finite(scan["jr_m2"]) and finite(scan["rms_m"])
     o = f["optimum"]
-    assert 0.3 < o["mu_opt"] < 0.7
+    # The independent reference: the minimum of J_r over mu of the trailer's kinematic path
+    # (Eq. 10 integrated along the exact polynomial, no controller), the vertex of a parabola
+    # on a 0.02 grid. Measured 0.49461 (closed loop) against 0.49492; bound 1e-3 (3.3x).
+    kinematic = figures.kinematic_check(links=(1.0,), mus=np.linspace(0.40, 0.60, 11),
+                                        scenario="polynomial")
+    assert o["mu_opt"] == pytest.approx(kinematic["links"][0]["best_mu"], abs=1e-3)
     assert o["error_opt"] <= min(scan["jr_m2"])
     runs = f["runs"]["analytic"]
     assert runs["0"]["trailer_jr_m2"] > runs["opt"]["trailer_jr_m2"]

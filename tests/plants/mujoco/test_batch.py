@@ -1,6 +1,6 @@
 """Stories of the batched MuJoCo plant: each case is the plant run alone, a wheel with more
 contacts than its sensors hold is an error, a reset forgets the last run's warnings, and the
-batch benchmark times the sweep's configuration against the faster ceiling."""
+batch benchmark's ceiling is the open-loop replay of the very motion it closes the loop on."""
 
 from __future__ import annotations
 
@@ -63,13 +63,21 @@ def test_a_reset_batch_forgets_the_warnings_of_its_last_run() -> None:
     assert plant.failure(1)[1].startswith("MuJoCo warning at t = ")
 
 
-def test_the_batch_benchmark_times_the_sweeps_configuration_against_the_faster_ceiling(
-) -> None:
+def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() -> None:
+    # The ceiling is only a ceiling of the same work: the open-loop replay of the closed
+    # loop's torques must step the same physics, ending in the same state to rounding.
+    timer = bench._BatchTimer([1.0, 0.8], t_end=0.3, nthread=1)
+    timer.closed()
+    closed = timer.plant.batch.bind("qpos").copy()
+    assert timer.steps == 2 * 150 * 2  # cases x control periods x substeps
+    timer.raw()
+    np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
+
+
+def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
     out = bench.batch(quick=True)
-    assert out["batch_sims"] == out["batch_workers"] * out["batch_size"]
-    assert out["batch_raw_steps_per_s"] == max(out["batch_raw_processes_steps_per_s"],
-                                               out["batch_raw_threads_steps_per_s"])
-    assert out["batch_ratio"] == pytest.approx(
-        out["batch_closed_loop_steps_per_s"] / out["batch_raw_steps_per_s"], rel=1e-12)
-    assert 0.0 < out["batch_ratio"] < 1.5
-    assert out["sweep_cases_per_min_1_worker"] > 0.0
+    assert (out["batch_size"], out["batch_rounds"], out["sweep_cases"]) == (4, 1, 8)
+    for key in ("batch_raw_processes_steps_per_s", "batch_raw_threads_steps_per_s",
+                "batch_closed_loop_steps_per_s", "batch_closed_loop_threads_steps_per_s",
+                "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
+        assert np.isfinite(out[key]) and out[key] > 0.0, key

@@ -391,23 +391,30 @@ def test_paper_circle_trailer_radius_is_the_slip_free_one(mu, slip_free):
     analytic = path_metrics(scenario.path, paper_run("circle", mu, "analytic"))["circle"]
     assert analytic["trailer_radius_m"] == pytest.approx(slip_free, abs=1e-4)  # the reference
     steady = path_metrics(scenario.path, paper_run("circle", mu))["circle"]
-    assert abs(steady["trailer_radius_m"] - slip_free) < 5e-3  # measured 0.2 mm
-    assert abs(steady["tractor_radius_m"] - scenario.path.radius) < 5e-3
+    # The slip floor (1.7e-4 m/s here) moves the trailer outward: measured 0.160 mm (mu = 0)
+    # and 0.153 mm (mu = 1/2); bound 0.5 mm (3.1x). The tractor's radius is held by the
+    # controller: measured 1.6e-6 m and 1.1e-7 m; bound 5e-6 m (3.1x).
+    assert abs(steady["trailer_radius_m"] - slip_free) < 5e-4
+    assert abs(steady["tractor_radius_m"] - scenario.path.radius) < 5e-6
 
 
-@pytest.mark.parametrize("name", ["cycloid", "polynomial"])
-def test_paper_paths_on_mujoco_are_the_analytic_ones(name):
+@pytest.mark.parametrize(("name", "bound"), [("cycloid", 3e-3), ("polynomial", 5e-3)])
+def test_paper_paths_on_mujoco_are_the_analytic_ones(name, bound):
+    # What the slip floor and the soft gear let the paths drift apart at equal arc length.
+    # Measured (tractor / trailer): cycloid 0.82 / 0.82 mm, polynomial 1.67 / 1.58 mm;
+    # bounds 3 mm (3.6x) and 5 mm (3.0x).
     dev = deviation(paper_run(name), paper_run(name, engine="analytic"))
-    assert dev["tractor_max_m"] < 0.02 and dev["trailer_max_m"] < 0.02  # measured < 2 mm
+    assert dev["tractor_max_m"] < bound and dev["trailer_max_m"] < bound
 
 
 def test_gear_residual_and_caster_loads_on_every_preset():
-    # 12 MuJoCo runs: |beta - mu phi| < 1e-4 rad (measured <= 2.1e-5, cycloid at mu = -4), and
-    # both spring casters stay on the floor (measured >= 4.3 N, at the cycloid's torque step)
+    # 12 MuJoCo runs: |beta - mu phi| < 6e-5 rad (measured at most 2.10e-5, cycloid at
+    # mu = -4: 2.9x; the soft equality's residual grows with |mu|), and both spring casters stay
+    # on the floor (measured >= 4.82 N, at the cycloid's torque step)
     for name in ("cycloid", "polynomial", "circle"):
         for mu in ACCEPTANCE_MUS:
             traj = paper_run(name, mu)
-            assert contact_metrics(traj)["max_gear_residual_rad"] < 1e-4, (name, mu)
+            assert contact_metrics(traj)["max_gear_residual_rad"] < 6e-5, (name, mu)
             assert traj["load_caster"].min() > 0.0 and traj["load_rear_caster"].min() > 0.0
 
 

@@ -414,9 +414,9 @@ def hitch_angle_check(link: float = 0.4, mus: Sequence[float] = FIG6_MU, count: 
 
 
 def kinematic_check(links: Sequence[float] = FIG7_REFINE, mus: Sequence[float] = FIG7_MU,
-                    ds: float = 1e-3) -> dict:
-    """J_r of the trailer on the cycloid when P moves exactly along the curve: no
-    controller, no dynamics, no speed profile.
+                    ds: float = 1e-3, scenario: str = "cycloid") -> dict:
+    """J_r of the trailer on the path of the preset ``scenario`` (the cycloid by default)
+    when P moves exactly along the curve: no controller, no dynamics, no speed profile.
 
     In the slip-free model the trailer's path depends on the tractor's path and phi(0) only:
     Eq. 10 divided by v is dphi/ds = k(s) - omega0 / v = k(s) - (sin(phi) / (a (1 - mu)
@@ -425,7 +425,7 @@ def kinematic_check(links: Sequence[float] = FIG7_REFINE, mus: Sequence[float] =
     at once and Q placed by :meth:`~ttwr_mj.model.SlipFreeModel.trailer_pose`. Returns per
     link length the J_r [m^2] for each mu and the grid minimum (:func:`grid_minimum`).
     """
-    path = preset("cycloid").path
+    path = preset(scenario).path
     table_ds, k_tab, _ = path.curvature_table()
     s_tab = np.arange(len(k_tab)) * table_ds
     n = math.ceil(path.length / ds)
@@ -434,7 +434,7 @@ def kinematic_check(links: Sequence[float] = FIG7_REFINE, mus: Sequence[float] =
     mus_a = np.asarray(mus, dtype=float)
     out: dict[str, Any] = {"mus": floats(mus_a), "ds_m": path.length / n, "links": []}
     for link in links:
-        base = replace(preset("cycloid").robot, link_length=float(link))
+        base = replace(preset(scenario).robot, link_length=float(link))
         model = SlipFreeModel.batch([replace(base, mu=float(m)) for m in mus_a])
 
         def rhs(state: list[np.ndarray], model: SlipFreeModel = model) -> list[np.ndarray]:
