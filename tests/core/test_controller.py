@@ -269,3 +269,21 @@ def test_an_unknown_disturbance_or_target_is_refused_naming_the_choices() -> Non
         Controller(*args, disturbance="d3")
     with pytest.raises(ParameterError, match=r"^target = 'fixed' is not one of dynamic, static$"):
         Controller(*args, target="fixed")
+
+
+@pytest.mark.parametrize("disturbance", ["none", "d1", "d2"])
+def test_the_controller_on_arrays_computes_the_papers_law_for_each_case(disturbance) -> None:
+    # Three cases at once (the batched sweeps): each is PaperLaw on its own state sequence,
+    # to the table's interpolation (measured 2.1e-8 of the larger torque; bound 1e-7, 4.8x).
+    sc = replace(preset("cycloid"), robot=RobotParams(link_length=0.4, mu=-2.0))
+    ctrl = Controller(SlipFreeModel(sc.robot), sc.path, sc.speed_target, sc.controller,
+                      disturbance=disturbance, horizon=5.0)
+    offsets = np.array([0.0, 0.03, -0.05])
+    laws = [PaperLaw(sc, disturbance, "dynamic") for _ in offsets]
+    for t, s, v, omega, phi in STATES:
+        right, left = ctrl(t, s + offsets, v + offsets, omega - offsets, phi + offsets)
+        for i, law in enumerate(laws):
+            want = law(ctrl, t, s + offsets[i], v + offsets[i], omega - offsets[i],
+                       phi + offsets[i])
+            np.testing.assert_allclose([right[i], left[i]], want, rtol=0,
+                                       atol=1e-7 * max(map(abs, want)), err_msg=str(t))

@@ -364,3 +364,287 @@ def test_base_class_rejects_a_cusp_and_names_t():
 def test_invalid_arguments_name_the_parameter(make, name):
     with pytest.raises(PathError, match=name):
         make()
+
+
+# -- every refusal says what was typed, the value and the valid range ------------------------
+
+@pytest.mark.parametrize(("make", "message"), [
+    (lambda: Circle(radius=0.0), "Circle.radius = 0.0 is out of range: must be > 0"),
+    (lambda: Circle(laps=-1.0), "Circle.laps = -1.0 is out of range: must be > 0"),
+    (lambda: Circle(turn="up"), "Circle.turn = 'up' is not one of left, right"),
+    (lambda: Circle.arc(1.0, 0.0), "Circle.arc.angle = 0.0 is out of range: must be > 0"),
+    (lambda: Cycloid(c1=0.0), "Cycloid.c1 = 0.0 is out of range: must be > 0"),
+    (lambda: Cycloid(c2=-1.0), "Cycloid.c2 = -1.0 is out of range: must be > 0"),
+    (lambda: Cycloid(c3=math.nan), "Cycloid.c3 = nan must be a finite number"),
+    (lambda: Cycloid(c3=0.0), "Cycloid.c3 = 0.0 is out of range: must be in (0, pi)"),
+    (lambda: Cycloid.from_span(0.0, 1.0),
+     "Cycloid.from_span.D = 0.0 is out of range: must be > 0"),
+    (lambda: Cycloid.from_span(1.0, -1.0),
+     "Cycloid.from_span.H = -1.0 is out of range: must be > 0"),
+    (lambda: Cycloid.from_span(1.0, 1.0),
+     "Cycloid.from_span: D/H = 1.0 (D = 1.0, H = 1.0) is not reachable: Eq. 33 has a "
+     "solution with c1 > 0, c3 in (0, pi) only for D/H > pi/2 = 1.570796"),
+    (lambda: Cycloid.from_span(1e30, 1e-30),
+     "Cycloid.from_span: D/H = 1e+60 needs c3 = 3.141592653589793, not representable in "
+     "(0, pi): choose D/H further from pi/2"),
+    (lambda: Polynomial(coefficients=()),
+     "Polynomial.coefficients = () must hold at least one coefficient"),
+    (lambda: Polynomial(coefficients=5),
+     "Polynomial.coefficients = 5 must be a sequence of numbers"),
+    (lambda: Polynomial(coefficients=(1.0, "a")),
+     "Polynomial.coefficients[1] = 'a' must be a finite number"),
+    (lambda: Polynomial(t_range=(1.0, 1.0)),
+     "Polynomial.t_range = (1.0, 1.0) must be increasing: t0 < t1"),
+    (lambda: Polynomial(t_range=5), "Polynomial.t_range = 5 must be a pair (t0, t1)"),
+    (lambda: Polynomial(t_range=(math.nan, 1.0)),
+     "Polynomial.t_range[0] = nan must be a finite number"),
+    (lambda: Polynomial(t_range=(0.0, math.inf)),
+     "Polynomial.t_range[1] = inf must be a finite number"),
+    (lambda: WaypointSpline(np.zeros((4, 3))),
+     "WaypointSpline.points has shape (4, 3): must be (N, 2) with N >= 3"),
+    (lambda: WaypointSpline([[0, 0], [math.nan, 1], [2, 2]]),
+     "WaypointSpline.points must be finite"),
+    (lambda: WaypointSpline("abc"), "WaypointSpline.points must be an (N, 2) array of numbers"),
+    (lambda: WaypointSpline([[0, 0], [1, 0], [0, 0]], closed=True),
+     "WaypointSpline.points has 2 point(s): at least 3 are needed"),
+    (lambda: CompositeCurve([]), "CompositeCurve.segments = () is empty: need at least one Curve"),
+    (lambda: CompositeCurve([Circle(), "x"]), "CompositeCurve.segments[1] = 'x' is not a Curve"),
+    (lambda: Circle().nearest(np.zeros((3, 3))),
+     "Circle.nearest: points must be finite with shape (N, 2), got shape (3, 3)"),
+    (lambda: Circle().nearest(np.array([[math.nan, 0.0]])),
+     "Circle.nearest: points must be finite with shape (N, 2), got shape (1, 2)"),
+    (lambda: Circle().nearest(1.0),
+     "Circle.nearest: points must be finite with shape (N, 2), got shape ()"),
+    (lambda: Circle().curvature_at(math.nan),
+     "Circle.curvature_at: s = nan must be a finite number"),
+    (lambda: Circle().position(math.nan), "Circle: arc length s must be finite, got array(nan)"),
+    (lambda: Polynomial().y_of_x(math.nan),
+     "Polynomial.y_of_x: x must be finite, got array(nan)"),
+    (lambda: Circle().y_of_x(0.5),
+     "Circle.y_of_x: the curve is not a graph y(x) (x(s) is not strictly increasing)"),
+    (lambda: Polynomial().sample(0.0), "Polynomial.sample.ds = 0.0 is out of range: must be > 0"),
+], ids=lambda v: v if isinstance(v, str) else "")
+def test_a_refusal_names_the_parameter_the_value_and_the_range(make, message):
+    with pytest.raises(PathError) as err:
+        make()
+    assert str(err.value) == message
+
+
+class _Parametric(Curve):
+    """A test curve from given r(t) and derivatives on [t0, t1]."""
+
+    def __init__(self, t0, t1, derivatives):
+        self._d = derivatives
+        super().__init__(t0, t1)
+
+    def _derivative(self, t, order):
+        return self._d(np.asarray(t, dtype=float), order)
+
+    def _params(self):
+        return {}
+
+
+def _still(t, order):
+    return np.zeros((*np.shape(t), 2))
+
+
+def _breaks_down(t, order):
+    """A line whose derivatives are NaN past t = 0.5."""
+    broken = np.where(t > 0.5, np.nan, 1.0)
+    x = (t, broken, 0 * broken, 0 * broken)[order]
+    return np.stack([x, 0 * t], axis=-1)
+
+
+@pytest.mark.parametrize(("t0", "t1", "derivatives", "message"), [
+    (1.0, 1.0, _still, "_Parametric: parameter range [1.0, 1.0] must be finite, t0 < t1"),
+    (0.0, math.inf, _still, "_Parametric: parameter range [0.0, inf] must be finite, t0 < t1"),
+    (math.nan, 1.0, _still, "_Parametric: parameter range [nan, 1.0] must be finite, t0 < t1"),
+    (0.0, 1.0, _still, "_Parametric: the curve has zero length"),
+])
+def test_a_curve_that_cannot_be_used_is_refused(t0, t1, derivatives, message):
+    with pytest.raises(PathError) as err:
+        _Parametric(t0, t1, derivatives)
+    assert str(err.value) == message
+
+
+def test_a_speed_that_is_not_finite_is_refused_at_the_first_node_where_it_fails():
+    from ttwr_mj.core.curves import _GL_X
+
+    edges = np.linspace(0.0, 1.0, Curve.QUAD_PANELS + 1)
+    nodes = (edges[:-1, None] + 0.5 * np.diff(edges)[:, None] * (_GL_X + 1.0)).ravel()
+    first = nodes[nodes > 0.5].min()
+    with pytest.raises(PathError) as err:
+        _Parametric(0.0, 1.0, _breaks_down)
+    assert str(err.value) == f"_Parametric: r'(t) is not finite at t = {first:.9g}"
+
+
+def test_a_cusp_between_the_sample_nodes_is_found_by_the_refinement():
+    # r = ((t - c)^3, (t - c)^2): the speed vanishes at t = c only, between the quadrature
+    # nodes (the nearest is ~1e-5 away, where the speed 2e-5 is above the floor of 1e-6 x the
+    # mean speed): only the bounded minimisation finds it, to its 1e-13 x (t1 - t0).
+    c = 0.12345678901
+
+    def cusp(t, order):
+        u = t - c
+        x = (u**3, 3 * u**2, 6 * u, 6 + 0 * u)[order]
+        y = (u**2, 2 * u, 2 + 0 * u, 0 * u)[order]
+        return np.stack([x, y], axis=-1)
+
+    with pytest.raises(PathError, match=r"the speed .* vanishes at t = (\S+) ") as err:
+        _Parametric(-1.0, 1.0, cusp)
+    t_found = float(re.search(r"at t = (\S+) ", str(err.value)).group(1))
+    assert t_found == pytest.approx(c, abs=1e-9)
+
+
+# -- descriptions, defaults and the parameters that shape each curve ---------------------------
+
+def test_each_curve_describes_itself_with_its_constructor_parameters():
+    arc = Circle.arc(2.0, 1.0)
+    assert arc.turn == "left" and arc.radius == 2.0
+    assert arc.describe() == {"kind": "Circle", "radius": 2.0, "laps": 1.0 / (2 * math.pi),
+                              "turn": "left", "length": pytest.approx(2.0, rel=1e-14)}
+    assert Circle(radius=1.5, laps=2.0, turn="right").describe()["turn"] == "right"
+    assert Polynomial((1.0, 2.0), (0.5, 3.0)).describe() == {
+        "kind": "Polynomial", "coefficients": [1.0, 2.0], "t_range": [0.5, 3.0],
+        "length": pytest.approx(2.5 * math.sqrt(5.0), rel=1e-14)}
+    spline = WaypointSpline([[0, 0], [1, 1], [2, 0]])
+    assert spline.describe()["points"] == [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]]
+    assert spline.describe()["closed"] is False
+    comp = CompositeCurve([Circle.arc(1.0, 1.0), Polynomial((0, 0, 0.1), (0, 1))])
+    assert [s["kind"] for s in comp.describe()["segments"]] == ["Circle", "Polynomial"]
+    assert repr(Cycloid()) == "Cycloid(c1=1.0, c2=1.0, c3=0.7853981633974483) [length 7.39104 m]"
+    assert repr(spline) == ("WaypointSpline(points=[[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]], "
+                            "closed=False) [length 2.91448 m]")
+
+
+def test_the_cycloid_rate_c2_changes_the_parameter_speed_not_the_shape():
+    # c2 scales t only: the same arch (length 8 c1 cos(c3/2), k = -1/(4 c1 sin(tau/2))) over
+    # t in [0, (2 pi - 2 c3) / c2]; from_span keeps the c2 it is given.
+    c1, c3 = 0.7, 0.9
+    slow, fast = Cycloid(c1=c1, c2=1.0, c3=c3), Cycloid(c1=c1, c2=2.5, c3=c3)
+    assert Cycloid().c2 == 1.0 and Cycloid.from_span(3.0, 1.2).c2 == 1.0
+    assert Cycloid.from_span(3.0, 1.2, c2=2.5).c2 == 2.5
+    assert fast.t_range == (0.0, pytest.approx((2 * math.pi - 2 * c3) / 2.5, rel=1e-15))
+    assert fast.length == pytest.approx(8 * c1 * math.cos(c3 / 2), rel=1e-13)
+    s = np.linspace(0.0, fast.length, 9)
+    tau = 2.5 * fast._t_of_s(s) + c3
+    np.testing.assert_allclose(fast.curvature(s), -1 / (4 * c1 * np.sin(tau / 2)), rtol=1e-12)
+    np.testing.assert_allclose(fast.position(s), slow.position(s), atol=1e-12)
+    np.testing.assert_allclose(fast.curvature_rate(s), slow.curvature_rate(s), atol=1e-10)
+
+
+# -- the tables and the quadrature -------------------------------------------------------------
+
+@pytest.mark.parametrize("curve", [Cycloid(), Circle(radius=5.0)], ids=["short", "long"])
+def test_the_curvature_table_spans_the_curve_in_equal_steps_no_longer_than_1_mm(curve):
+    ds, k_tab, dk_tab = curve.curvature_table()
+    n = max(Curve.TABLE_MIN_SAMPLES, math.ceil(curve.length / Curve.TABLE_MAX_SPACING) + 1)
+    assert len(k_tab) == len(dk_tab) == n
+    assert ds * (n - 1) == pytest.approx(curve.length, rel=1e-15) and ds <= 1e-3
+    with pytest.raises(ValueError, match="read-only"):
+        k_tab[0] = 0.0
+    # the lookup: the table's values at its nodes, linear between, the end values beyond
+    for i in (0, 1, n // 3, n - 2, n - 1):
+        assert curve.curvature_at(i * ds) == pytest.approx((k_tab[i], dk_tab[i]), abs=1e-15)
+    half = curve.curvature_at(0.5 * ds)
+    assert half == pytest.approx((0.5 * (k_tab[0] + k_tab[1]), 0.5 * (dk_tab[0] + dk_tab[1])),
+                                 rel=1e-12)
+    assert curve.curvature_at(curve.length) == (k_tab[-1], dk_tab[-1])
+    assert curve.curvature_at(-1.0) == (k_tab[0], dk_tab[0])
+    for s in (0.0, curve.length):
+        assert curve.curvature_at(s) == pytest.approx(
+            (float(curve.curvature(s)), float(curve.curvature_rate(s))), abs=1e-12)
+
+
+def test_a_long_curve_gets_panels_of_5_cm_of_arc_on_average():
+    # 4096 panels by default; a curve longer than 4096 x 5 cm gets length / 5 cm panels
+    # (equal in t: their arc varies with the speed), so that the quadrature keeps its
+    # accuracy (arc length to ~1e-15 relative)
+    long = Polynomial((0.0, 0.0, 0.3, -0.02), (0.0, 40.0))
+    assert long.length > Curve.QUAD_PANELS * Curve.QUAD_MAX_PANEL_ARC
+    assert len(long._edges) - 1 == math.ceil(long.length / Curve.QUAD_MAX_PANEL_ARC)
+    np.testing.assert_allclose(np.diff(long._edges), 40.0 / (len(long._edges) - 1), rtol=1e-9)
+    exact = sum(quad(lambda t: math.sqrt(1 + (0.6 * t - 0.06 * t * t) ** 2), a, a + 1.0,
+                     epsabs=1e-13, epsrel=1e-13)[0] for a in range(40))
+    assert long.length == pytest.approx(exact, rel=1e-13)
+    assert long._s_edges[-1] == long.length
+
+
+def test_the_quadrature_breaks_at_the_knots_of_splines_and_the_joints_of_composites():
+    spline = WaypointSpline(WAYPOINTS)
+    assert set(spline._knots[1:-1]) <= set(spline._edges)
+    arc = Circle.arc(1.0, 1.0)
+    comp = CompositeCurve([arc, spline])
+    knots_in_comp = arc.length + spline._knots[1:-1] * spline.length / spline._knots[-1]
+    assert np.all(np.min(np.abs(comp._edges[:, None] - knots_in_comp), axis=0) < 1e-12)
+    assert np.min(np.abs(comp._edges - arc.length)) < 1e-15
+    assert comp.length == pytest.approx(arc.length + spline.length, rel=1e-13)
+
+
+def test_a_composite_moves_each_segment_rigidly_onto_the_end_of_the_last():
+    # the cycloid starts off the origin with heading 3 pi/8: placed after a left arc of
+    # 1 rad on R = 1 (end (sin 1, 1 - cos 1), heading 1), rotated by 1 - 3 pi/8
+    cyc, arc = Cycloid(), Circle.arc(1.0, 1.0)
+    comp = CompositeCurve([arc, cyc, arc])
+    phi = 1.0 - 3 * math.pi / 8
+    rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+    start = np.array([math.sin(1.0), 1.0 - math.cos(1.0)])
+    s = np.array([0.3, 2.0, 5.5])
+    expected = start + (cyc.position(s) - cyc.position(0.0)) @ rot.T
+    np.testing.assert_allclose(comp.position(arc.length + s), expected, atol=1e-12)
+    np.testing.assert_allclose(comp.heading(arc.length + s), cyc.heading(s) + phi, atol=1e-12)
+    np.testing.assert_allclose(comp.curvature_rate(arc.length + s), cyc.curvature_rate(s),
+                               atol=1e-9)
+    # the jumps: arc (k = 1) to the cycloid (k(0)) and back, and nested composites shift them
+    jumps = np.array(comp.curvature_jumps())
+    np.testing.assert_allclose(jumps, [[arc.length, float(cyc.curvature(0.0)) - 1.0],
+                                       [arc.length + cyc.length,
+                                        1.0 - float(cyc.curvature(cyc.length))]], atol=1e-9)
+    nested = np.array(CompositeCurve([arc, comp]).curvature_jumps())
+    np.testing.assert_allclose(nested, [[arc.length, 0.0], *(jumps + np.array([arc.length, 0.0]))],
+                               atol=1e-9)
+
+
+def test_nearest_keeps_the_shape_of_its_query():
+    circle = Circle(radius=2.0)
+    dist, s = circle.nearest(np.array([2.5, 2.0]))  # one point: scalars
+    assert np.shape(dist) == np.shape(s) == ()
+    assert float(dist) == pytest.approx(0.5, abs=1e-12)
+    grid = np.stack(np.meshgrid([-1.0, 0.5, 3.0], [0.2, 1.0]), axis=-1)  # (2, 3, 2)
+    dist, s = circle.nearest(grid)
+    assert dist.shape == s.shape == (2, 3)
+    np.testing.assert_allclose(dist, np.abs(np.hypot(grid[..., 0], grid[..., 1] - 2.0) - 2.0),
+                               atol=1e-12)
+    ints = circle.nearest(np.array([[0, 5]]))  # integer coordinates are points too
+    assert ints[0] == pytest.approx([1.0], abs=1e-12)
+
+
+def test_y_of_x_keeps_the_shape_of_its_query_and_clamps_to_the_graph():
+    poly = Polynomial()
+    assert np.shape(poly.y_of_x(2.0)) == ()
+    xq = np.array([[0.5, 2.0], [7.5, 9.99]])
+    np.testing.assert_allclose(poly.y_of_x(xq), 0.3 * xq**2 - 0.02 * xq**3, atol=1e-12)
+    assert poly.y_of_x(-3.0) == pytest.approx(0.0, abs=1e-15)
+    assert poly.y_of_x(12.0) == pytest.approx(0.3 * 100 - 0.02 * 1000, abs=1e-12)
+    shifted = Polynomial((1.0, -0.5, 0.05), (2.0, 6.0))  # a graph that does not start at 0
+    xq = np.array([2.0, 2.0001, 3.3, 5.9999, 6.0])
+    np.testing.assert_allclose(shifted.y_of_x(xq), 1.0 - 0.5 * xq + 0.05 * xq**2, atol=1e-12)
+    np.testing.assert_allclose(shifted.position(shifted.nearest(
+        np.column_stack([xq, 1.0 - 0.5 * xq + 0.05 * xq**2]))[1])[:, 0], xq, atol=1e-9)
+    assert Circle.arc(1.0, 1.0).graph() is not None  # x increases over the first radian
+    assert Circle.arc(1.0, 2.0).graph() is None
+
+
+def test_heading_and_position_clamp_to_the_ends_and_accept_integers():
+    curve = Cycloid()
+    assert curve.heading(-1.0) == pytest.approx(3 * math.pi / 8, abs=1e-12)
+    assert curve.heading(100) == pytest.approx(-3 * math.pi / 8, abs=1e-12)
+    assert curve.heading(np.array([1, 2])).shape == (2,)
+    s, _ = curve.sample()
+    assert np.max(np.diff(s)) <= 1e-3 and len(s) == math.ceil(curve.length / 1e-3) + 1
+    s, _ = curve.sample(10.0)
+    assert s.tolist() == [0.0, curve.length]
+    t0, t1 = Polynomial((0.0, 1.0), (2.0, 5.0)).t_range
+    line = Polynomial((0.0, 1.0), (2.0, 5.0))
+    assert line._s_of_t(np.array([0.0, 9.0])) == pytest.approx([0.0, line.length], abs=1e-12)
+    assert (t0, t1) == (2.0, 5.0)

@@ -200,3 +200,41 @@ def test_contact_metrics_read_the_contact_columns_and_are_empty_without_them() -
     assert m["rms_longitudinal_slip_mps"] == pytest.approx(math.sqrt(4e-10 / 3), rel=1e-12)
     assert m["max_friction_use"] == 0.7
     assert m["max_gear_residual_rad"] == pytest.approx(4e-6)
+
+
+def test_the_metrics_edge_cases_standing_still_two_samples_and_no_motion() -> None:
+    from ttwr_mj.core import metrics
+
+    assert math.isnan(metrics._rms(np.empty(0)))  # nothing to average: NaN, not 0
+    # a line off the origin: only the end has points beyond it
+    line = Polynomial((1.0, 0.5), (0.0, 4.0))  # y = 1 + x / 2
+    tangent = np.array([math.cos(HEADING), math.sin(HEADING)])
+    normal = np.array([-tangent[1], tangent[0]])
+    beyond = np.array([4.0, 3.0]) + 1.5 * tangent + 0.25 * normal
+    np.testing.assert_allclose(cross_track(line, beyond[None, :]), [0.25], atol=1e-12)
+    # J_r of a two-sample trailer path; equal x twice is no graph
+    two = np.array([[1.0, 1.6], [3.0, 2.6]])
+    assert j_r(line, two) == pytest.approx(20001 * 0.01, rel=1e-9)
+    with pytest.raises(PathError) as err:
+        j_r(line, np.array([[1.0, 1.5], [1.0, 1.6], [2.0, 2.0]]))
+    assert str(err.value) == "J_r (Eq. 38) needs a trailer path whose x increases monotonically"
+    with pytest.raises(PathError) as err:
+        j_r(Circle(radius=1.0), two)
+    assert str(err.value) == "J_r (Eq. 38) needs a target curve that is a graph y(x)"
+    # a robot that stood still for a while has repeated s: a run, not an error
+    s = np.array([0.0, 0.5, 0.5, 1.0, 2.0])
+    a = trajectory(s=s, x=s, y=1.0 + 0 * s, x0=s - 1.0, y0=2.0 + 0 * s)
+    b = trajectory(s=s, x=s, y=1.2 + 0 * s, x0=s - 1.0, y0=2.5 + 0 * s)
+    dev = deviation(a, b)
+    assert dev == pytest.approx({"tractor_max_m": 0.2, "trailer_max_m": 0.5}, rel=1e-12)
+    assert deviation(b, a) == pytest.approx(dev, rel=1e-12)
+    with pytest.raises(ValueError) as err:
+        deviation(a, trajectory(s=s[::-1], x=s, y=s, x0=s, y0=s))
+    assert str(err.value) == "deviation needs runs whose arc length s never decreases"
+    # a run that never moved faster than KE_MIN_SPEED has no curvature error at all
+    x = np.linspace(0.0, 4.0, 5)
+    still = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2 + 0.1, s=x,
+                                          v=np.full(5, 0.5 * KE_MIN_SPEED)))
+    assert still["curvature_error_max_per_m"] is None
+    assert still["trailer"]["cross_track_rms_m"] == pytest.approx(
+        0.1 * math.cos(HEADING), rel=1e-9)
