@@ -160,9 +160,9 @@ def test_fig4_data_show_the_dynamic_target_holding_the_path_under_d2(small_figs)
         assert finite(run["yaw_error"]) and finite(run["speed_error"])
         assert finite(run["tractor"]["x"])
     # The speed error oscillates with the disturbance (period 2 pi s: measured 1.9 % longer,
-    # the spectrum's resolution over a 20 s run), bounded (measured 0.073 m/s; bound 0.25,
-    # 3.4x), ...
-    assert runs["dynamic"]["speed_error_period_s"] == pytest.approx(2 * math.pi, rel=0.2)
+    # the spectrum's resolution over a 20 s run; bound 6 %, 3.2x), bounded (measured
+    # 0.073 m/s; bound 0.25, 3.4x), ...
+    assert runs["dynamic"]["speed_error_period_s"] == pytest.approx(2 * math.pi, rel=0.06)
     assert runs["dynamic"]["speed_error_max_mps"] < 0.25
     # ... and only the static target lets the tractor leave the path (measured 2.3e-5 m
     # against 0.090 m; bound 1e-4, 4.3x).

@@ -23,7 +23,7 @@ from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.core.params import MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status, Trajectory
-from ttwr_mj.plants.mujoco import mjcf
+from ttwr_mj.plants.mujoco import mjcf, names
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import make_controller, make_plant, run_scenario
@@ -157,6 +157,37 @@ def test_the_same_run_twice_gives_identical_rows():
     first = run(plant)
     assert run(plant) == first  # same plant after reset
     assert run(MujocoPlant(RobotParams(mu=0.6))) == first  # a fresh plant
+
+
+def test_the_named_accessors_read_the_state_the_row_decodes():
+    # The accessors and measure() read the pose sensors through the plant's own mapping; a
+    # row is decoded from a raw sample by the contacts' Sampler. Both must tell one state,
+    # and v0 must be Q's velocity along the trailer heading as MuJoCo's mj_objectVelocity
+    # gives it for the site at Q (to rounding: measured 0; bound 1e-12 m/s).
+    plant = MujocoPlant(RobotParams(mu=0.6))
+    plant.reset(0.4, -0.3, 2.5, 0.05)
+    for i in range(400):
+        plant.advance(0.5 + 0.2 * math.sin(i / 40), 0.3)
+    row = plant.row()
+    t, s, v, omega, phi = plant.measure()
+    assert (t, s, v, omega, phi) == (row["t"], row["s"], row["v"], row["omega"], row["phi"])
+    assert plant.tractor_pose() == (row["x"], row["y"], row["theta"])
+    assert plant.trailer_pose() == (row["x0"], row["y0"], row["theta0"])
+    assert plant.hitch_angle() == phi == pytest.approx(wrap(row["theta"] - row["theta0"]),
+                                                       abs=1e-12)
+    assert abs(phi) > 0.05 and abs(omega) > 0.1 and v > 0.1  # a real turn
+    def site_velocity(name: str) -> np.ndarray:  # (angular, linear), world frame
+        site = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        out = np.zeros(6)
+        mujoco.mj_objectVelocity(plant.model, plant.data, mujoco.mjtObj.mjOBJ_SITE, site, out, 0)
+        return out
+
+    p, q = site_velocity(names.TRACTOR_SITE), site_velocity(names.TRAILER_SITE)
+    theta, theta0 = row["theta"], row["theta0"]
+    assert v == pytest.approx(p[3:5] @ [math.cos(theta), math.sin(theta)], abs=1e-12)
+    assert omega == pytest.approx(p[2], abs=1e-12)
+    assert plant.trailer_speed() == pytest.approx(
+        q[3:5] @ [math.cos(theta0), math.sin(theta0)], abs=1e-12)
 
 
 def test_row_and_measure_do_not_alias_mujoco_data():
