@@ -190,6 +190,14 @@ def test_waypoint_spline_passes_through_waypoints():
 def test_closed_spline_returns_to_start():
     square = [[0, 0], [1, 0], [1, 1], [0, 1]]
     w = WaypointSpline(square, closed=True)
+    # a last point equal to the first is the same closed curve
+    assert WaypointSpline([*square, [0, 0]], closed=True).length == pytest.approx(w.length,
+                                                                              rel=1e-15)
+    assert len(WaypointSpline([*square, [0, 0]], closed=True).points) == 4
+    # ... but an open spline keeps it: a loop back to the start
+    assert len(WaypointSpline([*square, [0, 0]]).points) == 5
+    with pytest.raises(ValueError, match="read-only"):
+        w.points[0, 0] = 5.0
     assert w.position(w.length) == pytest.approx([0.0, 0.0], abs=1e-12)
     assert w.heading(w.length) - w.heading(0.0) == pytest.approx(2 * math.pi, abs=1e-9)
     assert w.curvature(0.0) == pytest.approx(w.curvature(w.length), abs=1e-9)
@@ -201,8 +209,13 @@ def test_waypoint_spline_needs_three_points():
 
 
 def test_waypoint_spline_rejects_duplicates_and_cusps():
-    with pytest.raises(PathError, match=r"points\[1\] and points\[2\] coincide"):
+    with pytest.raises(PathError) as err:
         WaypointSpline([[0, 0], [1, 1], [1, 1], [2, 0]])
+    assert str(err.value) == ("WaypointSpline.points[1] and points[2] coincide at [1.0, 1.0]: "
+                              "consecutive waypoints must be distinct")
+    # within 1e-12 of the path's total chord counts as the same point
+    with pytest.raises(PathError, match=r"points\[1\] and points\[2\] coincide"):
+        WaypointSpline([[0, 0], [1, 1], [1 + 5e-13, 1], [2, 0]])
     with pytest.raises(PathError, match=r"speed .* vanishes at t = "):
         WaypointSpline([[0, 0], [1, 0], [2, 0], [1, 0]])  # reverses along the x axis
 
@@ -212,6 +225,7 @@ def test_waypoint_spline_from_csv(tmp_path):
     good.write_text("x,y\n" + "\n".join(f"{x},{y}" for x, y in WAYPOINTS) + "\n")
     w = WaypointSpline.from_csv(good)
     np.testing.assert_array_equal(w.points, WAYPOINTS)
+    assert w.closed is False and WaypointSpline.from_csv(good, closed=True).closed is True
     headerless = tmp_path / "plain.csv"
     headerless.write_text("\n".join(f"{x},{y}" for x, y in WAYPOINTS))
     assert WaypointSpline.from_csv(headerless).length == pytest.approx(w.length, rel=1e-15)
@@ -407,6 +421,10 @@ def test_invalid_arguments_name_the_parameter(make, name):
     (lambda: WaypointSpline("abc"), "WaypointSpline.points must be an (N, 2) array of numbers"),
     (lambda: WaypointSpline([[0, 0], [1, 0], [0, 0]], closed=True),
      "WaypointSpline.points has 2 point(s): at least 3 are needed"),
+    (lambda: WaypointSpline([[0, 0], [0, 0]], closed=True),
+     "WaypointSpline.points has 1 point(s): at least 3 are needed"),
+    (lambda: WaypointSpline([[0, 0]], closed=True),
+     "WaypointSpline.points has 1 point(s): at least 3 are needed"),
     (lambda: CompositeCurve([]), "CompositeCurve.segments = () is empty: need at least one Curve"),
     (lambda: CompositeCurve([Circle(), "x"]), "CompositeCurve.segments[1] = 'x' is not a Curve"),
     (lambda: Circle().nearest(np.zeros((3, 3))),
@@ -535,8 +553,9 @@ def test_the_cycloid_rate_c2_changes_the_parameter_speed_not_the_shape():
 
 # -- the tables and the quadrature -------------------------------------------------------------
 
-@pytest.mark.parametrize("curve", [Cycloid(), Circle(radius=5.0)], ids=["short", "long"])
-def test_the_curvature_table_spans_the_curve_in_equal_steps_no_longer_than_1_mm(curve):
+@pytest.mark.parametrize("make", [Cycloid, lambda: Circle(radius=5.0)], ids=["short", "long"])
+def test_the_curvature_table_spans_the_curve_in_equal_steps_no_longer_than_1_mm(make):
+    curve = make()  # built here, not at collection: the table is built in the test
     ds, k_tab, dk_tab = curve.curvature_table()
     n = max(Curve.TABLE_MIN_SAMPLES, math.ceil(curve.length / Curve.TABLE_MAX_SPACING) + 1)
     assert len(k_tab) == len(dk_tab) == n
@@ -595,6 +614,23 @@ def test_a_composite_moves_each_segment_rigidly_onto_the_end_of_the_last():
     np.testing.assert_allclose(comp.heading(arc.length + s), cyc.heading(s) + phi, atol=1e-12)
     np.testing.assert_allclose(comp.curvature_rate(arc.length + s), cyc.curvature_rate(s),
                                atol=1e-9)
+    # the last arc starts where the cycloid ends, with its end heading
+    joint = arc.length + cyc.length
+    end, end_heading = comp.position(joint), float(comp.heading(joint))
+    np.testing.assert_allclose(
+        end, start + (cyc.position(cyc.length) - cyc.position(0.0)) @ rot.T, atol=1e-12)
+    turn = end_heading + 0.5
+    np.testing.assert_allclose(comp.position(comp.length - arc.length + 0.5),
+                               end + np.array([math.sin(turn) - math.sin(end_heading),
+                                               math.cos(end_heading) - math.cos(turn)]),
+                               atol=1e-12)
+    assert comp.heading(comp.length) == pytest.approx(end_heading + 1.0, abs=1e-12)
+    # a segment whose parameter does not start at 0 is mapped onto its own range
+    shifted = Polynomial((0.0, 0.0, 0.2), (1.0, 3.0))
+    both = CompositeCurve([arc, shifted])
+    assert both.length == pytest.approx(arc.length + shifted.length, rel=1e-13)
+    assert both.curvature(arc.length + 0.7) == pytest.approx(float(shifted.curvature(0.7)),
+                                                            rel=1e-10)
     # the jumps: arc (k = 1) to the cycloid (k(0)) and back, and nested composites shift them
     jumps = np.array(comp.curvature_jumps())
     np.testing.assert_allclose(jumps, [[arc.length, float(cyc.curvature(0.0)) - 1.0],
@@ -648,3 +684,41 @@ def test_heading_and_position_clamp_to_the_ends_and_accept_integers():
     line = Polynomial((0.0, 1.0), (2.0, 5.0))
     assert line._s_of_t(np.array([0.0, 9.0])) == pytest.approx([0.0, line.length], abs=1e-12)
     assert (t0, t1) == (2.0, 5.0)
+
+
+def test_a_curve_that_slows_down_but_does_not_stop_is_accepted():
+    # r' = ((t - c)^2, delta): the speed's minimum delta is twice the floor of 1e-6 x the mean
+    # speed, between the nodes: a regular curve, accepted (a floor off by the t range would
+    # refuse it)
+    c = 0.12345678901
+    mean = ((1 - c) ** 3 + (1 + c) ** 3) / 6  # length / (t1 - t0) for delta -> 0
+    delta = 2e-6 * mean
+
+    def slow(t, order):
+        u = t - c
+        x = (u**3 / 3, u**2, 2 * u, 2 + 0 * u)[order]
+        y = (delta * t, delta + 0 * t, 0 * t, 0 * t)[order]
+        return np.stack([x, y], axis=-1)
+
+    curve = _Parametric(-1.0, 1.0, slow)
+    assert curve.length / 2.0 == pytest.approx(mean, rel=1e-6)
+
+
+def test_a_vertical_spline_is_no_graph_and_headings_between_table_samples_are_exact():
+    assert WaypointSpline([[0.0, 0.0], [0.0, 1.0], [0.0, 2.0]]).graph() is None
+    cycloid = Cycloid()
+    s = np.array([0.12345, 1.98765, 5.4321])
+    tau = 2 * (np.arccos(np.cos(math.pi / 8) - s / 4))  # s = 4 cos(pi/8) - 4 cos(tau / 2)
+    np.testing.assert_allclose(cycloid.heading(s), math.pi / 2 - tau / 2, atol=1e-12)
+
+
+def test_csv_lines_of_empty_cells_are_skipped_and_bad_rows_named(tmp_path):
+    route = tmp_path / "route.csv"
+    route.write_text("x,y\n" + "\n".join(f"{x},{y}" for x, y in WAYPOINTS) + "\n , \n\n")
+    np.testing.assert_array_equal(WaypointSpline.from_csv(route).points, WAYPOINTS)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("x,y\n0,0\n1,one\n2,0\n")
+    with pytest.raises(PathError) as err:
+        WaypointSpline.from_csv(bad)
+    assert str(err.value) == (f"WaypointSpline.from_csv: {str(bad)!r} data row 2 = ['1', 'one'] "
+                              "is not two numbers x,y")
