@@ -26,6 +26,7 @@ lines. A survivor whose diff matches no argument counts as survived.
 from __future__ import annotations
 
 import argparse
+import ast
 import hashlib
 import json
 import os
@@ -90,19 +91,8 @@ def _copy_tree(src: Path, dst: Path) -> None:
                     ignore=shutil.ignore_patterns("__pycache__", "*.pyc", ".pytest_cache"))
 
 
-def _functions_of(source: str) -> list[str]:
-    """Names of the functions and methods defined in ``source`` (a module's text)."""
-    return re.findall(r"^\s*def (\w+)\(", source, flags=re.M)
-
-
 def mutmut_section(name: str, target: Target) -> str:
     """The ``[tool.mutmut]`` section of ``name``'s workspace."""
-    skip = []
-    if target.functions:
-        text = (ROOT / target.source).read_text()
-        others = sorted(set(_functions_of(text)) - set(target.functions))
-        # a def line that matches starts a statement: mutmut then leaves the whole function
-        skip = [rf"^\s*def {f}\(" for f in others]
     args = [*target.pytest_args, "-p", "no:cacheprovider", "-q",
             *(f"--deselect={t}" for t in target.deselect)]
     lines = [
@@ -112,9 +102,22 @@ def mutmut_section(name: str, target: Target) -> str:
         f"only_mutate = {json.dumps([target.source])}",
         f"pytest_add_cli_args_test_selection = {json.dumps(list(target.tests))}",
         f"pytest_add_cli_args = {json.dumps(args)}",
-        f"do_not_mutate_patterns = {json.dumps(skip)}",
         "mutate_only_covered_lines = false",
     ]
+    return "\n".join(lines) + "\n"
+
+
+def only_functions(source: str, keep: tuple[str, ...]) -> str:
+    """``source`` with mutmut's ``# pragma: no mutate block`` on the header of every function
+    not in ``keep``, so that mutmut mutates only those (the workspace's copy; the checkout's
+    source is not touched)."""
+    lines = source.splitlines()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.name not in keep:
+            header = node.body[0].lineno - 2  # the line ending the signature, 0-based
+            if not lines[header].rstrip().endswith(":"):
+                raise SystemExit(f"cannot mark {node.name} (line {header + 1}): unusual header")
+            lines[header] = lines[header].rstrip() + "  # pragma: no mutate block"
     return "\n".join(lines) + "\n"
 
 
@@ -136,11 +139,14 @@ def prepare(name: str, target: Target, work: Path, fresh: bool) -> Path:
     space.mkdir(parents=True, exist_ok=True)
     # A changed source tree invalidates mutmut's mutants (it copies the sources only once).
     stamp = space / ".source-hash"
-    digest = _tree_hash(ROOT / "src", ROOT / "models", ROOT / "scenarios")
+    digest = _tree_hash(ROOT / "src", ROOT / "models", ROOT / "scenarios") + repr(target)
     if stamp.exists() and stamp.read_text() != digest:
         shutil.rmtree(space / "mutants", ignore_errors=True)
         shutil.rmtree(space / "src", ignore_errors=True)
     _copy_tree(ROOT / "src", space / "src")
+    if target.functions:
+        copy = space / target.source
+        copy.write_text(only_functions(copy.read_text(), target.functions))
     for data in ("models", "scenarios"):
         _copy_tree(ROOT / data, space / "src" / "ttwr_mj" / data)
     for folder in ("tests", "docs"):  # docs: tests read the numbers the pages quote

@@ -287,3 +287,25 @@ def test_the_controller_on_arrays_computes_the_papers_law_for_each_case(disturba
                        phi + offsets[i])
             np.testing.assert_allclose([right[i], left[i]], want, rtol=0,
                                        atol=1e-7 * max(map(abs, want)), err_msg=str(t))
+
+
+def test_the_preview_table_covers_the_horizon_and_is_zero_beyond() -> None:
+    # b(t) is tabulated on t = i dt up to the horizon (one sample past it) and read as 0 from
+    # the last sample on; a short horizon keeps b well away from 0 at its end.
+    sc = preset("cycloid")
+    model = SlipFreeModel(sc.robot)
+    short = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
+    dt, tab = short.dt, short.table
+    assert len(tab) == round(2.0 / dt) + 2
+    assert abs(short.at(2.0)) > 1e-3
+    last = (len(tab) - 2 + 0.5) * dt  # between the last two samples
+    assert short.at(last) == pytest.approx(0.5 * (tab[-2] + tab[-1]), rel=1e-12)
+    assert short.at((len(tab) - 1 + 0.5) * dt) == 0.0
+    assert short.at(2.0 + 1.5 * dt) == 0.0
+    # the default horizon is 30 s
+    ctrl = Controller(model, sc.path, sc.speed_target, sc.controller)
+    assert ctrl.preview.at(29.9) != 0.0 and ctrl.preview.at(30.0 + 1.5 * dt) == 0.0
+    assert (ctrl.path, ctrl.speed, ctrl.params) == (sc.path, sc.speed_target, sc.controller)
+    # one robot: the torques are plain floats (the per-step path of a simulation)
+    torques = ctrl(0.5, 0.1, 0.2, -0.1, 0.05)
+    assert all(type(torque) is float for torque in torques)

@@ -389,6 +389,65 @@ def test_an_absurd_torque_tips_the_robot_and_is_reported():
     assert "tipped over" in message or "left the ground" in message or "mjWARN" in message
 
 
+def test_reset_refuses_each_bad_coordinate_by_name():
+    plant = MujocoPlant(RobotParams(mu=0.5))
+    for i, name in enumerate(("x", "y", "theta", "phi")):
+        pose = [0.0, 0.0, 0.0, 0.0]
+        pose[i] = math.nan
+        with pytest.raises(ParameterError) as err:
+            plant.reset(*pose)
+        assert str(err.value) == f"MujocoPlant.reset.{name} = nan must be a finite number"
+    with pytest.raises(ParameterError) as err:
+        plant.reset(0.0, 0.0, 0.0, math.pi)  # |beta| = pi/2 exactly
+    assert str(err.value) == ("MujocoPlant.reset.phi = 3.141592653589793 is out of range: "
+                              "|beta| = |mu phi| must be < pi/2")
+    plant.reset(0.0, 0.0, 0.0, 2.5)  # |beta| = 1.25 rad: allowed
+    assert plant.measure()[4] == pytest.approx(2.5, abs=1e-9)
+
+
+def test_reset_lets_the_robot_settle_on_its_contacts():
+    # after the settling the trailer wheels carry the static split exactly (README step 10:
+    # to 1e-10); one step of settling would leave them bouncing
+    plant = MujocoPlant(RobotParams(mu=0.6))
+    plant.reset(0.5, -0.3, 0.4, 0.1)
+    row = plant.row()
+    expected = mjcf.static_loads(plant.robot, gravity=-float(plant.model.opt.gravity[2]))
+    for wheel in ("trailer_right", "trailer_left"):
+        assert row[f"load_{wheel}"] == pytest.approx(expected[wheel], rel=1e-9)
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+@pytest.mark.parametrize(("joint", "body"), [(names.ROOT_JOINT, "tractor"),
+                                             (names.LINK_PITCH_JOINT, "trailer")])
+def test_a_body_tilted_past_the_limit_is_reported_as_tipped_over(joint, body):
+    # a pitch of 0.7 rad (> max_tilt 0.5 rad) of one body set into the state (the tractor's
+    # with the link pitched back, so that the trailer stays level): the next period reports it
+    plant = MujocoPlant(RobotParams())
+    pitch = plant.index.qpos(names.LINK_PITCH_JOINT)
+    if joint == names.ROOT_JOINT:
+        adr = plant.index.qpos(joint)
+        plant.data.qpos[adr + 3:adr + 7] = (math.cos(0.35), 0.0, math.sin(0.35), 0.0)
+        plant.data.qpos[pitch] = -0.7
+    else:
+        plant.data.qpos[pitch] = 0.7
+    assert plant.advance(0.0, 0.0) is None
+    status, message = plant.failure()
+    assert status is Status.DIVERGED
+    assert message.startswith(f"the {body} tipped over at t = ")
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_a_robot_lifted_off_the_floor_is_reported_with_its_heights():
+    plant = MujocoPlant(RobotParams())
+    adr = plant.index.qpos(names.ROOT_JOINT)
+    plant.data.qpos[adr + 2] += 0.1  # P 0.1 m up: more than 0.25 r
+    assert plant.advance(0.0, 0.0) is None
+    status, message = plant.failure()
+    assert status is Status.DIVERGED
+    assert message.startswith("the robot left the ground at t = ")
+    assert message.endswith("expected 0.1 +- 0.025 m")
+
+
 # ------------------------------------------------------------------------------ acceptance
 # The closed-loop acceptance: the paper's controller (computed from the slip-free model)
 # drives the MuJoCo plant on the three presets at friction 1. Runs are cached: the twelve
