@@ -238,3 +238,16 @@ def test_the_metrics_edge_cases_standing_still_two_samples_and_no_motion() -> No
     assert still["curvature_error_max_per_m"] is None
     assert still["trailer"]["cross_track_rms_m"] == pytest.approx(
         0.1 * math.cos(HEADING), rel=1e-9)
+
+
+def test_cross_track_measures_a_tight_arc_radially_away_from_its_ends() -> None:
+    # an arc of 4 rad on R = 0.3 m turns by more than half a turn within its last metre: a
+    # point beside it 0.975 m (3.25 rad) before the end lies past the end's tangent line, yet
+    # its distance is the radial one (only a foot at the end itself uses the end's tangent)
+    arc = Circle.arc(0.3, 4.0)
+    cx, cy = arc.center
+    angle = 4.0 - 3.25
+    point = np.array([[cx + 0.35 * math.sin(angle), cy - 0.35 * math.cos(angle)]])
+    end, heading = arc.position(arc.length), float(arc.heading(arc.length))
+    assert (point[0] - end) @ [math.cos(heading), math.sin(heading)] > 0.0
+    np.testing.assert_allclose(cross_track(arc, point), [0.05], atol=1e-12)
