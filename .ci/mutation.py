@@ -20,7 +20,8 @@ its id and diff, and the argument for each one that is equivalent) are written f
 results and ``.ci/mutation-equivalent.toml``, where an equivalent mutant is recognised by its
 function and the lines its diff removes and adds (not by its number, which moves when the code
 around it changes); an entry without ``added`` argues for every surviving mutant of those
-lines. A survivor whose diff matches no argument counts as survived.
+lines. A survivor whose diff matches no argument counts as survived, and so does one whose
+argument starts with "not equivalent" (a survivor explained, not argued away).
 """
 
 from __future__ import annotations
@@ -158,10 +159,11 @@ def prepare(name: str, target: Target, work: Path, fresh: bool) -> Path:
     return space
 
 
-def run_mutmut(space: Path, max_children: int) -> None:
+def run_mutmut(space: Path, max_children: int, mutants: list[str] | None = None) -> None:
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
            "PYTHONDONTWRITEBYTECODE": "1"}
-    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children)]
+    cmd = [sys.executable, "-m", "mutmut", "run", "--max-children", str(max_children),
+           *(mutants or [])]
     print(f"== {space.name}: {shlex.join(cmd)}", flush=True)
     done = subprocess.run(cmd, cwd=space, env=env)
     if done.returncode != 0:
@@ -276,9 +278,9 @@ def summarise(names: list[str], work: Path, command: str) -> None:
             elif status in ("survived", "no tests"):
                 diff = diffs[mutant]
                 reason = argument_for(name, mutant, diff, arguments)
-                if reason is None:
+                if reason is None or reason.startswith("not equivalent"):
                     counts["survived"] += 1
-                    survivors.append((mutant, status, diff))
+                    survivors.append((mutant, reason or "not yet killed nor argued", diff))
                 else:
                     counts["equivalent"] += 1
                     equivalents.append((mutant, reason, diff))
@@ -301,8 +303,8 @@ def summarise(names: list[str], work: Path, command: str) -> None:
             sections += [f"Mutated functions: {', '.join(target.functions)}.", ""]
         if not survivors and not equivalents:
             sections += ["No surviving mutant.", ""]
-        for mutant, status, diff in survivors:
-            sections += [f"- **{mutant}** ({status}): not yet killed nor argued.", "",
+        for mutant, note, diff in survivors:
+            sections += [f"- **{mutant}** (survived): {note}", "",
                          "  ```diff", *("  " + line for line in diff.splitlines()), "  ```", ""]
         for mutant, reason, diff in equivalents:
             removed, added = changed_lines(diff)
@@ -328,14 +330,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fresh", action="store_true", help="forget earlier results")
     parser.add_argument("--summary-only", action="store_true",
                         help="only rebuild results/mutation/ from the workspaces")
+    parser.add_argument("--mutant", action="append", default=[], metavar="ID",
+                        help="re-check only this mutant (repeatable; with one MODULE)")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.modules) - set(TARGETS))
     if unknown:
         parser.error(f"unknown module(s) {', '.join(unknown)}: choose from {', '.join(TARGETS)}")
     names = list(args.modules) or list(TARGETS)
+    if args.mutant and len(names) != 1:
+        parser.error("--mutant needs exactly one MODULE")
     if not args.summary_only:
         for name in names:
-            run_mutmut(prepare(name, TARGETS[name], args.work, args.fresh), args.max_children)
+            run_mutmut(prepare(name, TARGETS[name], args.work, args.fresh), args.max_children,
+                       args.mutant)
     done = sorted(n for n in TARGETS if (args.work / n / "mutants").exists())
     summarise([n for n in TARGETS if n in done], args.work,
               "python .ci/mutation.py" + (f" --work {args.work}"

@@ -213,9 +213,13 @@ def test_waypoint_spline_rejects_duplicates_and_cusps():
         WaypointSpline([[0, 0], [1, 1], [1, 1], [2, 0]])
     assert str(err.value) == ("WaypointSpline.points[1] and points[2] coincide at [1.0, 1.0]: "
                               "consecutive waypoints must be distinct")
-    # within 1e-12 of the path's total chord counts as the same point
+    # within 1e-12 of the path's total chord counts as the same point, on any scale
     with pytest.raises(PathError, match=r"points\[1\] and points\[2\] coincide"):
         WaypointSpline([[0, 0], [1, 1], [1 + 5e-13, 1], [2, 0]])
+    with pytest.raises(PathError, match=r"points\[1\] and points\[2\] coincide"):
+        WaypointSpline([[0, 0], [0.1, 0.1], [0.1 + 2e-13, 0.1], [0.2, 0]])
+    small = WaypointSpline([[0, 0], [0.1, 0.1], [0.1 + 5e-13, 0.1], [0.2, 0]])  # 1.7e-12 of it
+    assert small.length == pytest.approx(0.2976, abs=1e-4)
     with pytest.raises(PathError, match=r"speed .* vanishes at t = "):
         WaypointSpline([[0, 0], [1, 0], [2, 0], [1, 0]])  # reverses along the x axis
 
@@ -625,6 +629,7 @@ def test_a_composite_moves_each_segment_rigidly_onto_the_end_of_the_last():
                                                math.cos(end_heading) - math.cos(turn)]),
                                atol=1e-12)
     assert comp.heading(comp.length) == pytest.approx(end_heading + 1.0, abs=1e-12)
+    assert comp.heading(joint + 0.5) == pytest.approx(-3 * math.pi / 8 + phi + 0.5, abs=1e-12)
     # a segment whose parameter does not start at 0 is mapped onto its own range
     shifted = Polynomial((0.0, 0.0, 0.2), (1.0, 3.0))
     both = CompositeCurve([arc, shifted])

@@ -418,16 +418,22 @@ def test_reset_lets_the_robot_settle_on_its_contacts():
 
 @pytest.mark.usefixtures("in_tmp_dir")
 @pytest.mark.parametrize(("joint", "body"), [(names.ROOT_JOINT, "tractor"),
-                                             (names.LINK_PITCH_JOINT, "trailer")])
+                                             (names.LINK_PITCH_JOINT, "trailer"),
+                                             (names.LINK_ROLL_JOINT, "trailer")])
 def test_a_body_tilted_past_the_limit_is_reported_as_tipped_over(joint, body):
-    # a pitch of 0.7 rad (> max_tilt 0.5 rad) of one body set into the state (the tractor's
-    # with the link pitched back, so that the trailer stays level): the next period reports it
+    # a tilt of 0.7 rad (> max_tilt 0.5 rad) of one body set into the state (the tractor's
+    # with the link pitched back, so that the trailer stays level; the trailer rolled about
+    # the link while heading +y, so that Q keeps its height and the tilt is about world x and
+    # y alike): the next period reports it
     plant = MujocoPlant(RobotParams())
     pitch = plant.index.qpos(names.LINK_PITCH_JOINT)
     if joint == names.ROOT_JOINT:
         adr = plant.index.qpos(joint)
         plant.data.qpos[adr + 3:adr + 7] = (math.cos(0.35), 0.0, math.sin(0.35), 0.0)
         plant.data.qpos[pitch] = -0.7
+    elif joint == names.LINK_ROLL_JOINT:
+        plant.reset(0.0, 0.0, 0.5 * math.pi, 0.0)
+        plant.data.qpos[plant.index.qpos(joint)] = 0.7
     else:
         plant.data.qpos[pitch] = 0.7
     assert plant.advance(0.0, 0.0) is None
