@@ -23,7 +23,7 @@ from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.core.params import MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status, Trajectory
-from ttwr_mj.plants.mujoco import mjcf
+from ttwr_mj.plants.mujoco import mjcf, names
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import make_controller, make_plant, run_scenario
@@ -158,6 +158,37 @@ def test_the_same_run_twice_gives_identical_rows():
     first = run(plant)
     assert run(plant) == first  # same plant after reset
     assert run(MujocoPlant(RobotParams(mu=0.6))) == first  # a fresh plant
+
+
+def test_the_named_accessors_read_the_state_the_row_decodes():
+    # The accessors and measure() read the pose sensors through the plant's own mapping; a
+    # row is decoded from a raw sample by the contacts' Sampler. Both must tell one state,
+    # and v0 must be Q's velocity along the trailer heading as MuJoCo's mj_objectVelocity
+    # gives it for the site at Q (to rounding: measured 0; bound 1e-12 m/s).
+    plant = MujocoPlant(RobotParams(mu=0.6))
+    plant.reset(0.4, -0.3, 2.5, 0.05)
+    for i in range(400):
+        plant.advance(0.5 + 0.2 * math.sin(i / 40), 0.3)
+    row = plant.row()
+    t, s, v, omega, phi = plant.measure()[:5]
+    assert (t, s, v, omega, phi) == (row["t"], row["s"], row["v"], row["omega"], row["phi"])
+    assert plant.tractor_pose() == (row["x"], row["y"], row["theta"])
+    assert plant.trailer_pose() == (row["x0"], row["y0"], row["theta0"])
+    assert plant.hitch_angle() == phi == pytest.approx(wrap(row["theta"] - row["theta0"]),
+                                                       abs=1e-12)
+    assert abs(phi) > 0.05 and abs(omega) > 0.1 and v > 0.1  # a real turn
+    def site_velocity(name: str) -> np.ndarray:  # (angular, linear), world frame
+        site = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        out = np.zeros(6)
+        mujoco.mj_objectVelocity(plant.model, plant.data, mujoco.mjtObj.mjOBJ_SITE, site, out, 0)
+        return out
+
+    p, q = site_velocity(names.TRACTOR_SITE), site_velocity(names.TRAILER_SITE)
+    theta, theta0 = row["theta"], row["theta0"]
+    assert v == pytest.approx(p[3:5] @ [math.cos(theta), math.sin(theta)], abs=1e-12)
+    assert omega == pytest.approx(p[2], abs=1e-12)
+    assert plant.trailer_speed() == pytest.approx(
+        q[3:5] @ [math.cos(theta0), math.sin(theta0)], abs=1e-12)
 
 
 def test_row_and_measure_do_not_alias_mujoco_data():
@@ -360,6 +391,71 @@ def test_an_absurd_torque_tips_the_robot_and_is_reported():
     assert "tipped over" in message or "left the ground" in message or "mjWARN" in message
 
 
+def test_reset_refuses_each_bad_coordinate_by_name():
+    plant = MujocoPlant(RobotParams(mu=0.5))
+    for i, name in enumerate(("x", "y", "theta", "phi")):
+        pose = [0.0, 0.0, 0.0, 0.0]
+        pose[i] = math.nan
+        with pytest.raises(ParameterError) as err:
+            plant.reset(*pose)
+        assert str(err.value) == f"MujocoPlant.reset.{name} = nan must be a finite number"
+    with pytest.raises(ParameterError) as err:
+        plant.reset(0.0, 0.0, 0.0, math.pi)  # |beta| = pi/2 exactly
+    assert str(err.value) == ("MujocoPlant.reset.phi = 3.141592653589793 is out of range: "
+                              "|beta| = |mu phi| must be < pi/2")
+    plant.reset(0.0, 0.0, 0.0, 2.5)  # |beta| = 1.25 rad: allowed
+    assert plant.measure()[4] == pytest.approx(2.5, abs=1e-9)
+
+
+def test_reset_lets_the_robot_settle_on_its_contacts():
+    # after the settling the trailer wheels carry the static split exactly (README step 10:
+    # to 1e-10); one step of settling would leave them bouncing
+    plant = MujocoPlant(RobotParams(mu=0.6))
+    plant.reset(0.5, -0.3, 0.4, 0.1)
+    row = plant.row()
+    expected = mjcf.static_loads(plant.robot, gravity=-float(plant.model.opt.gravity[2]))
+    for wheel in ("trailer_right", "trailer_left"):
+        assert row[f"load_{wheel}"] == pytest.approx(expected[wheel], rel=1e-9)
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+@pytest.mark.parametrize(("joint", "body"), [(names.ROOT_JOINT, "tractor"),
+                                             (names.LINK_PITCH_JOINT, "trailer"),
+                                             (names.LINK_ROLL_JOINT, "trailer")])
+def test_a_body_tilted_past_the_limit_is_reported_as_tipped_over(joint, body):
+    # a tilt of 0.7 rad (> max_tilt 0.5 rad) of one body set into the state (the tractor's
+    # with the link pitched back, so that the trailer stays level; the trailer rolled about
+    # the link while heading +y, so that Q keeps its height and the tilt is about world x and
+    # y alike): the next period reports it
+    plant = MujocoPlant(RobotParams())
+    pitch = plant.index.qpos(names.LINK_PITCH_JOINT)
+    if joint == names.ROOT_JOINT:
+        adr = plant.index.qpos(joint)
+        plant.data.qpos[adr + 3:adr + 7] = (math.cos(0.35), 0.0, math.sin(0.35), 0.0)
+        plant.data.qpos[pitch] = -0.7
+    elif joint == names.LINK_ROLL_JOINT:
+        plant.reset(0.0, 0.0, 0.5 * math.pi, 0.0)
+        plant.data.qpos[plant.index.qpos(joint)] = 0.7
+    else:
+        plant.data.qpos[pitch] = 0.7
+    assert plant.advance(0.0, 0.0) is None
+    status, message = plant.failure()
+    assert status is Status.DIVERGED
+    assert message.startswith(f"the {body} tipped over at t = ")
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_a_robot_lifted_off_the_floor_is_reported_with_its_heights():
+    plant = MujocoPlant(RobotParams())
+    adr = plant.index.qpos(names.ROOT_JOINT)
+    plant.data.qpos[adr + 2] += 0.1  # P 0.1 m up: more than 0.25 r
+    assert plant.advance(0.0, 0.0) is None
+    status, message = plant.failure()
+    assert status is Status.DIVERGED
+    assert message.startswith("the robot left the ground at t = ")
+    assert message.endswith("expected 0.1 +- 0.025 m")
+
+
 # ------------------------------------------------------------------------------ acceptance
 # The issue's closed-loop acceptance: the paper's controller (computed from the slip-free model)
 # drives the MuJoCo plant on the three presets at friction 1. Runs are cached: the twelve
@@ -393,23 +489,30 @@ def test_paper_circle_trailer_radius_is_the_slip_free_one(mu, slip_free):
     analytic = path_metrics(scenario.path, paper_run("circle", mu, "analytic"))["circle"]
     assert analytic["trailer_radius_m"] == pytest.approx(slip_free, abs=1e-4)  # the reference
     steady = path_metrics(scenario.path, paper_run("circle", mu))["circle"]
-    assert abs(steady["trailer_radius_m"] - slip_free) < 5e-3  # measured 0.2 mm
-    assert abs(steady["tractor_radius_m"] - scenario.path.radius) < 5e-3
+    # The slip floor (1.7e-4 m/s here) moves the trailer outward: measured 0.160 mm (mu = 0)
+    # and 0.153 mm (mu = 1/2); bound 0.5 mm (3.1x). The tractor's radius is held by the
+    # controller: measured 1.6e-6 m and 1.1e-7 m; bound 5e-6 m (3.1x).
+    assert abs(steady["trailer_radius_m"] - slip_free) < 5e-4
+    assert abs(steady["tractor_radius_m"] - scenario.path.radius) < 5e-6
 
 
-@pytest.mark.parametrize("name", ["cycloid", "polynomial"])
-def test_paper_paths_on_mujoco_are_the_analytic_ones(name):
+@pytest.mark.parametrize(("name", "bound"), [("cycloid", 3e-3), ("polynomial", 5e-3)])
+def test_paper_paths_on_mujoco_are_the_analytic_ones(name, bound):
+    # What the slip floor and the soft gear let the paths drift apart at equal arc length.
+    # Measured (tractor / trailer): cycloid 0.82 / 0.82 mm, polynomial 1.67 / 1.58 mm;
+    # bounds 3 mm (3.6x) and 5 mm (3.0x).
     dev = deviation(paper_run(name), paper_run(name, engine="analytic"))
-    assert dev["tractor_max_m"] < 0.02 and dev["trailer_max_m"] < 0.02  # measured < 2 mm
+    assert dev["tractor_max_m"] < bound and dev["trailer_max_m"] < bound
 
 
 def test_gear_residual_and_caster_loads_on_every_preset():
-    # 12 MuJoCo runs: |beta - mu phi| < 1e-4 rad (measured <= 2.1e-5, cycloid at mu = -4), and
-    # both spring casters stay on the floor (measured >= 4.3 N, at the cycloid's torque step)
+    # 12 MuJoCo runs: |beta - mu phi| < 6e-5 rad (measured at most 2.10e-5, cycloid at
+    # mu = -4: 2.9x; the soft equality's residual grows with |mu|), and both spring casters stay
+    # on the floor (measured >= 4.82 N, at the cycloid's torque step)
     for name in ("cycloid", "polynomial", "circle"):
         for mu in ACCEPTANCE_MUS:
             traj = paper_run(name, mu)
-            assert contact_metrics(traj)["max_gear_residual_rad"] < 1e-4, (name, mu)
+            assert contact_metrics(traj)["max_gear_residual_rad"] < 6e-5, (name, mu)
             assert traj["load_caster"].min() > 0.0 and traj["load_rear_caster"].min() > 0.0
 
 
