@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ttwr_mj.cli import COMMANDS, main
-from ttwr_mj.cli.regenerate import STEPS, commands
+from ttwr_mj.cli.regenerate import STEPS, commands, refresh_includes
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -43,3 +43,17 @@ def test_only_and_skip_choose_the_steps():
     assert [name for name, _ in commands(Path("r"), only=["bench", "validate"])] == [
         "validate", "bench"]
     assert "bench" not in [name for name, _ in commands(Path("r"), skip=["bench"])]
+
+
+def test_the_docs_step_copies_the_included_tables_and_leaves_the_rest(tmp_path, monkeypatch):
+    results = tmp_path / "results"
+    (results / "validate").mkdir(parents=True)
+    (results / "validate" / "summary.md").write_text("A title\n\n| a | b |\n|---|---|\n| 1 | 2 |\n")
+    page = tmp_path / "README.md"
+    page.write_text("Before\n<!--include validate/summary.md-->\n| a | b |\n| 0 | 0 |\n"
+                    "<!--/include-->\nAfter\n")
+    monkeypatch.chdir(tmp_path)
+    assert refresh_includes(results, ("README.md",)) == [Path("README.md")]
+    assert page.read_text() == ("Before\n<!--include validate/summary.md-->\n"
+                                "| a | b |\n|---|---|\n| 1 | 2 |\n<!--/include-->\nAfter\n")
+    assert refresh_includes(results, ("README.md",)) == []  # current: nothing to write

@@ -4,6 +4,8 @@ versions, its command line).
 
 For the exact versions the committed results were made with, install with
 constraints/results.txt first (README). The benchmarks run last and want a quiet machine.
+The last step, docs, copies the tables the pages include (<!--include FILE--> blocks of
+README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
 
 Examples:
@@ -15,6 +17,7 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import re
 import time
 from pathlib import Path
 
@@ -45,13 +48,43 @@ STEPS: dict[str, tuple[str, ...]] = {
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 
+#: The step after the commands: the pages' included tables, refreshed from the results.
+DOCS = "docs"
+
+#: The pages (files, or folders of Markdown pages) whose include blocks ``docs`` refreshes,
+#: relative to the working directory (the checkout).
+PAGES = ("README.md", "models", "docs")
+
+INCLUDE = re.compile(r"(<!--include (\S+)-->\n)(.*?)(<!--/include-->)", re.S)
+
+
+def refresh_includes(results: Path, pages: tuple[str, ...] = PAGES) -> list[Path]:
+    """Replace the body of every ``<!--include FILE-->`` ... ``<!--/include-->`` block of the
+    ``pages`` by the Markdown table rows of ``results/FILE``; return the pages changed."""
+    changed = []
+    files = [p for name in pages for p in ([Path(name)] if Path(name).is_file()
+                                          else sorted(Path(name).glob("*.md")))]
+    for page in files:
+        text = page.read_text()
+
+        def body(match: re.Match[str]) -> str:
+            source = (results / match[2]).read_text()
+            rows = [line for line in source.splitlines() if line.startswith("|")]
+            return match[1] + "".join(f"{row}\n" for row in rows) + match[4]
+
+        new = INCLUDE.sub(body, text)
+        if new != text:
+            page.write_text(new)
+            changed.append(page)
+    return changed
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="the results folder (default %(default)s)")
-    parser.add_argument("--only", nargs="+", choices=list(STEPS), metavar="STEP",
-                        help=f"run only these steps ({', '.join(STEPS)})")
-    parser.add_argument("--skip", nargs="+", choices=list(STEPS), metavar="STEP", default=(),
+    parser.add_argument("--only", nargs="+", choices=[*STEPS, DOCS], metavar="STEP",
+                        help=f"run only these steps ({', '.join([*STEPS, DOCS])})")
+    parser.add_argument("--skip", nargs="+", choices=[*STEPS, DOCS], metavar="STEP", default=(),
                         help="leave these steps out")
 
 
@@ -66,7 +99,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from ttwr_mj.cli import main
 
     steps = commands(args.out, args.only, args.skip)
-    if not steps:
+    docs = (args.only is None or DOCS in args.only) and DOCS not in args.skip
+    if not steps and not docs:
         parser.error("--only and --skip leave no step to run")
     failed = []
     for k, (name, argv) in enumerate(steps, start=1):
@@ -77,6 +111,10 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
               f"{time.perf_counter() - start:.0f} s", flush=True)
         if status not in (0, 1):  # 1: some run ended in a failure, a result of its own
             failed.append(name)
+    if docs:
+        changed = refresh_includes(args.out)
+        print(f"[regenerate] docs: {len(changed)} pages' included tables refreshed"
+              + "".join(f"\n  {page}" for page in changed), flush=True)
     if failed:
         print(f"ttwr-mj regenerate: these steps did not run: {', '.join(failed)}")
         return 2
