@@ -57,3 +57,14 @@ def test_the_docs_step_copies_the_included_tables_and_leaves_the_rest(tmp_path, 
     assert page.read_text() == ("Before\n<!--include validate/summary.md-->\n"
                                 "| a | b |\n|---|---|\n| 1 | 2 |\n<!--/include-->\nAfter\n")
     assert refresh_includes(results, ("README.md",)) == []  # current: nothing to write
+
+
+def test_two_tables_stay_two_tables(tmp_path, monkeypatch):
+    results = tmp_path / "results"
+    results.mkdir()
+    (results / "t.md").write_text("| a |\n|---|\n| 1 |\n\nText\n\n| b |\n|---|\n| 2 |")
+    (tmp_path / "p.md").write_text("<!--include t.md-->\n<!--/include-->\n")
+    monkeypatch.chdir(tmp_path)
+    refresh_includes(results, ("p.md",))
+    assert (tmp_path / "p.md").read_text() == (
+        "<!--include t.md-->\n| a |\n|---|\n| 1 |\n\n| b |\n|---|\n| 2 |\n<!--/include-->\n")

@@ -60,7 +60,8 @@ INCLUDE = re.compile(r"(<!--include (\S+)-->\n)(.*?)(<!--/include-->)", re.S)
 
 def refresh_includes(results: Path, pages: tuple[str, ...] = PAGES) -> list[Path]:
     """Replace the body of every ``<!--include FILE-->`` ... ``<!--/include-->`` block of the
-    ``pages`` by the Markdown table rows of ``results/FILE``; return the pages changed."""
+    ``pages`` by the Markdown tables of ``results/FILE`` (a blank line between two tables);
+    return the pages changed."""
     changed = []
     files = [p for name in pages for p in ([Path(name)] if Path(name).is_file()
                                           else sorted(Path(name).glob("*.md")))]
@@ -69,8 +70,9 @@ def refresh_includes(results: Path, pages: tuple[str, ...] = PAGES) -> list[Path
 
         def body(match: re.Match[str]) -> str:
             source = (results / match[2]).read_text()
-            rows = [line for line in source.splitlines() if line.startswith("|")]
-            return match[1] + "".join(f"{row}\n" for row in rows) + match[4]
+            tables = re.findall(r"^(?:\|.*\n?)+", source, re.M)  # runs of table rows
+            return match[1] + "\n".join(t if t.endswith("\n") else t + "\n"
+                                         for t in tables) + match[4]
 
         new = INCLUDE.sub(body, text)
         if new != text:
