@@ -496,3 +496,24 @@ def test_circle_steady_state_beyond_a_right_hitch_angle() -> None:
     phi, r0 = SlipFreeModel(RobotParams(link_length=1.6, mu=0.5)).circle_steady_state(1.0)
     assert r0 == pytest.approx(1.0, abs=1e-12)
     assert phi == pytest.approx(2 * math.asin(0.8), abs=1e-12)
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.5, -4.0, 0.8])
+def test_the_hitch_rate_is_the_derivative_of_the_hitch_equation(mu: float) -> None:
+    # hitch_rate is d(phi_dot)/d(phi) at fixed (v, omega), derived by hand; the reference is a
+    # central difference of phi_dot = S(q)[3] . (v, omega) (Eq. 13) at h = 1e-5 rad, whose
+    # truncation (h^2) and cancellation errors measured 1.2e-8 relative at worst over these
+    # cases; bound 1e-7 (8.5x). A sign or a factor cos(beta) wrong moves it by 10 % or more.
+    model = SlipFreeModel(RobotParams(mu=mu, link_length=0.4))
+    v, omega, h = -1.7, 0.6, 1e-5
+
+    def phi_dot(phi: float) -> float:
+        return float(model.S(np.array([0.0, 0.0, 0.3, phi, 0.0, 0.0]))[3] @ [v, omega])
+
+    for phi in (-0.3, 0.0, 0.2, 0.7 / max(1.0, abs(mu))):
+        numeric = (phi_dot(phi + h) - phi_dot(phi - h)) / (2 * h)
+        assert model.hitch_rate(phi, v) == pytest.approx(numeric, rel=1e-7), phi
+    # the same on arrays
+    phis = np.array([-0.3, 0.2])
+    np.testing.assert_allclose(model.hitch_rate(phis, v, lib=np), [
+        model.hitch_rate(float(p), v) for p in phis], rtol=1e-15)

@@ -184,3 +184,19 @@ def test_a_sweep_whose_every_case_stopped_early_still_has_its_slip_figure(tmp_pa
     fig = slip_figure(rows, onsets(rows), "circle")
     fig.savefig(tmp_path / "slip.png")  # a log axis without data would raise here
     assert "no case ran its course" in [t.get_text() for t in fig.axes[0].texts]
+
+
+def test_the_summary_counts_the_cases_by_how_they_ended_not_by_their_numbers():
+    """Two cases lost 1.2 m and 10.3 m off are two of one kind; a slip is another."""
+    from ttwr_mj.studies.friction.report import _observations
+
+    def row(status, message, speed_scale=1.0):
+        return {"slip_free": False, "status": status, "message": message,
+                "speed_scale": speed_scale, "max_longitudinal_slip_mps": 1.0}
+
+    rows = [row("lost", "the tractor left the path: 1.2 m off at t = 2.1 s"),
+            row("lost", "the tractor left the path: 10.3 m off at t = 4 s"),
+            row("slipped", "wheels slipped for 0.1 s (up to 0.788 m/s, criterion 0.01 m/s)")]
+    text = "\n".join(_observations({"onsets": []}, rows))
+    assert ("3 of 3 cases left the slip-free regime: 2 lost (the tractor left the path); "
+            "1 slipped (wheels slipped).") in text

@@ -4,6 +4,7 @@ derivation, the onset table and statements computed from the numbers."""
 from __future__ import annotations
 
 import itertools
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -71,6 +72,11 @@ turns) is neglected.
 """
 
 
+#: Where a status message's numbers begin: "the tractor left the path: 10.3 m off at t = 2 s"
+#: is of the kind "the tractor left the path".
+_MESSAGE_KIND = re.compile(r"[:\d]| for \d| at t")
+
+
 def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> list[str]:
     """Statements the sweep's numbers support, computed from them."""
     found = onset["onsets"]
@@ -81,8 +87,8 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
     kinds: dict[str, int] = {}
     for r in broken:
         kind = r["status"] if r["status"] != Status.OK else "ok, but slipping"
-        if r["message"]:
-            kind += f" ({r['message'].split(' at t')[0]})"
+        if r["message"]:  # its kind, without the numbers of the case
+            kind += f" ({_MESSAGE_KIND.split(r['message'])[0].rstrip(' (:,')})"
         kinds[kind] = kinds.get(kind, 0) + 1
     out = []
     if factor:
@@ -120,8 +126,16 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
     above = [on for on in found if on["measured"] is None and on["bracket"][1] is None]
     if above:
         agree = [on for on in above if on["predicted"] > on["bracket"][0]]
+        below = [on for on in above if on not in agree]
         out.append(f"- Where no friction swept is slip-free ({len(above)} groups) the "
-                   f"prediction is above the largest friction swept in {len(agree)}.")
+                   f"prediction is above the largest friction swept in {len(agree)}"
+                   + (f"; in {len(below)} it is below (mu_required "
+                      f"{min(on['predicted'] for on in below):.3g} to "
+                      f"{max(on['predicted'] for on in below):.3g}): friction alone does not "
+                      "end those runs (their twins' peak speeds are "
+                      f"{min(on['peak_speed_mps'] for on in below):.2f} to "
+                      f"{max(on['peak_speed_mps'] for on in below):.2f} m/s; the statuses and "
+                      "messages of cases.csv say how they end)" if below else "") + ".")
     return out
 
 
