@@ -130,7 +130,9 @@ class CoulombEstimate:
     largest residual of the two unused tractor equations (:func:`axle_forces`, step 5) [N,
     N m]. ``mu_floor``: the largest demand of a wheel on the floor (``mu_required`` without
     patches); ``mu_patches``: that of a wheel on a ground patch (None if none is driven
-    over): the onset frictions of the floor and of the patches.
+    over): the onset frictions of the floor and of the patches. ``floor`` and ``patches``
+    give, for each, the wheel and the time [s] where it is reached and the lateral-only
+    demand on that ground (None for a ground no wheel touches).
     """
 
     mu_required: float
@@ -142,13 +144,30 @@ class CoulombEstimate:
     residual: float
     mu_floor: float
     mu_patches: float | None = None
+    floor: GroundDemand | None = None
+    patches: GroundDemand | None = None
 
     def summary(self) -> dict[str, Any]:
-        return {"mu_required": self.mu_required, "mu_required_lateral": self.mu_lateral,
-                "mu_required_wheel": self.wheel, "mu_required_t_s": self.time_s,
-                "mu_required_floor": self.mu_floor, "mu_required_patches": self.mu_patches,
-                "peak_speed_mps": self.peak_speed_mps,
-                "newton_euler_residual": self.residual}
+        out = {"mu_required": self.mu_required, "mu_required_lateral": self.mu_lateral,
+               "mu_required_wheel": self.wheel, "mu_required_t_s": self.time_s,
+               "mu_required_floor": self.mu_floor, "mu_required_patches": self.mu_patches,
+               "peak_speed_mps": self.peak_speed_mps,
+               "newton_euler_residual": self.residual}
+        for ground, demand in (("floor", self.floor), ("patches", self.patches)):
+            out[f"mu_required_{ground}_wheel"] = demand.wheel if demand else None
+            out[f"mu_required_{ground}_t_s"] = demand.time_s if demand else None
+            out[f"mu_required_{ground}_lateral"] = demand.mu_lateral if demand else None
+        return out
+
+
+@dataclass(frozen=True)
+class GroundDemand:
+    """Where the largest Coulomb demand on one ground (the floor, or the patches) is reached:
+    the ``wheel``, the time ``time_s`` [s], and the largest lateral-only demand there."""
+
+    wheel: str
+    time_s: float
+    mu_lateral: float
 
 
 def wheel_demand(forces: Mapping[str, np.ndarray], loads: Mapping[str, float]
@@ -202,6 +221,16 @@ def coulomb_estimate(robot: RobotParams, traj: Trajectory, loads: Mapping[str, f
     on_patch = {w: region_of(patches, points[w]) != FLOOR for w in WHEELS}
     floor = max(float(np.max(total[w][~on_patch[w]], initial=0.0)) for w in WHEELS)
     patch = [float(total[w][on_patch[w]].max()) for w in WHEELS if on_patch[w].any()]
+
+    def demand(where: Mapping[str, np.ndarray]) -> GroundDemand | None:
+        """The largest demand of the samples ``where[wheel]`` (boolean (N,)) of each wheel."""
+        touched = [w for w in WHEELS if where[w].any()]
+        if not touched:
+            return None
+        top = max(touched, key=lambda w: float(total[w][where[w]].max()))
+        i = int(np.flatnonzero(where[top])[np.argmax(total[top][where[top]])])
+        return GroundDemand(wheel=top, time_s=float(traj["t"][i]), mu_lateral=float(max(
+            lateral[w][where[w]].max() for w in touched)))
     return CoulombEstimate(
         mu_required=float(total[wheel][k]),
         mu_lateral=float(max(x.max() for x in lateral.values())),
@@ -210,4 +239,6 @@ def coulomb_estimate(robot: RobotParams, traj: Trajectory, loads: Mapping[str, f
         residual=float(max(np.abs(forces["residual_long_n"]).max(),
                            np.abs(forces["residual_yaw_nm"]).max())),
         mu_floor=floor, mu_patches=max(patch) if patch else None,
+        floor=demand({w: ~on_patch[w] for w in WHEELS}),
+        patches=demand(on_patch),
     )

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ttwr_mj.core.coulomb import coulomb_estimate
+from ttwr_mj.core.coulomb import coulomb_estimate, wheel_points
 from ttwr_mj.core.errors import ConfigError
 from ttwr_mj.core.ground import region_of
 from ttwr_mj.core.params import WHEELS, GroundPatch, MujocoSettings, RobotParams
@@ -105,6 +105,15 @@ def test_the_coulomb_estimate_reads_the_friction_under_each_wheel():
     # much less: its breakdown friction is far below the floor's
     assert split.mu_floor == alone.mu_required
     assert 0.0 < split.mu_patches < 0.5 * split.mu_floor
+    # each ground's demand is located on that ground: the floor's at the start, the
+    # patch's at a time the wheel named is on the patch
+    assert alone.patches is None and (alone.floor.wheel, alone.floor.time_s) == (
+        alone.wheel, alone.time_s)
+    assert (split.floor.wheel, split.floor.time_s) == (alone.wheel, alone.time_s)
+    k = int(np.searchsorted(twin["t"], split.patches.time_s))
+    where = wheel_points(sc.robot, twin)[split.patches.wheel][k]
+    assert split.patches.time_s > 1.0 and region_of(sc.patches, where[None]) >= 0
+    assert 0.0 < split.patches.mu_lateral <= split.mu_patches
 
 
 @pytest.mark.parametrize(("patch", "message"), [

@@ -118,8 +118,9 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     ``bracket`` = [largest swept friction that breaks down, smallest one above which every
     case is slip-free] (None below or above the swept range); ``measured`` is their
     geometric mean when both exist, else None; ``predicted`` the Coulomb demand of the
-    wheels on the swept ground (``mu_required_floor`` or ``mu_required_patches``),
-    ``ratio`` = measured / predicted.
+    wheels on the swept ground (``mu_required_floor`` or ``mu_required_patches``), with the
+    wheel, the time and the lateral-only demand on that ground; ``ratio`` = measured /
+    predicted.
     """
     out = []
     for group in _groups(rows).values():
@@ -130,16 +131,17 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         measured = math.sqrt(lo * hi) if lo is not None and hi is not None else None
         first = next((r for r in group if r["mu_required_wheel"]), group[0])
         swept = first["swept"]
-        predicted = first["mu_required_floor" if swept == "friction" else "mu_required_patches"]
-        predicted = math.nan if predicted is None else predicted
+        ground = "mu_required_floor" if swept == "friction" else "mu_required_patches"
+        predicted = math.nan if first[ground] is None else first[ground]
         out.append({
             **{k: first[k] for k in ("scenario", "speed_scale", "mu", "link", "t_end",
                                      "actuator", "swept")},
             "floor_friction": first["friction"], "patch_friction": first["patch_friction"],
             "measured": measured, "bracket": [lo, hi], "predicted": predicted,
-            "predicted_lateral": first["mu_required_lateral"],
-            "predicted_wheel": first["mu_required_wheel"],
-            "predicted_t_s": first["mu_required_t_s"],
+            # where the demand on the swept ground is reached (untouched ground: the run's)
+            **{f"predicted_{name}": _either(first.get(f"{ground}_{name}"),
+                                            first[f"mu_required_{name}"])
+               for name in ("lateral", "wheel", "t_s")},
             "newton_euler_residual": first["newton_euler_residual"],
             "ratio": None if measured is None or not predicted > 0 else measured / predicted,
             "peak_speed_mps": first["peak_speed_mps"], "floor_mps": first["floor_mps"],
@@ -147,6 +149,10 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "frictions": [swept_value(r) for r in group],
         })
     return out
+
+
+def _either(value: Any, otherwise: Any) -> Any:
+    return otherwise if value is None or value == "" else value
 
 
 def criterion_text() -> str:

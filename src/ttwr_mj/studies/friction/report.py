@@ -12,6 +12,7 @@ import numpy as np
 
 from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.output.tables import markdown_table
+from ttwr_mj.studies.friction.cases import swept_value
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, criterion_text
 
 
@@ -166,7 +167,7 @@ def _outside(on: Mapping[str, Any]) -> float:
 
 
 def _grid_step(rows: Sequence[Mapping[str, Any]]) -> float:
-    f = sorted({r["friction"] for r in rows})
+    f = sorted({swept_value(r) for r in rows})
     return max(b / a for a, b in itertools.pairwise(f)) if len(f) > 1 else 1.0
 
 
