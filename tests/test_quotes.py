@@ -4,10 +4,11 @@ from, and it matches that file to the digits it shows.
 A quote is written right after the number, as an HTML comment (invisible on a rendered page):
 ``0.13<!--q mismatch/cycloid-mujoco/summary.json tractor.median--> m``. The file is relative
 to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``), or
-picks the record of a list whose field has a value (``rows[scenario=circle].tractor``). The
-quoted number must equal the value rounded to the digits shown (``0.13`` stands for
-[0.125, 0.135]); a percentage (``25 %``) is compared with the fraction times 100 when the
-comment ends in ``%``.
+picks the one record of a list whose fields have the values given
+(``onsets[scenario=circle,speed_scale=1.0].ratio``). The quoted number must equal the value
+rounded to the digits shown (``0.13`` stands for [0.125, 0.135]); a comment ending in
+`` *1000`` (a factor) compares the value times that factor (metres quoted in mm), one ending
+in `` %`` the fraction times 100.
 
 Tables copied from a results file are included whole between ``<!--include FILE-->`` and
 ``<!--/include-->`` and must equal the file's table (``ttwr-mj regenerate`` refreshes them).
@@ -27,20 +28,23 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "results"
 PAGES = [ROOT / "README.md", ROOT / "models" / "README.md", ROOT / "models" / "CHANGELOG.md",
          *sorted((ROOT / "docs").glob("*.md"))]
-QUOTE = re.compile(r"(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?)(\s*%?)<!--q (\S+) (\S+?)( %)?-->")
+QUOTE = re.compile(
+    r"(-?\d+(?:\.\d+)?(?:e[-+]?\d+)?)<!--q (\S+) (\S+?)(?: (%|\*[\d.e+-]+))?-->")
 INCLUDE = re.compile(r"<!--include (\S+)-->\n(.*?)<!--/include-->", re.S)
-RECORD = re.compile(r"^(\w+)\[(\w+)=([^\]]+)\]$")
+RECORD = re.compile(r"^(\w+)\[([^\]]+)\]$")
 
 
 def lookup(data: Any, key: str) -> Any:
     """The value at ``key`` (dotted names, indices and ``list[field=value]`` records)."""
-    for part in key.split("."):
+    for part in re.split(r"\.(?![^\[]*\])", key):  # dots outside brackets
         record = RECORD.match(part)
         if record:
-            name, field, value = record.groups()
-            found = [r for r in data[name] if str(r.get(field)) == value]
+            name, conditions = record.groups()
+            want = dict(c.split("=", 1) for c in conditions.split(","))
+            found = [r for r in data[name]
+                     if all(str(r.get(field)) == value for field, value in want.items())]
             if len(found) != 1:
-                raise KeyError(f"{part}: {len(found)} records of {name} have {field} = {value}")
+                raise KeyError(f"{part}: {len(found)} records of {name} have {conditions}")
             data = found[0]
         elif isinstance(data, list):
             data = data[int(part)]
@@ -49,12 +53,13 @@ def lookup(data: Any, key: str) -> Any:
     return data
 
 
-def quotes() -> list[tuple[str, str, str, str, bool]]:
-    """(page, quoted number, results file, key, as a percentage) of every quote."""
+def quotes() -> list[tuple[str, str, str, str, float]]:
+    """(page, quoted number, results file, key, factor) of every quote."""
     out = []
     for page in PAGES:
-        for number, _, file, key, percent in QUOTE.findall(page.read_text()):
-            out.append((str(page.relative_to(ROOT)), number, file, key, bool(percent)))
+        for number, file, key, scale in QUOTE.findall(page.read_text()):
+            factor = 100.0 if scale == "%" else float(scale[1:]) if scale else 1.0
+            out.append((str(page.relative_to(ROOT)), number, file, key, factor))
     return out
 
 
@@ -75,13 +80,13 @@ def test_the_pages_quote_results():
     assert "README.md" in pages and len(quotes()) >= 10
 
 
-@pytest.mark.parametrize(("page", "number", "file", "key", "percent"), quotes(),
+@pytest.mark.parametrize(("page", "number", "file", "key", "factor"), quotes(),
                          ids=[f"{q[0]}:{q[2]}:{q[3]}" for q in quotes()])
 def test_a_quoted_number_is_its_results_file_rounded_to_the_digits_shown(
-        page, number, file, key, percent):
+        page, number, file, key, factor):
     path = RESULTS / file
     assert path.is_file(), f"{page} quotes {file}, which results/ does not hold"
-    value = float(lookup(json.loads(path.read_text()), key)) * (100.0 if percent else 1.0)
+    value = float(lookup(json.loads(path.read_text()), key)) * factor
     quoted = Decimal(number)
     half_digit = Decimal(1).scaleb(quoted.as_tuple().exponent) / 2
     assert abs(Decimal(value) - quoted) <= half_digit * (1 + Decimal("1e-9")), (
@@ -102,5 +107,14 @@ def test_the_lookup_walks_names_indices_and_records():
             "onsets": [{"mu": 0.25}]}
     assert lookup(data, "rows[scenario=cycloid].x") == 2
     assert lookup(data, "onsets.0.mu") == 0.25
-    with pytest.raises(KeyError, match="0 records of rows have scenario = ice"):
+    with pytest.raises(KeyError, match="0 records of rows have scenario=ice"):
         lookup(data, "rows[scenario=ice].x")
+    assert lookup(data, "rows[scenario=circle,x=1.5].x") == 1.5
+
+
+def test_a_quote_reads_its_number_file_key_and_factor():
+    text = ("within 1.7<!--q validate/summary.json polynomial.deviation.tractor_max_m *1000--> mm"
+            ", 25<!--q a.json p %--> %, 0.13<!--q b.json c.d--> m")
+    assert QUOTE.findall(text) == [
+        ("1.7", "validate/summary.json", "polynomial.deviation.tractor_max_m", "*1000"),
+        ("25", "a.json", "p", "%"), ("0.13", "b.json", "c.d", "")]

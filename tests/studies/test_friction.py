@@ -200,3 +200,15 @@ def test_the_summary_counts_the_cases_by_how_they_ended_not_by_their_numbers():
     text = "\n".join(_observations({"onsets": []}, rows))
     assert ("3 of 3 cases left the slip-free regime: 2 lost (the tractor left the path); "
             "1 slipped (wheels slipped).") in text
+
+
+def test_onset_json_counts_how_the_cases_ended_at_each_speed_scale():
+    from ttwr_mj.studies.friction.onset import status_table
+
+    rows = [{"speed_scale": 1.0, "status": "ok", "slip_free": True},
+            {"speed_scale": 1.0, "status": "lost", "slip_free": False},
+            {"speed_scale": 2.0, "status": "diverged", "slip_free": False}]
+    one, two = status_table(rows)
+    assert (one["speed_scale"], one["cases"], one["slip_free"]) == (1.0, 2, 1)
+    assert (one["ok"], one["lost"], one["diverged"], one["slipped"]) == (1, 1, 0, 0)
+    assert (two["cases"], two["diverged"], two["ok"]) == (1, 1, 0)

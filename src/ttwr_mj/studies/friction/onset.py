@@ -171,4 +171,17 @@ def sweep_aggregate(records: Sequence[Mapping[str, Any]]) -> tuple[str, dict[str
     return csv_text(CSV_COLUMNS, rows), {
         "criterion": criterion_text(), "slip_factor": ONSET_SLIP_FACTOR,
         "deviation_tolerance_m": DEVIATION_TOLERANCE, "versions": versions,
-        "onsets": onsets(rows)}
+        "onsets": onsets(rows), "statuses": status_table(rows)}
+
+
+def status_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """How the cases ended, per speed scale: ``{"speed_scale", "cases", "slip_free", STATUS:
+    count, ...}`` (every status of :class:`~ttwr_mj.core.trajectory.Status`, 0 when none)."""
+    out = []
+    for scale in sorted({r["speed_scale"] for r in rows}):
+        part = [r for r in rows if r["speed_scale"] == scale]
+        out.append({"speed_scale": scale, "cases": len(part),
+                    "slip_free": sum(bool(r["slip_free"]) for r in part),
+                    **{str(status): sum(r["status"] == status for r in part)
+                       for status in Status}})
+    return out
