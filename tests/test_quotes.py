@@ -5,7 +5,8 @@ A quote is written right after the number, as an HTML comment (invisible on a re
 ``0.13<!--q mismatch/cycloid-mujoco/summary.json tractor.median--> m``. The file is relative
 to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``), or
 picks the one record of a list whose fields have the values given
-(``onsets[scenario=circle,speed_scale=1.0].ratio``). The quoted number must equal the value
+(``onsets[scenario=circle,speed_scale=1.0].ratio``); a CSV table is the list ``rows`` of its
+records (``rows[scenario=cycloid,friction=1.5].status``). The quoted number must equal the value
 rounded to the digits shown (``0.13`` stands for [0.125, 0.135]); a comment ending in
 `` *1000`` (a factor) compares the value times that factor (metres quoted in mm), one ending
 in `` %`` the fraction times 100.
@@ -16,6 +17,7 @@ Tables copied from a results file are included whole between ``<!--include FILE-
 
 from __future__ import annotations
 
+import csv
 import json
 import re
 from decimal import Decimal
@@ -53,6 +55,14 @@ def lookup(data: Any, key: str) -> Any:
     return data
 
 
+def load(path: Path) -> Any:
+    """A results file: a JSON document, or a CSV table as ``{"rows": [record, ...]}``."""
+    if path.suffix == ".csv":
+        with open(path, newline="") as fh:
+            return {"rows": list(csv.DictReader(fh))}
+    return json.loads(path.read_text())
+
+
 def quotes() -> list[tuple[str, str, str, str, float]]:
     """(page, quoted number, results file, key, factor) of every quote."""
     out = []
@@ -86,7 +96,7 @@ def test_a_quoted_number_is_its_results_file_rounded_to_the_digits_shown(
         page, number, file, key, factor):
     path = RESULTS / file
     assert path.is_file(), f"{page} quotes {file}, which results/ does not hold"
-    value = float(lookup(json.loads(path.read_text()), key)) * factor
+    value = float(lookup(load(path), key)) * factor
     quoted = Decimal(number)
     half_digit = Decimal(1).scaleb(quoted.as_tuple().exponent) / 2
     assert abs(Decimal(value) - quoted) <= half_digit * (1 + Decimal("1e-9")), (

@@ -430,10 +430,22 @@ def _gl_renderer() -> str | None:
 
 
 def machine() -> dict[str, Any]:
-    """Where the numbers were measured."""
-    return {"cpu_count": os.cpu_count(), "machine": platform.machine(),
+    """Where the numbers were measured: the CPU's model name (Linux: /proc/cpuinfo; None
+    elsewhere), the cores, the architecture and Python."""
+    return {"cpu": _cpu_model(), "cpu_count": os.cpu_count(), "machine": platform.machine(),
             "processor": platform.processor() or platform.machine(),
             "python": platform.python_version()}
+
+
+def _cpu_model() -> str | None:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return None
 
 
 def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
