@@ -22,6 +22,11 @@ import sys
 from ttwr_mj.core.errors import OutputError
 from ttwr_mj.output.gl import advice
 
+#: What ``ttwr-mj --help`` says first.
+DESCRIPTION = ("ttwr-mj: the tractor-trailer robot with a gear-coupled trailer steering, on the "
+               "slip-free model and on MuJoCo.\n`ttwr-mj COMMAND --help` tells a command's "
+               "options; `ttwr-mj validate` is the main job.")
+
 #: Command name -> module of :mod:`ttwr_mj.cli`, in the order ``--help`` lists them.
 COMMANDS = {
     "validate": "validate",
@@ -50,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
               f"({type(exc).__name__}: {exc}); {advice(backend)}", file=sys.stderr)
         return 1
     parser = argparse.ArgumentParser(
-        prog="ttwr-mj", description=__doc__.split("\n\n")[0],
+        prog="ttwr-mj", description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     if argv and argv[0] in COMMANDS:  # import only the command that runs
