@@ -61,10 +61,12 @@ class Target:
 
 TARGETS: dict[str, Target] = {
     # The tests of each module's own folder that check it directly; the closed-loop tests of
-    # the folder (tests/core/test_controller.py, seconds each) only for the controller.
+    # the folder (tests/core/test_controller.py and test_saturation.py, seconds each) only for
+    # the controller.
     "model": Target("src/ttwr_mj/core/model.py",
                     ("tests/core/test_model.py", "tests/core/test_coulomb.py"), 0.9),
-    "controller": Target("src/ttwr_mj/core/controller.py", ("tests/core/test_controller.py",),
+    "controller": Target("src/ttwr_mj/core/controller.py", ("tests/core/test_controller.py",
+                                                            "tests/core/test_saturation.py"),
                          0.9),
     "curves": Target("src/ttwr_mj/core/curves.py", ("tests/core/test_curves.py",), 0.8),
     "metrics": Target("src/ttwr_mj/core/metrics.py", ("tests/core/test_metrics.py",), 0.8),
