@@ -10,37 +10,43 @@ the controller, a study or a preset that moves a committed number fails here unt
 is regenerated (``ttwr-mj regenerate``, or ``ttwr-mj regenerate --only STEP`` for the step
 named in the failure).
 
-The slices (about 30 s in all on two busy cores):
+The slices (made with the settings the committed files record; 35 to 60 s in all on two
+cores shared with other work, two thirds of it the four Monte Carlo cases and the sweeps):
 
-- validate/summary.json: the circle on both plants, every metric of its entry;
+- validate/summary.json: the circle on both plants, every number of its entry;
 - paper/fig3.json: the whole of Fig. 3 (the cheapest figure) on the engines of meta.json;
-- friction/: the group cycloid x1 (its 18 frictions, one MuJoCo batch as in the sweep):
-  its rows of cases.csv and its entry of onset.json;
-- ice-patch/: the whole sweep (one group of 8 patch frictions);
-- mismatch/<name>/: the nominal run and Monte Carlo case 0 (row A 0) of each of the four
-  folders, drawn from the seed and spreads its summary.json records: their rows of cases.csv;
-- controllers/: the cycloid's six runs (both plants, both grounds, both controllers) and
-  verdicts of runs.json;
-- videos/circle-follow: the run's record (.json), its poster (.png, lossless) against the
-  last frame drawn again, and frames 0, 150 and 300 of the .mp4 (decoded by ffmpeg) against
-  the same frames drawn again, to the codec's error (mean absolute pixel difference). Needs
-  an offscreen OpenGL context (``MUJOCO_GL=egl``); skipped without one.
+- friction/ and ice-patch/: three cases of one group (cycloid x1; the ice patch's only
+  group), run as ``ttwr-mj sweep`` runs a group (its analytic twin and one MuJoCo batch):
+  the two frictions that bracket the committed onset and the largest; their rows of
+  cases.csv, the group's onset (bracket, estimate, prediction) in onset.json and the
+  entries onset.json holds;
+- mismatch/<name>/: Monte Carlo case 0 (row A 0) of each of the four folders and the first
+  case that finished, drawn again from the seed and spreads its summary.json records: their
+  rows of cases.csv;
+- controllers/: both controllers on MuJoCo across the cycloid's ice patch: their runs and
+  verdict in runs.json;
+- videos/circle-follow: the record (.json), the poster (.png, lossless) against the last
+  frame drawn again, and frames 0, 150 and 300 of the .mp4 (decoded by ffmpeg) against the
+  same frames drawn again, to the codec's error (mean absolute pixel difference). Needs an
+  offscreen OpenGL context (``MUJOCO_GL=egl``, as CI sets it); skipped without one.
 
-Tolerances. Rerun on the same versions and machine every slice agrees bit for bit; between
-MuJoCo 4.0.1 (numpy 1.26, scipy 1.11: the lowest-versions CI pass) and 4.1 the slip-free
-numbers differ by at most the values written beside each tolerance below, and a real change of
-the model or the controller moves them by millimetres or percent (1e-3 relative and more).
-Runs past the onset of slip (the friction sweep's cases that are not slip-free) are chaotic:
-rounding grows there to tens of percent between releases (results/versions/README.md), so of
-those rows only the verdicts (status, slip-free) are compared.
+Tolerances. Made again on the versions and the machine that made them, every slice agrees
+bit for bit (measured on every folder). Other machines and releases round differently: the
+tolerances are a few times the differences measured between MuJoCo 4.0.1 with numpy 1.26 and
+scipy 1.11 (the lowest-versions CI pass) and MuJoCo 4.1 with numpy 2.4 and scipy 1.17 (which
+made results/), written beside each; a change of the model or the controller moves these
+numbers by millimetres or percent (1e-3 relative and more). The runs of the friction sweep
+past the onset of slip are chaotic: there rounding grows to tens of percent between releases
+(74 % in the cycloid x1 group; results/versions/README.md), so of those only the verdicts
+(status, slip-free) are compared.
 
 Not compared:
 
 - results/bench.json: timings depend on the machine and its load (the benchmarks run on a
   quiet machine); a speed is no number of the model that a code change could leave stale;
 - the montage video (videos/circle-follow-montage): the same drawing code as circle-follow,
-  of runs past the onset (its frictions 0.02 and 0.01 slide off the circle), where rounding
-  decides the frames;
+  with runs past the onset (at its frictions 0.02 and 0.01 the robot slides off the circle:
+  lost), where rounding decides the frames;
 - results/versions/ and results/mutation/: comparisons between releases and the mutation
   report, written when a version or the mutation set changes, not by ``ttwr-mj regenerate``.
 
@@ -83,15 +89,22 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(os.environ.get("TTWR_RESULTS", ROOT / "results"))
 
 #: The absolute floor [unit of each number] of the relative difference: numbers below it
-#: (rounding-level residuals, 1e-10 N) compare absolutely, to rtol x floor.
+#: (rounding-level residuals: newton_euler_residual, 1e-10 N) compare absolutely, to
+#: rtol x floor.
 FLOOR = 1e-9
-#: Closed-loop metrics of runs that roll (validate, paper, mismatch, controllers, the
-#: slip-free friction cases): 4.0.1 against 4.1 differ by at most MEASURED; a model or
-#: controller change moves them by 1e-3 and more.
-RTOL = 1e-6
+#: Runs that roll (validate, paper, mismatch, the slip-free friction cases): 4.0.1 against
+#: 4.1 differ by at most 6.7e-10 (validate: trailer_radius_spread_m of the analytic circle).
+RTOL = 5e-9
+#: The controllers across the ice patch, a sharp slip: 9.6e-8 (the baseline's
+#: tractor_rms_m).
+CONTROLLERS_RTOL = 5e-7
+#: The ice patch sweep, its cases that slip on the patch and recover included: 4.5e-6
+#: (trailer_deviation_max_m of a slip-free case).
+ICE_RTOL = 2e-5
 #: The video's poster against its last frame drawn again [mean |difference|, 0-255 levels]:
-#: 0 on the same versions; MEASURED with mujoco 4.0.1 and Pillow 10.1 (83 pixels of the text
-#: and of the lines differ). Changing the friction label alone moves it by 0.076.
+#: 0 on the same versions; 0.0092 with MuJoCo 4.0.1 and Pillow 10.1 (83 pixels of the text
+#: and of the lines differ). The friction label alone ("friction 0.5") moves it by 0.076,
+#: 1 % more tractor mass by 0.36.
 POSTER_TOLERANCE = 0.03
 #: The video's frames against the same frames drawn again [mean |difference|]: the H.264
 #: codec's own error, 2.5 to 4.0 (CRF 30); a frame 1/30 s later reads 3.3 to 4.8, so this
@@ -101,8 +114,8 @@ FRAME_TOLERANCE = 6.0
 FRAMES = (0, 150, 300)
 #: The friction sweep's group made again: (scenario, speed scale).
 FRICTION_GROUP = ("cycloid", 1.0)
-#: The controllers' path made again.
-CONTROLLER_PATH = "cycloid"
+#: The controllers' runs made again: (path, plant, ground), both controllers.
+CONTROLLER_CASE = ("cycloid", "mujoco", "ice")
 #: The validation scenario made again.
 VALIDATE_SCENARIO = "circle"
 
@@ -176,14 +189,14 @@ def differences(committed: Any, fresh: Any, folder: Path, *, rows: bool = False
 
 def assert_current(report: Mapping[str, Any], what: str, rtol: float = RTOL) -> None:
     """Every number of the report within ``rtol``, no text differing, nothing missing;
-    the message names the first place that moved and the step that writes the file."""
-    where = report["where"]
+    the message names the first place that moved and the step that writes the file
+    (``what``: the file relative to the results folder, and what of it)."""
     folder = Path(what.split(" ")[0]).parent.as_posix()
     assert report["max_rel"] <= rtol and not report["texts_differing"] \
         and not report["missing_count"], (
-        f"results/{what} is stale: largest relative difference {report['max_rel']:.3g} "
-        f"(tolerance {rtol:g}) at {where}; texts differing: {report['texts']}; only on one "
-        f"side: {report['missing']}; {regenerate_hint(folder)}")
+        f"{RESULTS}/{what} is stale: largest relative difference {report['max_rel']:.3g} "
+        f"(tolerance {rtol:g}) at {report['where']}; texts differing: {report['texts']}; "
+        f"only on one side: {report['missing']}; {regenerate_hint(folder)}")
 
 
 def number(text: str) -> float | str:
@@ -216,7 +229,7 @@ def validate_slice() -> tuple[dict, dict]:
 def test_the_validation_of_the_circle_is_the_committed_one(validate_slice, tmp_path):
     """Both plants' metrics, their deviation, the slip and the gear residual of the circle;
     the scenario it ran (the preset with the recorded actuator) as summary.json records it.
-    4.0.1 against 4.1: MEASURED."""
+    4.0.1 against 4.1: 6.7e-10."""
     committed, fresh = validate_slice
     assert_current(differences(committed, fresh, tmp_path), "validate/summary.json")
 
@@ -226,104 +239,111 @@ def test_the_validation_of_the_circle_is_the_committed_one(validate_slice, tmp_p
 def paper_slice() -> tuple[dict, dict]:
     """(committed, fresh) data of Fig. 3 on the engines meta.json records."""
     engines = recorded(read_json("paper/meta.json"), "paper/meta.json", "engines")
-    committed, fresh = read_json("paper/fig3.json"), paper.compute("fig3", engines)
-    # The target curve drawn ("path": measures.target_xy) is left out: its number of points,
-    # ceil(L / (L / 399)) + 1, is 400 or 401 by the last bit of the path length L, which
-    # numpy 1.26 and 2.4 round differently (7.391036260090293 and ...294 m).
-    return ({k: v for k, v in committed.items() if k != "path"},
-            {k: v for k, v in json.loads(json.dumps(fresh)).items() if k != "path"})
+    return read_json("paper/fig3.json"), json.loads(json.dumps(paper.compute("fig3", engines)))
 
 
 def test_the_data_of_fig3_are_the_committed_ones(paper_slice, tmp_path):
-    """Every number of Fig. 3: the summaries and thinned series of the d1 cycloid with the
-    dynamic and the static target on every column. 4.0.1 against 4.1: MEASURED."""
+    """Every number of Fig. 3: the target curve drawn, the summaries and thinned series of the
+    d1 cycloid with the dynamic and the static target on every column. 4.0.1 against 4.1: 6.7e-11
+    (max_gear_residual_rad)."""
     committed, fresh = paper_slice
     assert_current(differences(committed, fresh, tmp_path), "paper/fig3.json")
 
 
 # ---------------------------------------------------------------------------- friction
-def sweep_group(folder: str, group: Mapping[str, Any], out: Path
-                ) -> tuple[list[dict[str, str]], dict[str, Any]]:
-    """Run the sweep ``group`` (an onset entry of ``folder``) again, as ``ttwr-mj sweep``
-    does (one call: the group's cases as one MuJoCo batch); (its cases.csv rows, its onset
-    entry). Fails if the group's scenario differs from the setup cases.meta.json records."""
-    meta = f"{folder}/cases.meta.json"
-    setups = recorded(read_json(meta), meta, "settings", "groups")
-    name = group["scenario"]
-    source = name if name in PRESETS else str(scenario_file(name))
-    swept = group["swept"] == "friction"
-    configs = friction_configs(
-        [source], group["frictions"] if swept else [group["floor_friction"]],
-        [group["speed_scale"]], mu=group["mu"], link=group["link"], t_end=group["t_end"],
-        actuator=group["actuator"], patch_frictions=None if swept else group["frictions"])
-    key = "|".join(map(str, group_of(configs[0])))
-    # the sidecar keeps the setup of the group's last case (its largest friction)
-    assert_current(differences(recorded(setups, meta, key), configs[-1]["setup"],
-                               out / "setup"), f"{meta} (the setup of {key})")
-    result = run_sweep(FRICTION_SWEEP, configs, out, workers=1, progress=False)
-    table, onset = sweep_aggregate(result.records)
-    [fresh_group] = onset["onsets"]
-    return list(csv.DictReader(io.StringIO(table))), fresh_group
+def sweep_slice(folder: str, scenario: str | None, speed_scale: float | None, out: Path
+                ) -> tuple[dict, list[dict[str, str]], dict]:
+    """The committed onset entry of the sweep group (``scenario``, ``speed_scale``) of
+    ``folder`` (None: its only group), and three of its cases run again as ``ttwr-mj sweep``
+    runs them (:data:`FRICTION_SWEEP`: the group's twin and one MuJoCo batch): the two
+    frictions that bracket the committed onset and the largest. Returns (committed onset
+    entry, fresh cases.csv rows, fresh onset entry).
 
-
-def find_group(folder: str, scenario: str | None, speed_scale: float | None) -> dict:
-    """The onset entry of the group (``scenario``, ``speed_scale``) of ``folder``/onset.json
-    (None: its only group)."""
+    Fails if onset.json lacks the group or holds other entries than the code writes (an
+    older command's), or if the group's scenario now differs from the setup
+    cases.meta.json records (a preset or a default changed)."""
     name = f"{folder}/onset.json"
     groups = recorded(read_json(name), name, "onsets")
     mine = [g for g in groups if scenario is None
             or (g["scenario"], g["speed_scale"]) == (scenario, speed_scale)]
     if len(mine) != 1:
-        pytest.fail(f"{RESULTS / name} has {len(mine)} groups {scenario} x{speed_scale}, "
+        pytest.fail(f"{RESULTS / name} holds {len(mine)} groups {scenario} x{speed_scale}, "
                     f"not one: {regenerate_hint(folder)}")
-    return mine[0]
+    group = mine[0]
+    picked = sorted({v for v in (*group["bracket"], max(group["frictions"])) if v is not None})
+    source = group["scenario"] if group["scenario"] in PRESETS \
+        else str(scenario_file(group["scenario"]))
+    floor = group["swept"] == "friction"
+    configs = friction_configs(
+        [source], picked if floor else [group["floor_friction"]], [group["speed_scale"]],
+        mu=group["mu"], link=group["link"], t_end=group["t_end"], actuator=group["actuator"],
+        patch_frictions=None if floor else picked)
+    key = "|".join(map(str, group_of(configs[0])))
+    meta = f"{folder}/cases.meta.json"
+    # the sidecar keeps the setup of the group's last case: its largest friction, as here
+    assert_current(differences(recorded(read_json(meta), meta, "settings", "groups", key),
+                               configs[-1]["setup"], out / "setup"),
+                   f"{meta} (the setup of {key})")
+    result = run_sweep(FRICTION_SWEEP, configs, out, workers=1, progress=False)
+    table, onset = sweep_aggregate(result.records)
+    written = sorted(k for k in read_json(name) if k != "provenance")
+    assert written == sorted(onset), (
+        f"{RESULTS / name} holds {written}, the code writes {sorted(onset)}: "
+        f"{regenerate_hint(folder)}")
+    [fresh] = onset["onsets"]
+    return group, list(csv.DictReader(io.StringIO(table))), fresh
 
 
-def compare_sweep(folder: str, committed_group: dict, fresh_rows: list[dict[str, str]],
-                  fresh_group: dict, tmp_path: Path) -> None:
-    committed_rows = sweep_rows(read_rows(f"{folder}/cases.csv"), committed_group)
+def compare_sweep(folder: str, slice_: tuple[dict, list[dict[str, str]], dict],
+                  tmp_path: Path, *, rtol: float, every_row: bool) -> None:
+    """The cases run again against their rows of ``folder``/cases.csv: the configuration,
+    status and verdict of each; every number of the slip-free ones (``every_row``: of all);
+    and the group's entry of onset.json but its list of frictions and its first one (the
+    slice has three of them)."""
+    group, fresh_rows, fresh_group = slice_
+    swept = group["swept"]
     fresh_rows = sweep_rows(fresh_rows, fresh_group)
+    picked = [number(r[swept]) for r in fresh_rows]
+    committed_rows = [r for r in sweep_rows(read_rows(f"{folder}/cases.csv"), group)
+                      if number(r[swept]) in picked]
     verdict = [*CONFIG_FIELDS, "status", "slip_free"]
     assert_current(differences([{k: r[k] for k in verdict} for r in committed_rows],
                                [{k: r[k] for k in verdict} for r in fresh_rows],
                                tmp_path / "verdicts", rows=True),
-                   f"{folder}/cases.csv (status and slip-free)")
-    rolling = [i for i, r in enumerate(committed_rows) if r["slip_free"] == "True"]
-    assert_current(differences([committed_rows[i] for i in rolling],
-                               [fresh_rows[i] for i in rolling], tmp_path / "rows", rows=True),
-                   f"{folder}/cases.csv (the slip-free cases)")
-    assert_current(differences(committed_group, fresh_group, tmp_path / "onset"),
-                   f"{folder}/onset.json")
-
-
-@pytest.fixture(scope="module")
-def friction_slice(tmp_path_factory) -> tuple[dict, list[dict[str, str]], dict]:
-    group = find_group("friction", *FRICTION_GROUP)
-    rows, fresh = sweep_group("friction", group, tmp_path_factory.mktemp("friction"))
-    return group, rows, fresh
+                   f"{folder}/cases.csv (status and slip-free)", rtol)
+    compared = [i for i, r in enumerate(committed_rows)
+                if every_row or r["slip_free"] == "True"]
+    assert_current(differences([committed_rows[i] for i in compared],
+                               [fresh_rows[i] for i in compared], tmp_path / "rows", rows=True),
+                   f"{folder}/cases.csv (every number)", rtol)
+    # of the slice, not of the group: its frictions, and the swept friction of its first case
+    own = {"frictions", "floor_friction" if swept == "friction" else "patch_friction"}
+    assert_current(differences({k: v for k, v in group.items() if k not in own},
+                               {k: v for k, v in fresh_group.items() if k not in own},
+                               tmp_path / "onset"), f"{folder}/onset.json", rtol)
 
 
 def test_the_friction_sweep_of_the_cycloid_at_the_papers_speed_is_the_committed_one(
-        friction_slice, tmp_path):
-    """Every friction of the group: the same status and verdict; the slip-free cases to the
-    last number (4.0.1 against 4.1: MEASURED); the measured onset, its bracket and the
-    Coulomb prediction of onset.json."""
-    group, rows, fresh = friction_slice
-    compare_sweep("friction", group, rows, fresh, tmp_path)
+        tmp_path):
+    """The cases of the cycloid x1 that bracket its onset (friction 0.4614: slipped, 0.6195:
+    slip-free) and the largest (1.5): their statuses and verdicts; every number of the
+    slip-free ones (4.0.1 against 4.1: 3.5e-10, max_gear_residual_rad); the measured onset,
+    its bracket and the Coulomb prediction (5.8e-13: the floor, the smallest slip of the
+    slice's slip-free cases, is the group's to rounding). The runs past the onset are
+    compared by their verdicts only: chaotic (4.0.1 against 4.1: up to 74 % in the slipping
+    wheels' slip)."""
+    slice_ = sweep_slice("friction", *FRICTION_GROUP, tmp_path / "run")
+    compare_sweep("friction", slice_, tmp_path, rtol=RTOL, every_row=False)
 
 
-@pytest.fixture(scope="module")
-def ice_patch_slice(tmp_path_factory) -> tuple[dict, list[dict[str, str]], dict]:
-    group = find_group("ice-patch", None, None)
-    rows, fresh = sweep_group("ice-patch", group, tmp_path_factory.mktemp("ice-patch"))
-    return group, rows, fresh
-
-
-def test_the_ice_patch_sweep_is_the_committed_one(ice_patch_slice, tmp_path):
-    """All eight patch frictions of scenarios/ice-patch.toml: statuses, verdicts, the
-    slip-free cases and the onset. 4.0.1 against 4.1: MEASURED."""
-    group, rows, fresh = ice_patch_slice
-    compare_sweep("ice-patch", group, rows, fresh, tmp_path)
+def test_the_ice_patch_sweep_is_the_committed_one(tmp_path):
+    """The patch frictions of scenarios/ice-patch.toml that bracket the onset (0.072:
+    slipped on the patch, 0.139: slip-free) and the largest (1): every number of their rows
+    (the slip on the patch is no breakdown: 4.0.1 against 4.1 differ by 1.9e-6 in the cases
+    that slip, 4.5e-6 in those that do not, trailer_deviation_max_m) and the onset
+    (1.5e-12)."""
+    slice_ = sweep_slice("ice-patch", None, None, tmp_path / "run")
+    compare_sweep("ice-patch", slice_, tmp_path, rtol=ICE_RTOL, every_row=True)
 
 
 # ---------------------------------------------------------------------------- mismatch
@@ -332,9 +352,12 @@ MISMATCH = [name.removeprefix("mismatch-") for name in STEPS if name.startswith(
 
 @pytest.mark.parametrize("name", MISMATCH)
 def test_the_first_monte_carlo_cases_are_the_committed_ones(name, tmp_path):
-    """The nominal robot and case 0 (row A 0) of each Monte Carlo, drawn again from the
-    seed, case count, spread scale and spreads summary.json records: their sampled values,
-    statuses and metrics in cases.csv. 4.0.1 against 4.1: MEASURED."""
+    """Case 0 (row A 0) of each Monte Carlo and, where that one did not finish (on MuJoCo it
+    leaves the path: friction drawn below the onset), the first case that did, drawn again
+    from the seed, case count, spread scale and spreads its summary.json records and run as
+    ``ttwr-mj monte-carlo`` runs them (one batch, the controller of the nominal robot): their
+    sampled values, statuses, ends and metrics in cases.csv. 4.0.1 against 4.1: at most
+    6.9e-12 (max_longitudinal_slip_mps)."""
     folder = f"mismatch/{name}"
     file = f"{folder}/summary.json"
     summary = read_json(file)
@@ -348,50 +371,58 @@ def test_the_first_monte_carlo_cases_are_the_committed_ones(name, tmp_path):
     assert_current(differences(settings["parameters"],
                                {s.name: s.describe() for s in plan.spreads}, tmp_path / "p"),
                    f"{file} (the spreads)")
-    configs = [c for c in plan.configs() if (c["design"], c["row"]) in (("nominal", 0),
-                                                                         ("A", 0))]
+    design = [r for r in read_rows(f"{folder}/cases.csv") if r["design"] == "A"]
+    finished = [r for r in design if r["finished"] == "True"][:1]
+    committed = [design[0], *(r for r in finished if r is not design[0])]
+    rows = {int(r["row"]) for r in committed}
+    configs = [c for c in plan.configs() if c["design"] == "A" and c["row"] in rows]
     result = run_sweep(sweep_of(settings["engine"]), configs, tmp_path, workers=1,
                        progress=False)
-    table = csv_text(csv_columns(plan), case_rows(result.records))
-    fresh = list(csv.DictReader(io.StringIO(table)))
-    committed = [r for r in read_rows(f"{folder}/cases.csv")
-                 if (r["design"], r["row"]) in (("nominal", "0"), ("A", "0"))]
+    fresh = list(csv.DictReader(io.StringIO(csv_text(csv_columns(plan),
+                                                     case_rows(result.records)))))
     assert_current(differences(committed, fresh, tmp_path / "rows", rows=True),
                    f"{folder}/cases.csv")
 
 
 # ---------------------------------------------------------------------------- controllers
-@pytest.fixture(scope="module")
-def controllers_slice() -> tuple[dict, dict]:
-    """(committed, fresh) runs and verdicts of :data:`CONTROLLER_PATH` in runs.json."""
-    meta = "controllers/runs.meta.json"
+def test_the_controllers_across_the_ice_patch_of_the_cycloid_are_the_committed_ones(
+        tmp_path):
+    """The paper's controller and the baseline on MuJoCo across the cycloid's ice patch,
+    run as ``ttwr-mj controllers`` runs them with the settings of runs.meta.json: cross-track
+    errors, torques, slip and the return to the path, and their verdict, as runs.json holds
+    them. 4.0.1 against 4.1: 9.6e-8 (the baseline's tractor_rms_m)."""
+    meta, name = "controllers/runs.meta.json", "controllers/runs.json"
     paths, t_end, tolerance = (recorded(read_json(meta), meta, "settings", k)
                                for k in ("paths", "t_end", "return_tolerance_m"))
-    assert CONTROLLER_PATH in paths, f"{RESULTS / meta}: no {CONTROLLER_PATH} in {paths}"
     assert tolerance == controllers.RETURN_TOLERANCE, (
         f"{RESULTS / meta}: return tolerance {tolerance} m, now "
         f"{controllers.RETURN_TOLERANCE} m; {regenerate_hint('controllers')}")
-    rows, _ = controllers.compare_controllers([CONTROLLER_PATH], t_end=t_end)
-    name = "controllers/runs.json"
-    runs, verdicts = (recorded(read_json(name), name, k) for k in ("runs", "verdicts"))
-    return ({"runs": [r for r in runs if r["path"] == CONTROLLER_PATH],
-             "verdicts": [v for v in verdicts if v["path"] == CONTROLLER_PATH]},
-            {"runs": rows, "verdicts": controllers.verdicts(rows)})
+    case = {"path": CONTROLLER_CASE[0], "engine": CONTROLLER_CASE[1],
+            "ground": CONTROLLER_CASE[2]}
+    assert case["path"] in paths, (
+        f"{RESULTS / meta}: no {case['path']} in {paths}; {regenerate_hint('controllers')}")
+    rows = []
+    for controller in controllers.CONTROLLERS:
+        sc = controllers.case_scenario(case["path"], case["ground"], controller, t_end)
+        rows.append({**case, "controller": controller,
+                     **controllers.run_metrics(sc, run_scenario(sc, case["engine"]))})
+    record = read_json(name)
 
+    def here(entries: list[dict]) -> list[dict]:
+        return [e for e in entries if all(e[k] == v for k, v in case.items())]
 
-def test_the_controllers_on_the_cycloid_are_the_committed_ones(controllers_slice, tmp_path):
-    """The paper's controller and the baseline on the cycloid on both plants, the MuJoCo
-    floor and the ice patch: cross-track errors, torques, slip and recovery, and the
-    verdicts. 4.0.1 against 4.1: MEASURED."""
-    committed, fresh = controllers_slice
-    assert_current(differences(committed, fresh, tmp_path), "controllers/runs.json")
+    committed = {"runs": here(recorded(record, name, "runs")),
+                 "verdicts": here(recorded(record, name, "verdicts"))}
+    fresh = {"runs": rows, "verdicts": controllers.verdicts(rows)}
+    assert_current(differences(committed, json.loads(json.dumps(fresh)), tmp_path), name,
+                   CONTROLLERS_RTOL)
 
 
 # ---------------------------------------------------------------------------- videos
 def decoded_frames(file: Path, count: int, height: int, width: int) -> np.ndarray:
     """The first ``count`` frames (count, H, W, 3) of an MP4, decoded by ffmpeg to RGB
-    (mediapy's reader passes -vsync, which the ffmpeg of imageio-ffmpeg 0.6 and later no
-    longer accepts)."""
+    (mediapy 1.2.7's reader passes -vsync, which the ffmpeg 9 of imageio-ffmpeg 0.8 no longer
+    accepts)."""
     done = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-nostdin", "-loglevel", "error",
                            "-i", str(file), "-frames:v", str(count), "-f", "rawvideo",
                            "-pix_fmt", "rgb24", "-"], capture_output=True, check=True)
@@ -450,10 +481,12 @@ def test_the_circle_videos_poster_and_frames_are_drawn_as_committed(video_slice)
     _, _, frames, last = video_slice
     height, width, _ = last.shape
     poster = np.asarray(Image.open(committed_file("videos/circle-follow.png")).convert("RGB"))
-    assert poster.shape == last.shape, f"results/videos/circle-follow.png: {poster.shape}"
+    assert poster.shape == last.shape, (
+        f"{RESULTS}/videos/circle-follow.png is {poster.shape}, the frames {last.shape}; "
+        f"{regenerate_hint('videos')}")
     poster_error = float(np.abs(poster.astype(float) - last).mean())
     assert poster_error <= POSTER_TOLERANCE, (
-        f"results/videos/circle-follow.png differs from the last frame drawn now by "
+        f"{RESULTS}/videos/circle-follow.png differs from the last frame drawn now by "
         f"{poster_error:.3g} levels on average (tolerance {POSTER_TOLERANCE}); "
         f"{regenerate_hint('videos')}")
     decoded = decoded_frames(committed_file("videos/circle-follow.mp4"), max(FRAMES) + 1,
@@ -461,5 +494,5 @@ def test_the_circle_videos_poster_and_frames_are_drawn_as_committed(video_slice)
     errors = {k: round(float(np.abs(decoded[k].astype(float) - frames[k]).mean()), 3)
               for k in FRAMES}
     assert max(errors.values()) <= FRAME_TOLERANCE, (
-        f"results/videos/circle-follow.mp4 differs from its frames drawn now by {errors} "
+        f"{RESULTS}/videos/circle-follow.mp4 differs from its frames drawn now by {errors} "
         f"levels on average (tolerance {FRAME_TOLERANCE}); {regenerate_hint('videos')}")

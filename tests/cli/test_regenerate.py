@@ -68,3 +68,20 @@ def test_two_tables_stay_two_tables(tmp_path, monkeypatch):
     refresh_includes(results, ("p.md",))
     assert (tmp_path / "p.md").read_text() == (
         "<!--include t.md-->\n| a |\n|---|\n| 1 |\n\n| b |\n|---|\n| 2 |\n<!--/include-->\n")
+
+
+def test_a_run_during_which_the_sources_change_ends_in_an_error(tmp_path, monkeypatch, capsys):
+    """The files name the commit the run started on: if it moved, they may lie."""
+    from ttwr_mj.sim import provenance
+
+    commits = iter(["a" * 40, "b" * 40])
+
+    def source():
+        return {"commit": next(commits), "dirty": False, "checkout": "/x"}
+
+    source.cache_clear = lambda: None
+    monkeypatch.setattr(provenance, "source", source)
+    monkeypatch.chdir(tmp_path)  # no pages: the docs step changes nothing
+    (tmp_path / "results").mkdir()
+    assert main(["regenerate", "--only", "docs", "--out", str(tmp_path / "results")]) == 1
+    assert "the sources changed during the run" in capsys.readouterr().out

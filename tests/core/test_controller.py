@@ -318,3 +318,17 @@ def test_the_preview_table_covers_the_horizon_and_is_zero_beyond() -> None:
     # one robot: the torques are plain floats (the per-step path of a simulation)
     torques = ctrl.torques(0.5, 0.1, 0.2, -0.1, 0.05)
     assert all(type(torque) is float for torque in torques)
+
+
+def test_the_preview_tabulated_in_small_blocks_is_the_one_tabulated_at_once(monkeypatch) -> None:
+    # The table grows in blocks as a run reads it; read out of order in blocks of 7 points it
+    # must hold exactly the values of one block covering the whole horizon (the same dense
+    # output evaluated at the same times: bit-identical).
+    sc = preset("cycloid")
+    model = SlipFreeModel(sc.robot)
+    whole = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
+    monkeypatch.setattr(type(whole), "BLOCK", 7)
+    small = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
+    times = [1.9995, 0.0, 0.0125, 0.7, 0.0071, 1.5, 0.0139, 2.0, 0.3]
+    for t in times:
+        assert small.at(t) == whole.at(t), t

@@ -4,6 +4,8 @@ versions, its command line).
 
 For the exact versions the committed results were made with, install with
 constraints/results.txt first (README). The benchmarks run last and want a quiet machine.
+Every file records the commit the run started on; a run during which the sources change
+(a commit, or an edit of src/, models/, scenarios/ or pyproject.toml) ends with an error.
 The last step, docs, copies the tables the pages include (<!--include FILE--> blocks of
 README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
@@ -99,11 +101,16 @@ def commands(out: Path, only: list[str] | None = None,
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from ttwr_mj.cli import main
+    from ttwr_mj.sim.provenance import source
 
     steps = commands(args.out, args.only, args.skip)
     docs = (args.only is None or DOCS in args.only) and DOCS not in args.skip
     if not steps and not docs:
         parser.error("--only and --skip leave no step to run")
+    before = source()  # every file records this commit (provenance.source is cached)
+    if before["dirty"]:
+        print("ttwr-mj regenerate: warning: the package's sources have uncommitted changes; "
+              "every file will say so (provenance: dirty)", flush=True)
     failed = []
     for k, (name, argv) in enumerate(steps, start=1):
         print(f"[regenerate {k}/{len(steps)}] {name}: ttwr-mj {' '.join(argv)}", flush=True)
@@ -117,6 +124,13 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         changed = refresh_includes(args.out)
         print(f"[regenerate] docs: {len(changed)} pages' included tables refreshed"
               + "".join(f"\n  {page}" for page in changed), flush=True)
+    source.cache_clear()
+    after = source()
+    if after != before:  # a step may have run other code than the commit its files name
+        print(f"ttwr-mj regenerate: error: the sources changed during the run (commit "
+              f"{before['commit']}, dirty {before['dirty']} -> {after['commit']}, dirty "
+              f"{after['dirty']}): the files name the first; regenerate again")
+        return 1
     if failed:
         print(f"ttwr-mj regenerate: these steps did not run: {', '.join(failed)}")
         return 2

@@ -35,8 +35,9 @@ def xy_points(traj: Trajectory, x: str, y: str) -> dict[str, list[float]]:
 
 
 def target_xy(path: Curve) -> dict[str, list[float]]:
-    """The target curve, :data:`MAX_POINTS` points."""
-    _, xy = path.sample(ds=path.length / (MAX_POINTS - 1))
+    """The target curve at :data:`MAX_POINTS` points evenly spaced in arc length, ends
+    included (a count, not a spacing: the last bit of the length decides no point)."""
+    xy = path.position(np.linspace(0.0, path.length, MAX_POINTS))
     return {"x": floats(xy[:, 0]), "y": floats(xy[:, 1])}
 
 
