@@ -727,3 +727,17 @@ def test_csv_lines_of_empty_cells_are_skipped_and_bad_rows_named(tmp_path):
         WaypointSpline.from_csv(bad)
     assert str(err.value) == (f"WaypointSpline.from_csv: {str(bad)!r} data row 2 = ['1', 'one'] "
                               "is not two numbers x,y")
+
+
+def test_a_curve_as_long_as_the_limit_builds_and_a_longer_one_is_refused_by_its_length(
+        monkeypatch) -> None:
+    # MAX_LENGTH bounds the tables' memory: a curve of exactly that length builds, one a
+    # rounding longer is refused before any table, with its length, the limit and the spacing
+    length = Circle(radius=2.0, laps=1.5).length
+    monkeypatch.setattr(Curve, "MAX_LENGTH", length)
+    assert Circle(radius=2.0, laps=1.5).length == length
+    monkeypatch.setattr(Curve, "MAX_LENGTH", 18.0)
+    with pytest.raises(PathError) as err:
+        Circle(radius=2.0, laps=1.5)
+    assert str(err.value) == (f"Circle: the curve is {length:.6g} m long: at most 18 m (its "
+                              "tables sample it every 1 mm)")

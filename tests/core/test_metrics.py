@@ -251,3 +251,24 @@ def test_cross_track_measures_a_tight_arc_radially_away_from_its_ends() -> None:
     end, heading = arc.position(arc.length), float(arc.heading(arc.length))
     assert (point[0] - end) @ [math.cos(heading), math.sin(heading)] > 0.0
     np.testing.assert_allclose(cross_track(arc, point), [0.05], atol=1e-12)
+
+
+def test_path_covered_is_the_fraction_of_the_path_the_tractor_travelled() -> None:
+    # a run that stopped at s = 1.5 m of the 4.47 m line has covered s / L of it; odometry
+    # past the end (a run that overshoots) is capped at the whole path
+    length = LINE.length
+    x = np.linspace(0.0, 3.0, 31)
+    s = np.linspace(0.0, 1.5, 31)
+    partial = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2, s=s))
+    assert partial["path_covered"] == pytest.approx(1.5 / length, rel=1e-12)
+    assert partial["s_end_m"] == 1.5
+    over = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2,
+                                         s=np.linspace(0.0, 1.5 * length, 31)))
+    assert over["path_covered"] == 1.0
+
+
+def test_j_r_outside_the_targets_x_range_is_refused_with_the_whole_message() -> None:
+    with pytest.raises(PathError) as err:
+        j_r(LINE, np.array([[5.0, 0.0], [6.0, 0.5]]))
+    assert str(err.value) == (
+        "J_r (Eq. 38): the trailer's path covers none of the target's x range")

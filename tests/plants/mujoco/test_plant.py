@@ -177,6 +177,10 @@ def test_the_named_accessors_read_the_state_the_row_decodes():
     assert plant.hitch_angle() == phi == pytest.approx(wrap(row["theta"] - row["theta0"]),
                                                        abs=1e-12)
     assert abs(phi) > 0.05 and abs(omega) > 0.1 and v > 0.1  # a real turn
+    # beta, the link QP against the trailer's heading, is the gear's mu phi to the soft
+    # equality's residual (measured 3.6e-6 rad here; bound 2e-5, the circle's bound in
+    # models/README.md step 11); theta0 = 2.23 rad, so a sign slip moves it by radians
+    assert plant.measure().beta == pytest.approx(0.6 * phi, abs=2e-5)
     def site_velocity(name: str) -> np.ndarray:  # (angular, linear), world frame
         site = mujoco.mj_name2id(plant.model, mujoco.mjtObj.mjOBJ_SITE, name)
         out = np.zeros(6)

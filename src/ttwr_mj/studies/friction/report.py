@@ -102,15 +102,14 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
                + "; ".join(f"{n} {k}" for k, n in sorted(kinds.items(), key=lambda kv: -kv[1]))
                + ".")
     out += status_counts(rows)
-    stopped = [r["max_longitudinal_slip_mps"] for r in broken if r["status"] in FAILURES]
     rolling = [r["max_longitudinal_slip_mps"] for r in rows if r["slip_free"]]
-    if stopped and rolling:
-        out.append(f"- In the runs stopped early the driven wheels spin: largest longitudinal "
-                   f"slip {np.median(stopped):.2g} m/s (median over those runs), against "
-                   f"{min(rolling):.1g} to {max(rolling):.1g} m/s in the slip-free runs. "
-                   "Breaking down is rarely a gentle drift: the wheels spin "
-                   "and the run ends on one of the plant's failure checks (see the messages "
-                   "in cases.csv).")
+    for label, ended in (("lost the path", {Status.LOST}), ("stopped as failed", FAILURES)):
+        spin = [r["max_longitudinal_slip_mps"] for r in broken if r["status"] in ended]
+        if spin and rolling:
+            out.append(f"- In the {len(spin)} runs that {label} the largest longitudinal "
+                       f"wheel slip is {np.median(spin):.2g} m/s (median over those runs; "
+                       f"{min(spin):.2g} to {max(spin):.2g}), against {min(rolling):.1g} to "
+                       f"{max(rolling):.1g} m/s in the slip-free runs.")
     closed = [on for on in found if on["measured"] is not None]
     inside = [on for on in closed if on["bracket"][0] <= on["predicted"] <= on["bracket"][1]]
     if closed:
