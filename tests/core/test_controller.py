@@ -329,6 +329,6 @@ def test_the_preview_tabulated_in_small_blocks_is_the_one_tabulated_at_once(monk
     whole = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
     monkeypatch.setattr(type(whole), "BLOCK", 7)
     small = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
-    times = [1.9995, 0.0, 0.0125, 0.7, 0.0071, 1.5, 0.0139, 2.0, 0.3]
+    times = [0.0, 0.0125, 0.0071, 0.0139, 0.3005, 0.7, 1.5, 0.2, 1.9995, 2.0]
     for t in times:
         assert small.at(t) == whole.at(t), t

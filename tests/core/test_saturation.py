@@ -73,10 +73,13 @@ def test_the_anti_windup_stops_the_reference_while_the_speed_channel_saturates()
     assert np.abs(printed["T_r"]).max() > 2.0 * np.abs(held["T_r"]).max()
 
 
-@pytest.mark.parametrize(("anti_windup", "allocation"), OPTIONS)
-def test_scalar_and_array_paths_agree_under_saturation(anti_windup, allocation):
+@pytest.mark.parametrize(("anti_windup", "allocation", "target"), [
+    *((a, b, "dynamic") for a, b in OPTIONS), (True, "wheel", "static")])
+def test_scalar_and_array_paths_agree_under_saturation(anti_windup, allocation, target):
+    # (the static target reads the held reference's dv~/dt: Eq. 35 with the paused clock)
     weak = MotorParams(current_limit=1.0)  # 0.75 N m: saturates from the start
-    sc = _with(replace(preset("cycloid"), motor=weak, t_end=3.0), anti_windup, allocation)
+    sc = _with(replace(preset("cycloid"), motor=weak, t_end=3.0, target=target), anti_windup,
+               allocation)
     alone = run_scenario(sc, "analytic")
     batch = run_batch_scenario(sc, [sc.robot, replace(sc.robot, mu=0.3)])[0]
     for column in ("x", "y", "v", "T_r", "T_l", "T_r_applied"):
