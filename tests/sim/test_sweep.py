@@ -254,12 +254,14 @@ def _session(sid: int) -> list[str]:
 
 def _started_sweep(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     """A two-worker sweep in a session of its own, once its workers run; output to files
-    (a pipe held open by an orphan would hang the test)."""
+    (a pipe held open by an orphan would hang the test). Sixteen one-case batches of the
+    circle (about 0.7 s each on 4.1 at 80k steps/s), so that the sweep is still running when
+    the test signals it, on a fast machine too."""
     log = tmp_path / "stderr.txt"
     with open(log, "w") as err:
         proc = subprocess.Popen(
             [sys.executable, str(ROOT / "scripts" / "sweep_friction.py"), "--scenario",
-             "circle", "--friction", "0.5,1", "--speed-scale", "1", "--t-end", "60",
+             "circle", "--friction", "0.2:1:16", "--speed-scale", "1", "--t-end", "60",
              "--batch", "1", "--workers", "2", "--out", str(tmp_path / "sweep")],
             stdout=subprocess.DEVNULL, stderr=err, start_new_session=True)
     deadline = time.monotonic() + 60.0
