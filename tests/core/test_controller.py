@@ -327,6 +327,7 @@ def test_the_preview_tabulated_in_small_blocks_is_the_one_tabulated_at_once(monk
     sc = preset("cycloid")
     model = SlipFreeModel(sc.robot)
     whole = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
+    whole.at(0.0)  # the whole table, in one block (BLOCK is read when the table grows)
     monkeypatch.setattr(type(whole), "BLOCK", 7)
     small = Controller(model, sc.path, sc.speed_target, sc.controller, horizon=2.0).preview
     times = [0.0, 0.0125, 0.0071, 0.0139, 0.3005, 0.7, 1.5, 0.2, 1.9995, 2.0]
