@@ -252,6 +252,10 @@ def _session(sid: int) -> list[str]:
     return found
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _started_sweep(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
     """A two-worker sweep in a session of its own, once its workers run; output to files
     (a pipe held open by an orphan would hang the test). Sixteen one-case batches of the
@@ -263,7 +267,10 @@ def _started_sweep(tmp_path: Path) -> tuple[subprocess.Popen, Path]:
             [sys.executable, str(ROOT / "scripts" / "sweep_friction.py"), "--scenario",
              "circle", "--friction", "0.2:1:16", "--speed-scale", "1", "--t-end", "60",
              "--batch", "1", "--workers", "2", "--out", str(tmp_path / "sweep")],
-            stdout=subprocess.DEVNULL, stderr=err, start_new_session=True)
+            stdout=subprocess.DEVNULL, stderr=err, start_new_session=True,
+            # as in a terminal: a shell that runs the tests in the background (cmd &) has
+            # SIGINT ignored, which the child would inherit, and Python keeps it ignored
+            preexec_fn=_default_sigint)
     deadline = time.monotonic() + 60.0
     while len(_session(proc.pid)) < 5 and time.monotonic() < deadline:  # + forkserver,
         time.sleep(0.05)                                     # tracker and two workers
