@@ -1,15 +1,19 @@
 """The benchmarks measure the work they say they measure: the grid benchmark runs the grid it
 names (and extrapolates the loop only when asked), the Monte Carlo benchmark the cases it
-counts. What they time is not checked here: speed
+counts, the closed-loop floors the raw replay's motion. What they time is not checked here: speed
 is measured by the benchmarks themselves, on a quiet machine."""
 
 from __future__ import annotations
 
 import math
+from functools import partial
 
+import numpy as np
 import pytest
 
 from ttwr_mj import bench
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.run import make_plant
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -29,3 +33,30 @@ def test_the_monte_carlo_benchmark_times_the_command_beside_raw_stepping_of_its_
         out["monte_carlo_cases_per_min"] / out["monte_carlo_raw_cases_per_min"], rel=1e-12)
     assert out["monte_carlo_ratio"] > 0.0
     assert 0 <= out["monte_carlo_failed"] <= out["monte_carlo_cases"]
+
+
+def test_the_closed_loop_floor_replays_the_raw_motion_one_control_period_at_a_time() -> None:
+    # The floors of the closed-loop benchmark time the raw replay's motion with Python every
+    # control period: the same physics, so that their ratio is the interpreter's cost alone.
+    sc = preset("cycloid")
+    plant = make_plant(sc, "mujoco")
+    x, y, heading = sc.path.start_pose()
+    torques = [(0.4, 0.2), (0.3, 0.35), (-0.1, 0.2)] * 20  # 0.6 s, held 10 ms each
+    ends = []
+    calls = []
+    for run in (bench.replay, partial(bench.replay_periods, call=lambda: calls.append(1))):
+        plant.reset(x, y, heading, sc.phi0)
+        run(plant, torques, 10)
+        ends.append((plant.data.time, plant.data.qpos.copy(), plant.data.qvel.copy()))
+    (t_raw, q_raw, v_raw), (t_per, q_per, v_per) = ends
+    assert t_per == t_raw == pytest.approx(0.6)
+    assert np.array_equal(q_per, q_raw) and np.array_equal(v_per, v_raw)  # bit for bit
+    assert len(calls) == len(torques) * 10 // sc.mujoco.control_substeps
+    assert np.linalg.norm(q_raw[:2] - (x, y)) > 0.01  # the torques moved the robot
+
+
+def test_the_period_replay_refuses_samples_that_are_not_whole_control_periods() -> None:
+    sc = preset("cycloid")
+    with pytest.raises(ValueError, match="per_sample = 3 must be a multiple of "
+                                         "control_substeps = 2"):
+        bench.replay_periods(make_plant(sc, "mujoco"), [(0.0, 0.0)], 3)
