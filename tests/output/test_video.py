@@ -112,6 +112,7 @@ def test_a_short_clip_of_the_circle_has_one_frame_per_tenth_of_a_second(
     assert "% of the path covered by t = 1.5 s" in run["message"]
 
 
+@pytest.mark.slow
 @pytest.mark.render
 def test_a_montage_puts_each_friction_in_its_own_panel(gl: None, tmp_path: Path) -> None:
     out = tmp_path / "montage.mp4"

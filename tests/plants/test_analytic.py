@@ -110,6 +110,7 @@ def test_the_runner_wants_one_meta_dict_per_case() -> None:
         run_batch_closed_loop(plant, make_controller(sc), [sc, sc], t_end=1.0, meta=[{}])
 
 
+@pytest.mark.slow
 def test_a_hitch_mode_too_stiff_for_the_step_is_a_numerical_failure_not_a_regime() -> None:
     # The hitch relaxes at v g'(phi) ~ v / (a (1 - mu)); RK4 at h = 2 ms diverges once that
     # times h passes 2.785. On the cycloid (v up to 1.36 m/s) a 0.8 mm link crosses it at

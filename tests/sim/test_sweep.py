@@ -223,7 +223,8 @@ def test_a_sweep_on_a_dask_local_cluster_gives_the_aggregate_of_the_local_runner
     (["--speed-scale", "0.5,fast"], "--speed-scale '0.5,fast' is not a LIST"),
     (["--scenario", "spiral"], "scenario = 'spiral' is not one of cycloid, polynomial, circle"),
     (["--workers", "0"], "--workers = 0 must be an integer >= 1"),
-    (["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler"),
+    pytest.param(["--scheduler", "tcp://127.0.0.1:9"], "cannot reach the Dask scheduler",
+                 marks=pytest.mark.slow),  # waits for the connection's timeout
 ])
 def test_the_script_rejects_bad_input_with_exit_status_2_and_writes_nothing(
         args: list, match: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:

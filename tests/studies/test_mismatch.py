@@ -50,6 +50,7 @@ def _monte_carlo(out: Path, *args: str) -> dict:
 
 
 # ---------------------------------------------------------------------------- the command
+@pytest.mark.slow
 def test_the_same_seed_gives_an_identical_summary(tmp_path: Path) -> None:
     first = _monte_carlo(tmp_path / "a", "--cases", "4", "--seed", "3")
     again = _monte_carlo(tmp_path / "b", "--cases", "4", "--seed", "3")
@@ -190,6 +191,7 @@ def test_a_zero_spread_on_mujoco_gives_every_case_the_nominal_run() -> None:
     assert all(o.metrics == outcomes[0].metrics for o in outcomes)
 
 
+@pytest.mark.slow
 def test_the_median_interval_narrows_as_one_over_sqrt_n() -> None:
     # 64 cases are the first 64 of 256 with the same seed (the design's prefix), so one run
     # of 256 gives both. The width of a bootstrap interval of a median is noisy: the

@@ -77,6 +77,7 @@ def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() ->
     np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
 
 
+@pytest.mark.slow
 def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
     out = bench.batch(quick=True)
     assert (out["batch_size"], out["batch_rounds"], out["sweep_cases"]) == (4, 1, 8)

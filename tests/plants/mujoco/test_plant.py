@@ -509,6 +509,7 @@ def test_paper_paths_on_mujoco_are_the_analytic_ones(name, bound):
     assert dev["tractor_max_m"] < bound and dev["trailer_max_m"] < bound
 
 
+@pytest.mark.slow
 def test_gear_residual_and_caster_loads_on_every_preset():
     # 12 MuJoCo runs: |beta - mu phi| < 6e-5 rad (measured at most 2.10e-5, cycloid at
     # mu = -4: 2.9x; the soft equality's residual grows with |mu|), and both spring casters stay
