@@ -14,7 +14,8 @@ from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import cross_track, deviation, path_metrics, speed_error
 from ttwr_mj.core.model import SlipFreeModel
-from ttwr_mj.core.params import ControllerParams, RobotParams
+from ttwr_mj.core.motor import Envelope
+from ttwr_mj.core.params import ControllerParams, MotorParams, RobotParams
 from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_scenario
@@ -208,9 +209,14 @@ class PaperLaw:
         e = omega - w_t
         if self.e0 is None:
             self.e0 = e
-        sign = math.copysign(1.0, e - self.e0) if e != self.e0 else 0.0
+        surface = self.surface(e, w_t)
+        sign = math.copysign(1.0, surface) if surface != 0.0 else 0.0
         h2 = dw_t - g.lam * e - (g.gamma / g.zeta + g.epsilon * abs(e)) * sign  # Eq. 25-27
         return self.model.torques(phi, v, omega, accel, h2)
+
+    def surface(self, e: float, w_t: float) -> float:
+        """S(omega) / zeta of Eq. 26 with omega~(0) := omega(0): e - e(0)."""
+        return e - self.e0
 
 
 STATES = [(0.0, 0.3, 0.2, -0.4, 0.05), (0.1, 0.42, 0.35, -0.1, 0.08),
@@ -277,6 +283,63 @@ def test_an_unknown_disturbance_or_target_is_refused_naming_the_choices() -> Non
         Controller(*args, disturbance="d3")
     with pytest.raises(ParameterError, match=r"^target = 'fixed' is not one of dynamic, static$"):
         Controller(*args, target="fixed")
+
+
+class HeldLaw(PaperLaw):
+    """PaperLaw under the anti-windup of docs/choices.md (Motors): the reference (s~, v~, b)
+    runs on a clock that stops while the speed channel could not deliver the forward torque
+    asked at the last call, and the surface's integral of omega~' (Eq. 26) is held while the
+    steering channel was clipped at the last call; saturation is judged on the drives'
+    envelope at the slip-free wheel spins (v +- omega d/2) / r (Eq. 5-6). ``hold=False``
+    keeps the clock's stop but integrates omega~' throughout (to show the hold acting)."""
+
+    def __init__(self, sc, motor: MotorParams, hold: bool = True) -> None:
+        super().__init__(sc, "none", "dynamic")
+        self.envelope, self.hold = Envelope(motor), hold
+        self.paused, self.t_last = 0.0, None
+        self.clock_stopped = self.steering_clipped = False
+        self.held, self.w_last = 0.0, None
+
+    def surface(self, e: float, w_t: float) -> float:
+        if self.hold and self.steering_clipped:
+            self.held += w_t - self.w_last  # the part of omega~ - omega~(0) not integrated
+        self.w_last = w_t
+        return e - self.e0 + self.held
+
+    def __call__(self, ctrl: Controller, t, s, v, omega, phi):
+        if self.clock_stopped:
+            self.paused += t - self.t_last
+        self.t_last = t
+        right, left = super().__call__(ctrl, t - self.paused, s, v, omega, phi)
+        r, half = self.sc.robot.wheel_radius, 0.5 * self.sc.robot.track * omega
+        out_r = self.envelope.apply(right, (v + half) / r)
+        out_l = self.envelope.apply(left, (v - half) / r)
+        self.clock_stopped = (right + left) - (out_r + out_l) > 1e-6
+        self.steering_clipped = abs((right - left) - (out_r - out_l)) > 1e-6
+        return right, left
+
+
+def test_the_anti_windup_runs_the_papers_law_on_a_held_clock_and_a_held_surface() -> None:
+    # Drives of 0.75 N m clip the steering at every call and stop the clock after calls 3
+    # and 5; the fourth state's yaw rate puts e - e(0) at +0.07 rad/s, inside the held
+    # integral (-0.11 rad/s there), so the hold turns the sign of the sliding surface and
+    # the torques move by 0.022 N m. The controller is HeldLaw to the curvature table, as
+    # in the unsaturated law above (bound 3e-7 of the larger torque).
+    weak = MotorParams(current_limit=1.0)
+    sc = replace(preset("cycloid"), robot=RobotParams(link_length=0.4, mu=-2.0), motor=weak)
+    sc = replace(sc, controller=replace(sc.controller, anti_windup=True))
+    ctrl = Controller(SlipFreeModel(sc.robot), sc.path, sc.speed_target, sc.controller,
+                      horizon=5.0, motor=weak)
+    law, unheld = HeldLaw(sc, weak), HeldLaw(sc, weak, hold=False)
+    states = [*STATES[:3], (0.8, 0.93, 0.6, -0.443, -0.03), STATES[4]]
+    moved = []
+    for state in states:
+        got, want, without = ctrl.torques(*state), law(ctrl, *state), unheld(ctrl, *state)
+        np.testing.assert_allclose(got, want, rtol=0, atol=3e-7 * max(map(abs, want)),
+                                   err_msg=str(state))
+        moved.append(abs(want[0] - without[0]) > 0.01)
+    assert law.paused > 0.0  # the clock stood still
+    assert moved == [False, False, False, True, False]  # the hold decided the fourth call
 
 
 @pytest.mark.parametrize("disturbance", ["none", "d1", "d2"])

@@ -370,6 +370,22 @@ def test_a_nan_torque_is_reported_as_diverged():
 
 
 @pytest.mark.usefixtures("in_tmp_dir")
+def test_a_reset_whose_settling_warns_is_reported_from_the_start():
+    # reset settles the robot under zero torque before the run; a MuJoCo warning raised
+    # there is the run's failure from t = 0, and the state is not recorded, until a reset
+    # that settles cleanly
+    plant = MujocoPlant(RobotParams())
+    plant.model.opt.timestep = 5.0  # the settling steps blow up
+    plant.reset(0.0, 0.0, 0.0, 0.0)
+    status, message = plant.failure()
+    assert status is Status.DIVERGED and message.startswith("MuJoCo warning at t = 0 s")
+    assert "mjWARN_BADQ" in message and not plant.recordable()
+    plant.model.opt.timestep = plant.settings.timestep
+    plant.reset(0.0, 0.0, 0.0, 0.0)
+    assert plant.failure() is None and plant.recordable()
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
 def test_a_state_mujoco_resets_is_reported_not_hidden():
     plant = MujocoPlant(RobotParams())
     for _ in range(100):
