@@ -175,10 +175,16 @@ def test_deviation_compares_two_runs_at_equal_arc_length() -> None:
     y_b = np.where(np.isclose(s_b, 3.5), 0.1, 0.0)
     b = trajectory(s=s_b, x=s_b, y=y_b, x0=s_b - 1.0, y0=np.where(s_b > 2.0, 0.2, 0.0))
     dev = deviation(a, b)
-    assert dev["tractor_max_m"] == pytest.approx(0.1, rel=1e-3)
+    assert dev["tractor_max_m"] == pytest.approx(0.1, rel=1e-12)  # at b's sample, exactly
     assert dev["trailer_max_m"] == pytest.approx(0.2, rel=1e-12)
     assert deviation(b, a) == pytest.approx(dev, rel=1e-12)
     assert deviation(a, a) == {"tractor_max_m": 0.0, "trailer_max_m": 0.0}
+    # however short the runs: 2 mm in common, b 5 cm off at one sample in between
+    s_c = np.array([0.0, 1e-3, 2e-3])
+    c = trajectory(s=s_c, x=s_c, y=[0.0, 0.05, 0.0], x0=s_c - 1.0, y0=0 * s_c)
+    short = deviation(trajectory(s=s_c[::2], x=s_c[::2], y=[0.0, 0.0], x0=s_c[::2] - 1.0,
+                                 y0=[0.0, 0.0]), c)
+    assert short == pytest.approx({"tractor_max_m": 0.05, "trailer_max_m": 0.0}, abs=1e-15)
     with pytest.raises(ValueError, match="arc length s never decreases"):
         deviation(a, trajectory(s=s_a[::-1], x=s_a, y=s_a, x0=s_a, y0=s_a))
     with pytest.raises(ValueError, match="arc length s never decreases"):

@@ -135,12 +135,17 @@ def circle_steady_state(path: Circle, traj: Trajectory) -> dict[str, float]:
 
 def deviation(a: Trajectory, b: Trajectory) -> dict[str, float]:
     """Largest distance [m] between two runs' tractor and trailer paths at equal tractor arc
-    length s, over the arc-length range both runs cover."""
+    length s, over the arc-length range both runs cover.
+
+    Each path is linear in s between its samples, so between two consecutive samples of
+    either run the difference of the two is affine in s and its length convex: the largest
+    distance is at a sample of one run, and it is taken there exactly.
+    """
     sa, sb = a["s"], b["s"]
     if np.any(np.diff(sa) < 0) or np.any(np.diff(sb) < 0):
         raise ValueError("deviation needs runs whose arc length s never decreases")
     hi = min(sa[-1], sb[-1])
-    grid = np.linspace(0.0, hi, max(2, int(hi / 1e-3)))
+    grid = np.union1d(sa[sa <= hi], sb[sb <= hi])
     out = {}
     for label, cx, cy in (("tractor", "x", "y"), ("trailer", "x0", "y0")):
         dx = np.interp(grid, sa, a[cx]) - np.interp(grid, sb, b[cx])
