@@ -185,6 +185,14 @@ def test_deviation_compares_two_runs_at_equal_arc_length() -> None:
     short = deviation(trajectory(s=s_c[::2], x=s_c[::2], y=[0.0, 0.0], x0=s_c[::2] - 1.0,
                                  y0=[0.0, 0.0]), c)
     assert short == pytest.approx({"tractor_max_m": 0.05, "trailer_max_m": 0.0}, abs=1e-15)
+    # runs that drift apart: the largest distance is at the end of the common range, s = 1.5,
+    # which only the shorter run samples (either run first)
+    s_d, s_e = np.array([0.0, 0.7, 1.5]), np.array([0.0, 0.4, 1.1, 2.0])
+    d = trajectory(s=s_d, x=s_d, y=0 * s_d, x0=s_d - 1.0, y0=0 * s_d)
+    e = trajectory(s=s_e, x=s_e, y=0.1 * s_e, x0=s_e - 1.0, y0=0.2 * s_e)
+    for first, second in ((d, e), (e, d)):
+        assert deviation(first, second) == pytest.approx(
+            {"tractor_max_m": 0.15, "trailer_max_m": 0.3}, rel=1e-12)
     with pytest.raises(ValueError, match="arc length s never decreases"):
         deviation(a, trajectory(s=s_a[::-1], x=s_a, y=s_a, x0=s_a, y0=s_a))
     with pytest.raises(ValueError, match="arc length s never decreases"):
