@@ -6,6 +6,7 @@ is measured by the benchmarks themselves, on a quiet machine."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import partial
 
 import numpy as np
@@ -13,7 +14,8 @@ import pytest
 
 from ttwr_mj import bench
 from ttwr_mj.sim.config import preset
-from ttwr_mj.sim.run import make_plant
+from ttwr_mj.sim.loop import run_closed_loop
+from ttwr_mj.sim.run import make_controller, make_plant
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -60,3 +62,26 @@ def test_the_period_replay_refuses_samples_that_are_not_whole_control_periods() 
     with pytest.raises(ValueError, match="per_sample = 3 must be a multiple of "
                                          "control_substeps = 2"):
         bench.replay_periods(make_plant(sc, "mujoco"), [(0.0, 0.0)], 3)
+
+
+def test_the_fused_loop_is_the_closed_loop_bit_for_bit() -> None:
+    # The ceiling of the paper's controller in Python (closed_loop_fused_ratio) times the
+    # package's own run with the structure taken out: the same arithmetic in the same order,
+    # so the same trajectory to the last bit, not an approximation of it.
+    sc = replace(preset("cycloid"), t_end=6.0)
+    plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
+    x, y, heading = sc.path.start_pose()
+    plant.reset(x, y, heading, sc.phi0)
+    traj = run_closed_loop(plant, controller, sc, record_period=sc.duration)
+    plant.reset(x, y, heading, sc.phi0)
+    controller.reset(sc)
+    end = bench.fused_loop(plant, controller, sc)
+    assert end == tuple(float(traj[c][-1]) for c in ("t", "s", "v", "omega", "phi"))
+    assert end[0] == pytest.approx(6.0) and end[1] > 1.0  # it drove, for the whole run
+
+
+def test_the_fused_loop_refuses_what_it_does_not_inline() -> None:
+    sc = preset("cycloid")
+    static = make_controller(replace(sc, target="static"))
+    with pytest.raises(ValueError, match=r"fused_loop inlines the Eq\. 22 speed"):
+        bench.fused_loop(make_plant(sc, "mujoco"), static, sc)
