@@ -89,9 +89,15 @@ ROOT = Path(__file__).resolve().parents[1]
 RESULTS = Path(os.environ.get("TTWR_RESULTS", ROOT / "results"))
 
 #: The absolute floor [unit of each number] of the relative difference: numbers below it
-#: (rounding-level residuals: newton_euler_residual, 1e-10 N) compare absolutely, to
-#: rtol x floor.
+#: compare absolutely, to rtol x floor.
 FLOOR = 1e-9
+#: Rounding-level residuals, compared absolutely to these tolerances [their unit] instead:
+#: ``newton_euler_residual`` [N, N m], what Newton-Euler leaves along a sweep's slip-free
+#: twin, at most 3.2e-9 on the committed sweep. Its rounding follows the build and the CPU:
+#: 5.3e-15 between MuJoCo 4.0.1 (numpy 1.26) and 4.1 (numpy 2.4) on an AMD EPYC, up to
+#: 1.9e-13 in the slip-free cases between an Intel Xeon and an AMD EPYC on the same versions
+#: (results/versions/cpu-intel-vs-amd.json), far below the floor's 5e-18.
+RESIDUALS = {"newton_euler_residual": 1e-12}
 #: Runs that roll (validate, paper, mismatch, the slip-free friction cases): 4.0.1 against
 #: 4.1 differ by at most 6.7e-10 (validate: trailer_radius_spread_m of the analytic circle).
 RTOL = 5e-9
@@ -197,6 +203,23 @@ def assert_current(report: Mapping[str, Any], what: str, rtol: float = RTOL) -> 
         f"{RESULTS}/{what} is stale: largest relative difference {report['max_rel']:.3g} "
         f"(tolerance {rtol:g}) at {report['where']}; texts differing: {report['texts']}; "
         f"only on one side: {report['missing']}; {regenerate_hint(folder)}")
+
+
+def residuals_current(committed: Sequence[Mapping[str, Any]],
+                      fresh: Sequence[Mapping[str, Any]], what: str) -> None:
+    """Each of :data:`RESIDUALS` of the committed records equal to the fresh ones' within its
+    absolute tolerance (``what`` as for :func:`assert_current`)."""
+    folder = Path(what.split(" ")[0]).parent.as_posix()
+    for name, tolerance in RESIDUALS.items():
+        for old, new in zip(committed, fresh, strict=True):
+            moved = abs(float(old[name]) - float(new[name]))
+            assert moved <= tolerance, (
+                f"{RESULTS}/{what} is stale: {name} {old[name]} against {new[name]} made "
+                f"again (tolerance {tolerance:g}); {regenerate_hint(folder)}")
+
+
+def without_residuals(record: Mapping[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in record.items() if k not in RESIDUALS}
 
 
 def number(text: str) -> float | str:
@@ -313,14 +336,21 @@ def compare_sweep(folder: str, slice_: tuple[dict, list[dict[str, str]], dict],
                    f"{folder}/cases.csv (status and slip-free)", rtol)
     compared = [i for i, r in enumerate(committed_rows)
                 if every_row or r["slip_free"] == "True"]
-    assert_current(differences([committed_rows[i] for i in compared],
-                               [fresh_rows[i] for i in compared], tmp_path / "rows", rows=True),
+    old_rows = [committed_rows[i] for i in compared]
+    new_rows = [fresh_rows[i] for i in compared]
+    assert_current(differences([without_residuals(r) for r in old_rows],
+                               [without_residuals(r) for r in new_rows], tmp_path / "rows",
+                               rows=True),
                    f"{folder}/cases.csv (every number)", rtol)
+    residuals_current(old_rows, new_rows, f"{folder}/cases.csv (residuals)")
     # of the slice, not of the group: its frictions, and the swept friction of its first case
     own = {"frictions", "floor_friction" if swept == "friction" else "patch_friction"}
-    assert_current(differences({k: v for k, v in group.items() if k not in own},
-                               {k: v for k, v in fresh_group.items() if k not in own},
+    assert_current(differences({k: v for k, v in without_residuals(group).items()
+                                if k not in own},
+                               {k: v for k, v in without_residuals(fresh_group).items()
+                                if k not in own},
                                tmp_path / "onset"), f"{folder}/onset.json", rtol)
+    residuals_current([group], [fresh_group], f"{folder}/onset.json (residuals)")
 
 
 def test_the_friction_sweep_of_the_cycloid_at_the_papers_speed_is_the_committed_one(
