@@ -344,11 +344,11 @@ def compare_sweep(folder: str, slice_: tuple[dict, list[dict[str, str]], dict],
                    f"{folder}/cases.csv (every number)", rtol)
     residuals_current(old_rows, new_rows, f"{folder}/cases.csv (residuals)")
     # of the slice, not of the group: its frictions, and the swept friction of its first case
-    own = {"frictions", "floor_friction" if swept == "friction" else "patch_friction"}
-    assert_current(differences({k: v for k, v in without_residuals(group).items()
-                                if k not in own},
-                               {k: v for k, v in without_residuals(fresh_group).items()
-                                if k not in own},
+    # (the residuals are compared below)
+    own = {"frictions", "floor_friction" if swept == "friction" else "patch_friction",
+           *RESIDUALS}
+    assert_current(differences({k: v for k, v in group.items() if k not in own},
+                               {k: v for k, v in fresh_group.items() if k not in own},
                                tmp_path / "onset"), f"{folder}/onset.json", rtol)
     residuals_current([group], [fresh_group], f"{folder}/onset.json (residuals)")
 
