@@ -1,8 +1,8 @@
 """Stories of the ground patches (mjcf.add_patches, scenarios/ice-patch.toml): a wheel on a
 patch takes the patch's friction and not the floor's, the later of two overlapping patches
 decides, the slip-free plant ignores patches, the ice patch makes MuJoCo's wheels slide where
-it lies, the Coulomb estimate reads the friction under each wheel, and bad patches in a
-scenario file are clear errors."""
+it lies and every contact on it pushes out of its top, the Coulomb estimate reads the friction
+under each wheel, and bad patches in a scenario file are clear errors."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ from ttwr_mj.core.params import WHEELS, GroundPatch, MujocoSettings, RobotParams
 from ttwr_mj.plants.mujoco import mjcf, names
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import SCENARIO_DIR, load_scenario
-from ttwr_mj.sim.run import run_scenario
+from ttwr_mj.sim.run import make_controller, make_plant, run_scenario
 
 ICE = SCENARIO_DIR / "ice-patch.toml"
 
@@ -92,6 +92,40 @@ def test_the_ice_patch_leaves_the_slip_free_plant_unchanged_and_makes_mujoco_sli
     # measured: 0.059 m/s on the patch, 5.4e-4 m/s elsewhere and without the patch
     assert lat[on].max() > 10.0 * lat_bare.max()
     assert lat[~on].max() < 2.0 * lat_bare.max()
+
+
+def test_every_contact_on_the_ice_patch_pushes_out_of_its_top():
+    """The mat's top is flat: a wheel or caster that touches it is pushed up and out of it.
+    On the top the contact normal is vertical; on the mat's edge (a step of h = 20 um) it
+    tilts, as far as 1 - z = e / r for a round body of radius r whose bottom is e below the
+    top: with e at most 2 h (the step, and as much penetration), z >= 1 - 2 h / r (0.9996 for
+    the wheels, 0.9984 for the casters; measured over this crossing: 0.99983 and 0.99986).
+    The wheels are ellipsoids and the mat a box, a pair for MuJoCo's general convex collider
+    (nativeccd), whose EPA stage reversed the normal of some shallow contacts before MuJoCo
+    4.2.0 (its changelog's fix 44), pulling the body into the mat: z = -1 in 37 of the 1833
+    contacts of this crossing on 4.0.1 and 4.1.0, none on 4.2.0. That is why 4.2.0 is the
+    lowest release supported (models/CHANGELOG.md)."""
+    sc = load_scenario(ICE)
+    plant, controller = make_plant(sc, "mujoco"), make_controller(sc)
+    model, data = plant.model, plant.data
+    patch = model.geom(names.PATCH_GEOM.format(index=0)).id
+    x, y, heading = sc.path.start_pose()
+    plant.reset(x, y, heading, sc.phi0)
+    controller.reset(sc)
+    obs = plant.measure()
+    contacts = []  # (z of the normal out of the mat, the least z the geometry allows)
+    while obs is not None and obs.t < 4.2:  # the robot is on the mat from 2.9 s to 3.9 s
+        obs = plant.advance(*controller(obs))
+        for con in data.contact[:data.ncon]:
+            if patch in (con.geom1, con.geom2):  # the frame's normal points from geom1 out
+                body = con.geom2 if con.geom1 == patch else con.geom1
+                radius = model.geom_size[body][0]  # the sphere's, the tire's in its plane
+                z = con.frame[2] if con.geom1 == patch else -con.frame[2]
+                contacts.append((z, 1.0 - 2.0 * mjcf.PATCH_THICKNESS / radius))
+    assert obs is not None, plant.failure()
+    assert len(contacts) > 1000  # every period the robot is on the mat
+    z, least = np.array(contacts).T
+    assert (z >= least).all(), f"{(z < least).sum()} contacts pull into the mat: z = {z.min()}"
 
 
 def test_the_coulomb_estimate_reads_the_friction_under_each_wheel():
