@@ -32,13 +32,15 @@ cores shared with other work, two thirds of it the four Monte Carlo cases and th
 
 Tolerances. Made again on the versions and the machine that made them, every slice agrees
 bit for bit (measured on every folder). Other machines and releases round differently: the
-tolerances are a few times the differences measured between MuJoCo 4.0.1 with numpy 1.26 and
-scipy 1.11 (the lowest-versions CI pass) and MuJoCo 4.1 with numpy 2.4 and scipy 1.17 (which
-made results/), written beside each; a change of the model or the controller moves these
-numbers by millimetres or percent (1e-3 relative and more). The runs of the friction sweep
-past the onset of slip are chaotic: there rounding grows to tens of percent between releases
-(74 % in the cycloid x1 group; results/versions/README.md), so of those only the verdicts
-(status, slip-free) are compared.
+tolerances are a few times the largest differences measured between the two ends of CI
+(MuJoCo 4.2.0 with numpy 1.26 and scipy 1.11, the lowest-versions pass, against numpy 2.4
+and scipy 1.17, which made results/), and between two kinds of CPU (an Intel Xeon and an AMD
+EPYC, results/versions/cpu-intel-vs-amd.json), written beside each; a change of the model or
+the controller moves these numbers by millimetres or percent (1e-3 relative and more). The
+runs of the friction sweep past the onset of slip are chaotic: there rounding grows to tens
+of percent between releases (74 % in the cycloid x1 group from MuJoCo 4.0.1 to 4.1;
+results/versions/README.md), so of those only the verdicts (status, slip-free) are
+compared.
 
 Not compared:
 
@@ -94,21 +96,22 @@ FLOOR = 1e-9
 #: Rounding-level residuals, compared absolutely to these tolerances [their unit] instead:
 #: ``newton_euler_residual`` [N, N m], what Newton-Euler leaves along a sweep's slip-free
 #: twin, at most 3.2e-9 on the committed sweep. Its rounding follows the build and the CPU:
-#: 5.3e-15 between MuJoCo 4.0.1 (numpy 1.26) and 4.1 (numpy 2.4) on an AMD EPYC, up to
-#: 1.9e-13 in the slip-free cases between an Intel Xeon and an AMD EPYC on the same versions
+#: 5.3e-15 between the two ends of CI on an AMD EPYC, up to 1.9e-13 in the slip-free cases
+#: between an Intel Xeon and an AMD EPYC on the same versions
 #: (results/versions/cpu-intel-vs-amd.json), far below the floor's 5e-18.
 RESIDUALS = {"newton_euler_residual": 1e-12}
-#: Runs that roll (validate, paper, mismatch, the slip-free friction cases): 4.0.1 against
-#: 4.1 differ by at most 6.7e-10 (validate: trailer_radius_spread_m of the analytic circle).
+#: Runs that roll (validate, paper, mismatch, the slip-free friction cases): the ends of CI
+#: differ by at most 6.7e-10 (validate: trailer_radius_spread_m of the analytic circle).
 RTOL = 5e-9
-#: The controllers across the ice patch, a sharp slip: 9.6e-8 (the baseline's
-#: tractor_rms_m).
+#: The controllers across the ice patch, a sharp slip: 1.3e-9 between the ends of CI, 8.4e-8
+#: between the two CPUs (both the baseline's tractor_rms_m).
 CONTROLLERS_RTOL = 5e-7
-#: The ice patch sweep, its cases that slip on the patch and recover included: 4.5e-6
-#: (trailer_deviation_max_m of a slip-free case).
-ICE_RTOL = 2e-5
+#: The ice patch sweep, its cases that slip on the patch and recover included: 4.4e-9
+#: between the ends of CI (trailer_deviation_max_m of a slip-free case), 1.4e-6 between the
+#: two CPUs (tractor_off_path_max_m of a slip-free case).
+ICE_RTOL = 5e-6
 #: The video's poster against its last frame drawn again [mean |difference|, 0-255 levels]:
-#: 0 on the same versions; 0.0092 with MuJoCo 4.0.1 and Pillow 10.1 (83 pixels of the text
+#: 0 on the same versions; 0.0092 with Pillow 10.1 (CI's second pass; 83 pixels of the text
 #: and of the lines differ). The friction label alone ("friction 0.5") moves it by 0.076,
 #: 1 % more tractor mass by 0.36.
 POSTER_TOLERANCE = 0.03
@@ -252,7 +255,7 @@ def validate_slice() -> tuple[dict, dict]:
 def test_the_validation_of_the_circle_is_the_committed_one(validate_slice, tmp_path):
     """Both plants' metrics, their deviation, the slip and the gear residual of the circle;
     the scenario it ran (the preset with the recorded actuator) as summary.json records it.
-    4.0.1 against 4.1: 6.7e-10."""
+    The ends of CI: 6.7e-10."""
     committed, fresh = validate_slice
     assert_current(differences(committed, fresh, tmp_path), "validate/summary.json")
 
@@ -267,7 +270,7 @@ def paper_slice() -> tuple[dict, dict]:
 
 def test_the_data_of_fig3_are_the_committed_ones(paper_slice, tmp_path):
     """Every number of Fig. 3: the target curve drawn, the summaries and thinned series of the
-    d1 cycloid with the dynamic and the static target on every column. 4.0.1 against 4.1: 6.7e-11
+    d1 cycloid with the dynamic and the static target on every column. The ends of CI: 8.5e-11
     (max_gear_residual_rad)."""
     committed, fresh = paper_slice
     assert_current(differences(committed, fresh, tmp_path), "paper/fig3.json")
@@ -357,11 +360,11 @@ def test_the_friction_sweep_of_the_cycloid_at_the_papers_speed_is_the_committed_
         tmp_path):
     """The cases of the cycloid x1 that bracket its onset (friction 0.4614: slipped, 0.6195:
     slip-free) and the largest (1.5): their statuses and verdicts; every number of the
-    slip-free ones (4.0.1 against 4.1: 3.5e-10, max_gear_residual_rad); the measured onset,
-    its bracket and the Coulomb prediction (5.8e-13: the floor, the smallest slip of the
+    slip-free ones (the ends of CI: 1.0e-11, max_long_slip_trailer_right); the measured
+    onset, its bracket and the Coulomb prediction (3.3e-13: the floor, the smallest slip of the
     slice's slip-free cases, is the group's to rounding). The runs past the onset are
-    compared by their verdicts only: chaotic (4.0.1 against 4.1: up to 74 % in the slipping
-    wheels' slip)."""
+    compared by their verdicts only: chaotic (MuJoCo 4.0.1 against 4.1: up to 74 % in the
+    slipping wheels' slip)."""
     slice_ = sweep_slice("friction", *FRICTION_GROUP, tmp_path / "run")
     compare_sweep("friction", slice_, tmp_path, rtol=RTOL, every_row=False)
 
@@ -369,9 +372,8 @@ def test_the_friction_sweep_of_the_cycloid_at_the_papers_speed_is_the_committed_
 def test_the_ice_patch_sweep_is_the_committed_one(tmp_path):
     """The patch frictions of scenarios/ice-patch.toml that bracket the onset (0.072:
     slipped on the patch, 0.139: slip-free) and the largest (1): every number of their rows
-    (the slip on the patch is no breakdown: 4.0.1 against 4.1 differ by 1.9e-6 in the cases
-    that slip, 4.5e-6 in those that do not, trailer_deviation_max_m) and the onset
-    (1.5e-12)."""
+    (the slip on the patch is no breakdown: the ends of CI differ by 4.4e-9, the two CPUs
+    by 1.4e-6, both in a slip-free case) and the onset (4.5e-13)."""
     slice_ = sweep_slice("ice-patch", None, None, tmp_path / "run")
     compare_sweep("ice-patch", slice_, tmp_path, rtol=ICE_RTOL, every_row=True)
 
@@ -386,8 +388,8 @@ def test_the_first_monte_carlo_cases_are_the_committed_ones(name, tmp_path):
     leaves the path: friction drawn below the onset), the first case that did, drawn again
     from the seed, case count, spread scale and spreads its summary.json records and run as
     ``ttwr-mj monte-carlo`` runs them (one batch, the controller of the nominal robot): their
-    sampled values, statuses, ends and metrics in cases.csv. 4.0.1 against 4.1: at most
-    6.9e-12 (max_longitudinal_slip_mps)."""
+    sampled values, statuses, ends and metrics in cases.csv. The ends of CI: at most
+    7.8e-12 (max_longitudinal_slip_mps)."""
     folder = f"mismatch/{name}"
     file = f"{folder}/summary.json"
     summary = read_json(file)
@@ -420,7 +422,7 @@ def test_the_controllers_across_the_ice_patch_of_the_cycloid_are_the_committed_o
     """The paper's controller and the baseline on MuJoCo across the cycloid's ice patch,
     run as ``ttwr-mj controllers`` runs them with the settings of runs.meta.json: cross-track
     errors, torques, slip and the return to the path, and their verdict, as runs.json holds
-    them. 4.0.1 against 4.1: 9.6e-8 (the baseline's tractor_rms_m)."""
+    them. The ends of CI: 1.3e-9, the two CPUs: 8.4e-8 (the baseline's tractor_rms_m)."""
     meta, name = "controllers/runs.meta.json", "controllers/runs.json"
     paths, t_end, tolerance = (recorded(read_json(meta), meta, "settings", k)
                                for k in ("paths", "t_end", "return_tolerance_m"))

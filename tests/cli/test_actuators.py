@@ -106,8 +106,9 @@ def test_actuator_ideal_reproduces_the_committed_validation():
         m = path_metrics(sc.path, traj, sc.speed_target)
         ref = committed["cycloid"][engine]
         assert m["status"] == ref["status"] == "ok"
-        # the slip-free plant is exact; MuJoCo's numbers may come from MuJoCo 4.0.1, which
-        # the validation summary agrees with to 1.7e-10 relative (results/versions/README.md)
+        # the slip-free plant is exact; MuJoCo's may be made with the lowest numpy and scipy
+        # (CI's second pass), whose validation numbers agree with the committed ones to
+        # 6.7e-10 relative (tests/test_results_current.py)
         rel = 1e-12 if engine == "analytic" else 1e-9
         for side in ("tractor", "trailer"):
             for key in ("cross_track_max_m", "cross_track_rms_m"):
