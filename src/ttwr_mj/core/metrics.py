@@ -48,6 +48,47 @@ def cross_track(path: Curve, points: np.ndarray) -> np.ndarray:
     return dist
 
 
+#: Spacing [m] of the path polyline progress is measured on, and how far [m] beyond the
+#: distance P moved since the last sample its next nearest point is looked for.
+PROGRESS_STEP = 2e-3
+PROGRESS_REACH = 0.25
+
+
+def progress(path: Curve, points: np.ndarray) -> np.ndarray:
+    """Progress [m] along the path at each point (N, 2) of a run, in order: the arc length of
+    the path point nearest the point, looked for only ahead of the previous progress.
+
+    The nearest point is a local projection onto the path's polyline at ``PROGRESS_STEP``
+    (exact on the segments, so within about PROGRESS_STEP^2 k / 8 of the curve): for point k
+    it is searched between progress p_{k-1} and p_{k-1} + d_k + ``PROGRESS_REACH``, d_k the
+    distance from point k-1 (from the path's start for the first point), so that a closed or
+    multi-lap path is followed lap by lap, never jumped across. Progress never decreases:
+    p_k = max(p_{k-1}, that foot). Unlike the odometry s (the integrated speed), it does not
+    count the distance a skid or a detour travels: a run has reached its goal only when its
+    progress has.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    grid, xy = path.sample(PROGRESS_STEP)
+    seg = np.diff(xy, axis=0)
+    seg_len2 = np.einsum("ij,ij->i", seg, seg)
+    ds = grid[1] - grid[0]
+    out = np.empty(len(points))
+    prev_s, prev_pt = 0.0, xy[0]
+    last = len(seg) - 1
+    for k, pt in enumerate(points.tolist()):
+        reach = math.hypot(pt[0] - prev_pt[0], pt[1] - prev_pt[1]) + PROGRESS_REACH
+        i0 = min(int(prev_s / ds), last)
+        i1 = min(int((prev_s + reach) / ds) + 1, last) + 1
+        rel = np.asarray(pt) - xy[i0:i1]
+        u = np.clip(np.einsum("ij,ij->i", rel, seg[i0:i1]) / seg_len2[i0:i1], 0.0, 1.0)
+        d2 = np.einsum("ij,ij->i", rel - u[:, None] * seg[i0:i1], rel - u[:, None] * seg[i0:i1])
+        j = int(np.argmin(d2))
+        prev_s = max(prev_s, float(grid[i0 + j] + u[j] * ds))
+        out[k] = prev_s
+        prev_pt = pt
+    return np.minimum(out, path.length)
+
+
 def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else float("nan")
 
@@ -90,8 +131,8 @@ def speed_error(speed: SpeedProfile, traj: Trajectory) -> np.ndarray:
 
 def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = None) -> dict:
     """The metrics every run reports (keys of ``results/*/summary.json``); ``path_covered``
-    is the fraction of the path's length the tractor travelled (s_end / length, at most 1):
-    the metrics of a run that ended early describe that part only."""
+    is the tractor's :func:`progress` at the end over the path's length: the metrics of a
+    run that ended early describe that part only."""
     tractor = cross_track(path, traj.tractor_xy())
     trailer = cross_track(path, traj.trailer_xy())
     out: dict[str, Any] = {
@@ -99,7 +140,7 @@ def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = Non
         "t_end_s": float(traj["t"][-1]),
         "s_end_m": float(traj["s"][-1]),
         "path_length_m": path.length,
-        "path_covered": min(float(traj["s"][-1]) / path.length, 1.0),
+        "path_covered": float(progress(path, traj.tractor_xy())[-1]) / path.length,
         "tractor": {"cross_track_rms_m": _rms(tractor), "cross_track_max_m": float(tractor.max())},
         "trailer": {"cross_track_rms_m": _rms(trailer), "cross_track_max_m": float(trailer.max())},
     }

@@ -1,33 +1,41 @@
 """The physical regime of a run: rolled, slipped, lost the path, stalled or incomplete,
 judged once, with the criteria in one place (:class:`Criteria`, recorded with every run).
 
-A run whose loop ended normally (at the end of the path or at t_end) gets its status here
+A run whose loop ended normally (at its goal or at t_end) gets its status here
 (:func:`judge`, in this order):
 
 1. ``lost``: the tractor's largest distance to the path (:func:`~ttwr_mj.core.metrics.
-   cross_track`, the path extended by its end tangents) exceeds ``path_tolerance``;
-2. ``stalled`` / ``incomplete``: it ended at t_end having covered less than ``completion``
-   of the path (s / length), ``stalled`` when P moved less than ``stall_distance`` over the
-   last ``stall_time``, else ``incomplete``;
+   cross_track`, the path extended by its end tangents) exceeds ``path_tolerance``, or the
+   trailer's largest distance to the path its slip-free twin's trailer followed does (when
+   the twin is given: the settling a start causes is then no failure); ``left_path`` says
+   which body;
+2. ``stalled`` / ``incomplete``: it ended at t_end with a progress
+   (:func:`~ttwr_mj.core.metrics.progress`, the arc length of the path point nearest P, not
+   the distance travelled) short of ``completion`` of the path, or off the path at the end;
+   ``stalled`` when the run lasted at least ``stall_time`` and P moved less than
+   ``stall_distance`` over its last ``stall_time``, else ``incomplete``;
 3. ``slipped``: some loaded wheel's contact point slid faster than ``slip_speed``
    (:func:`slipping`; MuJoCo runs only: the slip-free plant has no slip);
 4. ``ok`` (rolled) otherwise.
 
 Runs that stopped on a failure keep their status (``singular``, ``diverged``, ``error``,
-``timeout``); for every run :func:`summary` gives the fraction of the path covered, so that
-the metrics of a run that ended early are never read as those of a whole run.
+``timeout``), and so do runs that tipped over (``tipped``, a regime the plant detects);
+for every run :func:`summary` gives the fraction of the path covered, so that the metrics
+of a run that ended early are never read as those of a whole run.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import require_positive, require_range
-from ttwr_mj.core.metrics import cross_track
+from ttwr_mj.core.metrics import cross_track, progress
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.trajectory import FAILURES, Status, Trajectory
 
@@ -65,6 +73,8 @@ class Criteria:
 
 #: The criteria every run is judged by.
 CRITERIA = Criteria()
+#: Spacing [m] of a twin's path when a body's distance from it is taken (:func:`off_reference`).
+REFERENCE_STEP = 2e-3
 
 
 def slip_speeds(traj: Trajectory) -> np.ndarray | None:
@@ -114,24 +124,54 @@ def slip_summary(traj: Trajectory, criteria: Criteria = CRITERIA) -> dict[str, f
             "slip_speed_max_mps": float(speeds.max())}
 
 
-def summary(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA) -> dict[str, Any]:
-    """What the regime is judged on, JSON-ready: the fraction of the path covered
-    (``path_covered`` = s_end / length, at most 1), whether that is the whole path
-    (``complete``), the tractor's largest cross-track error and when, the distance P moved
-    over the last ``stall_time``, the slip of :func:`slip_summary` and the criteria."""
+def off_reference(points: np.ndarray, reference: np.ndarray,
+                  step: float = REFERENCE_STEP) -> np.ndarray:
+    """Distance [m] of each point (N, 2) to the polyline ``reference`` (M, 2): a run's body
+    against the path its slip-free twin's body followed. The polyline is resampled at
+    ``step`` [m] and the distance taken to the nearest resampled point (within step / 2 of
+    the distance to the polyline)."""
+    ref = np.asarray(reference, dtype=float).reshape(-1, 2)
+    seg = np.hypot(*np.diff(ref, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    grid = np.linspace(0.0, arc[-1], max(2, math.ceil(arc[-1] / step) + 1))
+    dense = np.column_stack([np.interp(grid, arc, ref[:, 0]), np.interp(grid, arc, ref[:, 1])])
+    dist, _ = cKDTree(dense).query(np.asarray(points, dtype=float).reshape(-1, 2))
+    return dist
+
+
+def summary(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
+            twin: Trajectory | None = None) -> dict[str, Any]:
+    """What the regime is judged on, JSON-ready: the tractor's :func:`~ttwr_mj.core.metrics.
+    progress` along the path at the end (``progress_m``) and as a fraction of the path
+    (``path_covered``), whether that is the whole path (``complete``: at least
+    ``completion`` of it, the tractor on the path at the end), the distance from P to the
+    path's end (``goal_distance_m``), the tractor's largest cross-track error and when, the
+    trailer's largest distance from the path its slip-free ``twin``'s trailer followed
+    (``trailer_off_twin_max_m``, None without a twin), which bodies left the path
+    (``left_path``), the distance P moved over the last ``stall_time``, the slip of
+    :func:`slip_summary` and the criteria."""
     if not len(traj):
-        return {"path_covered": 0.0, "complete": False, "criteria": criteria.to_dict()}
-    covered = min(float(traj["s"][-1]) / path.length, 1.0)
-    off = cross_track(path, traj.tractor_xy())
+        return {"path_covered": 0.0, "progress_m": 0.0, "complete": False, "left_path": None,
+                "criteria": criteria.to_dict()}
+    xy = traj.tractor_xy()
+    done = float(progress(path, xy)[-1])
+    off = cross_track(path, xy)
     k = int(np.argmax(off))
     t = traj["t"]
     recent = t >= t[-1] - criteria.stall_time
-    xy = traj.tractor_xy()[recent]
-    moved = float(np.hypot(*(xy[-1] - xy[0]))) if len(xy) else 0.0
-    return {"path_covered": covered, "complete": covered >= criteria.completion,
+    moved = float(np.hypot(*(xy[recent][-1] - xy[recent][0])))
+    covered = done / path.length
+    trailer = None if twin is None or not len(twin) else float(
+        off_reference(traj.trailer_xy(), twin.trailer_xy()).max())
+    left = [body for body, value in (("tractor", float(off[k])), ("trailer", trailer))
+            if value is not None and value > criteria.path_tolerance]
+    return {"path_covered": covered, "progress_m": done,
+            "complete": covered >= criteria.completion and off[-1] <= criteria.path_tolerance,
+            "goal_distance_m": float(np.hypot(*(xy[-1] - path.position(path.length)))),
             "tractor_off_path_max_m": float(off[k]), "tractor_off_path_t_s": float(t[k]),
-            "moved_last_m": moved, **slip_summary(traj, criteria),
-            "criteria": criteria.to_dict()}
+            "trailer_off_twin_max_m": trailer, "left_path": " and ".join(left) or None,
+            "duration_s": float(t[-1] - t[0]), "moved_last_m": moved,
+            **slip_summary(traj, criteria), "criteria": criteria.to_dict()}
 
 
 def covered_path(traj: Trajectory) -> bool:
@@ -141,25 +181,36 @@ def covered_path(traj: Trajectory) -> bool:
             and bool(traj.meta.get("regime", {}).get("complete", False)))
 
 
-def judge(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA) -> Trajectory:
+def judge(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
+          twin: Trajectory | None = None) -> Trajectory:
     """``traj`` with the status of its physical regime (see the module notes) and
-    ``meta["regime"]`` (:func:`summary`). A run that stopped on a failure or at the
-    singularity keeps its status and message."""
-    info = summary(path, traj, criteria)
+    ``meta["regime"]`` (:func:`summary`; ``twin``, the run's slip-free twin, judges the
+    trailer too). A run that stopped on a failure, at the singularity or tipped over keeps
+    its status and message."""
+    info = summary(path, traj, criteria, twin)
     meta = {**traj.meta, "regime": info}
     status, message = traj.status, traj.message
     if status == Status.OK and len(traj):
         pct = f"{100.0 * info['path_covered']:.1f} %"
-        if info["tractor_off_path_max_m"] > criteria.path_tolerance:
+        if info["left_path"] is not None:
             status = Status.LOST
-            message = (f"the tractor left the path: {info['tractor_off_path_max_m']:.3g} m off "
-                       f"at t = {info['tractor_off_path_t_s']:.3g} s (tolerance "
+            parts = []
+            if info["tractor_off_path_max_m"] > criteria.path_tolerance:
+                parts.append(f"the tractor {info['tractor_off_path_max_m']:.3g} m off the path "
+                             f"at t = {info['tractor_off_path_t_s']:.3g} s")
+            if "trailer" in info["left_path"]:
+                parts.append(f"the trailer {info['trailer_off_twin_max_m']:.3g} m off its "
+                             "slip-free twin's path")
+            message = (f"{info['left_path']} left the path: {'; '.join(parts)} (tolerance "
                        f"{criteria.path_tolerance:g} m); {pct} of the path covered")
         elif not info["complete"]:
-            stalled = info["moved_last_m"] < criteria.stall_distance
+            stalled = (info["duration_s"] >= criteria.stall_time
+                       and info["moved_last_m"] < criteria.stall_distance)
             status = Status.STALLED if stalled else Status.INCOMPLETE
-            message = (f"{pct} of the path covered by t = {traj['t'][-1]:.3g} s; P moved "
-                       f"{info['moved_last_m']:.3g} m in the last {criteria.stall_time:g} s")
+            message = (f"{pct} of the path covered by t = {traj['t'][-1]:.3g} s, "
+                       f"{info['goal_distance_m']:.3g} m from the goal; P moved "
+                       f"{info['moved_last_m']:.3g} m in the last "
+                       f"{min(criteria.stall_time, info['duration_s']):.3g} s")
         elif info["slip_speed_max_mps"] > criteria.slip_speed:
             status = Status.SLIPPED
             message = (f"wheels slipped for {info['slip_time_s']:.3g} s (up to "

@@ -46,15 +46,17 @@ class Status(enum.StrEnum):
     STALLED = "stalled"  # ended at t_end short of the path's end, no longer moving
     INCOMPLETE = "incomplete"  # ended at t_end short of the path's end, still moving
     SINGULAR = "singular"  # |beta| reached pi/2, the singularity of the slip-free model
-    DIVERGED = "diverged"  # numerical failure or unphysical state: non-finite state, MuJoCo
-    #                        warning, the robot left the ground (flight) or tipped over
+    TIPPED = "tipped"  # a body tipped over, or the robot reared up or left the ground
+    #                    (MuJoCo): physics the planar models do not describe, a result
+    DIVERGED = "diverged"  # numerical failure: non-finite state, MuJoCo warning, a body
+    #                        sunk into the floor
     ERROR = "error"  # an exception in the run
     TIMEOUT = "timeout"  # the run exceeded its wall-clock budget
 
 
 #: Statuses that are results of the physics (of the slip-free model, for ``singular``).
 REGIMES = frozenset({Status.OK, Status.SLIPPED, Status.LOST, Status.STALLED,
-                     Status.INCOMPLETE, Status.SINGULAR})
+                     Status.INCOMPLETE, Status.TIPPED, Status.SINGULAR})
 #: Statuses of a run that failed: its numbers describe no physical regime.
 FAILURES = frozenset({Status.DIVERGED, Status.ERROR, Status.TIMEOUT})
 

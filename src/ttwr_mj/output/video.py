@@ -529,7 +529,8 @@ def render_frictions(scenario: Scenario, frictions: Sequence[float], out: str | 
     Every renderer is opened before the first simulation, so a missing OpenGL backend
     (:class:`GLUnavailableError`) fails at once. Each panel has ``width`` x ``height`` px and
     shows the analytic ghost (friction plays no part in it: one analytic run for all). The run
-    stops at ``t_end`` [s] (default: the scenario's duration) or at the end of the path.
+    stops at ``t_end`` [s] (default: the scenario's duration) or at the goal
+    (:func:`ttwr_mj.sim.loop.at_goal`).
 
     Returns
     -------

@@ -5,7 +5,9 @@ The two runners do the same thing in the same order, case by case: reset the con
 the scenario, call it on the plant's observation (:class:`~ttwr_mj.core.contract.Observation`,
 the controller contract of :mod:`ttwr_mj.core.contract`), record a sample every
 ``record_period`` (rounded to whole control periods) and at the last step, stop at ``t_end``
-or at the end of the scenario's path, and stop a case whose plant fails, whose controller
+or at the goal (:func:`at_goal`: P within the path tolerance of the path's end, once it has
+travelled the path's length; a robot that skidded off the path drives on until it gets
+there or t_end), and stop a case whose plant fails, whose controller
 returns a non-finite torque (``diverged``) or whose controller raises or returns anything but
 two torques (``error``, a message naming the controller: never a traceback), with its status
 and message, its state at the failure recorded when it is one of the run
@@ -29,6 +31,7 @@ from ttwr_mj.core.contract import Observation, TorqueController, controller_name
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.motor import Envelope
 from ttwr_mj.core.params import MotorParams
+from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Status, Trajectory
 from ttwr_mj.plants.base import BatchPlant, Plant
 from ttwr_mj.sim.scenario import Scenario
@@ -72,6 +75,14 @@ def _reset(controller: Any, scenario: Scenario) -> str | None:
     return None
 
 
+def at_goal(path_end: np.ndarray, s: Any, x: Any, y: Any, s_end: float) -> Any:
+    """Whether P has reached the goal: travelled at least the path's length ``s_end`` [m]
+    and within the path tolerance (:data:`~ttwr_mj.core.regime.CRITERIA`) of the path's end
+    point ``path_end`` (floats or arrays)."""
+    return (s >= s_end) & (np.hypot(x - path_end[0], y - path_end[1])
+                           <= CRITERIA.path_tolerance)
+
+
 #: The torques recorded at a sample where the controller gave none (it raised).
 NO_TORQUE = (math.nan, math.nan)
 
@@ -82,7 +93,7 @@ def run_closed_loop(
     meta: dict[str, Any] | None = None, progress: Callable[[float], None] | None = None,
 ) -> Trajectory:
     """Drive ``plant`` with ``controller`` along ``scenario``'s path until t_end [s] or the
-    end of the path.
+    goal (:func:`at_goal`).
 
     The runner sets the plant's ``path`` to the scenario's (the observations carry it), calls
     ``controller.reset(scenario)``, then the controller on every observation. Samples are
@@ -97,6 +108,7 @@ def run_closed_loop(
     t_end = scenario.duration if t_end is None else t_end
     record_period = scenario.record_period if record_period is None else record_period
     s_end = scenario.path.length
+    goal = scenario.path.position(s_end)
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
     plant.path = scenario.path
@@ -119,7 +131,8 @@ def run_closed_loop(
         except (TypeError, ValueError):
             failed = _malformed(controller, obs.t, result)
             break
-        done = step >= n_steps or obs.s >= s_end
+        done = step >= n_steps or (obs.s >= s_end and at_goal(goal, obs.s, obs.x, obs.y,
+                                                             s_end))
         if step % n_record == 0 or done:
             samples.append(sample())
             torques.append((torque_right, torque_left))
@@ -293,8 +306,8 @@ def run_batch_closed_loop(
     scenarios: Sequence[Scenario], *, t_end: float | None = None,
     record_period: float | None = None, meta: Sequence[dict[str, Any]] | None = None,
 ) -> list[Trajectory]:
-    """Drive the N cases of ``plant`` until each reaches t_end [s] or the end of the path
-    or fails; one trajectory per case.
+    """Drive the N cases of ``plant`` until each reaches t_end [s] or the goal
+    (:func:`at_goal`) or fails; one trajectory per case.
 
     ``controller`` is a vectorised controller (``vectorised = True``: called once per control
     period on the observation of arrays, reset for ``scenarios[0]``) or a sequence of N
@@ -319,6 +332,7 @@ def run_batch_closed_loop(
     t_end = first.duration if t_end is None else t_end
     record_period = first.record_period if record_period is None else record_period
     s_end = first.path.length
+    goal = first.path.position(s_end)
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
     command = _CaseByCase(controller, n)
@@ -355,8 +369,8 @@ def run_batch_closed_loop(
             s = obs.s
             if step >= n_steps:
                 done = active.copy()
-            elif s.max() >= s_end:  # some case is at the end of the path (or frozen there)
-                done = active & (s >= s_end)
+            elif s.max() >= s_end:  # some case may be at the goal (or frozen there)
+                done = active & at_goal(goal, s, obs.x, obs.y, s_end)
             else:
                 done = None
             ending = done is not None and bool(done.any())

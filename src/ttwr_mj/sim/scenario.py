@@ -33,12 +33,13 @@ class Scenario:
     ``speed`` is the tangential speed target of the dynamic target; ``static_speed`` the one
     of the static target (Eq. 35), defaulting to ``speed``. ``speed_scale`` (kappa) makes the
     run kappa times faster over the same path (see :class:`~ttwr_mj.target.SpeedProfile`),
-    and divides ``t_end``. A run ends at the end of the path or at t_end, whichever is first.
-    ``actuator`` is ``"motor"`` (the drives of ``motor`` on both plants, the default) or
-    ``"ideal"`` (the paper's unlimited torque sources); ``patches`` are the ground patches of
-    the MuJoCo floor (the slip-free plant ignores them). ``controller_class`` is a user's
-    controller (:class:`~ttwr_mj.sim.controllers.ControllerClass`) that drives the run
-    instead of the paper's, whose gains ``controller`` then holds unused; None: the paper's.
+    and divides ``t_end``. A run ends at its goal (the end of the path reached) or at t_end,
+    whichever is first. ``actuator`` is ``"motor"`` (the drives of ``motor`` on both plants,
+    the default) or ``"ideal"`` (the paper's unlimited torque sources); ``patches`` are the
+    ground patches of the MuJoCo floor (the slip-free plant ignores them).
+    ``controller_class`` is a user's controller
+    (:class:`~ttwr_mj.sim.controllers.ControllerClass`) that drives the run instead of the
+    paper's, whose gains ``controller`` then holds unused; None: the paper's.
     """
 
     name: str

@@ -304,7 +304,7 @@ class BatchMujocoPlant:
         if bad.any() or not math.isfinite(vals.sum()):  # the rare path: find the cases
             bad |= ~np.isfinite(vals).all(axis=0)
             for i in np.flatnonzero(bad & cases & ~self._failed).tolist():
-                self._fail(i, Status.DIVERGED, LIMITS.message(
+                self._fail(i, *LIMITS.verdict(
                     self._sd[i].tolist(), float(self._time[i]), self.sensors,
                     float(self._r[i])))
 

@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 
 from ttwr_mj.core.errors import ModelError
+from ttwr_mj.core.trajectory import Status
 from ttwr_mj.plants.mujoco import names
 
 _OBJ = mujoco.mjtObj
@@ -74,11 +75,14 @@ class ModelIndex:
 
 @dataclass(frozen=True)
 class StateLimits:
-    """When a MuJoCo state stops being a robot on its wheels: a failure, not a result.
+    """When a MuJoCo state stops being a robot on its wheels.
 
     A body tipped over when it tilts more than ``max_tilt`` [rad] from vertical; the robot
-    left the ground (or sank through it) when P or Q is more than ``max_height_error`` x r
-    from the height r of its axle.
+    left the ground (reared up or flew) when P or Q is more than ``max_height_error`` x r
+    above the height r of its axle. Both are physics the planar models do not describe: the
+    regime ``tipped`` (:meth:`verdict`), a result. Non-finite sensors, or P or Q that sank
+    more than ``max_height_error`` x r into the floor, are a numerical failure
+    (``diverged``).
     """
 
     max_tilt: float = 0.5
@@ -111,24 +115,28 @@ class StateLimits:
                 | ~(np.abs(height_p - wheel_radius) <= height)
                 | ~(np.abs(height_q - wheel_radius) <= height))
 
-    def message(self, sd: Sequence[float], t: float, sensors: SensorAddresses,
-                wheel_radius: float) -> str:
-        """Why the sensor reading ``sd`` is not a valid state: non-finite values, a body
-        tipped over, or the robot off the ground."""
+    def verdict(self, sd: Sequence[float], t: float, sensors: SensorAddresses,
+                wheel_radius: float) -> tuple[Status, str]:
+        """Why the sensor reading ``sd`` is not a robot on its wheels, as (status, message):
+        ``diverged`` for non-finite values or a body sunk into the floor, ``tipped`` for a
+        body tipped over or the robot off the ground."""
         if not math.isfinite(sum(sd)):
-            return f"non-finite sensor values at t = {t:.6g} s"
+            return Status.DIVERGED, f"non-finite sensor values at t = {t:.6g} s"
         p, q = sensors.tractor_quat, sensors.trailer_quat
         up = 1.0 - 2.0 * (sd[p + 1] ** 2 + sd[p + 2] ** 2)  # world z of the tractor z axis
         up0 = 1.0 - 2.0 * (sd[q + 1] ** 2 + sd[q + 2] ** 2)
         if min(up, up0) <= math.cos(self.max_tilt):
             tilt = math.degrees(math.acos(max(-1.0, min(1.0, min(up, up0)))))
             body = "tractor" if up <= up0 else "trailer"
-            return (f"the {body} tipped over at t = {t:.6g} s: tilt {tilt:.1f} deg > "
-                    f"{math.degrees(self.max_tilt):.1f} deg")
+            return Status.TIPPED, (f"the {body} tipped over at t = {t:.6g} s: tilt "
+                                   f"{tilt:.1f} deg > {math.degrees(self.max_tilt):.1f} deg")
         r = wheel_radius
-        return (f"the robot left the ground at t = {t:.6g} s: height of P "
-                f"{sd[sensors.tractor_pos + 2]:.4g} m, of Q {sd[sensors.trailer_pos + 2]:.4g} "
-                f"m, expected {r:.4g} +- {self.max_height_error * r:.3g} m")
+        zp, zq = sd[sensors.tractor_pos + 2], sd[sensors.trailer_pos + 2]
+        heights = (f"height of P {zp:.4g} m, of Q {zq:.4g} m, expected {r:.4g} +- "
+                   f"{self.max_height_error * r:.3g} m")
+        if min(zp, zq) < r - self.max_height_error * r:
+            return Status.DIVERGED, f"the robot sank into the floor at t = {t:.6g} s: {heights}"
+        return Status.TIPPED, f"the robot left the ground at t = {t:.6g} s: {heights}"
 
 
 @dataclass(frozen=True)

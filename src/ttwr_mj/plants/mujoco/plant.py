@@ -183,7 +183,7 @@ class MujocoPlant:
         self._forces_current = True  # mj_forward ran at this state
         self._s = 0.0
         self._failure: tuple[Status, str] | None = None
-        self._bad = ""
+        self._bad: tuple[Status, str] | None = None  # the state left the robot's (LIMITS)
         self._theta_raw = theta
         self._theta0_raw = theta - phi
         self._theta = theta
@@ -237,19 +237,20 @@ class MujocoPlant:
                                   self._y0, self._theta0, self.path))
 
     def failure(self) -> tuple[Status, str] | None:
-        """None while valid, else ``(Status.DIVERGED, message)``; sticky until :meth:`reset`.
+        """None while valid, else ``(status, message)``; sticky until :meth:`reset`.
 
         Failure is: any MuJoCo warning counter above zero since :meth:`reset` (bad qpos, qvel,
         qacc or ctrl, full contact or constraint buffers, bad inertia: MuJoCo resets the state
-        on the first three, which this reports instead of hiding); a non-finite sensor value;
-        the tractor or the trailer tipped over, or P or Q off the ground (``LIMITS``).
+        on the first three, which this reports instead of hiding); a non-finite sensor value
+        or a body sunk into the floor (``diverged``); the tractor or the trailer tipped over,
+        or P or Q off the ground (``tipped``, a physical regime: ``LIMITS``).
         """
         if self._failure is None:
             if any(self._warnings.tolist()):
                 self._failure = (Status.DIVERGED,
                                  warning_message(self._warnings.tolist(), self._t_before))
             elif self._bad:
-                self._failure = (Status.DIVERGED, self._bad)
+                self._failure = self._bad
         return self._failure
 
     def recordable(self) -> bool:
@@ -343,4 +344,4 @@ class MujocoPlant:
         self._t = self.data.time
         if LIMITS.unphysical(qx * qx + qy * qy, rx * rx + ry * ry, zp, zq, self._r) \
                 and not self._bad:
-            self._bad = LIMITS.message(self._pose.tolist(), self._t, self.sensors, self._r)
+            self._bad = LIMITS.verdict(self._pose.tolist(), self._t, self.sensors, self._r)
