@@ -21,6 +21,7 @@ from ttwr_mj.core.metrics import (
     deviation,
     j_r,
     path_metrics,
+    progress,
     speed_error,
 )
 from ttwr_mj.core.target import RampCruise
@@ -267,18 +268,33 @@ def test_cross_track_measures_a_tight_arc_radially_away_from_its_ends() -> None:
     np.testing.assert_allclose(cross_track(arc, point), [0.05], atol=1e-12)
 
 
-def test_path_covered_is_the_fraction_of_the_path_the_tractor_travelled() -> None:
-    # a run that stopped at s = 1.5 m of the 4.47 m line has covered s / L of it; odometry
-    # past the end (a run that overshoots) is capped at the whole path
+def test_path_covered_is_the_tractors_progress_along_the_path_not_its_odometry() -> None:
+    # a run that stopped at (3, 1.5) on the 4.47 m line y = x / 2 has covered 3.354 m of it,
+    # whatever its odometry says: 1.5 m (a wheel that skidded backwards) or 1.5 L (a skid)
     length = LINE.length
     x = np.linspace(0.0, 3.0, 31)
-    s = np.linspace(0.0, 1.5, 31)
-    partial = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2, s=s))
-    assert partial["path_covered"] == pytest.approx(1.5 / length, rel=1e-12)
-    assert partial["s_end_m"] == 1.5
-    over = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2,
-                                         s=np.linspace(0.0, 1.5 * length, 31)))
-    assert over["path_covered"] == 1.0
+    for s_end in (1.5, 1.5 * length):
+        partial = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2,
+                                                s=np.linspace(0.0, s_end, 31)))
+        assert partial["path_covered"] == pytest.approx(math.hypot(3.0, 1.5) / length,
+                                                        rel=1e-9)
+        assert partial["s_end_m"] == s_end
+
+
+def test_progress_is_the_nearest_path_point_followed_lap_by_lap_and_never_back() -> None:
+    # two laps of a circle of radius 1 m, P d = 5 cm outside it: progress is the arc length
+    # to within the polyline's error (the foot of a point d out on a chord of PROGRESS_STEP
+    # = 2 mm moves along it by up to d PROGRESS_STEP / (2 R) = 5e-5 m; 1e-4 allows twice
+    # that), never the other lap's, and it holds still while P reverses
+    circle = Circle(radius=1.0, laps=2.0)
+    s = np.linspace(0.0, circle.length, 400)
+    centre = np.asarray(circle.center)
+    out = centre + 1.05 * (circle.position(s) - centre)
+    np.testing.assert_allclose(progress(circle, out), s, atol=1e-4)
+    back = np.concatenate([out[:200], out[199:150:-1]])  # back by a quarter lap
+    got = progress(circle, back)
+    assert np.all(np.diff(got) >= 0.0)
+    np.testing.assert_allclose(got[200:], s[199], atol=1e-4)
 
 
 def test_j_r_outside_the_targets_x_range_is_refused_with_the_whole_message() -> None:

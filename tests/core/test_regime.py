@@ -68,11 +68,53 @@ def test_an_unfinished_run_is_stalled_when_it_stopped_and_incomplete_while_movin
     stopped = np.minimum(t, 4.0)  # stops at x = 4 m at t = 4 s
     tr = judge(LINE, _run(stopped, np.zeros(101), t))
     assert tr.status is Status.STALLED
-    assert tr.message == ("40.0 % of the path covered by t = 10 s; P moved 0 m in the last "
-                          "1 s")
+    assert tr.message == ("40.0 % of the path covered by t = 10 s, 6 m from the goal; P "
+                          "moved 0 m in the last 1 s")
     tr = judge(LINE, _run(0.5 * t, np.zeros(101), t))
     assert tr.status is Status.INCOMPLETE and tr.message.startswith("50.0 % of the path")
     assert not covered_path(tr)
+
+
+def test_a_run_shorter_than_the_stall_time_is_incomplete_not_stalled():
+    # 0.5 s from rest, P moved 9 mm: too short a run to say it stopped moving
+    t = np.linspace(0.0, 0.5, 51)
+    tr = judge(LINE, _run(0.036 * t * t, np.zeros(51), t))
+    assert tr.status is Status.INCOMPLETE
+    assert tr.message.endswith("P moved 0.009 m in the last 0.5 s")
+
+
+def test_a_run_whose_odometry_covered_the_path_but_that_ended_far_from_the_goal_is_not_complete():
+    # P drives 9 m, then skids from side to side in place (odometry past the 10 m line)
+    # and ends 1 m short of the goal, on the line: progress is 9 m, the run is incomplete
+    x = np.concatenate([np.linspace(0.0, 9.0, 91), np.full(50, 9.0)])
+    y = np.concatenate([np.zeros(91), 0.09 * np.sin(np.linspace(0, 12 * np.pi, 50))])
+    t = np.linspace(0.0, 14.0, 141)
+    run = _run(x, y, t)
+    assert run["s"][-1] > LINE.length
+    tr = judge(LINE, run)
+    assert tr.status is Status.INCOMPLETE and not covered_path(tr)
+    assert tr.meta["regime"]["path_covered"] == pytest.approx(0.9, abs=1e-3)
+    assert tr.meta["regime"]["goal_distance_m"] == pytest.approx(1.0, abs=0.01)
+
+
+def test_the_trailer_is_judged_against_its_slip_free_twins_path():
+    # the twin's trailer settles 0.3 m inside the path (as on the circle); a run whose
+    # trailer follows the twin's is not lost, one whose trailer swings 0.2 m off it is, and
+    # the regime says which body left
+    x = np.linspace(0.0, 10.0, 101)
+    t = np.linspace(0, 10, 101)
+    twin = _run(x, np.zeros(101), t)
+    twin.data["y0"] = np.full(101, 0.3)
+    same = _run(x, np.zeros(101), t)
+    same.data["y0"] = np.full(101, 0.3 + 0.02)
+    assert judge(LINE, same, twin=twin).status is Status.OK
+    swung = _run(x, np.zeros(101), t)
+    swung.data["y0"] = 0.3 + 0.2 * np.exp(-((x - 5.0) ** 2))
+    tr = judge(LINE, swung, twin=twin)
+    assert tr.status is Status.LOST and tr.meta["regime"]["left_path"] == "trailer"
+    assert tr.meta["regime"]["trailer_off_twin_max_m"] == pytest.approx(0.2, abs=2e-3)
+    assert tr.message.startswith("the trailer left its slip-free twin's path: 0.2 m off")
+    assert judge(LINE, swung).status is Status.OK  # no twin: the trailer is not judged
 
 
 def test_a_failure_keeps_its_status_and_records_the_fraction_covered():

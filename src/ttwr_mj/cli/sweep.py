@@ -41,8 +41,9 @@ from ttwr_mj.cli.args import (
     parse_grid,
 )
 from ttwr_mj.sim.config import PRESETS
-from ttwr_mj.sim.sweep import case_path, run_sweep
+from ttwr_mj.sim.sweep import case_path
 from ttwr_mj.studies import friction
+from ttwr_mj.studies.ensemble import MEMBERS, check_members
 from ttwr_mj.studies.friction.cases import (
     DEFAULT_FRICTIONS,
     DEFAULT_SPEED_SCALES,
@@ -73,6 +74,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     add_runner_arguments(parser, batch=FRICTION_SWEEP.batch_size,
                          batch_help="most cases per MuJoCo batch (default %(default)s)")
     add_actuator_argument(parser)
+    parser.add_argument("--members", type=int, default=MEMBERS, metavar="K",
+                        help="runs from perturbed starts (1 mm, 1 mrad) of every case past "
+                             "the onset: its statuses' probabilities (default %(default)s: a "
+                             "difference of 0.3 detected with power 0.8)")
+    parser.add_argument("--no-refine", action="store_true",
+                        help="skip locating each onset to 2 %% in friction (extra runs "
+                             "inside its bracket)")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
@@ -86,25 +94,27 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
                                    patch_frictions=patch, controller=args.controller)
+        members = check_members(args.members, "--members")
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         folder = output_folder(args.out, RUNS / "friction", friction.FILES)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     try:
-        result = run_sweep(sweep, configs, folder.path, workers=args.workers,
-                           scheduler=args.scheduler, resume=args.resume)
+        records, ran = friction.run_study(sweep, configs, folder.path, members=members,
+                                          refine=not args.no_refine, workers=args.workers,
+                                          scheduler=args.scheduler, resume=args.resume)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:
         return interrupted(parser, args, folder)
     out = folder.path
     names = list(dict.fromkeys(c["scenario"] for c in configs))
-    onset = friction.write(out, result.records, names, args.command_line)
-    folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
-    print(f"{len(configs)} cases: {result.ran} run, {result.skipped} already finished, "
-          f"{result.corrupt} corrupt case files rerun")
+    onset = friction.write(out, records, names, args.command_line)
+    folder.finish(keep=[case_path(out, r["key"]) for r in records])
+    print(f"{len(configs)} cases on the grid, {len(records)} runs with the onsets' "
+          f"refinement and the ensembles: {ran} run, {len(records) - ran} already finished")
     print(onset_table(onset))
-    failed = [r for r in result.records if r["status"] in ("error", "timeout")]
+    failed = [r for r in records if r["status"] in ("error", "timeout")]
     for rec in failed:
         where = {k: rec["config"][k] for k in ("scenario", "friction", "patch_friction",
                                                 "speed_scale")}

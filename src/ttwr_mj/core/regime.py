@@ -196,13 +196,13 @@ def judge(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
             status = Status.LOST
             parts = []
             if info["tractor_off_path_max_m"] > criteria.path_tolerance:
-                parts.append(f"the tractor {info['tractor_off_path_max_m']:.3g} m off the path "
-                             f"at t = {info['tractor_off_path_t_s']:.3g} s")
+                parts.append(f"the tractor left the path: {info['tractor_off_path_max_m']:.3g} "
+                             f"m off at t = {info['tractor_off_path_t_s']:.3g} s")
             if "trailer" in info["left_path"]:
-                parts.append(f"the trailer {info['trailer_off_twin_max_m']:.3g} m off its "
-                             "slip-free twin's path")
-            message = (f"{info['left_path']} left the path: {'; '.join(parts)} (tolerance "
-                       f"{criteria.path_tolerance:g} m); {pct} of the path covered")
+                parts.append(f"the trailer left its slip-free twin's path: "
+                             f"{info['trailer_off_twin_max_m']:.3g} m off")
+            message = (f"{'; '.join(parts)} (tolerance {criteria.path_tolerance:g} m); {pct} "
+                       "of the path covered")
         elif not info["complete"]:
             stalled = (info["duration_s"] >= criteria.stall_time
                        and info["moved_last_m"] < criteria.stall_distance)

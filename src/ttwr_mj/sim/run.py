@@ -201,7 +201,8 @@ def _shared(scenario: Scenario) -> dict[str, Any]:
 def run_batch(
     scenarios: Sequence[Scenario], *, nthread: int = 1, deadline: float | None = None,
     meta: Callable[[int], dict[str, Any]] | None = None,
-    controller_robot: RobotParams | None = None,
+    controller_robot: RobotParams | None = None, offsets: Any = None,
+    twin: Trajectory | None = None,
 ) -> list[Trajectory]:
     """Run the scenarios on the MuJoCo plant as one batch; one trajectory per scenario.
 
@@ -221,6 +222,13 @@ def run_batch(
     controller_robot:
         The robot whose slip-free model the controller uses in every case (a model that is
         wrong for the plants); default: each case's own robot.
+    offsets:
+        Start offsets (N, 4): (dx, dy) [m] of P, the heading and the hitch angle [rad] added
+        to the path's start pose and the first scenario's phi0, case by case (an ensemble's
+        perturbed starts, :func:`ttwr_mj.studies.ensemble.perturbation`); default none.
+    twin:
+        The slip-free twin of the runs, which their trailers are judged against
+        (:func:`ttwr_mj.core.regime.judge`); default: the trailers are not judged.
 
     Returns
     -------
@@ -246,11 +254,14 @@ def run_batch(
                              deadline=deadline, motor=first.drive,
                              patches=[sc.patches for sc in scenarios])
     controller = batch_controller(first, robots, controller_robot)
-    x, y, heading = first.path.start_pose()
-    plant.reset(x, y, heading, first.phi0)
+    start = np.array([*first.path.start_pose(), first.phi0])
+    shift = (np.zeros((len(scenarios), 4)) if offsets is None
+             else np.asarray(offsets, dtype=float).reshape(len(scenarios), 4))
+    plant.reset(*(start + shift).T)
     metas = [{"engine": "mujoco", "scenario": sc.describe(), "plant": plant.meta(i),
+              **({} if offsets is None else {"start_offset": shift[i].tolist()}),
               **_controller_meta(controller_robot), **(meta(i) if meta else {})}
              for i, sc in enumerate(scenarios)]
     trajs = run_batch_closed_loop(plant, controller, _seen(scenarios, controller_robot),
                                   meta=metas)
-    return [judge(first.path, tr) for tr in trajs]
+    return [judge(first.path, tr, twin=twin) for tr in trajs]

@@ -38,6 +38,7 @@ from ttwr_mj.sim.controllers import from_spec
 from ttwr_mj.sim.run import check_engine, run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
+from ttwr_mj.studies.ensemble import perturbation
 
 #: The default grid of ``ttwr-mj sweep``.
 DEFAULT_FRICTIONS = tuple(float(f"{f:.4g}") for f in np.geomspace(0.01, 1.5, 18))
@@ -136,20 +137,41 @@ def friction_configs(
                         "friction": sc.mujoco.friction, "patch_friction": pf,
                         "swept": swept, "speed_scale": kappa,
                         "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
-                        "actuator": sc.actuator,
+                        "actuator": sc.actuator, "stage": "grid", "member": 0,
                         "setup": json.loads(json.dumps(sc.describe())), **user,
                     })
     return configs
 
 
-def scenario_of(config: Mapping[str, Any]) -> Scenario:
+def case_identity(config: Mapping[str, Any]) -> dict[str, Any]:
+    """What makes a case, whichever member of its ensemble ``config`` is: the configuration
+    without ``member`` and ``stage``."""
+    return {k: v for k, v in config.items() if k not in ("member", "stage")}
+
+
+def with_friction(config: Mapping[str, Any], value: float, stage: str) -> dict[str, Any]:
+    """``config`` at another value of its swept friction (member 0), as a case of ``stage``;
+    its ``setup`` rebuilt (raises ParameterError for a value out of range)."""
+    changed = {**config, config["swept"]: value, "stage": stage, "member": 0}
+    sc = scenario_of({**changed, "setup": None}, check=False)
+    return {**changed, "setup": json.loads(json.dumps(sc.describe()))}
+
+
+def members_of(config: Mapping[str, Any], members: int) -> list[dict[str, Any]]:
+    """Members 1 .. members - 1 of the ensemble of ``config`` (member 0 is the case itself):
+    the same configuration, started from the perturbed poses of
+    :func:`ttwr_mj.studies.ensemble.perturbation`."""
+    return [{**config, "stage": "ensemble", "member": k} for k in range(1, members)]
+
+
+def scenario_of(config: Mapping[str, Any], check: bool = True) -> Scenario:
     """Rebuild a case's scenario; raises ParameterError if it no longer matches ``setup``
-    (the preset changed since the sweep was planned)."""
+    (the preset changed since the sweep was planned; not checked when ``check`` is false)."""
     sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
                        mu=config["mu"], link=config["link"], t_end=config["t_end"],
                        actuator=config["actuator"], patch_friction=config["patch_friction"],
                        controller=config.get("controller"))
-    if json.loads(json.dumps(sc.describe())) != config["setup"]:
+    if check and json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")
     return sc
@@ -179,7 +201,8 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     estimate = coulomb_estimate(first.robot, twin, static_loads(first.robot), first.patches)
     unit_floor = slip_floor(build_model(first.robot, first.mujoco), 1.0, 1.0)
     floor = unit_floor * estimate.peak_turn_rate
-    trajs = run_batch(scenarios, deadline=deadline())
+    offsets = [perturbation(case_identity(c), c["member"]) for c in configs]
+    trajs = run_batch(scenarios, deadline=deadline(), offsets=offsets, twin=twin)
     return [Outcome(status=tr.status, message=tr.message,
                     metrics=case_metrics(tr, twin, estimate, floor, sc))
             for tr, sc in zip(trajs, scenarios, strict=True)]
@@ -244,7 +267,11 @@ def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
     target = np.array([speed(t) for t in traj["t"]]).reshape(-1, 3)
     out["speed_lag_max_mps"] = float(np.max(target[:, 0] - traj["v"]))
     out["arc_lag_max_m"] = float(np.max(target[:, 2] - traj["s"]))
-    out["path_covered"] = min(float(traj["s"][-1]) / path.length, 1.0)
+    regime = traj.meta["regime"]
+    out["path_covered"] = regime["path_covered"]
+    out["goal_distance_m"] = regime.get("goal_distance_m")
+    out["trailer_off_twin_max_m"] = regime.get("trailer_off_twin_max_m")
+    out["left_path"] = regime.get("left_path")
     out["spin_max_rps"] = float(max(np.abs(traj[c]).max() for c in SPIN_COLUMNS))
     out["torque_commanded_max_nm"] = float(max(np.abs(traj[c]).max() for c in ("T_r", "T_l")))
     out["torque_applied_max_nm"] = float(max(np.abs(traj[c]).max() for c in APPLIED_COLUMNS))

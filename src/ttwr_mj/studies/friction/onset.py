@@ -27,6 +27,7 @@ or ``mu_required_patches``, :func:`ttwr_mj.core.coulomb.coulomb_estimate`).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -34,16 +35,35 @@ from typing import Any
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output.tables import csv_text
-from ttwr_mj.studies.friction.cases import group_of, swept_value
+from ttwr_mj.studies.ensemble import distribution, proportion, status_probabilities
+from ttwr_mj.studies.friction.cases import case_identity, group_of, swept_value
 
 ONSET_SLIP_FACTOR = 5.0  # criterion 2: lateral slip above this many floors
 DEVIATION_TOLERANCE = 0.02  # [m] criterion 3
+#: The statuses of a run that may be slip-free: it rolled over the whole path, or t_end cut
+#: it short while it rolled.
+SLIP_FREE_STATUSES = frozenset({Status.OK, Status.INCOMPLETE})
+#: Which of a sweep's columns and verdicts hold over the solver ladder (results/convergence/)
+#: and which are qualitative (machine-readable; docs/choices.md, "Convergence").
+CONVERGED = {
+    "converged": ["onsets", "slip_free", "status (below the onset)", "verdict (ensembles)",
+                  "p_<status> (within their intervals)"],
+    "qualitative": ["status (one run past the onset)", "max_friction_use",
+                    "slip_energy_j (past the onset)", "tractor_deviation_max_m (past the onset)"],
+}
+#: The refinement stops when the onset's bracket is this narrow (hi / lo - 1).
+ONSET_RESOLUTION = 0.02
 
+#: The statuses whose ensemble probabilities a row carries (``p_<status>`` and its interval).
+ROW_STATUSES = (Status.OK, Status.SLIPPED, Status.LOST, Status.INCOMPLETE, Status.STALLED,
+                Status.TIPPED, Status.DIVERGED)
 #: The configuration values copied into a case's row.
 CONFIG_FIELDS = ("scenario", "speed_scale", "friction", "patch_friction", "swept", "mu", "link",
-                 "t_end", "actuator")
+                 "t_end", "actuator", "stage")
 CSV_COLUMNS = (
-    *CONFIG_FIELDS, "status", "slip_free",
+    *CONFIG_FIELDS, "status", "slip_free", "verdict", "ensemble_runs",
+    *(f"p_{s}{end}" for s in ROW_STATUSES for end in ("", "_lo", "_hi")),
+    "goal_distance_m", "trailer_off_twin_max_m", "left_path",
     "max_lateral_slip_mps", "rms_lateral_slip_mps", "max_longitudinal_slip_mps",
     "rms_longitudinal_slip_mps", "tractor_deviation_max_m", "trailer_deviation_max_m",
     "max_friction_use", "max_gear_residual_rad", "floor_mps", "floor_predicted_mps",
@@ -59,19 +79,69 @@ CSV_COLUMNS = (
 )
 
 
+#: The metrics whose ensemble distributions ``ensembles.json`` holds.
+ENSEMBLE_METRICS = ("tractor_off_path_max_m", "trailer_off_path_max_m",
+                    "trailer_off_twin_max_m", "slip_speed_max_mps", "max_lateral_slip_mps",
+                    "path_covered", "goal_distance_m", "slip_time_s", "slip_energy_j")
+#: A case's status is decided when the Wilson interval of its most probable status lies
+#: above this probability; otherwise the case is ``mixed``.
+DECIDED = 0.5
+
+
+def identity_key(config: Mapping[str, Any]) -> str:
+    """A case's identity (:func:`~ttwr_mj.studies.friction.cases.case_identity`) as text."""
+    return json.dumps(case_identity(config), sort_keys=True)
+
+
+def ensembles(records: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per case that has an ensemble (members >= 1 among ``records``, with its member 0):
+    the probability of each status with its interval, the distribution of each of
+    :data:`ENSEMBLE_METRICS`, the verdict (the most probable status, or ``mixed`` when its
+    interval reaches down to :data:`DECIDED`), keyed by the case's identity."""
+    by: dict[str, list[Mapping[str, Any]]] = {}
+    for rec in records:
+        by.setdefault(identity_key(rec["config"]), []).append(rec)
+    out = {}
+    for key, group in by.items():
+        if len(group) < 2:
+            continue
+        probs = status_probabilities(r["status"] for r in group)
+        top, share = next(iter(probs.items()))
+        out[key] = {
+            "runs": len(group), "statuses": probs,
+            "verdict": top if share["ci"][0] > DECIDED else "mixed",
+            "metrics": {m: distribution([r["metrics"].get(m) for r in group])
+                        for m in ENSEMBLE_METRICS},
+        }
+    return out
+
+
 def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """One row per case record, classified (``floor_mps``, ``slip_free``), sorted by
-    scenario (in the order given), speed scale and friction."""
+    """One row per case (member 0 of each; its ensemble's probabilities beside it when it
+    has one), classified (``floor_mps``, ``slip_free``), sorted by scenario (in the order
+    given), speed scale and friction."""
     order = {}
     rows = []
+    runs = ensembles(records)
     for rec in records:
         cfg = rec["config"]
+        if cfg.get("member", 0) != 0:
+            continue
         order.setdefault(cfg["scenario"], len(order))
         row = {k: cfg[k] for k in CONFIG_FIELDS}
         row.update(status=rec["status"], message=rec["message"], key=rec["key"])
         row.update({k: math.nan for k in CSV_COLUMNS if k not in row})  # a failed run
         row["mu_required_wheel"] = ""
         row.update(rec["metrics"])
+        ens = runs.get(identity_key(cfg))
+        row["ensemble_runs"] = ens["runs"] if ens else 1
+        row["verdict"] = ens["verdict"] if ens else rec["status"]
+        for st in ROW_STATUSES:
+            share = ens["statuses"].get(str(st)) if ens else None
+            row[f"p_{st}"] = (share or {"p": 0.0})["p"] if ens else math.nan
+            lo, hi = share["ci"] if share else ([0.0, proportion(0, ens["runs"])["ci"][1]]
+                                                if ens else [math.nan, math.nan])
+            row[f"p_{st}_lo"], row[f"p_{st}_hi"] = lo, hi
         rows.append(row)
     rows.sort(key=lambda r: (order[r["scenario"]], r["speed_scale"], r["mu"], r["link"],
                              r["t_end"], r["friction"], r["patch_friction"] or 0.0))
@@ -91,10 +161,11 @@ def _groups(rows: Sequence[dict[str, Any]]) -> dict[tuple, list[dict[str, Any]]]
 
 
 def _baseline(group: Sequence[Mapping[str, Any]]) -> tuple[float, float, float]:
-    """(floor, smallest tractor deviation, smallest trailer deviation) over the ok cases;
-    the floor is infinite (nothing slip-free) when no case is ok or the plateau is not
-    reached (floor above ONSET_SLIP_FACTOR x the documented floor)."""
-    ok = [r for r in group if r["status"] == Status.OK]
+    """(floor, smallest tractor deviation, smallest trailer deviation) over the cases that
+    rolled (:data:`SLIP_FREE_STATUSES`); the floor is infinite (nothing slip-free) when none
+    did or the plateau is not reached (floor above ONSET_SLIP_FACTOR x the documented
+    floor)."""
+    ok = [r for r in group if r["status"] in SLIP_FREE_STATUSES]
     if not ok:
         return math.inf, math.inf, math.inf
     floor = min(r["max_lateral_slip_mps"] for r in ok)
@@ -105,7 +176,9 @@ def _baseline(group: Sequence[Mapping[str, Any]]) -> tuple[float, float, float]:
 
 
 def _slip_free(row: Mapping[str, Any], floor: float, tractor: float, trailer: float) -> bool:
-    return (row["status"] == Status.OK and math.isfinite(floor)
+    """Judged on what was run: a run that rolled, or that t_end cut short while it rolled
+    (``incomplete``), with the slip and the deviations within their bounds."""
+    return (row["status"] in SLIP_FREE_STATUSES and math.isfinite(floor)
             and row["max_lateral_slip_mps"] <= ONSET_SLIP_FACTOR * floor
             and row["tractor_deviation_max_m"] <= tractor + DEVIATION_TOLERANCE
             and row["trailer_deviation_max_m"] <= trailer + DEVIATION_TOLERANCE)
@@ -124,11 +197,9 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     """
     out = []
     for group in _groups(rows).values():
-        broken = [swept_value(r) for r in group if not r["slip_free"]]
-        lo = max(broken) if broken else None
-        above = [swept_value(r) for r in group if lo is None or swept_value(r) > lo]
-        hi = min(above) if above else None
+        lo, hi = _bracket(group)
         measured = math.sqrt(lo * hi) if lo is not None and hi is not None else None
+        twin_rolled = all(r.get("twin_status") == Status.OK for r in group)
         first = next((r for r in group if r["mu_required_wheel"]), group[0])
         swept = first["swept"]
         ground = "mu_required_floor" if swept == "friction" else "mu_required_patches"
@@ -138,6 +209,9 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                                      "actuator", "swept")},
             "floor_friction": first["friction"], "patch_friction": first["patch_friction"],
             "measured": measured, "bracket": [lo, hi], "predicted": predicted,
+            "resolution": None if measured is None else hi / lo - 1.0,
+            # the slip-free twin with the same drives fails too: the motors set the limit
+            "limit": "friction" if twin_rolled else "motors",
             # where the demand on the swept ground is reached (untouched ground: the run's)
             **{f"predicted_{name}": _either(first.get(f"{ground}_{name}"),
                                             first[f"mu_required_{name}"])
@@ -148,6 +222,35 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "floor_predicted_mps": first["floor_predicted_mps"],
             "frictions": [swept_value(r) for r in group],
         })
+    return out
+
+
+def _bracket(group: Sequence[Mapping[str, Any]]) -> tuple[float | None, float | None]:
+    """[largest swept friction that breaks down, smallest one above it] of a group's rows
+    (None below or above the swept range)."""
+    broken = [swept_value(r) for r in group if not r["slip_free"]]
+    lo = max(broken) if broken else None
+    above = [swept_value(r) for r in group if lo is None or swept_value(r) > lo]
+    return lo, (min(above) if above else None)
+
+
+def refinement(rows: Sequence[Mapping[str, Any]], resolution: float = ONSET_RESOLUTION
+               ) -> list[tuple[Mapping[str, Any], list[float]]]:
+    """The frictions that narrow each group's onset bracket [lo, hi] to ``resolution``
+    (hi / lo - 1) in one pass: n values log-spaced strictly inside it, n the fewest with
+    (hi / lo)^(1 / (n + 1)) <= 1 + resolution; as (a row of the group, frictions), for the
+    groups whose slip-free twin rolls (a friction limit) and whose bracket is wider."""
+    out = []
+    for group in _groups(rows).values():
+        lo, hi = _bracket(group)
+        if lo is None or hi is None or hi / lo - 1.0 <= resolution * (1 + 1e-9):
+            continue
+        if not all(r.get("twin_status") == Status.OK for r in group):
+            continue
+        n = math.ceil(math.log(hi / lo) / math.log1p(resolution)) - 1
+        values = [float(f"{v:.6g}") for v in
+                  (lo * (hi / lo) ** (k / (n + 1)) for k in range(1, n + 1))]
+        out.append((group[0], values))
     return out
 
 
@@ -168,20 +271,30 @@ def sweep_aggregate(records: Sequence[Mapping[str, Any]]) -> tuple[str, dict[str
     """(cases.csv text, onset.json object) of a friction sweep's records."""
     rows = case_rows(records)
     versions = records[0]["versions"] if records else {}
+    runs = ensembles(records)
     return csv_text(CSV_COLUMNS, rows), {
         "criterion": criterion_text(), "slip_factor": ONSET_SLIP_FACTOR,
-        "deviation_tolerance_m": DEVIATION_TOLERANCE, "versions": versions,
-        "onsets": onsets(rows), "statuses": status_table(rows)}
+        "deviation_tolerance_m": DEVIATION_TOLERANCE, "onset_resolution": ONSET_RESOLUTION,
+        "versions": versions, "onsets": onsets(rows), "statuses": status_table(rows),
+        "ensembles": {"cases": len(runs), "decided_above": DECIDED,
+                      "members": max((e["runs"] for e in runs.values()), default=1)},
+        "converged": CONVERGED}
 
 
 def status_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """How the cases ended, per speed scale: ``{"speed_scale", "cases", "slip_free", STATUS:
-    count, ...}`` (every status of :class:`~ttwr_mj.core.trajectory.Status`, 0 when none)."""
+    """How the grid's cases ended, per speed scale: ``{"speed_scale", "cases", "slip_free",
+    "ensembles", "mixed", STATUS: count, ...}``. A case counts under its verdict: its one
+    run's status, or for a case with an ensemble the status whose probability's interval
+    lies above :data:`DECIDED` (``mixed`` when none does); every status of
+    :class:`~ttwr_mj.core.trajectory.Status` is listed, 0 when none."""
     out = []
-    for scale in sorted({r["speed_scale"] for r in rows}):
-        part = [r for r in rows if r["speed_scale"] == scale]
+    grid = [r for r in rows if r.get("stage", "grid") == "grid"]
+    for scale in sorted({r["speed_scale"] for r in grid}):
+        part = [r for r in grid if r["speed_scale"] == scale]
         out.append({"speed_scale": scale, "cases": len(part),
                     "slip_free": sum(bool(r["slip_free"]) for r in part),
-                    **{str(status): sum(r["status"] == status for r in part)
+                    "ensembles": sum(r["ensemble_runs"] > 1 for r in part),
+                    "mixed": sum(r["verdict"] == "mixed" for r in part),
+                    **{str(status): sum(r["verdict"] == status for r in part)
                        for status in Status}})
     return out

@@ -40,8 +40,8 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest
 
+from ttwr_mj.studies.ensemble import proportion
 from ttwr_mj.studies.mismatch.cases import FINISHED, MonteCarlo, finished
 
 CONFIDENCE = 0.95
@@ -122,9 +122,9 @@ def metric_table(values: np.ndarray, rows: np.ndarray) -> dict[str, Any]:
 
 def failure_probability(failed: int, cases: int) -> dict[str, Any]:
     """The share of failed cases with its Wilson score interval."""
-    ci = binomtest(failed, cases).proportion_ci(confidence_level=CONFIDENCE, method="wilson")
-    return {"value": failed / cases, "ci": [float(ci.low), float(ci.high)], "failed": failed,
-            "cases": cases, "method": f"Wilson score interval, {CONFIDENCE:.0%}"}
+    share = proportion(failed, cases, CONFIDENCE)
+    return {"value": share["p"], "ci": share["ci"], "failed": failed, "cases": cases,
+            "method": f"Wilson score interval, {CONFIDENCE:.0%}"}
 
 
 def _sobol(fa: np.ndarray, fb: np.ndarray,
