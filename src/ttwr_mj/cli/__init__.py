@@ -32,6 +32,7 @@ COMMANDS = {
     "validate": "validate",
     "simulate": "simulate",
     "sweep": "sweep",
+    "convergence": "convergence",
     "monte-carlo": "monte_carlo",
     "render": "render",
     "reproduce": "reproduce",

@@ -45,7 +45,7 @@ DEFAULT_FRICTIONS = tuple(float(f"{f:.4g}") for f in np.geomspace(0.01, 1.5, 18)
 DEFAULT_SPEED_SCALES = (0.5, 1.0, 2.0, 3.0)
 #: Cases that differ only in the swept friction share these (and the friction not swept)
 #: and run as one MuJoCo batch.
-GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end", "actuator")
+GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end", "actuator", "rung")
 #: What a sweep varies: the floor's friction, or the ground patches'.
 SWEPT = ("friction", "patch_friction")
 
@@ -53,8 +53,8 @@ SWEPT = ("friction", "patch_friction")
 def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
                   mu: float | None = None, link: float | None = None,
                   t_end: float | None = None, actuator: str | None = None,
-                  patch_friction: float | None = None, controller: str | None = None
-                  ) -> Scenario:
+                  patch_friction: float | None = None, controller: str | None = None,
+                  settings: Mapping[str, Any] | None = None) -> Scenario:
     """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
     friction (None: the scenario's), speed scale and the given overrides; ``patch_friction``
     replaces the friction of every ground patch, ``controller`` (``--controller``,
@@ -76,8 +76,11 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
     if link is not None:
         robot = replace(robot, link_length=link)
     changes: dict[str, Any] = {"robot": robot, "speed_scale": speed_scale}
+    mujoco = replace(sc.mujoco, **(settings or {}))
     if friction is not None:
-        changes["mujoco"] = replace(sc.mujoco, friction=friction)
+        mujoco = replace(mujoco, friction=friction)
+    changes["mujoco"] = mujoco
+    changes["control_period"] = mujoco.control_period
     if t_end is not None:
         changes["t_end"] = t_end
     if actuator is not None:
@@ -96,7 +99,7 @@ def friction_configs(
     scenarios: Sequence[str], frictions: Sequence[float] | None, speed_scales: Sequence[float],
     *, mu: float | None = None, link: float | None = None, t_end: float | None = None,
     actuator: str | None = None, patch_frictions: Sequence[float] | None = None,
-    controller: str | None = None,
+    controller: str | None = None, settings: Mapping[str, Any] | None = None,
 ) -> list[dict[str, Any]]:
     """One configuration per (scenario, speed scale, friction[, patch friction]),
     scenario-major. ``frictions`` None keeps each scenario's floor friction (a patch-friction
@@ -128,7 +131,7 @@ def friction_configs(
                 for pf in [None] if patch_frictions is None else patch_frictions:
                     sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end,
                                        actuator=actuator, patch_friction=pf,
-                                       controller=controller)
+                                       controller=controller, settings=settings)
                     user = {} if controller is None else {"controller": (
                         "paper" if sc.controller_class is None
                         else sc.controller_class.source)}
@@ -139,6 +142,7 @@ def friction_configs(
                         "mu": sc.robot.mu, "link": sc.robot.link_length, "t_end": sc.t_end,
                         "actuator": sc.actuator, "stage": "grid", "member": 0,
                         "setup": json.loads(json.dumps(sc.describe())), **user,
+                        **({"settings": dict(settings)} if settings else {}),
                     })
     return configs
 
@@ -161,7 +165,7 @@ def members_of(config: Mapping[str, Any], members: int) -> list[dict[str, Any]]:
     """Members 1 .. members - 1 of the ensemble of ``config`` (member 0 is the case itself):
     the same configuration, started from the perturbed poses of
     :func:`ttwr_mj.studies.ensemble.perturbation`."""
-    return [{**config, "stage": "ensemble", "member": k} for k in range(1, members)]
+    return [{**config, "member": k} for k in range(1, members)]
 
 
 def scenario_of(config: Mapping[str, Any], check: bool = True) -> Scenario:
@@ -170,7 +174,7 @@ def scenario_of(config: Mapping[str, Any], check: bool = True) -> Scenario:
     sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
                        mu=config["mu"], link=config["link"], t_end=config["t_end"],
                        actuator=config["actuator"], patch_friction=config["patch_friction"],
-                       controller=config.get("controller"))
+                       controller=config.get("controller"), settings=config.get("settings"))
     if check and json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")
@@ -186,7 +190,7 @@ def group_of(config: Mapping[str, Any]) -> tuple:
     """Cases that differ only in the swept friction run as one MuJoCo batch (and form one
     group of the onset): :data:`GROUP_FIELDS`, the friction not swept and what is swept."""
     other = "patch_friction" if config["swept"] == "friction" else "friction"
-    return (*(config[k] for k in GROUP_FIELDS), config[other], config["swept"])
+    return (*(config.get(k) for k in GROUP_FIELDS), config[other], config["swept"])
 
 
 def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
@@ -201,7 +205,8 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     estimate = coulomb_estimate(first.robot, twin, static_loads(first.robot), first.patches)
     unit_floor = slip_floor(build_model(first.robot, first.mujoco), 1.0, 1.0)
     floor = unit_floor * estimate.peak_turn_rate
-    offsets = [perturbation(case_identity(c), c["member"]) for c in configs]
+    offsets = [perturbation(case_identity(c), c["member"], c.get("perturbation_scale", 1.0))
+               for c in configs]
     trajs = run_batch(scenarios, deadline=deadline(), offsets=offsets, twin=twin)
     return [Outcome(status=tr.status, message=tr.message,
                     metrics=case_metrics(tr, twin, estimate, floor, sc))

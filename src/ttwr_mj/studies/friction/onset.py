@@ -59,7 +59,7 @@ ROW_STATUSES = (Status.OK, Status.SLIPPED, Status.LOST, Status.INCOMPLETE, Statu
                 Status.TIPPED, Status.DIVERGED)
 #: The configuration values copied into a case's row.
 CONFIG_FIELDS = ("scenario", "speed_scale", "friction", "patch_friction", "swept", "mu", "link",
-                 "t_end", "actuator", "stage")
+                 "t_end", "actuator", "stage", "rung")
 CSV_COLUMNS = (
     *CONFIG_FIELDS, "status", "slip_free", "verdict", "ensemble_runs",
     *(f"p_{s}{end}" for s in ROW_STATUSES for end in ("", "_lo", "_hi")),
@@ -128,7 +128,7 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         if cfg.get("member", 0) != 0:
             continue
         order.setdefault(cfg["scenario"], len(order))
-        row = {k: cfg[k] for k in CONFIG_FIELDS}
+        row = {k: cfg.get(k) for k in CONFIG_FIELDS}
         row.update(status=rec["status"], message=rec["message"], key=rec["key"])
         row.update({k: math.nan for k in CSV_COLUMNS if k not in row})  # a failed run
         row["mu_required_wheel"] = ""
