@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -164,7 +165,7 @@ def _script(*args: str, **popen: object) -> subprocess.Popen:
 
 
 GRID = ["--scenario", "circle", "--friction", "0.03:1:6", "--speed-scale", "1",
-        "--t-end", "1.5", "--batch", "1", "--workers", "1"]
+        "--t-end", "1.5", "--batch", "1", "--workers", "1", "--members", "3", "--no-refine"]
 
 
 @pytest.mark.slow
@@ -184,8 +185,12 @@ def test_a_sweep_killed_half_way_resumes_without_losing_or_duplicating_a_case(
     resumed = _script(*GRID, "--out", str(killed), "--resume")
     stdout, stderr = resumed.communicate(timeout=300)
     assert resumed.returncode == 0, stderr
-    assert f"6 cases: {6 - len(survivors)} run, {len(survivors)} already finished" in stdout
-    assert len(_files(killed)) == 6
+    runs = re.search(r"6 cases on the grid, (\d+) runs with the onsets' refinement and the "
+                     r"ensembles: (\d+) run, (\d+) already finished", stdout)
+    assert runs is not None, stdout
+    total, ran, skipped = map(int, runs.groups())
+    assert (ran, skipped) == (total - len(survivors), len(survivors)) and total > 6
+    assert len(_files(killed)) == total
     assert {f.stem: f.read_bytes() for f in _files(killed) if f.stem in survivors} == survivors
 
     uninterrupted = _script(*GRID, "--out", str(whole))

@@ -130,13 +130,19 @@ def test_a_patch_sweep_reports_the_regime_past_the_onset(tmp_path: Path) -> None
     out = tmp_path / "patch"
     code = main(["sweep", "--config", str(SCENARIO_DIR / "ice-patch.toml"),
                  "--patch-friction", "0.02,1", "--speed-scale", "1", "--workers", "1",
-                 "--out", str(out)])
+                 "--members", "4", "--out", str(out)])
     assert code == 0
     with (out / "cases.csv").open() as fh:
         rows = list(csv.DictReader(fh))
-    assert [float(r["patch_friction"]) for r in rows] == [0.02, 1.0]
-    ice, dry = rows
+    grid = [r for r in rows if r["stage"] == "grid"]
+    assert [float(r["patch_friction"]) for r in grid] == [0.02, 1.0]
+    ice, dry = grid
     assert ice["status"] in ("slipped", "lost") and dry["status"] == "ok"
+    # past the onset an ensemble, below it one run
+    assert (int(ice["ensemble_runs"]), int(dry["ensemble_runs"])) == (4, 1)
+    ensembles = json.loads((out / "ensembles.json").read_text())["cases"]
+    assert [e["config"]["patch_friction"] for e in ensembles] == [0.02]
+    assert sum(v["count"] for v in ensembles[0]["statuses"].values()) == 4
     # on ice the wheels slide on the patch: time, distance and energy of the slip
     assert float(ice["slip_time_s"]) > 0.1 and float(dry["slip_time_s"]) == 0.0
     # measured 1.27 J against 0.025 J (the dry patch's creep, |F_t| |u| bounds it from above)
@@ -145,8 +151,14 @@ def test_a_patch_sweep_reports_the_regime_past_the_onset(tmp_path: Path) -> None
     assert float(ice["tractor_off_path_max_m"]) > 10 * float(dry["tractor_off_path_max_m"])
     assert float(ice["spin_max_rps"]) <= 1.01 * MotorParams().no_load_speed
     onset = json.loads((out / "onset.json").read_text())["onsets"]
-    assert [(o["swept"], o["bracket"]) for o in onset] == [("patch_friction", [0.02, 1.0])]
+    assert [o["swept"] for o in onset] == ["patch_friction"]
+    # the grid's bracket [0.02, 1] narrowed by the refinement to at most 2 % in friction
+    lo, hi = onset[0]["bracket"]
+    assert 0.02 <= lo < hi <= 1.0 and hi / lo - 1.0 <= 0.02 * (1 + 1e-9)
     assert 0.0 < onset[0]["predicted"] < 0.5  # the demand on the patch, not at the start
+    # the Coulomb estimate neglects load transfer (pitch and roll), which moves a wheel's
+    # load by up to about 10 % here (friction/summary.md): the onset lies within 20 %
+    assert 0.8 < onset[0]["ratio"] < 1.2 and onset[0]["limit"] == "friction"
     assert (out / "regime_ice-patch.png").stat().st_size > 1000
 
 

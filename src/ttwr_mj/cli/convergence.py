@@ -16,6 +16,7 @@ Example: ttwr-mj convergence --scenario circle --rungs "dt 1 ms" "dt 0.5 ms" --m
 from __future__ import annotations
 
 import argparse
+import math
 from dataclasses import replace
 
 from ttwr_mj.cli.args import (
@@ -43,12 +44,17 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "all; quote each)")
     parser.add_argument("--members", type=int, default=MEMBERS, metavar="K",
                         help="runs per ensemble, >= 2 (default %(default)s)")
+    parser.add_argument("--t-end", type=float, metavar="T",
+                        help="every run's time limit [s] at speed scale 1 (default each "
+                             "scenario's own; shorter runs to try the command)")
     parser.add_argument("--out", help=f"output folder (default {RUNS / 'convergence'})")
     add_runner_arguments(parser, batch=FRICTION_SWEEP.batch_size,
                          batch_help="most cases per MuJoCo batch (default %(default)s)")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    if args.t_end is not None and not (math.isfinite(args.t_end) and args.t_end > 0):
+        parser.error(f"--t-end = {args.t_end!r} is out of range: must be a finite number > 0")
     try:
         members = check_members(args.members, "--members")
         folder = output_folder(args.out, RUNS / "convergence", convergence.FILES)
@@ -58,7 +64,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         records = convergence.run_study(folder.path, members=members, rungs=args.rungs,
                                         presets=args.scenario, workers=args.workers,
                                         sweep=replace(FRICTION_SWEEP, batch_size=args.batch),
-                                        scheduler=args.scheduler, resume=args.resume)
+                                        scheduler=args.scheduler, resume=args.resume,
+                                        t_end=args.t_end)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:

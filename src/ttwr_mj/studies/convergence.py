@@ -90,9 +90,11 @@ def _round(x: float) -> float:
     return float(f"{x:.4g}")
 
 
-def rung_configs(rung: str, predicted: Mapping[str, float], ice: str) -> list[dict[str, Any]]:
+def rung_configs(rung: str, predicted: Mapping[str, float], ice: str,
+                 t_end: float | None = None) -> list[dict[str, Any]]:
     """The member-0 configurations of one rung: the onset ladder and the past-onset
-    references of each preset, the cycloid at twice the speed, the ice patch."""
+    references of each preset, the cycloid at twice the speed, the ice patch (``t_end``
+    [s]: each scenario's own by default)."""
     _, settings = RUNGS[rung]
     out = []
 
@@ -101,21 +103,23 @@ def rung_configs(rung: str, predicted: Mapping[str, float], ice: str) -> list[di
 
     for name, onset in predicted.items():
         add(friction_configs([name], [_round(k * onset) for k in ONSET_LADDER], [1.0],
-                             settings=settings), "ladder")
+                             settings=settings, t_end=t_end), "ladder")
         add(friction_configs([name], [_round(k * onset) for k in PAST], [1.0],
-                             settings=settings), "reference")
+                             settings=settings, t_end=t_end), "reference")
     if "cycloid" in predicted:
-        add(friction_configs(["cycloid"], [1.0], [2.0], settings=settings), "reference")
-    add(friction_configs([ice], None, [1.0], settings=settings), "reference")
+        add(friction_configs(["cycloid"], [1.0], [2.0], settings=settings, t_end=t_end),
+            "reference")
+    add(friction_configs([ice], None, [1.0], settings=settings, t_end=t_end), "reference")
     return out
 
 
-def below_configs(predicted: Mapping[str, float]) -> list[dict[str, Any]]:
+def below_configs(predicted: Mapping[str, float], t_end: float | None = None
+                  ) -> list[dict[str, Any]]:
     """Member 0 of each preset below its onset on the default rung, once per perturbation
     scale of :data:`SCALES`."""
     return [{**c, "rung": DEFAULT_RUNG, "stage": "below", "perturbation_scale": scale}
             for name, onset in predicted.items()
-            for c in friction_configs([name], [_round(BELOW * onset)], [1.0])
+            for c in friction_configs([name], [_round(BELOW * onset)], [1.0], t_end=t_end)
             for scale in SCALES]
 
 
@@ -127,16 +131,16 @@ def ice_patch() -> str:
 def run_study(out: str | Path, *, members: int = MEMBERS, rungs: Sequence[str] = tuple(RUNGS),
               presets: Sequence[str] = tuple(PRESETS), sweep: Sweep = FRICTION_SWEEP,
               workers: int | None = None, scheduler: str | None = None,
-              resume: bool = False) -> list[dict[str, Any]]:
-    """Run the ladder (the ``rungs``, the ``presets``) through the crash-safe sweep runner
-    into ``out`` (the member-0 runs of every rung, then the ensembles' other members);
-    every record."""
+              resume: bool = False, t_end: float | None = None) -> list[dict[str, Any]]:
+    """Run the ladder (the ``rungs``, the ``presets``; runs of ``t_end`` [s], each
+    scenario's own by default) through the crash-safe sweep runner into ``out`` (the
+    member-0 runs of every rung, then the ensembles' other members); every record."""
     for rung in rungs:
         if rung not in RUNGS:
             raise ParameterError(f"rung = {rung!r} is not one of {', '.join(RUNGS)}")
     predicted = predicted_onsets(presets)
-    first = [c for rung in rungs for c in rung_configs(rung, predicted, ice_patch())]
-    first += below_configs(predicted)
+    first = [c for rung in rungs for c in rung_configs(rung, predicted, ice_patch(), t_end)]
+    first += below_configs(predicted, t_end)
     records = list(run_sweep(sweep, first, out, workers=workers, scheduler=scheduler,
                              resume=resume).records)
     extra = [m for c in first if c["stage"] in ("reference", "below")

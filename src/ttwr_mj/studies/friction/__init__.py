@@ -20,6 +20,7 @@ from ttwr_mj.sim.sweep import CASES_DIR, Sweep, run_sweep
 from ttwr_mj.studies.ensemble import MEMBERS, PERTURBATION
 from ttwr_mj.studies.friction.cases import group_of, members_of, with_friction
 from ttwr_mj.studies.friction.onset import (
+    REFINE_PASSES,
     case_rows,
     ensembles,
     identity_key,
@@ -45,7 +46,8 @@ def run_study(sweep: Sweep, configs: Sequence[Mapping[str, Any]], out: str | Pat
     1. the grid of ``configs``, one run a case;
     2. (``refine``) the onset located to :data:`~ttwr_mj.studies.friction.onset.
        ONSET_RESOLUTION`: frictions inside each group's bracket
-       (:func:`~ttwr_mj.studies.friction.onset.refinement`), one run each;
+       (:func:`~ttwr_mj.studies.friction.onset.refinement`), one run each, in up to
+       ``REFINE_PASSES`` passes;
     3. the ensembles: ``members`` - 1 more runs from perturbed starts of every case of the
        grid that is past the onset (not slip-free); below it one run stays the answer.
 
@@ -54,14 +56,15 @@ def run_study(sweep: Sweep, configs: Sequence[Mapping[str, Any]], out: str | Pat
     result = run_sweep(sweep, configs, out, workers=workers, scheduler=scheduler,
                        resume=resume)
     records, ran = list(result.records), result.ran
-    if refine:
+    for _ in range(REFINE_PASSES if refine else 0):
         extra = [with_friction(row_config(records, row), f, "refine")
                  for row, values in refinement(case_rows(records)) for f in values]
-        if extra:
-            result = run_sweep(sweep, extra, out, workers=workers, scheduler=scheduler,
-                               resume=resume)
-            records += result.records
-            ran += result.ran
+        if not extra:
+            break
+        result = run_sweep(sweep, extra, out, workers=workers, scheduler=scheduler,
+                           resume=resume)
+        records += result.records
+        ran += result.ran
     past = [row_config(records, r) for r in case_rows(records)
             if r["stage"] == "grid" and not r["slip_free"]]
     extra = [m for cfg in past for m in members_of(cfg, members)]

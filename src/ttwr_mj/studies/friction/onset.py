@@ -51,6 +51,8 @@ CONVERGED = {
     "qualitative": ["status (one run past the onset)", "max_friction_use",
                     "slip_energy_j (past the onset)", "tractor_deviation_max_m (past the onset)"],
 }
+#: Most frictions a pass of the refinement adds inside one bracket, and most passes.
+REFINE_POINTS, REFINE_PASSES = 15, 4
 #: The refinement stops when the onset's bracket is this narrow (hi / lo - 1).
 ONSET_RESOLUTION = 0.02
 
@@ -234,12 +236,14 @@ def _bracket(group: Sequence[Mapping[str, Any]]) -> tuple[float | None, float | 
     return lo, (min(above) if above else None)
 
 
-def refinement(rows: Sequence[Mapping[str, Any]], resolution: float = ONSET_RESOLUTION
-               ) -> list[tuple[Mapping[str, Any], list[float]]]:
-    """The frictions that narrow each group's onset bracket [lo, hi] to ``resolution``
-    (hi / lo - 1) in one pass: n values log-spaced strictly inside it, n the fewest with
-    (hi / lo)^(1 / (n + 1)) <= 1 + resolution; as (a row of the group, frictions), for the
-    groups whose slip-free twin rolls (a friction limit) and whose bracket is wider."""
+def refinement(rows: Sequence[Mapping[str, Any]], resolution: float = ONSET_RESOLUTION,
+               most: int = REFINE_POINTS) -> list[tuple[Mapping[str, Any], list[float]]]:
+    """The frictions of one pass that narrow each group's onset bracket [lo, hi] towards
+    ``resolution`` (hi / lo - 1): n values log-spaced strictly inside it, n the fewest with
+    (hi / lo)^(1 / (n + 1)) <= 1 + resolution but at most ``most`` (a wide bracket takes
+    more passes: each narrows it to its (n + 1)-th root); as (a row of the group,
+    frictions), for the groups whose slip-free twin rolls (a friction limit) and whose
+    bracket is wider."""
     out = []
     for group in _groups(rows).values():
         lo, hi = _bracket(group)
@@ -247,7 +251,7 @@ def refinement(rows: Sequence[Mapping[str, Any]], resolution: float = ONSET_RESO
             continue
         if not all(r.get("twin_status") == Status.OK for r in group):
             continue
-        n = math.ceil(math.log(hi / lo) / math.log1p(resolution)) - 1
+        n = min(math.ceil(math.log(hi / lo) / math.log1p(resolution)) - 1, most)
         values = [float(f"{v:.6g}") for v in
                   (lo * (hi / lo) ** (k / (n + 1)) for k in range(1, n + 1))]
         out.append((group[0], values))

@@ -27,7 +27,7 @@ def _axis_label(rows: Sequence[Mapping[str, Any]]) -> str:
 
 #: Statuses of a run that stopped early, on a failure or at the singularity: its slip and
 #: deviation describe the part before it stopped, not a whole run.
-STOPPED = FAILURES | {Status.SINGULAR}
+STOPPED = FAILURES | {Status.SINGULAR, Status.TIPPED}
 
 
 def _by_speed(rows: Sequence[Mapping[str, Any]], scenario: str) -> dict[float, list]:
@@ -142,16 +142,18 @@ def regime_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str
 
 def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, Any]],
                    scenarios: Sequence[str]) -> Any:
-    """Per scenario, log10(largest lateral slip / floor) over friction x speed scale (cases
-    that stopped early, :data:`STOPPED`, crossed, at the top of the scale: they stopped before
-    their slip grew);
+    """Per scenario, log10(largest lateral slip / floor) over the grid's friction x speed
+    scale (cases that stopped early, :data:`STOPPED`, crossed, at the top of the scale: they
+    stopped before their slip grew; a case past the onset marked with its ensemble's verdict,
+    :data:`VERDICT_MARKS`);
     the measured boundary (white, solid, squares) and the Coulomb prediction (red, dashed,
     triangles)."""
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.8),
                              squeeze=False, sharey=True)
     image = None
+    grid = [r for r in rows if r.get("stage", "grid") == "grid"]
     for ax, scenario in zip(axes[0], scenarios, strict=True):
-        groups = sorted(_by_speed(rows, scenario).items())
+        groups = sorted(_by_speed(grid, scenario).items())
         kappas = np.array([k for k, _ in groups])
         frictions = np.array([swept_value(r) for r in groups[0][1]])
         ratio = np.full((len(kappas), len(frictions)), np.nan)
@@ -163,6 +165,9 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
                 if row["status"] in STOPPED:  # stopped early: drawn as broken
                     ratio[i, j] = _HEAT_MAX
                     ax.plot(swept_value(row), kappas[i], "kx", ms=5)
+                if row.get("ensemble_runs", 1) > 1:  # the ensemble's verdict, as a letter
+                    ax.text(swept_value(row), kappas[i], VERDICT_MARKS.get(row["verdict"], "?"),
+                            ha="center", va="center", fontsize=6, color="w")
         image = ax.pcolormesh(_edges(frictions, log=True), _edges(kappas, log=False), ratio,
                               cmap="viridis", vmin=-0.5, vmax=_HEAT_MAX, shading="flat")
         mine = sorted((on for on in found if on["scenario"] == scenario),
@@ -182,10 +187,13 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
     if image is not None:
         fig.colorbar(image, ax=axes[0].tolist(),
                      label="log10(largest lateral slip / floor)\n(x: stopped early, drawn at "
-                           "the top)")
+                           "the top; letters: ensemble verdicts)")
     return fig
 
 
+#: The letter a heat-map cell past the onset shows for its ensemble's verdict.
+VERDICT_MARKS = {"lost": "L", "slipped": "S", "ok": "O", "incomplete": "I", "stalled": "St",
+                 "tipped": "T", "diverged": "D", "mixed": "M"}
 _HEAT_MAX = 3.0  # top of the heat map's colour scale [log10 of slip / floor]
 PREDICTED_COLOR = "#ff5a36"  # the Coulomb estimate on the heat map (the onset is white)
 

@@ -3,7 +3,7 @@ derivation, the onset table and statements computed from the numbers."""
 
 from __future__ import annotations
 
-import itertools
+import math
 import re
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -12,8 +12,7 @@ import numpy as np
 
 from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.output.tables import markdown_table
-from ttwr_mj.studies.friction.cases import swept_value
-from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR, criterion_text
+from ttwr_mj.studies.friction.onset import ONSET_RESOLUTION, ONSET_SLIP_FACTOR, criterion_text
 
 
 def _fmt(x: float | None) -> str:
@@ -33,11 +32,13 @@ def onset_table(onset: Mapping[str, Any]) -> str:
     """Measured and predicted onset frictions side by side, as a markdown table."""
     rows = [[on["scenario"], on["speed_scale"], on["peak_speed_mps"], _bracket(on),
              on["predicted"], on["predicted_lateral"],
-             f"{on['predicted_wheel']} at t = {on['predicted_t_s']:.2f} s", on["ratio"]]
+             f"{on['predicted_wheel']} at t = {on['predicted_t_s']:.2f} s", on["ratio"],
+             on["limit"]]
             for on in onset["onsets"]]
     return markdown_table(["scenario", "speed scale", "peak speed [m/s]",
                            "measured onset (bracket)", "Coulomb mu_required",
-                           "lateral only", "reached by", "measured / predicted"], rows)
+                           "lateral only", "reached by", "measured / predicted",
+                           "limit"], rows)
 
 
 SUMMARY_DERIVATION = """\
@@ -121,8 +122,7 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
         out.append(f"- Where the onset is bracketed ({len(closed)} groups) the prediction lies "
                    f"inside the measured bracket in {len(inside)}"
                    + (f" (outside: {misses})" if misses else "")
-                   + f"; measured / predicted is {min(ratios):.2f} to {max(ratios):.2f}, "
-                   f"within one grid step (a factor {_grid_step(rows):.2f}).")
+                   + f"; measured / predicted is {min(ratios):.2f} to {max(ratios):.2f}.")
     above = [on for on in found if on["measured"] is None and on["bracket"][1] is None]
     if above:
         agree = [on for on in above if on["predicted"] > on["bracket"][0]]
@@ -140,21 +140,34 @@ def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -
 
 
 def status_counts(rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Statements of how the cases ended, at speed scale <= 1 and above it: the count of
-    each status (the physical regimes and the failures, :mod:`ttwr_mj.core.regime`)."""
+    """Statements of how the grid's cases ended, at speed scale <= 1 and above it: below
+    the onset the one run's status, past it the ensemble's verdict (the status whose
+    probability's Wilson interval lies above 0.5, or mixed) and the range of the leading
+    probabilities (:mod:`ttwr_mj.studies.friction.onset`)."""
     out = []
+    grid = [r for r in rows if r.get("stage", "grid") == "grid"]
     for label, keep in (("<= 1", lambda k: k <= 1.0), ("> 1", lambda k: k > 1.0)):
-        part = [r for r in rows if keep(r["speed_scale"])]
+        part = [r for r in grid if keep(r["speed_scale"])]
         if not part:
             continue
+        free = [r for r in part if r["slip_free"]]
+        past = [r for r in part if not r["slip_free"]]
         counts: dict[str, int] = {}
-        for r in part:
-            counts[r["status"]] = counts.get(r["status"], 0) + 1
-        failed = sum(n for s, n in counts.items() if s in FAILURES)
-        out.append(f"- At speed scale {label} ({len(part)} cases): "
-                   + ", ".join(f"{n} {s}" for s, n in sorted(counts.items(),
-                                                             key=lambda kv: -kv[1]))
-                   + f"; {failed} failed (diverged: flight, tipping, MuJoCo warning).")
+        for r in past:
+            counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+        runs = sorted({r["ensemble_runs"] for r in past})
+        text = (f"- At speed scale {label} ({len(part)} cases): {len(free)} slip-free (one run "
+                f"each: not chaotic there); {len(past)} past the onset")
+        if past:
+            text += (f", each an ensemble of {'/'.join(map(str, runs))} runs from perturbed "
+                     "starts, whose verdicts are "
+                     + ", ".join(f"{n} {s}" for s, n in sorted(counts.items(),
+                                                               key=lambda kv: -kv[1])))
+            lost = [r["p_lost"] for r in past if math.isfinite(r["p_lost"])]
+            if lost:
+                text += (f"; P(lost) ranges over {min(lost):.2f} to {max(lost):.2f} across "
+                         "those cases")
+        out.append(text + ".")
     return out
 
 
@@ -165,21 +178,17 @@ def _outside(on: Mapping[str, Any]) -> float:
     return max(p / hi - 1.0, lo / p - 1.0, 0.0)
 
 
-def _grid_step(rows: Sequence[Mapping[str, Any]]) -> float:
-    f = sorted({swept_value(r) for r in rows})
-    return max(b / a for a, b in itertools.pairwise(f)) if len(f) > 1 else 1.0
-
-
 def summary_markdown(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]],
                      command: str, scenarios: Sequence[str]) -> str:
     """The sweep's summary: grid, criterion, derivation, onset table, scale-1 statements."""
-    frictions = sorted({r["friction"] for r in rows})
+    frictions = sorted({r["friction"] for r in rows if r.get("stage", "grid") == "grid"})
     kappas = sorted({r["speed_scale"] for r in rows})
     lines = [
         "# Friction sweep: where the slip-free regime ends",
         "",
         f"Produced by `{command}` (MuJoCo {onset['versions'].get('mujoco', '?')}, ttwr_mj "
-        f"{onset['versions'].get('ttwr_mj', '?')}); {len(rows)} cases: scenarios "
+        f"{onset['versions'].get('ttwr_mj', '?')}); {len(rows)} cases (grid and onset "
+        f"refinement; {onset['ensembles']['cases']} past the onset as ensembles): scenarios "
         f"{', '.join(scenarios)}, frictions {', '.join(f'{f:.3g}' for f in frictions)}, "
         f"speed scales {', '.join(f'{k:g}' for k in kappas)}. Each case is a MuJoCo run and "
         "its analytic twin (same scenario, slip-free plant). Per-case files: `cases/` "
@@ -191,7 +200,13 @@ def summary_markdown(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]
         f"{ONSET_SLIP_FACTOR:g} x the plant's documented floor (models/README.md, step 13, "
         "evaluated at the twin's largest v omega) no case of the group counts as slip-free. The "
         "onset is bracketed by the largest friction that breaks down and the next friction up "
-        "(every case above is slip-free); the value given is their geometric mean.",
+        "(every case above is slip-free), first on the grid, then by runs log-spaced inside "
+        f"that bracket until it is at most {100 * ONSET_RESOLUTION:g} % wide; the value given "
+        "is the geometric mean of the final bracket. Where the slip-free twin with the same "
+        "drives does not roll either, the motors, not the friction, set the limit (column "
+        "`limit`). Past the onset a case is an ensemble of runs from starts perturbed by "
+        "1 mm and 1 mrad (`ensembles.json`): its verdict is the status whose probability's "
+        "Wilson interval lies above 0.5, or `mixed`.",
         "",
         "## Coulomb estimate",
         "",
