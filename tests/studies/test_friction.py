@@ -204,7 +204,8 @@ def test_the_summary_counts_the_cases_by_how_they_ended_not_by_their_numbers():
 
     def row(status, message, speed_scale=1.0):
         return {"slip_free": False, "status": status, "message": message,
-                "speed_scale": speed_scale, "max_longitudinal_slip_mps": 1.0}
+                "speed_scale": speed_scale, "max_longitudinal_slip_mps": 1.0,
+                "verdict": status, "ensemble_runs": 1, "p_lost": float("nan")}
 
     rows = [row("lost", "the tractor left the path: 1.2 m off at t = 2.1 s"),
             row("lost", "the tractor left the path: 10.3 m off at t = 4 s"),
@@ -217,10 +218,19 @@ def test_the_summary_counts_the_cases_by_how_they_ended_not_by_their_numbers():
 def test_onset_json_counts_how_the_cases_ended_at_each_speed_scale():
     from ttwr_mj.studies.friction.onset import status_table
 
-    rows = [{"speed_scale": 1.0, "status": "ok", "slip_free": True},
-            {"speed_scale": 1.0, "status": "lost", "slip_free": False},
-            {"speed_scale": 2.0, "status": "diverged", "slip_free": False}]
+    # a case past the onset counts under its ensemble's verdict, not its member 0's status
+    rows = [{"speed_scale": 1.0, "status": "ok", "slip_free": True, "verdict": "ok",
+             "ensemble_runs": 1},
+            {"speed_scale": 1.0, "status": "slipped", "slip_free": False, "verdict": "lost",
+             "ensemble_runs": 44},
+            {"speed_scale": 1.0, "status": "lost", "slip_free": False, "verdict": "mixed",
+             "ensemble_runs": 44},
+            {"speed_scale": 1.0, "status": "lost", "slip_free": False, "verdict": "lost",
+             "ensemble_runs": 1, "stage": "refine"},  # the onset's refinement: not counted
+            {"speed_scale": 2.0, "status": "diverged", "slip_free": False,
+             "verdict": "diverged", "ensemble_runs": 1}]
     one, two = status_table(rows)
-    assert (one["speed_scale"], one["cases"], one["slip_free"]) == (1.0, 2, 1)
-    assert (one["ok"], one["lost"], one["diverged"], one["slipped"]) == (1, 1, 0, 0)
+    assert (one["speed_scale"], one["cases"], one["slip_free"]) == (1.0, 3, 1)
+    assert (one["ok"], one["lost"], one["slipped"], one["mixed"], one["ensembles"]) == (
+        1, 1, 0, 1, 2)
     assert (two["cases"], two["diverged"], two["ok"]) == (1, 1, 0)

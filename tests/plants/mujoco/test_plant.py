@@ -24,7 +24,8 @@ from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.core.params import MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status, Trajectory
 from ttwr_mj.plants.mujoco import mjcf, names
-from ttwr_mj.plants.mujoco.plant import MujocoPlant
+from ttwr_mj.plants.mujoco.index import SensorAddresses
+from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import make_controller, make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
@@ -407,8 +408,10 @@ def test_an_absurd_torque_tips_the_robot_and_is_reported():
         if plant.failure():
             break
     status, message = plant.failure()
-    assert status is Status.DIVERGED
-    assert "tipped over" in message or "left the ground" in message or "mjWARN" in message
+    # tipping over or leaving the ground is physics (tipped); a MuJoCo warning is not
+    physical = "tipped over" in message or "left the ground" in message
+    assert (status, physical or "mjWARN" in message) == (
+        Status.TIPPED if physical else Status.DIVERGED, True)
 
 
 def test_reset_refuses_each_bad_coordinate_by_name():
@@ -460,7 +463,7 @@ def test_a_body_tilted_past_the_limit_is_reported_as_tipped_over(joint, body):
         plant.data.qpos[pitch] = 0.7
     assert plant.advance(0.0, 0.0) is None
     status, message = plant.failure()
-    assert status is Status.DIVERGED
+    assert status is Status.TIPPED  # a physical regime, not a numerical failure
     assert message.startswith(f"the {body} tipped over at t = ")
 
 
@@ -471,9 +474,29 @@ def test_a_robot_lifted_off_the_floor_is_reported_with_its_heights():
     plant.data.qpos[adr + 2] += 0.1  # P 0.1 m up: more than 0.25 r
     assert plant.advance(0.0, 0.0) is None
     status, message = plant.failure()
-    assert status is Status.DIVERGED
+    assert status is Status.TIPPED
     assert message.startswith("the robot left the ground at t = ")
     assert message.endswith("expected 0.1 +- 0.025 m")
+
+
+#: The pose sensors' addresses: P's position, orientation, velocities, then Q's (13 each).
+SENSORS = SensorAddresses(0, 3, 7, 10, 13, 16, 20, 23)
+
+
+def test_a_robot_sunk_into_the_floor_is_a_numerical_failure():
+    # P and Q 0.04 m below their axle height (more than 0.25 r into the floor): no contact
+    # lets a body through the ground, so this is the solver's failure, not a regime
+    status, message = LIMITS.verdict([0.0, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0] + [0.0] * 6
+                                     + [-0.2, 0.0, 0.06, 1.0, 0.0, 0.0, 0.0] + [0.0] * 6,
+                                     1.5, SENSORS, 0.1)
+    assert status is Status.DIVERGED
+    assert message.startswith("the robot sank into the floor at t = 1.5 s: height of P 0.06")
+    lifted = LIMITS.verdict([0.0, 0.0, 0.2, 1.0, 0.0, 0.0, 0.0] + [0.0] * 6
+                            + [-0.2, 0.0, 0.1, 1.0, 0.0, 0.0, 0.0] + [0.0] * 6,
+                            1.5, SENSORS, 0.1)
+    assert lifted[0] is Status.TIPPED
+    nan = LIMITS.verdict([math.nan] * 26, 1.5, SENSORS, 0.1)
+    assert nan == (Status.DIVERGED, "non-finite sensor values at t = 1.5 s")
 
 
 # ------------------------------------------------------------------------------ acceptance

@@ -131,6 +131,7 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             continue
         order.setdefault(cfg["scenario"], len(order))
         row = {k: cfg.get(k) for k in CONFIG_FIELDS}
+        row["stage"] = cfg.get("stage", "grid")
         row.update(status=rec["status"], message=rec["message"], key=rec["key"])
         row.update({k: math.nan for k in CSV_COLUMNS if k not in row})  # a failed run
         row["mu_required_wheel"] = ""
