@@ -109,7 +109,7 @@ lists = st.one_of(
 def test_sweep_accepts_or_refuses_any_lists(friction: str, speed: str, mu: str, link: str,
                                             tmp_path: Path, capsys: pytest.CaptureFixture,
                                             monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(ttwr_mj.cli.sweep, "run_sweep", reached)
+    monkeypatch.setattr(ttwr_mj.cli.sweep.friction, "run_study", reached)
     try:
         runs_or_refuses(["sweep", "--scenario", "circle", "--friction", friction,
                          "--speed-scale", speed, "--mu", mu, "--link", link,

@@ -33,7 +33,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
         raise AssertionError("the work started before the output path was checked")
 
     for module, name in ((ttwr_mj.cli.simulate, "run_scenario"),
-                         (ttwr_mj.cli.validate, "validate"), (ttwr_mj.cli.sweep, "run_sweep"),
+                         (ttwr_mj.cli.validate, "validate"), (friction, "run_study"),
                          (paper, "reproduce"), (video, "render_frictions")):
         monkeypatch.setattr(module, name, started)
 
@@ -186,8 +186,8 @@ def test_a_one_case_sweep_over_a_bigger_one_leaves_only_its_own_files(
     assert main(["sweep", "--scenario", "circle", "--friction", "1", "--speed-scale", "1",
                  "--t-end", "0.3", "--workers", "1", "--out", str(tmp_path)]) == 0
     files = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.glob("*") if p.is_file())
-    assert files == ["cases.csv", "cases.meta.json", "heatmap.png", "onset.json",
-                     "regime_circle.png", "slip_circle.png", "summary.md"]
+    assert files == ["cases.csv", "cases.meta.json", "ensembles.json", "heatmap.png",
+                     "onset.json", "regime_circle.png", "slip_circle.png", "summary.md"]
     cases = list((tmp_path / "cases").iterdir())
     assert len(cases) == 1 and cases[0].name != Path(earlier[-1]).name
     assert len((tmp_path / "cases.csv").read_text().splitlines()) == 2  # header, one case

@@ -52,7 +52,8 @@ def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:
     cycloid = ideal("cycloid")
     undisturbed = run_scenario(cycloid)
     assert tractor_max(cycloid, undisturbed) < 1e-4
-    dynamic_d1 = tractor_max(replace(cycloid, disturbance="d1"))
+    d1 = run_scenario(replace(cycloid, disturbance="d1"))
+    dynamic_d1 = tractor_max(cycloid, d1)
     assert dynamic_d1 < 8e-3
     d2 = replace(cycloid, disturbance="d2")
     disturbed = run_scenario(d2)
@@ -64,9 +65,13 @@ def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:
         speed_error(speed, undisturbed)).max()
     n = min(len(disturbed), len(undisturbed))
     assert np.abs(disturbed["s"][:n] - undisturbed["s"][:n]).max() > 0.1
-    # ... while the static target under d1 leaves the path at least ten times further
-    # (measured 3.12 m, 1490 times the dynamic target's error).
-    static_d1 = tractor_max(replace(cycloid, target="static", disturbance="d1"))
+    # ... while the static target under d1 leaves the path at least ten times further while
+    # its odometry covers the path (measured 3.12 m, 1490 times the dynamic target's error;
+    # far from its goal it then races on until the slip-free plant's hitch mode outruns the
+    # integration step: a failure, whose samples before it are the run's)
+    static = run_scenario(replace(cycloid, target="static", disturbance="d1"))
+    covering = static["s"] <= cycloid.path.length
+    static_d1 = float(cross_track(cycloid.path, static.tractor_xy()[covering]).max())
     assert static_d1 > 10 * dynamic_d1
 
 

@@ -154,7 +154,8 @@ class Curve(abc.ABC):
         """Gauss-Legendre nodes (P, 8) of the panels between ``edges`` and the speed there."""
         a, h = edges[:-1, None], np.diff(edges)[:, None]
         nodes = a + 0.5 * h * (_GL_X + 1.0)
-        return nodes, np.linalg.norm(self._dr(nodes), axis=-1)
+        with np.errstate(over="ignore", invalid="ignore"):  # huge parameters: checked after
+            return nodes, np.linalg.norm(self._dr(nodes), axis=-1)
 
     def _build_quadrature(self) -> None:
         t0, t1 = self._t0, self._t1

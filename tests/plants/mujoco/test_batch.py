@@ -19,7 +19,7 @@ from ttwr_mj.sim.run import run_batch, run_scenario
 
 @pytest.mark.parametrize("actuator", ["ideal", "motor"])
 def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone(actuator) -> None:
-    # One batch of three frictions: with ideal torques the lowest breaks down early and is
+    # One batch of three frictions: with ideal torques the lowest tips over early and is
     # frozen while the others go on (with motors it skids on). Each case must be the
     # MujocoPlant run of the same scenario.
     base = replace(preset("cycloid"), t_end=0.8, actuator=actuator)
@@ -27,7 +27,7 @@ def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone(actuator
     batched = run_batch(scenarios)
     alone = [run_scenario(sc, "mujoco") for sc in scenarios]
     if actuator == "ideal":  # the story needs a run that goes on (0.8 s of the path: an
-        assert {str(tr.status) for tr in alone} >= {"incomplete", "diverged"}  # incomplete)
+        assert {str(tr.status) for tr in alone} >= {"incomplete", "tipped"}  # incomplete)
     for b, a in zip(batched, alone, strict=True):
         assert (b.status, b.message) == (a.status, a.message)
         assert b.columns == a.columns

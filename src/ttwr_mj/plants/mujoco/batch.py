@@ -110,6 +110,7 @@ class BatchMujocoPlant:
         self.robots = tuple(robots)
         self.settings = tuple(settings)
         self.motor = motor
+        self._limit = math.inf if motor is None else motor.torque_limit
         self.path: Curve | None = None
         self.plants = [MujocoPlant(r, s, scene, motor, g)
                        for r, s, g in zip(robots, settings, grounds, strict=True)]
@@ -216,8 +217,9 @@ class BatchMujocoPlant:
                 return
             ids = np.flatnonzero(moving)
             rows = ids
-        self._ctrl[rows, self._act_r] = torque_right[rows]
-        self._ctrl[rows, self._act_l] = torque_left[rows]
+        lim = self._limit  # clipped to the drives' limit, as MujocoPlant.advance does
+        self._ctrl[rows, self._act_r] = np.clip(torque_right[rows], -lim, lim)
+        self._ctrl[rows, self._act_l] = np.clip(torque_left[rows], -lim, lim)
         self._forces_current = record_next and everyone
         try:
             self.batch.step(ids, nstep=self._nsub,

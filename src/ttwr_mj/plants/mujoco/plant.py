@@ -113,6 +113,10 @@ class MujocoPlant:
         self.robot = robot
         self.settings = settings
         self.motor = motor
+        # a drive delivers at most its torque limit whatever it is asked: the command is
+        # written clipped to it (the same motion; a command beyond MuJoCo's largest value,
+        # mjMAXVAL, would be a warning), an ideal source gets it as it is
+        self._limit = math.inf if motor is None else motor.torque_limit
         self.patches = tuple(patches)
         self.path: Curve | None = None
         self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
@@ -213,9 +217,9 @@ class MujocoPlant:
         """
         m, d = self.model, self.data
         self._t_before = self._t  # MuJoCo resets the clock with the state on a bad value
-        ctrl = self._ctrl
-        ctrl[self._act_r] = torque_right
-        ctrl[self._act_l] = torque_left
+        ctrl, lim = self._ctrl, self._limit
+        ctrl[self._act_r] = min(max(torque_right, -lim), lim)
+        ctrl[self._act_l] = min(max(torque_left, -lim), lim)
         if self._split:
             _step2(m, d)
             if self._nsub > 1:
