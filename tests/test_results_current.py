@@ -225,6 +225,12 @@ def without_residuals(record: Mapping[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in record.items() if k not in RESIDUALS}
 
 
+def member_zero(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A sweep row without what its ensemble and its stage add (member 0's own numbers)."""
+    return {k: v for k, v in row.items()
+            if k not in ("stage", "verdict", "ensemble_runs") and not k.startswith("p_")}
+
+
 def number(text: str) -> float | str:
     try:
         return float(text)
@@ -332,15 +338,18 @@ def compare_sweep(folder: str, slice_: tuple[dict, list[dict[str, str]], dict],
     picked = [number(r[swept]) for r in fresh_rows]
     committed_rows = [r for r in sweep_rows(read_rows(f"{folder}/cases.csv"), group)
                       if number(r[swept]) in picked]
-    verdict = [*CONFIG_FIELDS, "status", "slip_free"]
+    # the slice runs member 0 of each case as a grid case: what the committed row says of
+    # its ensemble (past the onset) and of the stage that ran it (the grid, or the onset's
+    # refinement) is not made again here
+    verdict = [k for k in (*CONFIG_FIELDS, "status", "slip_free") if k != "stage"]
     assert_current(differences([{k: r[k] for k in verdict} for r in committed_rows],
                                [{k: r[k] for k in verdict} for r in fresh_rows],
                                tmp_path / "verdicts", rows=True),
                    f"{folder}/cases.csv (status and slip-free)", rtol)
     compared = [i for i, r in enumerate(committed_rows)
                 if every_row or r["slip_free"] == "True"]
-    old_rows = [committed_rows[i] for i in compared]
-    new_rows = [fresh_rows[i] for i in compared]
+    old_rows = [member_zero(committed_rows[i]) for i in compared]
+    new_rows = [member_zero(fresh_rows[i]) for i in compared]
     assert_current(differences([without_residuals(r) for r in old_rows],
                                [without_residuals(r) for r in new_rows], tmp_path / "rows",
                                rows=True),

@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib.colors import to_rgb
 
@@ -234,3 +235,29 @@ def test_onset_json_counts_how_the_cases_ended_at_each_speed_scale():
     assert (one["ok"], one["lost"], one["slipped"], one["mixed"], one["ensembles"]) == (
         1, 1, 0, 1, 2)
     assert (two["cases"], two["diverged"], two["ok"]) == (1, 1, 0)
+
+
+def test_the_refinement_narrows_a_bracket_to_2_percent_in_passes_of_at_most_15_runs() -> None:
+    from ttwr_mj.studies.friction.onset import REFINE_POINTS, refinement
+
+    def twin_rolled(rec: dict) -> dict:
+        rec["metrics"]["twin_status"] = "ok"
+        return rec
+
+    records = [twin_rolled(_record(f, s)) for f, s in
+               ((0.02, 1e-2), (0.05, 1e-2), (0.1, 1e-4), (1.0, 1e-4))]
+    [(row, values)] = refinement(case_rows(records))
+    assert row["friction"] == 0.02  # a row of the group (its first)
+    # the bracket [0.05, 0.1]: (0.1 / 0.05)^(1 / (n + 1)) <= 1.02 needs n = 35; a pass takes 15
+    assert len(values) == REFINE_POINTS
+    assert 0.05 < min(values) and max(values) < 0.1 and values == sorted(values)
+    ratios = np.array(values[1:]) / np.array(values[:-1])
+    np.testing.assert_allclose(ratios, 2.0 ** (1 / 16), rtol=1e-5)
+    # a narrow bracket gets just the runs it needs; a closed one, and a group whose slip-free
+    # twin fails (the motors' limit), none
+    narrow = [twin_rolled(_record(f, s)) for f, s in ((0.05, 1e-2), (0.052, 1e-4))]
+    [(_, few)] = refinement(case_rows(narrow))
+    assert len(few) == 1
+    done = [twin_rolled(_record(f, s)) for f, s in ((0.05, 1e-2), (0.0505, 1e-4))]
+    assert refinement(case_rows(done)) == []
+    assert refinement(case_rows([_record(f, s) for f, s in ((0.05, 1e-2), (0.1, 1e-4))])) == []
