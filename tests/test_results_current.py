@@ -81,6 +81,7 @@ from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
 from ttwr_mj.sim.sweep import run_sweep
 from ttwr_mj.studies import controllers, paper
 from ttwr_mj.studies.compare import compare_files
+from ttwr_mj.studies.convergence import RUNGS, predicted_onsets
 from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs, group_of
 from ttwr_mj.studies.friction.onset import CONFIG_FIELDS, sweep_aggregate
 from ttwr_mj.studies.mismatch.cases import plan_monte_carlo, sweep_of
@@ -385,6 +386,23 @@ def test_the_ice_patch_sweep_is_the_committed_one(tmp_path):
     by 1.4e-6, both in a slip-free case) and the onset (4.5e-13)."""
     slice_ = sweep_slice("ice-patch", None, None, tmp_path / "run")
     compare_sweep("ice-patch", slice_, tmp_path, rtol=ICE_RTOL, every_row=True)
+
+
+# ---------------------------------------------------------------------------- convergence
+def test_the_convergence_studys_predicted_onsets_and_its_ladder_are_the_committed_ones(
+        tmp_path):
+    """The convergence study's frame made again: its rungs (the settings of each) and every
+    preset's predicted onset (its slip-free twin's Coulomb demand, not chaotic: rounding
+    only), from which the frictions of its ladder and of its reference cases follow. The
+    runs themselves are the sweeps' (checked above), at other frictions."""
+    name = "convergence/convergence.json"
+    committed = read_json(name)
+    fresh = {"rungs": {k: {"kind": v[0], "settings": v[1]} for k, v in RUNGS.items()},
+             "predicted": predicted_onsets()}
+    old = {"rungs": recorded(committed, name, "rungs"),
+           "predicted": {scen: next(v["predicted"] for k, v in per.items() if k in RUNGS)
+                         for scen, per in recorded(committed, name, "onsets").items()}}
+    assert_current(differences(old, json.loads(json.dumps(fresh)), tmp_path), name, RTOL)
 
 
 # ---------------------------------------------------------------------------- mismatch

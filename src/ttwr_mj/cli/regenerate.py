@@ -31,6 +31,7 @@ STEPS: dict[str, tuple[str, ...]] = {
     "friction": ("sweep", "--out", "{out}/friction"),
     "ice-patch": ("sweep", "--config", "scenarios/ice-patch.toml", "--patch-friction",
                   "0.01:1:8", "--speed-scale", "1", "--out", "{out}/ice-patch"),
+    "convergence": ("convergence", "--out", "{out}/convergence"),
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
                                   "analytic", "--cases", "64",
                                   "--out", "{out}/mismatch/cycloid-analytic"),
