@@ -32,8 +32,31 @@
          own friction. -->
     <geom name="floor" type="plane" size="25 25 0.05" material="groundplane" contype="1"
           conaffinity="0" condim="3" priority="2" friction="1 0.005 0.0001" solref="0.002 1"
-          solimp="0.9 0.95 0.001 0.5 2"/>
+          solimp="0.001 0.001 0.001 0.5 2"/>
     <!-- fixed view of the central 10 m x 10 m, looking down from the south-west -->
     <camera name="overview" pos="-6 -8 9" xyaxes="0.8 -0.6 0 0.36 0.48 0.8"/>
   </worldbody>
+  <contact>
+    <!-- Each wheel touches the ground through explicit pairs (README, step 12), so that its
+         friction rows have a reference of their own (solreffriction): impedance d = 0.001
+         (solimp), normal rows solref 2 ms, friction rows b_f = 2 / (d 1.9 s) = 1053 1/s.
+         build_model writes them from MujocoSettings and adds a pair per wheel and ground
+         patch; the excludes remove the wheels' automatic contacts with the ground. -->
+    <pair name="floor_tractor_right" geom1="floor" geom2="tractor_right_tire" condim="3"
+          friction="1 1 0.005 0.0001 0.0001" solref="0.002 1" solreffriction="1.9 1"
+          solimp="0.001 0.001 0.001 0.5 2"/>
+    <pair name="floor_tractor_left" geom1="floor" geom2="tractor_left_tire" condim="3"
+          friction="1 1 0.005 0.0001 0.0001" solref="0.002 1" solreffriction="1.9 1"
+          solimp="0.001 0.001 0.001 0.5 2"/>
+    <pair name="floor_trailer_right" geom1="floor" geom2="trailer_right_tire" condim="3"
+          friction="1 1 0.005 0.0001 0.0001" solref="0.002 1" solreffriction="1.9 1"
+          solimp="0.001 0.001 0.001 0.5 2"/>
+    <pair name="floor_trailer_left" geom1="floor" geom2="trailer_left_tire" condim="3"
+          friction="1 1 0.005 0.0001 0.0001" solref="0.002 1" solreffriction="1.9 1"
+          solimp="0.001 0.001 0.001 0.5 2"/>
+    <exclude body1="world" body2="tractor_right_wheel"/>
+    <exclude body1="world" body2="tractor_left_wheel"/>
+    <exclude body1="world" body2="trailer_right_wheel"/>
+    <exclude body1="world" body2="trailer_left_wheel"/>
+  </contact>
 </mujoco>

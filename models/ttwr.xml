@@ -11,7 +11,7 @@
   <compiler angle="radian" autolimits="true"/>
 
   <!-- MujocoSettings defaults; rewritten by build_model. -->
-  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="10"
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="100000"
           iterations="100" tolerance="1e-10"/>
 
   <default>
@@ -33,7 +33,8 @@
           <!-- priority 1, below the ground's 2 (scene.xml): the wheel-ground contact takes the
                friction, condim, solref and solimp of the floor or patch it touches. -->
           <geom type="ellipsoid" size="0.1 0.01 0.1" condim="3" priority="1"
-                friction="1 0.005 0.0001" rgba="0.15 0.15 0.15 1"/>
+                friction="1 0.005 0.0001" solimp="0.001 0.001 0.001 0.5 2"
+                rgba="0.15 0.15 0.15 1"/>
           <joint type="hinge" axis="0 1 0"/>
         </default>
         <default class="caster">

@@ -133,6 +133,14 @@ CONES = ("elliptic", "pyramidal")
 WHEEL_SHAPES = ("ellipsoid", "sphere", "cylinder")
 
 
+#: The impedance range MuJoCo honours (mjMINIMP, mjMAXIMP): it clamps solimp to it silently.
+MIN_IMPEDANCE, MAX_IMPEDANCE = 1e-4, 0.9999
+#: Largest b_f x timestep of the wheel contacts' friction rows: their reference makes the slip
+#: u_{k+1} = (1 - b_f dt) u_k in a step, stable up to 2 (measured: stable at 2.0, unstable at
+#: 2.6; models/README.md step 12).
+MAX_FRICTION_DAMPING_STEP = 2.0
+
+
 @dataclass(frozen=True)
 class MujocoSettings:
     """Every setting of the MuJoCo plant; recorded with the results it produced.
@@ -140,6 +148,12 @@ class MujocoSettings:
     ``friction`` is the ground-wheel sliding friction coefficient actually used by the contacts
     (the model gives the wheels contact priority so the combined value is exactly this one).
     ``contact_timeconst`` and ``equality_timeconst`` are the first element of solref.
+    The wheel-ground contacts (explicit pairs, ``models/README.md`` step 12) have the
+    impedance ``contact_impedance`` (solimp d0 = dmax = d) and friction rows of their own:
+    their reference acceleration is -``friction_damping`` x the slip velocity (solreffriction
+    = (2 / (d b_f), 1)). A small d keeps a skidding wheel on the ground and a b_f near 1 / dt
+    keeps the rolling slip floor low (step 13); ``impratio`` makes the friction rows that
+    much harder than the soft normal ones.
     ``tractor_com_x`` and ``tractor_com_y`` place the tractor body's centre of mass off P
     (forward and to the left, in the tractor frame), with its yaw inertia about P kept at
     ``RobotParams.tractor_yaw_inertia``: a mass distribution the slip-free model does not
@@ -150,9 +164,11 @@ class MujocoSettings:
     timestep: float = 0.001  # [s]
     integrator: str = "implicitfast"
     cone: str = "elliptic"
-    impratio: float = 10.0
-    contact_timeconst: float = 0.002  # [s] solref[0] of the wheel contacts
+    impratio: float = 1e5  # friction rows 1e5 x harder than the normal (README step 13)
+    contact_timeconst: float = 0.002  # [s] solref[0] of the wheel contacts (normal rows)
     contact_dampratio: float = 1.0  # solref[1] of the wheel contacts
+    contact_impedance: float = 0.001  # d: solimp d0 = dmax of the wheel contacts (step 12)
+    friction_damping: float = 2.0 / (0.95 * 0.002)  # b_f [1/s] of the friction rows (step 12)
     equality_timeconst: float = 0.002  # [s] solref[0] of the gear equality
     equality_dampratio: float = 1.0
     wheel_shape: str = "ellipsoid"
@@ -169,10 +185,13 @@ class MujocoSettings:
             require_finite(owner, name, getattr(self, name))
         for name in ("friction", "timestep", "impratio", "contact_timeconst",
                      "contact_dampratio", "equality_timeconst", "equality_dampratio",
-                     "wheel_width", "solver_tolerance"):
+                     "wheel_width", "solver_tolerance", "friction_damping"):
             require_positive(owner, name, getattr(self, name))
         require_friction(owner, "friction", self.friction)
         require_range(owner, "impratio", self.impratio, 1.0)
+        # MuJoCo clamps an impedance to [mjMINIMP, mjMAXIMP] = [1e-4, 0.9999]
+        require_range(owner, "contact_impedance", self.contact_impedance, MIN_IMPEDANCE,
+                      MAX_IMPEDANCE)
         for name, allowed in (("integrator", INTEGRATORS), ("cone", CONES),
                               ("wheel_shape", WHEEL_SHAPES)):
             value = getattr(self, name)
@@ -188,6 +207,25 @@ class MujocoSettings:
             raise ParameterError(
                 f"{owner}.timestep = {self.timestep!r} is out of range: must be in (0, 0.01] s"
             )
+        if self.cone == "pyramidal":
+            # MuJoCo ignores solreffriction with pyramidal cones: every row of the contact
+            # takes b = 2 / (d tc) from solref (tc clamped to >= 2 timesteps)
+            tc = max(self.contact_timeconst, 2.0 * self.timestep)
+            damping = 2.0 / (self.contact_impedance * tc)
+            if damping * self.timestep > MAX_FRICTION_DAMPING_STEP:
+                raise ParameterError(
+                    f"{owner}.cone = 'pyramidal' needs contact_impedance x max("
+                    f"contact_timeconst, 2 timestep) >= timestep (its rows take the damping "
+                    f"2 / (d tc) of solref, which must be <= {MAX_FRICTION_DAMPING_STEP:g} / "
+                    f"timestep); contact_impedance = {self.contact_impedance!r} gives "
+                    f"{damping:.4g} 1/s at timestep = {self.timestep!r} s")
+        if self.friction_damping * self.timestep > MAX_FRICTION_DAMPING_STEP:
+            raise ParameterError(
+                f"{owner}.friction_damping = {self.friction_damping!r} 1/s is out of range at "
+                f"timestep = {self.timestep!r} s: friction_damping x timestep must be <= "
+                f"{MAX_FRICTION_DAMPING_STEP:g} (the friction rows' velocity servo "
+                "u' = -b_f u, stepped explicitly, is unstable above 2; models/README.md "
+                "step 12)")
 
     @property
     def control_period(self) -> float:

@@ -21,12 +21,14 @@ from ttwr_mj.sim.run import run_batch, run_scenario
 def test_a_batched_case_gives_the_trajectory_of_the_same_case_run_alone(actuator) -> None:
     # One batch of three frictions: with ideal torques the lowest breaks down early and is
     # frozen while the others go on (with motors it skids on). Each case must be the
-    # MujocoPlant run of the same scenario.
-    base = replace(preset("cycloid"), t_end=0.8, actuator=actuator)
+    # MujocoPlant run of the same scenario. (At friction 0.05 the ideal torques, unlimited,
+    # rear the tractor up at t = 0.99 s; before model 0.4.0 its hopping wheels threw it off
+    # the ground within 0.8 s.)
+    base = replace(preset("cycloid"), t_end=1.2, actuator=actuator)
     scenarios = [replace(base, mujoco=replace(base.mujoco, friction=f)) for f in (1.0, 0.6, 0.05)]
     batched = run_batch(scenarios)
     alone = [run_scenario(sc, "mujoco") for sc in scenarios]
-    if actuator == "ideal":  # the story needs a run that goes on (0.8 s of the path: an
+    if actuator == "ideal":  # the story needs a run that goes on (1.2 s of the path: an
         assert {str(tr.status) for tr in alone} >= {"incomplete", "diverged"}  # incomplete)
     for b, a in zip(batched, alone, strict=True):
         assert (b.status, b.message) == (a.status, a.message)

@@ -76,7 +76,8 @@ def test_the_static_xml_is_the_build_of_the_default_parameters():
     for field in ("body_mass", "body_inertia", "body_ipos", "body_pos", "geom_size",
                   "geom_pos", "geom_friction", "geom_solref", "geom_solimp", "eq_data",
                   "eq_solref", "key_qpos", "jnt_axis", "jnt_type", "jnt_stiffness",
-                  "qpos_spring", "dof_damping", "dof_armature"):
+                  "qpos_spring", "dof_damping", "dof_armature", "pair_friction",
+                  "pair_solref", "pair_solreffriction", "pair_solimp", "pair_dim"):
         np.testing.assert_allclose(getattr(built, field), getattr(static, field), atol=5e-9,
                                    err_msg=field)
 
@@ -259,14 +260,18 @@ def test_static_loads_match_the_analytic_split(phi):
         assert row[column] == pytest.approx(spring + mjcf.CASTER_MASS * g, rel=1e-7)
     assert springs[0] == pytest.approx(springs[1], rel=1e-9)  # pitch balance, COM at P
     # The springs hold F0 up to k |q|: q is the difference of the casters' and the wheels'
-    # resting penetrations (31 um and 3 um), so the split is the analytic one to 0.06 N (0.4 %)
+    # resting penetrations (31 um and 26 um since model 0.4.0's soft wheel contact; 3 um
+    # before), so the split is the analytic one to 0.01 N (0.07 %)
     q = float(plant.data.qpos[plant.model.joint(names.CASTER_JOINT).qposadr[0]])
     deflection = -mjcf.CASTER_STIFFNESS * q  # > 0: the ball sinks deeper than the wheels
-    assert 0.0 < deflection < 0.1  # measured 0.055 N
+    assert 0.0 < deflection < 0.1  # measured 0.010 N (0.055 N before model 0.4.0)
     for key, value in expected.items():
         column = "load_caster" if key == "caster" else f"load_{key}"
         if key.startswith("trailer"):
-            assert row[column] == pytest.approx(value, rel=1e-9), key  # exact to rounding
+            # exact to the settling: 1e-12 at phi = 0; at phi = 0.3 the hinges put back to
+            # their exact angles after settling leave the trailer a roll moment that its soft
+            # wheel contacts (model 0.4.0, penetration 36 um) take as +-2.9e-9 of the load
+            assert row[column] == pytest.approx(value, rel=1e-8), key
         else:  # each caster loses k |q| and each tractor wheel gains it
             sign = -1.0 if "caster" in key else 1.0
             assert row[column] - value == pytest.approx(sign * deflection, rel=1e-4), key
@@ -379,6 +384,20 @@ def test_unknown_model_file_raises_model_error():
     ({"friction": math.nan}, "MujocoSettings.friction = nan must be a finite number"),
     ({"timestep": 0.0}, "MujocoSettings.timestep = 0.0 is out of range: must be > 0"),
     ({"timestep": -0.001}, "MujocoSettings.timestep = -0.001 is out of range: must be > 0"),
+    ({"contact_impedance": 0.0},
+     "MujocoSettings.contact_impedance = 0.0 is out of range: must be in [0.0001, 0.9999]"),
+    ({"contact_impedance": 1.0},
+     "MujocoSettings.contact_impedance = 1.0 is out of range: must be in [0.0001, 0.9999]"),
+    ({"friction_damping": 0.0},
+     "MujocoSettings.friction_damping = 0.0 is out of range: must be > 0"),
+    ({"friction_damping": 1000.0, "timestep": 0.0025},
+     "MujocoSettings.friction_damping = 1000.0 1/s is out of range at timestep = 0.0025 s: "
+     "friction_damping x timestep must be <= 2 (the friction rows' velocity servo "
+     "u' = -b_f u, stepped explicitly, is unstable above 2; models/README.md step 12)"),
+    ({"cone": "pyramidal"},
+     "MujocoSettings.cone = 'pyramidal' needs contact_impedance x max(contact_timeconst, 2 "
+     "timestep) >= timestep (its rows take the damping 2 / (d tc) of solref, which must be "
+     "<= 2 / timestep); contact_impedance = 0.001 gives 1e+06 1/s at timestep = 0.001 s"),
 ])
 def test_bad_settings_are_refused_with_the_parameter_named(kwargs, message):
     with pytest.raises(ParameterError) as info:
@@ -424,7 +443,7 @@ def test_a_model_lacking_an_element_raises_model_error_naming_it(tmp_path, tag, 
 def test_settings_record_reports_what_was_compiled():
     settings = MujocoSettings(friction=0.7, timestep=0.0005, contact_timeconst=0.0005,
                               impratio=5.0, integrator="Euler", cone="pyramidal",
-                              wheel_shape="cylinder")
+                              wheel_shape="cylinder", contact_impedance=0.9)
     record = mjcf.settings_record(mjcf.build_model(RobotParams(mu=0.9), settings))
     assert record["timestep"] == 0.0005 and record["impratio"] == 5.0
     assert record["integrator"] == "Euler" and record["cone"] == "pyramidal"
@@ -432,6 +451,10 @@ def test_settings_record_reports_what_was_compiled():
     wheel = record["wheels"]["trailer_left"]
     assert wheel["type"] == "cylinder" and wheel["friction"][0] == 0.7
     assert wheel["solref"] == [0.0005, 1.0]
+    pair = record["floor_pairs"]["trailer_left"]  # what the wheel contact takes
+    assert pair["friction"][:2] == [0.7, 0.7] and pair["solref"] == [0.0005, 1.0]
+    assert pair["solimp"][:2] == [0.9, 0.9]
+    assert pair["solreffriction"][0] == pytest.approx(2.0 / (0.9 * settings.friction_damping))
     assert record["gear"]["joint1"] == names.HITCH_JOINT
     assert record["gear"]["polycoef"][1] == pytest.approx(0.1 / 0.9)
 

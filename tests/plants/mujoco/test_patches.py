@@ -96,10 +96,11 @@ def test_the_ice_patch_leaves_the_slip_free_plant_unchanged_and_makes_mujoco_sli
 
 def test_every_contact_on_the_ice_patch_pushes_out_of_its_top():
     """The mat's top is flat: a wheel or caster that touches it is pushed up and out of it.
-    On the top the contact normal is vertical; on the mat's edge (a step of h = 20 um) it
-    tilts, as far as 1 - z = e / r for a round body of radius r whose bottom is e below the
-    top: with e at most 2 h (the step, and as much penetration), z >= 1 - 2 h / r (0.9996 for
-    the wheels, 0.9984 for the casters; measured over this crossing: 0.99983 and 0.99986).
+    On the top the contact normal is vertical; on the mat's edge (a step of h = 60 um since
+    model 0.4.0, 20 um before) it tilts, as far as 1 - z = e / r for a round body of radius r
+    whose bottom is e below the top: with e at most 2 h (the step, and as much penetration),
+    z >= 1 - 2 h / r (0.9988 for the wheels, 0.9952 for the casters; measured over this
+    crossing: 0.99934 and 0.99698).
     The wheels are ellipsoids and the mat a box, a pair for MuJoCo's general convex collider
     (nativeccd), whose EPA stage reversed the normal of some shallow contacts before MuJoCo
     4.2.0 (its changelog's fix 44), pulling the body into the mat: z = -1 in 37 of the 1833

@@ -241,16 +241,19 @@ def _steady(run: Run, column: str) -> float:
     return float(np.mean(run.data[column][window]))
 
 
+B_F = MujocoSettings().friction_damping  # b_f [1/s] of the friction rows (README step 12)
+
+
 @pytest.mark.parametrize("settings", [
-    {}, {"contact_timeconst": 0.004}, {"contact_timeconst": 0.001, "timestep": 0.0005},
-    {"impratio": 1.0},
-], ids=["defaults", "tc=4ms", "tc=1ms,dt=0.5ms", "impratio=1"])
+    {}, {"friction_damping": B_F / 2}, {"friction_damping": 2 * B_F, "timestep": 0.0005},
+    {"impratio": 1e4},
+], ids=["defaults", "b_f/2", "2b_f,dt=0.5ms", "impratio=1e4"])
 def test_lateral_slip_floor_is_the_reference_acceleration_term(settings):
     # On a steady circle at friction 1, far inside the friction cone, each axle slips outward
-    # at u = dmax * tc/2 * v * omega * (1 + (1 - d0)/(d0 * impratio)) (README step 12): the
-    # friction rows' reference acceleration -2u/(dmax tc) must supply the centripetal v omega.
+    # at u = v * omega / b_f * (1 + (1 - d)/(d * impratio)) (README step 13): the friction
+    # rows' reference acceleration -b_f u must supply the centripetal v omega.
     # Margin 2%: the formula neglects the unconstrained acceleration of the contact point and
-    # the residual oscillation of the PI loop in the window; measured agreement is < 0.1%.
+    # the residual oscillation of the PI loop in the window; measured agreement is < 0.2%.
     run = circle(0.0, **settings)
     v, omega = _steady(run, "v"), _steady(run, "omega")
     assert v == pytest.approx(SPEED, rel=1e-3) and v / omega == pytest.approx(RADIUS, rel=1e-3)
@@ -265,14 +268,17 @@ def test_lateral_slip_floor_is_the_reference_acceleration_term(settings):
         assert _steady(run, f"friction_use_{wheel}") < 0.15  # far inside the cone
 
 
-def test_slip_floor_does_not_fall_below_two_timesteps_of_time_constant():
-    # tc is clamped to 2 timesteps: asking for 1 ms at dt = 1 ms gives the 2 ms run exactly.
-    clamped, default = circle(0.0, contact_timeconst=0.001), circle(0.0)
-    np.testing.assert_array_equal(clamped.data["lat_slip_tractor_right"],
-                                  default.data["lat_slip_tractor_right"])
-    half = circle(0.0, contact_timeconst=0.001, timestep=0.0005)
-    ratio = _steady(half, "lat_slip_tractor_right") / _steady(default, "lat_slip_tractor_right")
-    assert ratio == pytest.approx(0.5, abs=0.01)  # only a smaller tc (and dt) lowers it
+def test_slip_floor_follows_the_friction_rows_not_the_normal_time_constant():
+    # Since model 0.4.0 the friction rows have their own reference (solreffriction, README
+    # step 12): the normal rows' time constant leaves the floor where it is (1 % allows for
+    # the normal dynamics' effect on the PI loop's window; measured 0.02 %), and only a larger
+    # b_f (which needs a smaller timestep, b_f dt <= 2) lowers it.
+    default = circle(0.0)
+    slip = _steady(default, "lat_slip_tractor_right")
+    assert _steady(circle(0.0, contact_timeconst=0.004), "lat_slip_tractor_right") == \
+        pytest.approx(slip, rel=0.01)
+    double = circle(0.0, friction_damping=2 * B_F, timestep=0.0005)
+    assert _steady(double, "lat_slip_tractor_right") / slip == pytest.approx(0.5, abs=0.01)
 
 
 def test_trailer_lateral_load_transfer_is_determinate():
@@ -325,9 +331,17 @@ def _check_theorem_1(run: Run, use: slice) -> float:
     phi_dot_theorem = (omega - v * np.sin(phi) / (a * np.cos(beta))) / (1 - mu)
     bound_phi_dot = 2 * u_max / (a * np.cos(beta) * abs(1 - mu)) + 1e-3
     assert np.all(np.abs(phi_dot - phi_dot_theorem)[use] <= bound_phi_dot[use])
-    # ... and the slip terms are the whole story: with them the relations close to rounding
+    # ... and the slip terms are the whole story: with them the relations close to 1e-7 m/s,
+    # except while the PI loop's ramp ends (t = 2 s): the kink in acceleration moves load
+    # between the axles, the soft wheel contacts (model 0.4.0: 26-36 um deep, 10 times the
+    # former) let the link pitch, and the planar relation does not see that vertical motion
+    # (measured 5.4e-6 m/s at mu = -4 there; below 2e-6 before model 0.4.0)
     v0_slip = v0_theorem + (u_p * np.sin(beta - phi) - u_q * np.sin(beta)) / np.cos(beta)
-    assert np.abs(run.v0 - v0_slip)[use].max() < 2e-6
+    assert np.abs(run.v0 - v0_slip)[use].max() < 1e-5
+    steady = np.zeros(len(d["t"]), dtype=bool)
+    steady[use] = True
+    steady &= (d["t"] < 1.9) | (d["t"] > 2.5)
+    assert np.abs(run.v0 - v0_slip)[steady].max() < 2e-6
     assert np.abs(phi_dot)[use].max() > 0.05  # the hitch angle really moved
     # measured at most 1.3e-5 rad (mu = -4, the PI loop's kink at the end of its ramp)
     assert d["gear_residual"].max() < 2e-5
@@ -424,18 +438,22 @@ def test_reset_refuses_each_bad_coordinate_by_name():
     assert str(err.value) == ("MujocoPlant.reset.phi = 3.141592653589793 is out of range: "
                               "|beta| = |mu phi| must be < pi/2")
     plant.reset(0.0, 0.0, 0.0, 2.5)  # |beta| = 1.25 rad: allowed
-    assert plant.measure()[4] == pytest.approx(2.5, abs=1e-9)
+    # phi from the world poses: the trailer wheels sink 10 um deeper than the tractor's
+    # (model 0.4.0's soft contact), the link pitches by 5e-5 rad, and at a 2.5 rad hitch the
+    # projected yaws differ by its square (measured 4.1e-9 rad)
+    assert plant.measure()[4] == pytest.approx(2.5, abs=1e-8)
 
 
 def test_reset_lets_the_robot_settle_on_its_contacts():
-    # after the settling the trailer wheels carry the static split exactly (README step 10:
-    # to 1e-10); one step of settling would leave them bouncing
+    # after the settling the trailer wheels carry the static split (README step 10: to
+    # 2.3e-9 here, the roll moment the hinges put back after settling leave on the soft
+    # contacts of model 0.4.0; to 1e-10 before); one step of settling would leave them bouncing
     plant = MujocoPlant(RobotParams(mu=0.6))
     plant.reset(0.5, -0.3, 0.4, 0.1)
     row = plant.row()
     expected = mjcf.static_loads(plant.robot, gravity=-float(plant.model.opt.gravity[2]))
     for wheel in ("trailer_right", "trailer_left"):
-        assert row[f"load_{wheel}"] == pytest.approx(expected[wheel], rel=1e-9)
+        assert row[f"load_{wheel}"] == pytest.approx(expected[wheel], rel=1e-8)
 
 
 @pytest.mark.usefixtures("in_tmp_dir")

@@ -37,10 +37,11 @@ BODY_HEIGHT = 0.06  # [m]: height of the box giving the chassis roll and pitch i
 LINK_MASS = 1e-3  # [kg]: Section 3.3 neglects it; conditioning does not depend on it (README)
 LINK_RADIUS = 0.008  # [m], radius of the rod (visual capsule, and its roll inertia)
 #: Thickness [m] of a ground patch: a mat on the floor, thick enough that a wheel on it
-#: touches the patch and not the floor (a resting wheel sinks 3 um, README step 12), thin
-#: enough that its edge is no bump (README step 17: measured on the ice-patch cycloid); the
-#: k-th patch of a scenario lies (k + 1) x this high, so a later patch lies on an earlier one.
-PATCH_THICKNESS = 2e-5
+#: touches the patch and not the floor (a resting wheel sinks 26 to 36 um into the soft
+#: contact of model 0.4.0, README step 12), thin enough that its edge is no bump (README
+#: step 17: measured on the ice-patch cycloid); the k-th patch of a scenario lies (k + 1) x
+#: this high, so a later patch lies on an earlier one.
+PATCH_THICKNESS = 6e-5
 #: Shortest link [m]: the rod's inertias (:func:`link_inertia`) satisfy MuJoCo's triangle
 #: inequality A + B >= C only for 2 m a^2 / 12 > m r^2 / 2, a > sqrt(3) r.
 MIN_LINK_LENGTH = math.sqrt(3.0) * LINK_RADIUS
@@ -134,13 +135,16 @@ class SpecElements:
     def key(self, name: str) -> mujoco.MjsKey:
         return self._get("key", name)
 
+    def pair(self, name: str) -> mujoco.MjsPair:
+        return self._get("pair", name)
+
     def check_all(self) -> None:
         """Raise :class:`ModelError` for the first element of :mod:`ttwr_mj.names` missing."""
         for kind, group in (("body", names.BODIES), ("joint", names.JOINTS),
                             ("geom", names.GEOMS), ("site", names.SITES),
                             ("equality", names.EQUALITIES), ("actuator", names.MOTORS),
                             ("sensor", names.SENSORS), ("camera", names.CAMERAS),
-                            ("key", names.KEYS)):
+                            ("key", names.KEYS), ("pair", names.PAIRS)):
             for name in group:
                 self._get(kind, name)
 
@@ -270,12 +274,44 @@ def patch_rgba(friction: float) -> tuple[float, float, float, float]:
     return (*(a + f * (b - a) for a, b in zip(ice, rough, strict=True)), 0.85)
 
 
+def friction_timeconst(settings: MujocoSettings) -> float:
+    """solreffriction[0] [s] of the wheel-ground pairs: 2 / (d b_f), so that MuJoCo's friction
+    rows get the reference damping b = 2 / (dmax tc) = ``settings.friction_damping`` with
+    dmax = d = ``settings.contact_impedance`` (README, step 12)."""
+    return 2.0 / (settings.contact_impedance * settings.friction_damping)
+
+
+def contact_solimp(settings: MujocoSettings) -> list[float]:
+    """solimp of the wheel-ground contacts: a constant impedance d = ``contact_impedance``
+    (d0 = dmax), width 1 mm, midpoint 0.5, power 2 (README, step 12)."""
+    d = settings.contact_impedance
+    return [d, d, 0.001, 0.5, 2.0]
+
+
+def set_wheel_pair(pair: mujoco.MjsPair, ground: mujoco.MjsGeom, friction: float,
+                   settings: MujocoSettings) -> None:
+    """Write the contact of a wheel with a ground geom into its explicit pair: condim 3, the
+    ground's friction (sliding ``friction`` in both tangent directions, its torsional and
+    rolling values), margin and gap; normal rows solref (``contact_timeconst``,
+    ``contact_dampratio``); friction rows solreffriction (:func:`friction_timeconst`, 1);
+    solimp :func:`contact_solimp` (README, step 12)."""
+    pair.condim = 3
+    pair.friction = [friction, friction, ground.friction[1], ground.friction[2],
+                     ground.friction[2]]
+    pair.solref = [settings.contact_timeconst, settings.contact_dampratio]
+    pair.solreffriction = [friction_timeconst(settings), 1.0]
+    pair.solimp = contact_solimp(settings)
+    pair.margin, pair.gap = ground.margin, ground.gap
+
+
 def add_patches(spec: mujoco.MjSpec, floor: mujoco.MjsGeom,
-                patches: tuple[GroundPatch, ...]) -> None:
+                patches: tuple[GroundPatch, ...],
+                settings: MujocoSettings = MujocoSettings()) -> None:  # noqa: B008 (frozen)
     """Add each ground patch as a box geom on the floor: a mat ``PATCH_THICKNESS`` thick,
     the k-th with its top at (k + 1) ``PATCH_THICKNESS`` (later patches on top), with the
     floor's contact settings (contype, priority, condim, solref, solimp) and its own friction,
-    tinted by it (:func:`patch_rgba`)."""
+    tinted by it (:func:`patch_rgba`); and for each wheel an explicit pair with it
+    (:func:`set_wheel_pair`, named ``names.PATCH_PAIR``)."""
     world = spec.worldbody
     for k, patch in enumerate(patches):
         top = (k + 1) * PATCH_THICKNESS
@@ -290,6 +326,10 @@ def add_patches(spec: mujoco.MjSpec, floor: mujoco.MjsGeom,
         for attr in ("contype", "conaffinity", "condim", "priority", "solref", "solimp",
                      "margin", "gap"):
             setattr(geom, attr, getattr(floor, attr))
+        for wheel in WHEELS:
+            pair = spec.add_pair(name=names.PATCH_PAIR.format(index=k, wheel=wheel),
+                                 geomname1=geom.name, geomname2=names.WHEEL_GEOMS[wheel])
+            set_wheel_pair(pair, geom, patch.friction, settings)
 
 
 def set_drives(spec: mujoco.MjSpec, elements: SpecElements, motor: MotorParams | None) -> None:
@@ -426,6 +466,7 @@ def build_spec(
     floor = el.geom(names.FLOOR_GEOM)
     floor.friction = (settings.friction, *floor.friction[1:])
     floor.solref = tc
+    floor.solimp = contact_solimp(settings)
     for wheel in WHEELS:
         body = el.body(names.WHEEL_BODIES[wheel])
         body.pos = (0.0, -d / 2.0 if wheel.endswith("right") else d / 2.0, 0.0)
@@ -446,6 +487,7 @@ def build_spec(
             geom.size, geom.quat = (r, settings.wheel_width / 2.0, 0.0), _Z_TO_Y_QUAT
         geom.friction = (settings.friction, *geom.friction[1:])
         geom.solref = tc
+        geom.solimp = contact_solimp(settings)
         el.geom(names.WHEEL_RIM_GEOMS[wheel]).size = (r, settings.wheel_width / 2.0, 0.0)
         if geom.priority >= floor.priority:
             raise ModelError(
@@ -461,7 +503,19 @@ def build_spec(
         if geom.priority <= floor.priority or geom.condim != 1:
             raise ModelError(f"geom {geom.name!r} in {path} must be condim 1 with priority "
                              "above the floor's (a frictionless caster)")
-    add_patches(spec, floor, patches)
+    # -- the wheels touch the ground through explicit pairs only (README, step 12)
+    excluded = {(e.bodyname1, e.bodyname2) for e in spec.excludes}
+    for wheel in WHEELS:
+        pair = el.pair(names.FLOOR_PAIRS[wheel])
+        if (pair.geomname1, pair.geomname2) != (names.FLOOR_GEOM, names.WHEEL_GEOMS[wheel]):
+            raise ModelError(f"pair {pair.name!r} in {path} must join {names.FLOOR_GEOM!r} "
+                             f"and {names.WHEEL_GEOMS[wheel]!r}")
+        if ("world", names.WHEEL_BODIES[wheel]) not in excluded:
+            raise ModelError(
+                f"{path} must exclude the contacts of body 'world' with "
+                f"{names.WHEEL_BODIES[wheel]!r}: the wheel touches the ground through pairs")
+        set_wheel_pair(pair, floor, settings.friction, settings)
+    add_patches(spec, floor, patches, settings)
     set_drives(spec, el, motor)
 
     # -- gear: beta = mu phi (Eq. 4) as one joint equality, exact at qpos0 (the straight pose)
@@ -595,18 +649,23 @@ def caster_loads(robot: RobotParams, pitch_torque: float,
 def slip_floor(model: mujoco.MjModel, speed: float, yaw_rate: float) -> float:
     """Predicted steady lateral slip [m/s] of an axle at forward ``speed`` and ``yaw_rate``.
 
-    u = dmax * tc / 2 * |speed * yaw_rate| * (1 + (1 - d0) / (d0 * impratio))
-    (README, step 12). The friction rows' reference acceleration is -b * u with
-    b = 2 / (dmax * tc), tc the effective contact time constant (>= 2 timesteps); a steady
-    turn needs the centripetal acceleration speed * yaw_rate from it. The soft constraint
-    reaches only a fraction 1 / (1 + eps) of its reference, eps = R / A = (1 - d) / (d *
-    impratio) with the impedance d = d0 at the micrometre penetration of a resting wheel
-    (far below the solimp width). Independent of the friction coefficient inside the cone.
+    u = |speed * yaw_rate| / b * (1 + (1 - d0) / (d0 * impratio)) (README, step 13). The
+    friction rows' reference acceleration is -b * u, b = 2 / (dmax * tc) with tc the
+    effective time constant of the wheel-floor pair's friction rows (its solreffriction, or
+    its solref where that is 0; >= 2 timesteps): ``MujocoSettings.friction_damping``. A
+    steady turn needs the centripetal acceleration speed * yaw_rate from it. The soft
+    constraint reaches only a fraction 1 / (1 + eps) of its reference, eps = R / A =
+    (1 - d) / (d * impratio) with the impedance d = d0 (constant, d0 = dmax).
+    Independent of the friction coefficient inside the cone.
     """
-    gid = ModelIndex(model).geom(names.FLOOR_GEOM)  # the ground's settings make the contact
+    pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR,
+                            names.FLOOR_PAIRS["tractor_right"])
+    if pid < 0:
+        raise ModelError(f"pair {names.FLOOR_PAIRS['tractor_right']!r} not found in the model")
     refsafe = not model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_REFSAFE
-    tc = effective_timeconst(float(model.geom_solref[gid, 0]), float(model.opt.timestep), refsafe)
-    d0, dmax = float(model.geom_solimp[gid, 0]), float(model.geom_solimp[gid, 1])
+    tc_f = float(model.pair_solreffriction[pid, 0]) or float(model.pair_solref[pid, 0])
+    tc = effective_timeconst(tc_f, float(model.opt.timestep), refsafe)
+    d0, dmax = float(model.pair_solimp[pid, 0]), float(model.pair_solimp[pid, 1])
     eps = (1.0 - d0) / (d0 * float(model.opt.impratio))
     return dmax * tc / 2.0 * abs(speed * yaw_rate) * (1.0 + eps)
 
@@ -669,6 +728,17 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
             "margin": read.field("geom_margin", gid),
         }
 
+    def pair(name: str) -> dict[str, Any]:
+        pid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_PAIR, name)
+        return {
+            "friction": read.field("pair_friction", pid),
+            "condim": read.field("pair_dim", pid, int),
+            "solref": read.field("pair_solref", pid),
+            "solreffriction": read.field("pair_solreffriction", pid),
+            "solimp": read.field("pair_solimp", pid),
+            "margin": read.field("pair_margin", pid),
+        }
+
     def caster_joint(name: str) -> dict[str, Any]:
         jid = index.joint(name)
         dof = int(model.jnt_dofadr[jid])
@@ -709,6 +779,7 @@ def settings_record(model: mujoco.MjModel) -> dict[str, Any]:
         "rear_caster": geom(names.REAR_CASTER_GEOM),
         "caster_springs": {j: caster_joint(j) for j in names.CASTER_JOINTS},
         "floor": geom(names.FLOOR_GEOM),
+        "floor_pairs": {w: pair(names.FLOOR_PAIRS[w]) for w in WHEELS},
         "gear": {
             "joint1": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj1id[eid]),
             "joint2": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, model.eq_obj2id[eid]),

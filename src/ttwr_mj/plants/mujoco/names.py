@@ -57,6 +57,12 @@ TRAILER_CHASSIS_GEOM = "trailer_chassis"  # visual
 #: Ground patches (``Scenario.patches``), added by ``mjcf.build_spec`` beside the floor.
 PATCH_GEOM = "ground_patch_{index}"
 
+# ---------------------------------------------------------------------------- contact pairs
+#: The explicit wheel-floor pairs of scene.xml (README step 12), and those the builder adds
+#: for each wheel on each ground patch.
+FLOOR_PAIRS = {w: f"floor_{w}" for w in WHEELS}
+PATCH_PAIR = "ground_patch_{index}_{wheel}"
+
 # ---------------------------------------------------------------------------- sites
 TRACTOR_SITE = "tractor_axle_center"  # P
 TRAILER_SITE = "trailer_axle_center"  # Q
@@ -105,3 +111,4 @@ SITES = (TRACTOR_SITE, TRAILER_SITE)
 EQUALITIES = (GEAR_EQUALITY,)
 CAMERAS = (OVERVIEW_CAMERA, TRACK_CAMERA)
 KEYS = (HOME_KEY,)
+PAIRS = tuple(FLOOR_PAIRS.values())
