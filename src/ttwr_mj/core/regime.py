@@ -38,7 +38,8 @@ class Criteria:
 
     ``slip_speed`` [m/s]: a wheel slips when the speed of its contact point relative to the
     ground, hypot(lat_slip, long_slip), exceeds it: 10 times the soft contacts' steady slip
-    at v = 1 m/s, omega = 1 rad/s (9.6e-4 m/s, models/README.md step 13), 18 times the
+    at v = 1 m/s, omega = 1 rad/s (1 / b_f (1 + eps) = 9.6e-4 m/s, b_f the wheel contacts'
+    friction damping, models/README.md step 13), 18 times the
     largest of the paper's scenarios at friction 1 (5.4e-4 m/s). ``path_tolerance`` [m]:
     half the track of Table 2 (d = 0.2 m): P that far off the path puts a wheel where the
     axle's centre should be. ``completion``: the fraction of the path's length that counts
