@@ -47,7 +47,9 @@ def test_across_the_ice_the_baseline_comes_back_and_the_paper_controller_does_no
     # 0.24 s after its last slip
     assert ice["paper"]["returned"] is False and ice["baseline"]["returned"] is True
     assert ice["baseline"]["return_s"] - ice["baseline"]["slip_end_s"] < 1.0
-    assert ice["paper"]["tractor_max_m"] > 2.0 * ice["baseline"]["tractor_max_m"]
+    # farther off: 70.2 mm against 56.9 mm on model 0.4 (the skidding wheels stay loaded);
+    # more than twice as far on model 0.3, whose skidding wheels hopped (models/CHANGELOG.md)
+    assert ice["paper"]["tractor_max_m"] > 1.1 * ice["baseline"]["tractor_max_m"]
     (entry,) = [v for v in verdict if v["ground"] == "ice"]
     assert entry["closer_tractor"] == "baseline"
     assert entry["returned"] == {"paper": False, "baseline": True}
