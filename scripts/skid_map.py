@@ -50,19 +50,22 @@ EPS = 0.01  # the friction rows' softness (1 - d) / (d impratio) every variant k
 
 @dataclass(frozen=True)
 class Variant:
-    """A wheel contact: impedance d and friction damping b_f [1/s]."""
+    """A wheel contact: impedance d, friction damping b_f [1/s], normal time constant [s]."""
 
     impedance: float
     damping: float = B_F
+    timeconst: float = 0.002
 
     @property
     def label(self) -> str:
-        return f"d={self.impedance:g}, b_f={self.damping:.4g}"
+        tc = "" if self.timeconst == 0.002 else f", tc={self.timeconst * 1e3:g} ms"
+        return f"d={self.impedance:g}, b_f={self.damping:.4g}{tc}"
 
     def settings(self, **kw) -> MujocoSettings:
         d = self.impedance
         return MujocoSettings(contact_impedance=d, friction_damping=self.damping,
-                              impratio=max(1.0, (1.0 - d) / (d * EPS)), **kw)
+                              impratio=max(1.0, (1.0 - d) / (d * EPS)),
+                              contact_timeconst=self.timeconst, **kw)
 
 
 def skid(variant: Variant, friction: float, dt: float, torque: float = MOTOR.torque_limit,
@@ -163,13 +166,18 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
                         help="friction dampings b_f [1/s] to map at d = 0.9 (model 0.3's "
                              "contact with a softer solreffriction; default b_f / 10, / 25, "
                              "/ 500: time constants 20 ms, 50 ms, 1 s)")
+    parser.add_argument("--normal-timeconst", type=positive_list, nargs="*",
+                        default=[0.004, 0.008],
+                        help="normal rows' time constants [s] to map at d = 0.001 "
+                             "(default: 0.004 0.008; the model's is 0.002)")
     parser.add_argument("--friction", type=positive_list, nargs="+", default=[0.1, 0.5])
     parser.add_argument("--timestep", type=positive_list, nargs="+",
                         default=[0.001, 0.0005, 0.00025])
     parser.add_argument("--no-floor", action="store_true", help="skip the slip-floor runs")
     args = parser.parse_args(argv)
     variants = [Variant(d) for d in args.impedance] + \
-               [Variant(0.9, b) for b in args.soft_friction]
+               [Variant(0.9, b) for b in args.soft_friction] + \
+               [Variant(0.001, B_F, tc) for tc in args.normal_timeconst]
     for v in variants:  # bad settings are clear errors before any run
         for dt in args.timestep:
             try:
