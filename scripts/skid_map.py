@@ -31,19 +31,14 @@ import math
 import sys
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.params import DRIVEN_WHEELS, MotorParams, MujocoSettings, RobotParams
-from ttwr_mj.plants.mujoco import mjcf, names
+from ttwr_mj.core.params import MujocoSettings
+from ttwr_mj.plants.mujoco import mjcf
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
+from ttwr_mj.studies.skid import MOTOR, ROBOT, straight_skid
 
-ROBOT = RobotParams()
-MOTOR = MotorParams()
-G = 9.81
-STATIC = mjcf.static_loads(ROBOT, G)
-M_EFF = sum(STATIC.values()) / G + 2.0 * ROBOT.wheel_spin_inertia / ROBOT.wheel_radius**2
 B_F = MujocoSettings().friction_damping  # 1053 1/s: 2 / (0.95 x 2 ms), model 0.3's value
 EPS = 0.01  # the friction rows' softness (1 - d) / (d impratio) every variant keeps
 
@@ -69,55 +64,10 @@ class Variant:
 
 
 def skid(variant: Variant, friction: float, dt: float, torque: float = MOTOR.torque_limit,
-         settle: float = 0.5, duration: float = 2.0) -> dict[str, float]:
-    """The open-loop straight skid: hop fraction, load cv, a / coulomb, energy residual."""
-    plant = MujocoPlant(ROBOT, variant.settings(friction=friction, timestep=dt,
-                                                control_substeps=1), motor=MOTOR)
-    plant.reset(0.0, 0.0, 0.0, 0.0)  # settles 0.1 s
-    for _ in range(round((settle - 0.1) / dt)):
-        plant.advance(0.0, 0.0)
-    model, data = plant.model, plant.data
-    root = model.body(names.TRACTOR_BODY).id
-    dampers = [(model.jnt_dofadr[model.joint(j).id],
-                float(model.dof_damping[model.jnt_dofadr[model.joint(j).id]]))
-               for j in names.CASTER_JOINTS]
-    energy = lambda: (mujoco.mj_energyPos(model, data), mujoco.mj_energyVel(model, data),  # noqa: E731
-                      float(data.energy.sum()))[-1]
-    e0 = energy()
-    samples, vx, work, damped = [], [], 0.0, 0.0
-    for _ in range(round(duration / dt)):
-        if plant.advance(torque, torque) is None:
-            return {"status": plant.failure()[1]}
-        samples.append(plant.sample())
-        mujoco.mj_subtreeVel(model, data)
-        vx.append(float(data.subtree_linvel[root, 0]))
-        work += float(data.actuator_force @ data.actuator_velocity) * dt
-        damped += sum(c * data.qvel[i] ** 2 for i, c in dampers) * dt
-    gained = energy() - e0
-    table = plant.decode(samples)
-    col = {c: table[:, i] for i, c in enumerate(plant.columns)}
-    t = np.arange(1, len(vx) + 1) * dt
-    loads = np.column_stack([col[f"load_{w}"] for w in DRIVEN_WHEELS])
-    slips = np.column_stack([col[f"long_slip_{w}"] for w in DRIVEN_WHEELS])
-    window = (t > 0.15) & (slips.min(axis=1) > 0.05)
-    sliding = sum(friction * col[f"load_{w}"] * np.hypot(col[f"lat_slip_{w}"],
-                                                         col[f"long_slip_{w}"])
-                  for w in DRIVEN_WHEELS)
-    # rolling trailer wheels: the creep's |F_t| |u|
-    creep = sum(col[f"slip_power_{w}"] for w in ("trailer_right", "trailer_left"))
-    dissipated = float(np.sum(sliding + creep) * dt) + damped
-    if window.sum() < 10:
-        return {"status": "no skid"}
-    static = STATIC["tractor_right"]
-    lw = loads[window]
-    accel = float(np.polyfit(t[window], np.array(vx)[window], 1)[0])
-    coulomb = friction * float(lw.sum(axis=1).mean()) / M_EFF
-    return {"status": "ok",
-            "hop": float((lw < 0.01 * static).mean(axis=0).max()),
-            "cv": float((lw.std(axis=0) / lw.mean(axis=0)).max()),
-            "a/coulomb": accel / coulomb,
-            "energy": (work - gained - dissipated) / work,
-            "skid_s": float(window.sum() * dt)}
+         settle: float = 0.5, duration: float = 2.0) -> dict[str, float | str]:
+    """The open-loop straight skid of ``variant`` (:func:`ttwr_mj.studies.skid.straight_skid`)."""
+    return straight_skid(variant.settings(friction=friction, timestep=dt), torque, settle,
+                         duration)
 
 
 def floor(variant: Variant, radius: float = 1.41, speed: float = 1.0,

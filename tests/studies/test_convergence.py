@@ -45,9 +45,17 @@ def test_the_study_brackets_the_onset_and_runs_the_references_on_every_rung(stud
             assert ("differs_from_default" in entry) == (rung != DEFAULT_RUNG)
     below = result["below_onset"]["circle"]
     assert {f"x{s:g}" for s in SCALES} <= set(below)
+    # the straight skid on both rungs at both frictions: loaded, and at Coulomb's traction
+    assert set(result["skid"]) == {DEFAULT_RUNG, "dt 0.5 ms"}
+    for per in result["skid"].values():
+        assert set(per) == {"0.1", "0.5"}
+        for skid in per.values():
+            assert skid["status"] == "ok" and skid["hop"] <= 0.05
+            assert abs(skid["a/coulomb"] - 1.0) <= 0.05
     assert result["converged"] == {
         "onsets": brackets["numerical_overlap"],
-        "statuses": all(r["numerical_status_agrees"] for r in refs.values())}
+        "statuses": all(r["numerical_status_agrees"] for r in refs.values()),
+        "skid": True}
     assert result["provenance"]["command"].startswith("ttwr-mj convergence")
     assert "| circle |" in (study / "summary.md").read_text()
 

@@ -1,14 +1,14 @@
 """Past the onset, answers that converge: the reference cases on a ladder of MuJoCo settings.
 
 Numerical rungs (the time step 1, 0.5, 0.25 ms at a fixed 2 ms control period; a tighter
-solver) must agree; model rungs (the contact time constant, the pyramidal cone) change the
-friction law and give its sensitivity. Each preset's onset is bracketed on every rung; each
-reference case (the presets at 0.5 and 0.1 times their predicted onset, the cycloid at twice
-the paper's speed, the ice patch) is an ensemble of --members runs from perturbed starts,
-compared with the default rung's by Fisher's exact test per status, Holm-corrected
-(ttwr_mj.studies.convergence). Writes, under --out: cases/<key>.json (one per run; git-
-ignored), convergence.json and summary.md. OUT defaults to runs/convergence; an interrupted
-study continues with --resume.
+solver) must agree; model rungs (the normal rows' time constant, the contact's impedance,
+the friction rows' damping, impratio) change the contact law and give its sensitivity. Each
+preset's onset is bracketed on every rung; each reference case (the presets at 0.5 and 0.1
+times their predicted onset, the cycloid at twice the paper's speed, the ice patch) is an
+ensemble of --members runs from perturbed starts, compared with the default rung's by
+Fisher's exact test per status, Holm-corrected (ttwr_mj.studies.convergence). Writes, under
+--out: cases/<key>.json (one per run; git-ignored), convergence.json and summary.md. OUT
+defaults to runs/convergence; an interrupted study continues with --resume.
 
 Example: ttwr-mj convergence --scenario circle --rungs "dt 1 ms" "dt 0.5 ms" --members 4
 """
@@ -70,10 +70,12 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:
         return interrupted(parser, args, folder)
-    result = convergence.write(folder.path, records, args.command_line)
+    result = convergence.write(folder.path, records, convergence.skids(args.rungs),
+                               args.command_line)
     folder.finish(keep=[case_path(folder.path, r["key"]) for r in records])
     conv = result["converged"]
     print(f"{len(records)} runs; converged over the numerical rungs: onsets "
-          f"{'yes' if conv['onsets'] else 'no'}, statuses {'yes' if conv['statuses'] else 'no'}")
+          f"{'yes' if conv['onsets'] else 'no'}, statuses {'yes' if conv['statuses'] else 'no'}"
+          f", the straight skid {'yes' if conv['skid'] else 'no'}")
     print(f"wrote {folder.path}/")
     return 0

@@ -6,10 +6,16 @@ The ladder (:data:`RUNGS`) keeps two kinds of settings apart:
 - **numerical** rungs must give the same answers: the time step (1, 0.5 and 0.25 ms, the
   control period held at 2 ms by 2, 4 and 8 physics steps), and a tighter solver
   (tolerance 1e-14, 400 iterations);
-- **model** rungs change the friction law itself (the contact time constant, the cone): the
-  spread over them is the model's sensitivity, reported, not required to vanish.
+- **model** rungs change the contact law itself (the normal rows' time constant, the
+  contact's impedance d, the friction rows' damping b_f, impratio; models/README.md steps 12
+  and 13): the spread over them is the model's sensitivity, reported, not required to
+  vanish. The pyramidal cone is not a rung: it ignores the friction rows' own reference
+  (solreffriction), and the impedance it then needs (``MujocoSettings``) brings the skid hop
+  back.
 
-The reference cases (:func:`reference_configs`): each preset at 0.5 and 0.1 times its
+The reference cases: the open-loop straight skid (:func:`skids`, 2.55 N m per driven wheel
+at friction 0.1 and 0.5: its hop fraction, load spread, traction against Coulomb's and
+energy balance), each preset at 0.5 and 0.1 times its
 predicted onset (the Coulomb demand of its slip-free twin), the cycloid at twice the paper's
 speed at friction 1, and the ice patch; each an ensemble of ``members`` runs from perturbed
 starts (:mod:`ttwr_mj.studies.ensemble`). The onset of each preset is located on every rung
@@ -30,6 +36,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -37,6 +44,7 @@ from typing import Any
 from ttwr_mj.core.coulomb import coulomb_estimate
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
+from ttwr_mj.core.params import MujocoSettings
 from ttwr_mj.plants.mujoco.mjcf import static_loads
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.sim.provenance import provenance
@@ -50,6 +58,7 @@ from ttwr_mj.studies.friction.cases import (
     members_of,
 )
 from ttwr_mj.studies.friction.onset import case_rows, ensembles, identity_key, onsets
+from ttwr_mj.studies.skid import straight_skid
 
 #: The ladder: name -> (kind, MuJoCo settings changed from the defaults).
 RUNGS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -57,8 +66,11 @@ RUNGS: dict[str, tuple[str, dict[str, Any]]] = {
     "dt 0.5 ms": ("numerical", {"timestep": 5e-4, "control_substeps": 4}),
     "dt 0.25 ms": ("numerical", {"timestep": 2.5e-4, "control_substeps": 8}),
     "solver 1e-14": ("numerical", {"solver_tolerance": 1e-14, "solver_iterations": 400}),
-    "contact 4 ms": ("model", {"contact_timeconst": 0.004}),
-    "pyramidal": ("model", {"cone": "pyramidal"}),
+    "normal 4 ms": ("model", {"contact_timeconst": 0.004}),
+    "impedance 0.003": ("model", {"contact_impedance": 0.003}),
+    "friction rows b_f / 2": ("model", {
+        "friction_damping": 0.5 * MujocoSettings().friction_damping}),
+    "impratio 1e4": ("model", {"impratio": 1e4}),
 }
 DEFAULT_RUNG = "dt 1 ms"
 #: Frictions, as multiples of the predicted onset, where each preset's onset is looked for.
@@ -70,6 +82,12 @@ BELOW = 1.5
 SCALES = (1.0, 10.0)
 ICE_PATCH = "ice-patch.toml"
 FILES = (f"{CASES_DIR}/*.json", "convergence.json", "summary.md")
+#: The frictions of the open-loop straight skid on every rung.
+SKID_FRICTIONS = (0.1, 0.5)
+#: A skid converged over the numerical rungs: its traction within this share of Coulomb's
+#: f N / M_eff, a driven wheel unloaded in at most this share of the steps (the issue's
+#: bounds, 5 % and 5 %).
+SKID_TRACTION, SKID_HOP = 0.05, 0.05
 #: The ensemble metrics whose spread over the rungs is reported.
 METRICS = ("tractor_off_path_max_m", "trailer_off_path_max_m", "slip_speed_max_mps",
            "max_lateral_slip_mps")
@@ -150,6 +168,14 @@ def run_study(out: str | Path, *, members: int = MEMBERS, rungs: Sequence[str] =
     return records
 
 
+def skids(rungs: Sequence[str] = tuple(RUNGS)) -> dict[str, dict[str, Any]]:
+    """The open-loop straight skid (:func:`ttwr_mj.studies.skid.straight_skid`) on each rung
+    at each friction of :data:`SKID_FRICTIONS` (deterministic and short: run in process)."""
+    return {rung: {f"{f:g}": straight_skid(replace(MujocoSettings(), **RUNGS[rung][1],
+                                                   friction=f))
+                   for f in SKID_FRICTIONS} for rung in rungs}
+
+
 # ---------------------------------------------------------------------------- verdicts
 def _statuses(records: Sequence[Mapping[str, Any]], key: str) -> list[str]:
     return [r["status"] for r in records if identity_key(r["config"]) == key]
@@ -160,7 +186,8 @@ def _case_label(cfg: Mapping[str, Any]) -> str:
     return f"{cfg['scenario']} x{cfg['speed_scale']:g} friction {value:g}"
 
 
-def verdicts(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+def verdicts(records: Sequence[Mapping[str, Any]],
+             skid: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
     """The study's answers, JSON-ready: per preset the onset bracket on each rung and
     whether the numerical rungs' brackets overlap; per reference case the ensemble on each
     rung (status probabilities, metric medians), its comparison with the default rung, and
@@ -231,9 +258,15 @@ def verdicts(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         per["one_status"] = all(len(v["statuses"]) == 1 for k, v in per.items()
                                 if k.startswith("x"))
     out["below_onset"] = below
+    out["skid"] = dict(skid or {})
+    numeric_skids = [v for rung, per in out["skid"].items() if RUNGS[rung][0] == "numerical"
+                     for v in per.values()]
     out["converged"] = {
         "onsets": all(v["numerical_overlap"] for v in brackets.values()),
         "statuses": all(r["numerical_status_agrees"] for r in refs.values()),
+        "skid": all(v.get("status") == "ok" and abs(v["a/coulomb"] - 1.0) <= SKID_TRACTION
+                    and v["hop"] <= SKID_HOP for v in numeric_skids) if numeric_skids
+        else None,
     }
     return out
 
@@ -288,10 +321,21 @@ def summary_markdown(result: Mapping[str, Any], command: str) -> str:
     for scen, per in result["below_onset"].items():
         lines.append(f"| {scen} | {_statuses_text(per.get('x1'))} | "
                      f"{_statuses_text(per.get('x10'))} | {_num(per.get('spread_ratio'))} |")
+    lines += ["", "## The open-loop straight skid (2.55 N m per driven wheel)", "",
+              "| rung | friction | hop | load std / mean | a / (f N / M_eff) | energy "
+              "residual |", "|---|---|---|---|---|---|"]
+    for rung, per in result["skid"].items():
+        for f, v in per.items():
+            if v.get("status") != "ok":
+                lines.append(f"| {rung} | {f} | {v.get('status')} | | | |")
+                continue
+            lines.append(f"| {rung} | {f} | {v['hop']:.3f} | {v['cv']:.2g} | "
+                         f"{v['a/coulomb']:.4f} | {v['energy']:+.2g} |")
     conv = result["converged"]
     lines += ["", f"Converged over the numerical rungs: onsets "
               f"{'yes' if conv['onsets'] else 'no'}, statuses "
-              f"{'yes' if conv['statuses'] else 'no'}.", ""]
+              f"{'yes' if conv['statuses'] else 'no'}, the straight skid "
+              f"{'n/a' if conv['skid'] is None else 'yes' if conv['skid'] else 'no'}.", ""]
     return "\n".join(lines)
 
 
@@ -312,11 +356,11 @@ def _statuses_text(entry: Mapping[str, Any] | None) -> str:
     return ", ".join(f"{s} {p:.2f}" for s, p in entry["statuses"].items())
 
 
-def write(out: str | Path, records: Sequence[Mapping[str, Any]], command: str
-          ) -> dict[str, Any]:
+def write(out: str | Path, records: Sequence[Mapping[str, Any]],
+          skid: Mapping[str, Mapping[str, Any]], command: str) -> dict[str, Any]:
     """Write ``convergence.json`` and ``summary.md``; return the verdicts."""
     out = Path(out)
-    result = verdicts(records)
+    result = verdicts(records, skid)
     atomic_write_json(out / "convergence.json",
                       {**json.loads(json.dumps(result)), "provenance": provenance(command)})
     atomic_write_text(out / "summary.md", summary_markdown(result, command))
