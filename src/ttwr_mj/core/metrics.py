@@ -22,16 +22,18 @@ JR_STEP = 1e-4
 KE_MIN_SPEED = 0.05
 
 
-def cross_track(path: Curve, points: np.ndarray) -> np.ndarray:
+def cross_track(path: Curve, points: np.ndarray,
+                near: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Distance [m] of each point (N, 2) to the path extended by its end tangents.
 
     Before its start and after its end the curve continues as straight half-lines along the
     end headings, so a trailer that has not yet reached the start of the path (it starts a
     distance a behind the tractor, on the start tangent when phi(0) = 0) is measured against
     where it is meant to come from, not against the start point. See ``docs/choices.md``.
+    ``near`` is :meth:`~ttwr_mj.core.curves.Curve.nearest` of the points, if already known.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
-    dist, s_near = path.nearest(points)
+    dist, s_near = path.nearest(points) if near is None else near
     dist = dist.copy()
     for s_end, sign in ((0.0, -1.0), (path.length, 1.0)):
         end = np.isclose(s_near, s_end, atol=1e-9)
@@ -54,36 +56,43 @@ PROGRESS_STEP = 2e-3
 PROGRESS_REACH = 0.25
 
 
-def progress(path: Curve, points: np.ndarray) -> np.ndarray:
+def progress(path: Curve, points: np.ndarray,
+             near: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Progress [m] along the path at each point (N, 2) of a run, in order: the arc length of
-    the path point nearest the point, looked for only ahead of the previous progress.
+    the path point nearest the point, looked for only near the previous progress.
 
-    The nearest point is a local projection onto the path's polyline at ``PROGRESS_STEP``
-    (exact on the segments, so within about PROGRESS_STEP^2 k / 8 of the curve): for point k
-    it is searched between progress p_{k-1} and p_{k-1} + d_k + ``PROGRESS_REACH``, d_k the
-    distance from point k-1 (from the path's start for the first point), so that a closed or
-    multi-lap path is followed lap by lap, never jumped across. Progress never decreases:
-    p_k = max(p_{k-1}, that foot). Unlike the odometry s (the integrated speed), it does not
-    count the distance a skid or a detour travels: a run has reached its goal only when its
-    progress has.
+    For point k, with p_{k-1} the previous progress (0 before the first) and
+    reach_k = d_k + ``PROGRESS_REACH`` (d_k the distance from point k-1, from the path's
+    start for the first): the foot s of the point's nearest point on the whole curve
+    (``near``, :meth:`~ttwr_mj.core.curves.Curve.nearest` of the points, computed here if not
+    given) when it lies within reach_k of p_{k-1}; else (the nearest point is on another lap
+    of a closed path, or the robot is far off it) the foot of its projection onto the path's
+    polyline at ``PROGRESS_STEP`` between p_{k-1} and p_{k-1} + reach_k. Progress never
+    decreases: p_k = max(p_{k-1}, that foot). So a closed or multi-lap path is followed lap
+    by lap, never jumped across; unlike the odometry s (the integrated speed), progress does
+    not count the distance a skid or a detour travels: a run has reached its goal only when
+    its progress has.
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
+    _, foot = path.nearest(points) if near is None else near
     grid, xy = path.sample(PROGRESS_STEP)
     seg = np.diff(xy, axis=0)
     seg_len2 = np.einsum("ij,ij->i", seg, seg)
     ds = grid[1] - grid[0]
     out = np.empty(len(points))
-    prev_s, prev_pt = 0.0, xy[0]
+    prev_s, prev_pt = 0.0, xy[0].tolist()
     last = len(seg) - 1
-    for k, pt in enumerate(points.tolist()):
+    for k, (pt, s_k) in enumerate(zip(points.tolist(), foot.tolist(), strict=True)):
         reach = math.hypot(pt[0] - prev_pt[0], pt[1] - prev_pt[1]) + PROGRESS_REACH
-        i0 = min(int(prev_s / ds), last)
-        i1 = min(int((prev_s + reach) / ds) + 1, last) + 1
-        rel = np.asarray(pt) - xy[i0:i1]
-        u = np.clip(np.einsum("ij,ij->i", rel, seg[i0:i1]) / seg_len2[i0:i1], 0.0, 1.0)
-        d2 = np.einsum("ij,ij->i", rel - u[:, None] * seg[i0:i1], rel - u[:, None] * seg[i0:i1])
-        j = int(np.argmin(d2))
-        prev_s = max(prev_s, float(grid[i0 + j] + u[j] * ds))
+        if abs(s_k - prev_s) > reach:  # the nearest point is elsewhere: search the window
+            i0 = min(int(prev_s / ds), last)
+            i1 = min(int((prev_s + reach) / ds) + 1, last) + 1
+            rel = np.asarray(pt) - xy[i0:i1]
+            u = np.clip(np.einsum("ij,ij->i", rel, seg[i0:i1]) / seg_len2[i0:i1], 0.0, 1.0)
+            off = rel - u[:, None] * seg[i0:i1]
+            j = int(np.argmin(np.einsum("ij,ij->i", off, off)))
+            s_k = float(grid[i0 + j] + u[j] * ds)
+        prev_s = max(prev_s, s_k)
         out[k] = prev_s
         prev_pt = pt
     return np.minimum(out, path.length)

@@ -155,8 +155,9 @@ def summary(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
         return {"path_covered": 0.0, "progress_m": 0.0, "complete": False, "left_path": None,
                 "criteria": criteria.to_dict()}
     xy = traj.tractor_xy()
-    done = float(progress(path, xy)[-1])
-    off = cross_track(path, xy)
+    near = path.nearest(xy)
+    done = float(progress(path, xy, near)[-1])
+    off = cross_track(path, xy, near)
     k = int(np.argmax(off))
     t = traj["t"]
     recent = t >= t[-1] - criteria.stall_time

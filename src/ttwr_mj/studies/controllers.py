@@ -44,6 +44,7 @@ from ttwr_mj.sim.controllers import NAMED, ControllerClass
 from ttwr_mj.sim.provenance import provenance, write_sidecar
 from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
+from ttwr_mj.studies.ensemble import convergence_note
 
 #: The controllers compared: the paper's (None) and the baseline.
 CONTROLLERS = {"paper": None, "baseline": NAMED["baseline"]}
@@ -55,6 +56,11 @@ ICE_FILE = "ice-patch"
 #: largest cross-track error of either controller on the bare MuJoCo floor of the cycloid
 #: (0.57 mm each, measured while writing).
 RETURN_TOLERANCE = 2e-3
+#: The runs on the bare floor are below the onset (one run is the answer); those across the
+#: ice patch skid: one run each, past the onset (qualitative: read them against the ice-patch
+#: sweep's ensembles).
+CONVERGED = convergence_note(["runs[ground=none]", "verdicts on the bare floor"],
+                             ["runs[ground=ice]", "verdicts across the ice patch"])
 
 
 def ice_patch(scenario: Scenario) -> GroundPatch:
@@ -234,6 +240,7 @@ def write(out: str | Path, command: str, paths: Sequence[str] = PRESETS, *,
     save_figure(error_figure(paths, runs), out / "cross_track.png")
     atomic_write_json(out / "runs.json", {"runs": rows, "verdicts": verdict,
                                           "return_tolerance_m": RETURN_TOLERANCE,
+                                          "convergence": CONVERGED,
                                           "provenance": provenance(command)})
     atomic_write_text(out / "runs.csv", csv_text(COLUMNS, rows))
     write_sidecar(out / "runs.csv", command, {"paths": list(paths), "t_end": t_end,

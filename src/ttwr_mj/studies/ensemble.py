@@ -149,3 +149,15 @@ def compare(a: Sequence[str], b: Sequence[str], confidence: float = CONFIDENCE
            for s, p, q in zip(statuses, raw, adjusted, strict=True)}
     return {"statuses": per, "differ": any(q < 1.0 - confidence for q in adjusted),
             "method": f"Fisher's exact test per status, Holm-corrected, {confidence:.0%}"}
+
+
+#: Where a results file's ``convergence`` field points: the study that checks its numbers
+#: against the solver ladder.
+LADDER = "results/convergence/ (ttwr-mj convergence, docs/choices.md)"
+
+
+def convergence_note(converged: Sequence[str], qualitative: Sequence[str]) -> dict[str, Any]:
+    """A results file's machine-readable ``convergence`` field: which of its columns and
+    verdicts hold over the solver ladder (``converged``) and which rest on runs past the
+    onset that are single runs or not checked on it (``qualitative``)."""
+    return {"converged": list(converged), "qualitative": list(qualitative), "ladder": LADDER}

@@ -27,6 +27,7 @@ from ttwr_mj.output.tables import markdown_table
 from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
+from ttwr_mj.studies.ensemble import convergence_note
 
 
 def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict, dict]:
@@ -98,6 +99,9 @@ def summary_markdown(summary: dict[str, dict]) -> str:
 
 #: The files :func:`validate` writes (patterns; relative to its folder).
 FILES = ("summary.json", "summary.md", "*_paths.png", "*_slip.png")
+#: Every run here is below the onset (friction 1): one run is the answer, and the ladder's
+#: below-onset ensembles show it (results/convergence/).
+CONVERGED = convergence_note(["every column and status"], [])
 
 
 def validate(
@@ -116,6 +120,7 @@ def validate(
         summary[scenario.name] = entry
         for name, figure in scenario_figures(scenario, runs).items():
             save_figure(figure, out / name)
-    atomic_write_json(out / "summary.json", {**summary, "provenance": provenance(command)})
+    atomic_write_json(out / "summary.json", {**summary, "convergence": CONVERGED,
+                                             "provenance": provenance(command)})
     atomic_write_text(out / "summary.md", summary_markdown(summary))
     return summary

@@ -267,12 +267,12 @@ def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
     out["twin_status"] = str(twin.status)
     out.update(slip_summary(traj))
     path, speed = scenario.path, scenario.speed_target
-    out["tractor_off_path_max_m"] = float(cross_track(path, traj.tractor_xy()).max())
+    regime = traj.meta["regime"]
+    out["tractor_off_path_max_m"] = regime["tractor_off_path_max_m"]
     out["trailer_off_path_max_m"] = float(cross_track(path, traj.trailer_xy()).max())
     target = np.array([speed(t) for t in traj["t"]]).reshape(-1, 3)
     out["speed_lag_max_mps"] = float(np.max(target[:, 0] - traj["v"]))
     out["arc_lag_max_m"] = float(np.max(target[:, 2] - traj["s"]))
-    regime = traj.meta["regime"]
     out["path_covered"] = regime["path_covered"]
     out["goal_distance_m"] = regime.get("goal_distance_m")
     out["trailer_off_twin_max_m"] = regime.get("trailer_off_twin_max_m")

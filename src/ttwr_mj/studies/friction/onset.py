@@ -35,7 +35,12 @@ from typing import Any
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output.tables import csv_text
-from ttwr_mj.studies.ensemble import distribution, proportion, status_probabilities
+from ttwr_mj.studies.ensemble import (
+    convergence_note,
+    distribution,
+    proportion,
+    status_probabilities,
+)
 from ttwr_mj.studies.friction.cases import case_identity, group_of, swept_value
 
 ONSET_SLIP_FACTOR = 5.0  # criterion 2: lateral slip above this many floors
@@ -43,14 +48,15 @@ DEVIATION_TOLERANCE = 0.02  # [m] criterion 3
 #: The statuses of a run that may be slip-free: it rolled over the whole path, or t_end cut
 #: it short while it rolled.
 SLIP_FREE_STATUSES = frozenset({Status.OK, Status.INCOMPLETE})
-#: Which of a sweep's columns and verdicts hold over the solver ladder (results/convergence/)
-#: and which are qualitative (machine-readable; docs/choices.md, "Convergence").
-CONVERGED = {
-    "converged": ["onsets", "slip_free", "status (below the onset)", "verdict (ensembles)",
-                  "p_<status> (within their intervals)"],
-    "qualitative": ["status (one run past the onset)", "max_friction_use",
-                    "slip_energy_j (past the onset)", "tractor_deviation_max_m (past the onset)"],
-}
+#: Which of a sweep's columns and verdicts hold over the solver ladder and which are
+#: qualitative (results/convergence/: the onsets' brackets overlap and the ensembles'
+#: status probabilities agree over the numerical rungs; one run past the onset is chaotic).
+CONVERGED = convergence_note(
+    ["onsets (bracket, measured, ratio)", "slip_free", "status (slip-free cases)",
+     "every column of the slip-free cases", "verdict and p_<status> (ensembles, within their "
+     "intervals)", "ensembles.json"],
+    ["status and every other column of member 0 of a case past the onset (one run of a "
+     "chaotic regime: read its ensemble)"])
 #: Most frictions a pass of the refinement adds inside one bracket, and most passes.
 REFINE_POINTS, REFINE_PASSES = 15, 4
 #: The refinement stops when the onset's bracket is this narrow (hi / lo - 1).
@@ -283,7 +289,7 @@ def sweep_aggregate(records: Sequence[Mapping[str, Any]]) -> tuple[str, dict[str
         "versions": versions, "onsets": onsets(rows), "statuses": status_table(rows),
         "ensembles": {"cases": len(runs), "decided_above": DECIDED,
                       "members": max((e["runs"] for e in runs.values()), default=1)},
-        "converged": CONVERGED}
+        "convergence": CONVERGED}
 
 
 def status_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:

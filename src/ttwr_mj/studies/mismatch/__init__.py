@@ -20,6 +20,7 @@ from ttwr_mj.output.figures import save_figure
 from ttwr_mj.output.tables import csv_text
 from ttwr_mj.sim.provenance import provenance, write_sidecar
 from ttwr_mj.sim.sweep import CASES_DIR
+from ttwr_mj.studies.ensemble import convergence_note
 from ttwr_mj.studies.mismatch.cases import MonteCarlo
 from ttwr_mj.studies.mismatch.plots import histogram_figure, tornado_figure
 from ttwr_mj.studies.mismatch.report import summary_markdown
@@ -27,6 +28,14 @@ from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
 
 #: The files of a Monte Carlo's folder (patterns): the case files of the sweep runner and
 #: what :func:`write` writes.
+#: A Monte Carlo's cases are single runs; on MuJoCo those with a friction drawn below the
+#: onset, or that skid, are past it and chaotic, and the ladder has not been run on the
+#: spread of its parameters.
+CONVERGED = convergence_note(
+    ["the analytic plant's cases and statistics"],
+    ["on MuJoCo: each case's status and metrics past the onset, and the statistics over them "
+     "(failure probability, indices): ensembles over the parameters' spread, not checked "
+     "on the solver ladder"])
 FILES = (f"{CASES_DIR}/*.json", "cases.csv", "cases.meta.json", "summary.json", "summary.md",
          "histograms.png", "tornado.png")
 
@@ -40,7 +49,8 @@ def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]
     out = Path(out)
     summary = summarize(plan, records)
     rows = case_rows(records)
-    atomic_write_json(out / "summary.json", {**summary, "provenance": provenance(command)})
+    atomic_write_json(out / "summary.json", {**summary, "convergence": CONVERGED,
+                                             "provenance": provenance(command)})
     atomic_write_text(out / "cases.csv", csv_text(csv_columns(plan), rows))
     write_sidecar(out / "cases.csv", command, {
         key: summary[key] for key in ("scenario", "source", "engine", "seed", "spread_scale",
