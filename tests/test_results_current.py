@@ -74,7 +74,7 @@ import pytest
 from PIL import Image
 
 from ttwr_mj.cli.regenerate import STEPS
-from ttwr_mj.output import video
+from ttwr_mj.output import gl, video
 from ttwr_mj.output.tables import csv_text
 from ttwr_mj.sim.config import PRESETS, preset, scenario_file
 from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
@@ -481,6 +481,8 @@ def video_slice() -> tuple[dict, dict, dict[int, np.ndarray], np.ndarray]:
     try:
         renderer = video.open_renderer(plant.model, width, height, options["quality"])
     except video.GLUnavailableError as exc:
+        if gl.probe() is None:  # a new process renders: this one must too (tests/conftest.py)
+            pytest.fail(f"a new process renders offscreen but the tests' does not: {exc}")
         pytest.skip(str(exc))
     try:
         recording = video.record(plant, run, options["fps"], t_end)

@@ -39,11 +39,13 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def one_line_error(capsys: pytest.CaptureFixture, command: list[str]) -> str:
+    """The error line, after checking that only the pointer to --help follows it."""
     assert main(command) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert len(err.strip().splitlines()) == 1, err
-    return err
+    line, pointer = err.strip().splitlines()
+    assert pointer == f"see `ttwr-mj {command[0]} --help`", err
+    return line
 
 
 @pytest.mark.parametrize(("command", "out", "match"), [

@@ -19,26 +19,46 @@ import numpy as np
 import pytest
 
 from ttwr_mj.cli import main
+from ttwr_mj.output import gl as gl_backends
 from ttwr_mj.output import video as render
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import make_plant, run_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = ROOT / "scripts" / "render.py"
-GL_ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-PROBE = ("import mujoco; "
-         "mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16).render()")
+GL_ENV = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", gl_backends.DEFAULT)}
 
 
 @pytest.fixture(scope="module")
 def gl() -> None:
     """Skip unless a tiny offscreen renderer can be created (in a subprocess: the backend is
     chosen when mujoco is imported)."""
-    probe = subprocess.run([sys.executable, "-c", PROBE], env=GL_ENV, capture_output=True,
-                           text=True, timeout=120)
-    if probe.returncode != 0:
-        last = (probe.stderr.strip().splitlines() or ["no message"])[-1]
-        pytest.skip(f"no offscreen OpenGL with MUJOCO_GL={GL_ENV['MUJOCO_GL']!r}: {last}")
+    problem = gl_backends.probe()
+    if problem is not None:
+        pytest.skip(f"no offscreen OpenGL with MUJOCO_GL={GL_ENV['MUJOCO_GL']!r}: {problem}")
+
+
+def test_an_offscreen_frame_renders_in_the_test_process(gl: None) -> None:
+    """Where a new process can render, so can the tests' own (tests/conftest.py chose the
+    backend before mujoco was imported): a skip there would hide a broken test setup."""
+    renderer = mujoco.Renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 16, 16)
+    try:
+        assert renderer.render().shape == (16, 16, 3)
+    finally:
+        renderer.close()
+
+
+def test_the_tests_choose_the_backend_as_the_command_does() -> None:
+    """In a shell without MUJOCO_GL, ``ttwr-mj render`` picks EGL by itself; the tests must
+    too, or the in-process video tests skip on a machine that can render."""
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    done = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+         f"{__file__}::test_an_offscreen_frame_renders_in_the_test_process"],
+        env=env, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    if gl_backends.probe() is not None:
+        pytest.skip("no offscreen OpenGL here at all")
+    assert "1 passed" in done.stdout, done.stdout[-2000:]
 
 
 def run_script(*args: str, env: dict[str, str] = GL_ENV) -> subprocess.CompletedProcess:

@@ -5,9 +5,11 @@ Each command module has a docstring (its ``--help`` description), ``configure(pa
 did not end as asked, 2 for bad input through ``parser.error``). The scripts in ``scripts/``
 call :func:`main` with their command's name.
 
-Whatever a command raises at the boundary ends in one line on stderr, no traceback: a bad
-output path (:class:`~ttwr_mj.core.errors.OutputError`, status 2), a failed write such as a
-full disk (:class:`OSError`, status 1) and Ctrl-C (status 130).
+Bad input, whether argparse or a command finds it, is one line on stderr naming the option,
+the value and the valid range, then one line pointing to ``--help`` (:class:`Parser`; no
+usage block). Whatever a command raises at the boundary ends the same way, no traceback: a
+bad output path (:class:`~ttwr_mj.core.errors.OutputError`, status 2); a failed write such as
+a full disk (:class:`OSError`, status 1) and Ctrl-C (status 130) are the one line alone.
 """
 
 from __future__ import annotations
@@ -18,9 +20,10 @@ import os
 import re
 import shlex
 import sys
+from typing import NoReturn
 
 from ttwr_mj.core.errors import OutputError
-from ttwr_mj.output.gl import advice
+from ttwr_mj.output.gl import advice, choose_backend
 
 #: What ``ttwr-mj --help`` says first.
 DESCRIPTION = ("ttwr-mj: the tractor-trailer robot with a gear-coupled trailer steering, on the "
@@ -43,9 +46,28 @@ COMMANDS = {
 }
 
 
+class Parser(argparse.ArgumentParser):
+    """The parser of ``ttwr-mj`` and of each command: an error is the message, then where the
+    options are told (not argparse's usage block)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n{help_line(self.prog)}\n")
+
+
+def help_line(prog: str) -> str:
+    """The line after an error message: where the options are told."""
+    return f"see `{prog} --help`"
+
+
+def summary(doc: str) -> str:
+    """What ``ttwr-mj --help`` says of a command: the first paragraph of its docstring, whole
+    sentences on one line (argparse wraps it)."""
+    return " ".join(doc.split("\n\n")[0].split())
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse ``argv`` (default ``sys.argv[1:]``) and run the command; return its status."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen GL
+    choose_backend()  # before mujoco is imported: offscreen GL
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         import mujoco  # noqa: F401 (loads the OpenGL backend that MUJOCO_GL names)
@@ -54,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"ttwr-mj: error: mujoco does not import with MUJOCO_GL={backend!r} "
               f"({type(exc).__name__}: {exc}); {advice(backend)}", file=sys.stderr)
         return 1
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="ttwr-mj", description=DESCRIPTION,
         formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -66,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in chosen:
         module = importlib.import_module(f"ttwr_mj.cli.{COMMANDS[name]}")
         doc = module.__doc__ or ""
-        command = sub.add_parser(name, help=doc.split("\n")[0], description=doc,
+        command = sub.add_parser(name, help=summary(doc), description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         # a value that starts with a minus and a number is a value, not an option (_VALUE:
         # --friction -0.5,1 reaches the option's own check; argparse alone would take it for
@@ -80,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return module.run(args, command)
     except OutputError as exc:
-        print(f"{command.prog}: error: {exc}", file=sys.stderr)
+        print(f"{command.prog}: error: {exc}\n{help_line(command.prog)}", file=sys.stderr)
         return 2
     except OSError as exc:  # a full disk, a folder removed under the run, ...
         where = f"{exc.filename}: " if exc.filename else ""
