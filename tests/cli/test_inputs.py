@@ -168,3 +168,71 @@ def test_a_run_shorter_than_a_control_period_or_a_speed_that_overflows_is_refuse
     with pytest.raises(ParameterError, match=r"speed_scale = 1e\+160 is out of range: the "
                                              r"speed target .* is not finite"):
         replace(preset("cycloid"), t_end=1e300, speed_scale=1e160)
+
+
+# ------------------------------------------------------------- a new user's second hour (#29)
+def error_lines(capsys: pytest.CaptureFixture, command: list[str]) -> str:
+    """The one error line of a command refused with exit status 2 before any work, after
+    checking that only the pointer to --help follows it (no usage block, no traceback)."""
+    with pytest.raises(SystemExit) as done:
+        main(command)
+    assert done.value.code == 2
+    err = capsys.readouterr().err
+    line, pointer = err.strip().splitlines()
+    assert pointer == f"see `ttwr-mj {command[0]} --help`"
+    return line
+
+
+def test_an_argparse_error_is_the_line_then_where_help_is_without_the_usage_block(
+        capsys: pytest.CaptureFixture) -> None:
+    line = error_lines(capsys, ["render", "--width", "7"])
+    assert line == ("ttwr-mj render: error: argument --width: 7 is out of range: must be an "
+                    "even integer in [16, 1920] (the offscreen buffer of the scene is 1920 px; "
+                    "H.264 needs even sizes)")
+
+
+@pytest.mark.parametrize(("command", "match"), [
+    (["simulate", "--engine", "mujoco", "--friction", "1e300", "--t-end", "0.5"],
+     "--friction 1e+300: MujocoSettings.friction = 1e+300 is out of range: must be <= 1e+06"),
+    (["sweep", "--scenario", "circle", "--friction", "1e300", "--speed-scale", "1"],
+     "MujocoSettings.friction = 1e+300 is out of range: must be <= 1e+06"),
+    (["sweep", "--scenario", "circle", "--friction", "0.1:1:100000000"],
+     "--friction '0.1:1:100000000' is not a LIST: N = '100000000' must be an integer in "
+     "[1, 1e+06] (a sweep's most cases)"),
+    (["sweep", "--scenario", "circle", "--friction", "0.1:1:1000", "--speed-scale",
+      "0.1:2:1001"],
+     "--scenario (1) x --speed-scale (1001) x --friction (1000) = 1001000 cases is out of "
+     "range: a sweep must have at most 1e+06"),
+    (["monte-carlo", "--scenario", "circle", "--cases", "1000000000", "--t-end", "1"],
+     "--cases 1000000000 is out of range: must be <= 66666 (15 runs a case here, and a study "
+     "runs at most 1e+06 cases)"),
+    (["render", "--duration", "inf"], "argument --duration: inf is out of range: must be a "
+                                      "finite number > 0"),
+    (["simulate", "--controller-limit", "1"],
+     "--controller-limit 1.0 applies to a user's controller"),
+])
+def test_values_past_what_a_run_can_take_are_refused_up_front(
+        command: list[str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    out = tmp_path / ("run.mp4" if command[0] == "render" else "run")
+    line = error_lines(capsys, [*command, "--out", str(out)])
+    assert line.startswith(f"ttwr-mj {command[0]}: error: ")
+    assert match in line
+    assert not out.exists()
+
+
+def test_the_largest_friction_is_refused_beyond_its_bound_and_taken_at_it() -> None:
+    assert MujocoSettings(friction=1e6).friction == 1e6
+    with pytest.raises(ParameterError, match=r"friction = 1000000\.1 is out of range: must "
+                                             r"be <= 1e\+06"):
+        MujocoSettings(friction=1e6 + 0.1)
+
+
+def test_the_top_level_help_gives_every_command_in_whole_sentences(
+        capsys: pytest.CaptureFixture) -> None:
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for cut in ("on the slip-free analytic plant and on the MuJoCo plant, driven by the same "
+                "controller, and compared.",
+                "beside a first-principles Coulomb estimate of where it should end."):
+        assert cut in text

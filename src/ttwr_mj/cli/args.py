@@ -28,9 +28,10 @@ from ttwr_mj.core.errors import ConfigError, ModelError, ParameterError, PathErr
 from ttwr_mj.core.files import OutputFolder
 from ttwr_mj.core.params import ACTUATORS, MIN_FRICTION, RobotParams
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
-from ttwr_mj.sim.controllers import from_spec
+from ttwr_mj.sim.controllers import from_spec, with_limit
 from ttwr_mj.sim.run import ENGINES, check_engine
 from ttwr_mj.sim.scenario import Scenario
+from ttwr_mj.sim.sweep import MAX_CASES
 
 #: Where commands write by default: ``runs/`` of the working directory (git-ignored), or
 #: ``$TTWR_RUNS``. The committed ``results/`` is written only where ``--out`` names it.
@@ -116,11 +117,12 @@ def add_actuator_argument(parser: argparse.ArgumentParser, *, controller: bool =
 
 
 def with_actuator(scenario: Scenario, args: argparse.Namespace) -> Scenario:
-    """``scenario`` with the ``--actuator`` and ``--controller`` of ``args`` (unchanged
-    without them)."""
+    """``scenario`` with the ``--actuator``, ``--controller`` and ``--controller-limit`` of
+    ``args`` (unchanged without them)."""
     if getattr(args, "actuator", None) is not None:
         scenario = replace(scenario, actuator=args.actuator)
-    return with_controller(scenario, getattr(args, "controller", None))
+    return with_controller(scenario, getattr(args, "controller", None),
+                           getattr(args, "controller_limit", None))
 
 
 def add_controller_argument(parser: argparse.ArgumentParser) -> None:
@@ -132,19 +134,27 @@ def add_controller_argument(parser: argparse.ArgumentParser) -> None:
                              "docs/controllers.md), paper (the paper's) or baseline (the "
                              "position-feedback baseline); replaces the scenario's, without "
                              "its [controller] keyword arguments (default: the scenario's)")
+    parser.add_argument("--controller-limit", type=_parse_positive, metavar="SECONDS",
+                        help="wall-clock limit of each call of a user's controller: it runs "
+                             "in a child process, and a call that takes longer ends its run "
+                             "with status error (default: no limit, in this process)")
 
 
-def with_controller(scenario: Scenario, spec: str | None) -> Scenario:
-    """``scenario`` driven by the controller ``spec`` (``--controller``; None: unchanged).
+def with_controller(scenario: Scenario, spec: str | None, limit_s: float | None = None
+                    ) -> Scenario:
+    """``scenario`` driven by the controller ``spec`` (``--controller``; None: the
+    scenario's), each call within ``limit_s`` seconds (``--controller-limit``; None: no
+    limit).
 
     Raises
     ------
     ConfigError
         The controller does not load or does not build (:mod:`ttwr_mj.sim.controllers`).
+    ParameterError
+        A limit for the paper's controller (:func:`~ttwr_mj.sim.controllers.with_limit`).
     """
-    if spec is None:
-        return scenario
-    return replace(scenario, controller_class=from_spec(spec))
+    user = scenario.controller_class if spec is None else from_spec(spec)
+    return replace(scenario, controller_class=with_limit(user, limit_s))
 
 
 def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True) -> None:
@@ -240,7 +250,10 @@ def _parse_positive(text: str) -> float:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (math.isfinite(value) and value > 0.0):
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be a finite number "
+                                         "> 0")
+    if value <= 0.0:
         raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be > 0")
     return value
 
@@ -327,8 +340,8 @@ def parse_grid(text: str, option: str, *, log: bool) -> list[float]:
     Raises
     ------
     ParameterError
-        Naming the option: empty, not a number, N not an integer >= 1, (log) START or STOP
-        not > 0, a value not finite and > 0, or a value given twice.
+        Naming the option: empty, not a number, N not an integer in [1, MAX_CASES], (log)
+        START or STOP not > 0, a value not finite and > 0, or a value given twice.
     """
     values = _grid_values(text, option, log=log)
     bad = [v for v in values if not (math.isfinite(v) and v > 0.0)]
@@ -354,8 +367,9 @@ def _grid_values(text: str, option: str, *, log: bool) -> list[float]:
             start, stop, count = float(parts[0]), float(parts[1]), parts[2]
             if not (math.isfinite(start) and math.isfinite(stop)):
                 raise ValueError("START and STOP must be finite numbers")
-            if not count.strip().isdigit() or int(count) < 1:
-                raise ValueError(f"N = {count!r} must be an integer >= 1")
+            if not count.strip().isdigit() or not 1 <= int(count) <= MAX_CASES:
+                raise ValueError(f"N = {count!r} must be an integer in [1, {MAX_CASES:g}] (a "
+                                 "sweep's most cases)")
             n = int(count)
             if log and (start <= 0.0 or stop <= 0.0):
                 raise ValueError("a log-spaced range needs START and STOP > 0")

@@ -34,6 +34,7 @@ from ttwr_mj.cli.args import (
     scenario_from_args,
 )
 from ttwr_mj.core.files import atomic_write_json, check_file
+from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.output import video
 from ttwr_mj.sim.provenance import provenance
 
@@ -63,20 +64,25 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         print(f"ttwr-mj render: error: {exc}", file=sys.stderr)
         return 1
     wall = time.perf_counter() - start
-    video.write_image(poster, last)
-    frames = max(len(r) for r in recordings)
-    atomic_write_json(record, {
-        "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,
-        "frame_size": [int(last.shape[1]), int(last.shape[0])], "camera": args.camera,
-        "quality": args.quality, "duration_s": args.duration,
-        "slip_threshold_m_per_s": video.slip_threshold(),
-        "runs": [{"friction": r.friction, "frames": len(r), "status": str(r.status),
-                  "message": r.message} for r in recordings],
-        "scenario": scenario.describe(), "provenance": provenance(args.command_line),
-    })
+    try:  # the three files or none: a failed write (a full disk) removes the others
+        video.write_image(poster, last)
+        frames = max(len(r) for r in recordings)
+        atomic_write_json(record, {
+            "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,
+            "frame_size": [int(last.shape[1]), int(last.shape[0])], "camera": args.camera,
+            "quality": args.quality, "duration_s": args.duration,
+            "slip_threshold_m_per_s": video.slip_threshold(),
+            "runs": [{"friction": r.friction, "frames": len(r), "status": str(r.status),
+                      "message": r.message} for r in recordings],
+            "scenario": scenario.describe(), "provenance": provenance(args.command_line),
+        })
+    except OSError:
+        for path in (out, poster):
+            path.unlink(missing_ok=True)
+        raise
     for r in recordings:
         end = f": {r.message}" if r.message else ""
         print(f"friction {r.friction:g}: {len(r)} frames, status {r.status}{end}")
     print(f"wrote {out} ({frames} frames, {out.stat().st_size / 1e6:.2f} MB) and {poster} "
           f"in {wall:.1f} s")
-    return 0
+    return 1 if any(r.status in FAILURES for r in recordings) else 0

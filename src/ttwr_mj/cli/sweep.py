@@ -85,7 +85,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
-                                   patch_frictions=patch, controller=args.controller)
+                                   patch_frictions=patch, controller=args.controller,
+                                   controller_limit=args.controller_limit)
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         folder = output_folder(args.out, RUNS / "friction", friction.FILES)
     except BOUNDARY_ERRORS as exc:

@@ -99,6 +99,9 @@ class TorqueController(Protocol):
 
 def controller_name(controller: Any) -> str:
     """``module:ClassName`` of ``controller``'s class, the name errors give it (a class
-    loaded from a file has the file as its module: ``FILE.py:ClassName``)."""
-    cls = type(controller)
+    loaded from a file has the file as its module: ``FILE.py:ClassName``); a proxy that
+    holds it as ``__wrapped__`` (:class:`ttwr_mj.sim.controllers.Guarded`) is named by it."""
+    while "__wrapped__" in getattr(controller, "__dict__", {}):
+        controller = controller.__wrapped__
+    cls = controller.__class__
     return f"{cls.__module__}:{cls.__qualname__}"

@@ -200,13 +200,17 @@ class MujocoSettings:
 
 
 def require_friction(owner: str, name: str, value: float) -> float:
-    """Return ``value`` if it is a friction coefficient MuJoCo honours as given (finite,
-    >= :data:`MIN_FRICTION`), else raise ParameterError."""
+    """Return ``value`` if it is a friction coefficient MuJoCo honours as given (finite, in
+    [:data:`MIN_FRICTION`, :data:`MAX_MAGNITUDE`]), else raise ParameterError."""
     value = require_finite(owner, name, value)
     if value < MIN_FRICTION:
         raise ParameterError(
             f"{owner}.{name} = {value!r} is out of range: must be >= {MIN_FRICTION:g} "
             "(MuJoCo's smallest friction, mjMINMU: it would silently use that instead)")
+    if value > MAX_MAGNITUDE:
+        raise ParameterError(
+            f"{owner}.{name} = {value!r} is out of range: must be <= {MAX_MAGNITUDE:g} "
+            "(beyond, the contact solver's friction forces overflow)")
     return value
 
 

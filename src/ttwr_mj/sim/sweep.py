@@ -84,6 +84,8 @@ RETRY_STATUSES = frozenset({Status.ERROR, Status.TIMEOUT})
 #: Modules the local pool's fork server imports once (with the case function's module, where
 #: the server can import it), so that its workers start without importing them.
 PRELOAD = ("mujoco", "ttwr_mj.sim.run")
+#: Most cases of one sweep: its plan, case files and records stay in memory and on one disk.
+MAX_CASES = 1_000_000
 #: Seconds to wait for a Dask scheduler before calling it unreachable.
 CONNECT_TIMEOUT_S = 5.0
 
@@ -179,10 +181,14 @@ def case_key(config: Mapping[str, Any], versions: Mapping[str, str]) -> str:
 
 
 def plan(configs: Sequence[Mapping[str, Any]], versions: Mapping[str, str]) -> list[Case]:
-    """The cases of ``configs``, keyed; raises :class:`SweepError` for an empty list, a
-    configuration that is not a JSON object of finite values, or a case given twice."""
+    """The cases of ``configs``, keyed; raises :class:`SweepError` for an empty list or one
+    longer than :data:`MAX_CASES`, a configuration that is not a JSON object of finite
+    values, or a case given twice."""
     if not configs:
         raise SweepError("the sweep has no cases: every list of values must be non-empty")
+    if len(configs) > MAX_CASES:
+        raise SweepError(f"the sweep has {len(configs)} cases: it must have at most "
+                         f"{MAX_CASES:g}")
     cases, seen = [], {}
     for i, config in enumerate(configs):
         try:

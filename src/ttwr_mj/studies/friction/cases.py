@@ -20,6 +20,7 @@ patches.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from typing import Any
@@ -34,10 +35,10 @@ from ttwr_mj.core.regime import slip_summary
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor, static_loads
 from ttwr_mj.sim.config import named_scenario
-from ttwr_mj.sim.controllers import from_spec
+from ttwr_mj.sim.controllers import from_spec, with_limit
 from ttwr_mj.sim.run import check_engine, run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
-from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
+from ttwr_mj.sim.sweep import MAX_CASES, Outcome, Sweep, deadline
 
 #: The default grid of ``ttwr-mj sweep``.
 DEFAULT_FRICTIONS = tuple(float(f"{f:.4g}") for f in np.geomspace(0.01, 1.5, 18))
@@ -52,12 +53,13 @@ SWEPT = ("friction", "patch_friction")
 def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
                   mu: float | None = None, link: float | None = None,
                   t_end: float | None = None, actuator: str | None = None,
-                  patch_friction: float | None = None, controller: str | None = None
-                  ) -> Scenario:
+                  patch_friction: float | None = None, controller: str | None = None,
+                  controller_limit: float | None = None) -> Scenario:
     """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
     friction (None: the scenario's), speed scale and the given overrides; ``patch_friction``
     replaces the friction of every ground patch, ``controller`` (``--controller``,
-    :func:`~ttwr_mj.sim.controllers.from_spec`) the scenario's controller.
+    :func:`~ttwr_mj.sim.controllers.from_spec`) the scenario's controller, and
+    ``controller_limit`` (``--controller-limit``) limits each call of a user's controller.
 
     Raises
     ------
@@ -81,8 +83,8 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
         changes["t_end"] = t_end
     if actuator is not None:
         changes["actuator"] = actuator
-    if controller is not None:
-        changes["controller_class"] = from_spec(controller)
+    user = sc.controller_class if controller is None else from_spec(controller)
+    changes["controller_class"] = with_limit(user, controller_limit)
     if patch_friction is not None:
         if not sc.patches:
             raise ParameterError(f"--patch-friction: scenario {sc.name!r} has no ground "
@@ -95,7 +97,7 @@ def friction_configs(
     scenarios: Sequence[str], frictions: Sequence[float] | None, speed_scales: Sequence[float],
     *, mu: float | None = None, link: float | None = None, t_end: float | None = None,
     actuator: str | None = None, patch_frictions: Sequence[float] | None = None,
-    controller: str | None = None,
+    controller: str | None = None, controller_limit: float | None = None,
 ) -> list[dict[str, Any]]:
     """One configuration per (scenario, speed scale, friction[, patch friction]),
     scenario-major. ``frictions`` None keeps each scenario's floor friction (a patch-friction
@@ -105,12 +107,13 @@ def friction_configs(
     ``"patch_friction"`` when ``patch_frictions`` is given) and ``setup``, the full
     description of the case's scenario (:meth:`Scenario.describe`): the case's identity for
     the sweep runner; with ``controller`` (:func:`case_scenario`) also ``controller``, its
-    resolved source.
+    resolved source, and with ``controller_limit`` also that.
 
     Raises
     ------
     ParameterError
-        An empty list or any bad value (see :func:`case_scenario`), before anything runs.
+        An empty list, more cases than :data:`~ttwr_mj.sim.sweep.MAX_CASES` or any bad value
+        (see :func:`case_scenario`), before anything runs.
     """
     lists = [("--scenario", scenarios), ("--speed-scale", speed_scales)]
     lists += [(label, v) for label, v in (("--friction", frictions),
@@ -119,6 +122,11 @@ def friction_configs(
     for label, values in lists:
         if len(values) == 0:
             raise ParameterError(f"{label} is empty: the sweep has no cases")
+    count = math.prod(len(values) for _, values in lists)
+    if count > MAX_CASES:
+        raise ParameterError(
+            f"{' x '.join(f'{label} ({len(values)})' for label, values in lists)} = {count} "
+            f"cases is out of range: a sweep must have at most {MAX_CASES:g}")
     swept = "friction" if patch_frictions is None else "patch_friction"
     configs = []
     for name in scenarios:
@@ -127,10 +135,13 @@ def friction_configs(
                 for pf in [None] if patch_frictions is None else patch_frictions:
                     sc = case_scenario(name, f, kappa, mu=mu, link=link, t_end=t_end,
                                        actuator=actuator, patch_friction=pf,
-                                       controller=controller)
+                                       controller=controller,
+                                       controller_limit=controller_limit)
                     user = {} if controller is None else {"controller": (
                         "paper" if sc.controller_class is None
                         else sc.controller_class.source)}
+                    if controller_limit is not None:
+                        user["controller_limit"] = controller_limit
                     configs.append({
                         "scenario": sc.name, "source": name,
                         "friction": sc.mujoco.friction, "patch_friction": pf,
@@ -148,7 +159,8 @@ def scenario_of(config: Mapping[str, Any]) -> Scenario:
     sc = case_scenario(config["source"], config["friction"], config["speed_scale"],
                        mu=config["mu"], link=config["link"], t_end=config["t_end"],
                        actuator=config["actuator"], patch_friction=config["patch_friction"],
-                       controller=config.get("controller"))
+                       controller=config.get("controller"),
+                       controller_limit=config.get("controller_limit"))
     if json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")

@@ -157,12 +157,13 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
         ratio = np.full((len(kappas), len(frictions)), np.nan)
         for i, (_, group) in enumerate(groups):
             for j, row in enumerate(group[:len(frictions)]):
+                if row["status"] in STOPPED:  # stopped early: drawn as broken (a case
+                    ratio[i, j] = _HEAT_MAX     # that failed at once has no floor to divide by)
+                    ax.plot(swept_value(row), kappas[i], "kx", ms=5)
+                    continue
                 floor = row["floor_mps"]
                 base = floor if math.isfinite(floor) else row["floor_predicted_mps"]
                 ratio[i, j] = math.log10(max(row["max_lateral_slip_mps"], 1e-12) / base)
-                if row["status"] in STOPPED:  # stopped early: drawn as broken
-                    ratio[i, j] = _HEAT_MAX
-                    ax.plot(swept_value(row), kappas[i], "kx", ms=5)
         image = ax.pcolormesh(_edges(frictions, log=True), _edges(kappas, log=False), ratio,
                               cmap="viridis", vmin=-0.5, vmax=_HEAT_MAX, shading="flat")
         mine = sorted((on for on in found if on["scenario"] == scenario),

@@ -36,7 +36,7 @@ from ttwr_mj.core.trajectory import Status, Trajectory
 from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.run import ENGINES, run_batch, run_batch_scenario
 from ttwr_mj.sim.scenario import Scenario
-from ttwr_mj.sim.sweep import Outcome, Sweep, deadline
+from ttwr_mj.sim.sweep import MAX_CASES, Outcome, Sweep, deadline
 from ttwr_mj.studies.mismatch.spreads import (
     Spread,
     SpreadValue,
@@ -96,6 +96,11 @@ class MonteCarlo:
     @property
     def metrics(self) -> tuple[str, ...]:
         return metrics_of(self.engine)
+
+    @property
+    def runs(self) -> int:
+        """Runs of the plan: the nominal robot and N, or N (d + 2) with ``sensitivity``."""
+        return 1 + self.cases * (len(self.spreads) + 2 if self.sensitivity else 1)
 
     def configs(self) -> list[dict[str, Any]]:
         """One JSON-ready configuration per run: the nominal robot, the N rows of A, then
@@ -180,7 +185,8 @@ def plan_monte_carlo(
     Raises
     ------
     ParameterError
-        An unknown engine or scenario, ``cases`` not an integer >= 2, ``seed`` not an
+        An unknown engine or scenario, ``cases`` not an integer >= 2 or more runs than
+        :data:`~ttwr_mj.sim.sweep.MAX_CASES`, ``seed`` not an
         integer >= 0, a bad ``t_end``, spread or scale, or a case whose parameters no plant
         can take (on MuJoCo: a tractor centre of mass so far off P that the yaw inertia about
         it is not positive, :func:`ttwr_mj.plants.mujoco.mjcf.tractor_com_yaw_inertia`).
@@ -200,6 +206,11 @@ def plan_monte_carlo(
                       spreads=resolve_spreads(nominal, engine, spreads, scale),
                       spread_scale=scale, sensitivity=sensitivity, t_end=t_end,
                       nominal=nominal)
+    if plan.runs > MAX_CASES:
+        per_case = plan.runs // cases
+        raise ParameterError(
+            f"--cases {cases!r} is out of range: must be <= {(MAX_CASES - 1) // per_case} "
+            f"({per_case} runs a case here, and a study runs at most {MAX_CASES:g} cases)")
     if engine == "mujoco":
         from ttwr_mj.plants.mujoco.mjcf import tractor_com_yaw_inertia
 
