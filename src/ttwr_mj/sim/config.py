@@ -139,6 +139,9 @@ class _Reader:
             raise self.fail(f"{where}.kind",
                             f"missing required key (one of {', '.join(schemas)})")
         kind = table["kind"]
+        if not isinstance(kind, str):
+            raise self.fail(f"{where}.kind", f"must be one of {', '.join(schemas)}, got "
+                                             f"{kind!r} ({type(kind).__name__})")
         if kind not in schemas:
             close = difflib.get_close_matches(str(kind), list(schemas), n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
