@@ -236,3 +236,34 @@ def test_the_top_level_help_gives_every_command_in_whole_sentences(
                 "controller, and compared.",
                 "beside a first-principles Coulomb estimate of where it should end."):
         assert cut in text
+
+
+@pytest.mark.parametrize(("options", "match"), [
+    (["--rtol", "-1"], "argument --rtol: -1.0 is out of range: must be >= 0"),
+    (["--floor", "nan"], "argument --floor: nan is out of range: must be a finite number > 0"),
+    (["--floor", "0"], "argument --floor: 0.0 is out of range: must be > 0"),
+    (["--group-by", "nosuchcol"], "--group-by 'nosuchcol' is not a column of a CSV file both "
+                                  "folders hold (their columns: friction, status)"),
+])
+def test_compare_refuses_a_bad_tolerance_floor_or_column_naming_it(
+        options: list[str], match: str, tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    for side in ("a", "b"):
+        (tmp_path / side).mkdir()
+        (tmp_path / side / "cases.csv").write_text("friction,status\n1.0,ok\n")
+    line = error_lines(capsys, ["compare", str(tmp_path / "a"), str(tmp_path / "b"), *options])
+    assert line == f"ttwr-mj compare: error: {match}"
+
+
+@pytest.mark.parametrize(("command", "match"), [
+    (["validate", "--scenario", "circle", "--config", "mine.toml"],
+     "argument --config: not allowed with argument --scenario"),
+    (["sweep", "--scenario", "circle", "--config", "mine.toml"],
+     "argument --config: not allowed with argument --scenario"),
+    (["simulate", "--scenario", "circle", "--config", "mine.toml"],
+     "argument --config: not allowed with argument --scenario"),
+    (["reproduce", "--replot", "--only", "fig3"],
+     "argument --only: not allowed with argument --replot"),
+])
+def test_options_that_exclude_each_other_are_refused_not_ignored(
+        command: list[str], match: str, capsys: pytest.CaptureFixture) -> None:
+    assert error_lines(capsys, command) == f"ttwr-mj {command[0]}: error: {match}"

@@ -134,7 +134,7 @@ def add_controller_argument(parser: argparse.ArgumentParser) -> None:
                              "docs/controllers.md), paper (the paper's) or baseline (the "
                              "position-feedback baseline); replaces the scenario's, without "
                              "its [controller] keyword arguments (default: the scenario's)")
-    parser.add_argument("--controller-limit", type=_parse_positive, metavar="SECONDS",
+    parser.add_argument("--controller-limit", type=parse_positive, metavar="SECONDS",
                         help="wall-clock limit of each call of a user's controller: it runs "
                              "in a child process, and a call that takes longer ends its run "
                              "with status error (default: no limit, in this process)")
@@ -162,11 +162,12 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
     if engine:
         parser.add_argument("--engine", choices=ENGINES, default="analytic",
                             help="plant: slip-free analytic model or MuJoCo (default analytic)")
-    parser.add_argument("--scenario", default="cycloid", metavar="{" + ",".join(PRESETS) + "}",
-                        help=f"paper scenario: {', '.join(PRESETS)} (default cycloid)")
-    parser.add_argument("--config", metavar="FILE",
-                        help="scenario file (TOML, see docs/scenario-files.md); replaces "
-                             "--scenario, and the options below override it")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--scenario", default="cycloid", metavar="{" + ",".join(PRESETS) + "}",
+                       help=f"paper scenario: {', '.join(PRESETS)} (default cycloid)")
+    which.add_argument("--config", metavar="FILE",
+                       help="scenario file (TOML, see docs/scenario-files.md) instead of "
+                            "--scenario; the options below override it")
     add_parameter_arguments(parser, "the scenario's")
     parser.add_argument("--target", choices=("dynamic", "static"),
                         help="tracking target: dynamic (Eq. 36) or static (Eq. 35) (default: "
@@ -245,16 +246,27 @@ def _parse_pixels(limit: int) -> Callable[[str], int]:
     return parse
 
 
-def _parse_positive(text: str) -> float:
+def parse_positive(text: str) -> float:
+    """An option's finite number > 0 (``type=`` of argparse)."""
+    return _parse_number(text, zero=False)
+
+
+def parse_nonnegative(text: str) -> float:
+    """An option's finite number >= 0 (``type=`` of argparse)."""
+    return _parse_number(text, zero=True)
+
+
+def _parse_number(text: str, *, zero: bool) -> float:
+    bound = ">= 0" if zero else "> 0"
     try:
         value = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be a finite number "
-                                         "> 0")
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be > 0")
+                                         f"{bound}")
+    if value < 0.0 or (value == 0.0 and not zero):
+        raise argparse.ArgumentTypeError(f"{value!r} is out of range: must be {bound}")
     return value
 
 
@@ -287,13 +299,13 @@ def add_video_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--height", type=_parse_pixels(max_height), default=480,
                         help=f"frame (montage: panel) height, even, <= {max_height} px "
                              "(default 480)")
-    parser.add_argument("--fps", type=_parse_positive, default=30.0,
+    parser.add_argument("--fps", type=parse_positive, default=30.0,
                         help="video frame rate: a frame at each t_k = k / fps of simulated "
                              "time (default 30)")
     parser.add_argument("--quality", choices=QUALITIES, default="fast",
                         help="fast: no shadows, reflections, skybox or multisampling (about "
                              "4x faster on a CPU); full: all four (default fast)")
-    parser.add_argument("--duration", type=_parse_positive, metavar="SECONDS",
+    parser.add_argument("--duration", type=parse_positive, metavar="SECONDS",
                         help="render the first SECONDS of the run (default the whole run; "
                              "unlike --t-end the controller is unchanged)")
     parser.add_argument("--montage-friction", type=_parse_frictions, metavar="F1,F2,...",

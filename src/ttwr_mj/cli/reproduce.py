@@ -32,10 +32,11 @@ from ttwr_mj.studies import paper
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, help=f"output folder (default {RUNS / 'paper'})")
     parser.add_argument("--no-mujoco", action="store_true", help="analytic plant only")
-    parser.add_argument("--only", nargs="+", choices=paper.FIGURES,
-                        help="recompute only these; the others are read from OUT")
-    parser.add_argument("--replot", action="store_true",
-                        help="recompute nothing: redraw and rewrite REPRODUCTION.md from OUT")
+    what = parser.add_mutually_exclusive_group()
+    what.add_argument("--only", nargs="+", choices=paper.FIGURES,
+                      help="recompute only these; the others are read from OUT")
+    what.add_argument("--replot", action="store_true",
+                      help="recompute nothing: redraw and rewrite REPRODUCTION.md from OUT")
     add_actuator_argument(parser, controller=False)
 
 

@@ -53,10 +53,11 @@ from ttwr_mj.studies.friction.report import onset_table
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
-                        help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
-    parser.add_argument("--config", nargs="+", metavar="FILE",
-                        help="scenario files (TOML) to sweep instead of --scenario")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
+                       help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
+    which.add_argument("--config", nargs="+", metavar="FILE",
+                       help="scenario files (TOML) to sweep instead of --scenario")
     parser.add_argument("--friction", metavar="LIST",
                         help="ground friction coefficients >= 1e-5; START:STOP:N is "
                              "log-spaced (default 18 values log-spaced from 0.01 to 1.5; with "

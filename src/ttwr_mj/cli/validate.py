@@ -30,10 +30,11 @@ from ttwr_mj.studies.validation import FILES, summary_markdown, validate
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", nargs="+", choices=list(PRESETS), default=list(PRESETS),
-                        help="scenarios to run (default: all three)")
-    parser.add_argument("--config", nargs="+", metavar="FILE",
-                        help="scenario files (TOML) to validate instead of the presets")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--scenario", nargs="+", choices=list(PRESETS), default=list(PRESETS),
+                       help="scenarios to run (default: all three)")
+    which.add_argument("--config", nargs="+", metavar="FILE",
+                       help="scenario files (TOML) to validate instead of the presets")
     parser.add_argument("--engine", nargs="+", choices=ENGINES, default=list(ENGINES),
                         help="plants (default: both)")
     parser.add_argument("--out", help=f"output folder (default {RUNS / 'validate'})")

@@ -101,17 +101,31 @@ def compare_files(old: Path, new: Path, floor: float = FLOOR,
     return out
 
 
+def _tables(root: Path) -> set[Path]:
+    """The JSON and CSV files under ``root``, relative to it (not a sweep's per-case files:
+    they are its CSV's rows)."""
+    return {p.relative_to(root) for p in root.rglob("*")
+            if p.suffix in (".json", ".csv") and "cases" not in p.relative_to(root).parts[:-1]}
+
+
+def csv_columns(old: str | Path, new: str | Path) -> set[str]:
+    """The columns of the CSV files both folders hold (read from ``old``): what
+    ``group_by`` of :func:`compare_trees` may name."""
+    old, new = Path(old), Path(new)
+    columns: set[str] = set()
+    for name in _tables(old) & _tables(new):
+        if name.suffix == ".csv":
+            with open(old / name, newline="") as fh:
+                columns.update(next(csv.reader(fh), []))
+    return columns
+
+
 def compare_trees(old: str | Path, new: str | Path, floor: float = FLOOR,
                   group_by: str | None = None) -> dict[str, Any]:
     """:func:`compare_files` for every JSON and CSV file of ``old`` that ``new`` also holds
     (by path relative to the folder); files only one side holds are listed."""
     old, new = Path(old), Path(new)
-
-    def tables(root: Path) -> set[Path]:  # the sweep's per-case files are the CSV's rows
-        return {p.relative_to(root) for p in root.rglob("*")
-                if p.suffix in (".json", ".csv") and "cases" not in p.relative_to(root).parts[:-1]}
-
-    names, others = tables(old), tables(new)
+    names, others = _tables(old), _tables(new)
     files = {str(n): compare_files(old / n, new / n, floor, group_by)
              for n in sorted(names & others)}
     return {"floor": floor, "group_by": group_by, "files": files,
