@@ -106,13 +106,23 @@ def test_a_run_that_ends_before_the_settle_point_scores_infinitely_badly() -> No
     assert scan_errors(sc, [0.5], "rms", settle=20.0).tolist() == [math.inf]
 
 
-@pytest.mark.parametrize(("best", "edge"), [(0, True), (1, False), (2, True)])
-def test_an_optimum_at_either_end_of_the_scan_is_flagged(best: int, edge: bool) -> None:
-    errors = [1.0, 1.0, 1.0]
-    errors[best] = 0.5
-    opt = optimal.OptimalMu(mu=0.0, error=0.5, metric="rms", settle=0.0,
-                            scan_mu=(-8.0, 0.0, 0.9), scan_error=tuple(errors), evaluations=3)
+@pytest.mark.parametrize(("mu", "edge"), [(-8.0, True), (-7.999, True), (0.0, False),
+                                          (0.4975, False), (0.9, True)])
+def test_an_optimum_at_either_end_of_the_scan_is_flagged(mu: float, edge: bool) -> None:
+    """The refined mu decides, not the coarse scan's best point: ``optimal-mu --scenario
+    circle --link 1 --scan 5`` has its best scan point at 0.9 and refines to 0.4975, inside."""
+    opt = optimal.OptimalMu(mu=mu, error=0.01, metric="rms", settle=0.0,
+                            scan_mu=(-8.0, -5.775, -3.55, -1.325, 0.9),
+                            scan_error=(1.0, 1.0, 1.0, 0.6, 0.5), evaluations=3)
     assert opt.at_edge is edge
+
+
+def test_the_optimiser_reports_its_progress_run_by_run() -> None:
+    sc = replace(preset("circle"), t_end=1.0)
+    done: list[int] = []
+    errors = scan_errors(sc, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], progress=done.append)
+    assert sum(done) == 6 and len(done) == 2  # batches of SCAN_BATCH = 4
+    assert errors.tolist() == scan_errors(sc, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]).tolist()
 
 
 def test_the_command_flags_an_edge_optimum_and_a_link_longer_than_the_diameter(

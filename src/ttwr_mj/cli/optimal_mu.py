@@ -21,6 +21,7 @@ import sys
 from dataclasses import replace
 
 import numpy as np
+from tqdm import tqdm
 
 from ttwr_mj.cli.args import (
     BOUNDARY_ERRORS,
@@ -87,9 +88,11 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         print(f"note: a = {link:g} m >= 2R = {2.0 * sc.path.radius:.4g} m: no mu puts the "
               "trailer on the tractor's circle (the chord QP is at most the diameter); the "
               "scan finds the least error anyway", flush=True)
+    bar = tqdm(desc="optimal-mu", unit="run", file=sys.stderr, disable=None, smoothing=0.1)
     try:
-        opt = optimal_mu(sc, args.metric, scan=np.linspace(*MU_BOUNDS, args.scan),
-                         settle=args.settle)
+        with bar:  # the scan's runs, then the refinement's (as many as Brent needs)
+            opt = optimal_mu(sc, args.metric, scan=np.linspace(*MU_BOUNDS, args.scan),
+                             settle=args.settle, progress=bar.update)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     except ArithmeticError as exc:

@@ -14,7 +14,7 @@ On a circle the answer is known in closed form (:func:`circle_mu`).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -32,6 +32,9 @@ from ttwr_mj.sim.scenario import Scenario
 METRICS = ("rms", "jr")
 #: Default search interval of mu: Fig. 7's lower end, and below the stiff limit mu -> 1.
 MU_BOUNDS = (-8.0, 0.9)
+#: Most mu of one vectorised batch of the scan: a progress report after each (the slip-free
+#: batch costs per case about what a scalar run does, and gives the same runs bit for bit).
+SCAN_BATCH = 4
 
 
 def check_metric(name: str) -> str:
@@ -86,7 +89,7 @@ class OptimalMu:
     ``mu`` minimises ``error`` (in the unit of ``metric``, samples after ``settle`` [m] of
     tractor arc length) within the scanned interval; ``scan_mu`` and ``scan_error`` are the
     coarse scan (vectorised runs), ``evaluations`` the number of scalar runs of the
-    refinement.
+    refinement, ``xatol`` its tolerance on mu.
     """
 
     mu: float
@@ -96,31 +99,41 @@ class OptimalMu:
     scan_mu: tuple[float, ...]
     scan_error: tuple[float, ...]
     evaluations: int
+    xatol: float = 1e-3
 
     @property
     def at_edge(self) -> bool:
-        """Whether the best point of the scan is its first or its last: the error may fall
-        further outside the scanned interval, so ``mu`` is only the best within it."""
-        best = int(np.argmin(self.scan_error))
-        return best in (0, len(self.scan_mu) - 1)
+        """Whether ``mu``, after the refinement, lies at the first or the last mu of the scan
+        (within twice the refinement's tolerance): the error may fall further outside the
+        scanned interval, so ``mu`` is only the best within it. A best scan point at an edge
+        whose refinement moved inside is a minimum within the interval."""
+        edge = min(abs(self.mu - self.scan_mu[0]), abs(self.mu - self.scan_mu[-1]))
+        return edge <= 2.0 * self.xatol
 
 
 def scan_errors(scenario: Scenario, mus: np.ndarray | Sequence[float], metric: str = "rms",
-                settle: float = 0.0) -> np.ndarray:
-    """:func:`trailer_error` for each mu of ``mus`` (N,), all runs in one vectorised batch on
-    the slip-free plant; shape (N,)."""
+                settle: float = 0.0, progress: Callable[[int], None] | None = None
+                ) -> np.ndarray:
+    """:func:`trailer_error` for each mu of ``mus`` (N,), in vectorised batches of at most
+    :data:`SCAN_BATCH` on the slip-free plant; shape (N,). ``progress(k)`` is called after
+    each batch of k runs."""
     check_metric(metric)
     if metric == "jr" and scenario.path.graph() is None:
         raise PathError(f"metric 'jr' (Eq. 38) needs a path that is a graph y(x); "
                         f"{scenario.name!r} is not: use 'rms'")
     robots = [replace(scenario.robot, mu=float(m)) for m in mus]
-    trajs = run_batch_scenario(scenario, robots)
-    return np.array([trailer_error(scenario.path, tr, metric, settle) for tr in trajs])
+    errors = []
+    for start in range(0, len(robots), SCAN_BATCH):
+        trajs = run_batch_scenario(scenario, robots[start:start + SCAN_BATCH])
+        errors += [trailer_error(scenario.path, tr, metric, settle) for tr in trajs]
+        if progress is not None:
+            progress(len(trajs))
+    return np.array(errors)
 
 
 def optimal_mu(
     scenario: Scenario, metric: str = "rms", *, scan: Sequence[float] | None = None,
-    xatol: float = 1e-3, settle: float = 0.0,
+    xatol: float = 1e-3, settle: float = 0.0, progress: Callable[[int], None] | None = None,
 ) -> OptimalMu:
     """The mu in [min(scan), max(scan)] that minimises the trailer's error on ``scenario``
     (slip-free plant; link length, path and everything else as in the scenario).
@@ -139,6 +152,9 @@ def optimal_mu(
     settle:
         Tractor arc length [m] before which samples are not scored (see
         :func:`trailer_error`).
+    progress:
+        ``progress(k)``, called after every k runs finished (each batch of the scan, then
+        each run of the refinement).
 
     Notes
     -----
@@ -152,20 +168,27 @@ def optimal_mu(
     if mus.ndim != 1 or len(mus) < 3 or np.any(np.diff(mus) <= 0.0) or mus[-1] >= 1.0:
         raise ParameterError(f"optimal_mu: scan = {scan!r} must hold at least 3 increasing "
                              "values of mu, all < 1")
-    errors = scan_errors(scenario, mus, metric, settle)
+    errors = scan_errors(scenario, mus, metric, settle, progress)
     if not np.isfinite(errors).any():
         raise ArithmeticError(f"optimal_mu: every run of the scan on {scenario.name!r} failed "
                               f"or ended before the tractor reached settle = {settle:g} m")
     best = int(np.argmin(errors))
     left, right = mus[max(best - 1, 0)], mus[min(best + 1, len(mus) - 1)]
-    res = minimize_scalar(lambda m: trailer_error_at(scenario, m, metric, settle=settle),
-                          bounds=(left, right), method="bounded",
+
+    def refined(m: float) -> float:
+        error = trailer_error_at(scenario, m, metric, settle=settle)
+        if progress is not None:
+            progress(1)
+        return error
+
+    res = minimize_scalar(refined, bounds=(left, right), method="bounded",
                           options={"xatol": xatol})
     mu, error = (float(res.x), float(res.fun)) if res.fun <= errors[best] else \
         (float(mus[best]), float(errors[best]))
     return OptimalMu(mu=mu, error=error, metric=metric, settle=float(settle),
                      scan_mu=tuple(float(m) for m in mus),
-                     scan_error=tuple(float(e) for e in errors), evaluations=int(res.nfev))
+                     scan_error=tuple(float(e) for e in errors), evaluations=int(res.nfev),
+                     xatol=float(xatol))
 
 
 def check_settle(scenario: Scenario, settle: float) -> float:
