@@ -299,6 +299,34 @@ def test_a_sigkilled_sweep_leaves_no_process_behind(tmp_path: Path) -> None:
     assert _left_after(proc.pid, 5.0) == []  # measured: gone within 0.5 s
 
 
+def _semaphores(sid: int) -> set[Path]:
+    """The named semaphores the processes of session ``sid`` have mapped (/dev/shm/sem.*)."""
+    found = set()
+    for line in _session(sid):
+        try:
+            maps = Path(f"/proc/{line.split()[0]}/maps").read_text()
+        except OSError:
+            continue
+        found |= {Path(part) for part in maps.split() if part.startswith("/dev/shm/sem.")}
+    return found
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads Linux's /proc")
+def test_a_sigkilled_sweep_leaves_no_semaphore_behind_and_no_warning(tmp_path: Path) -> None:
+    """The pool's queues hold five named semaphores, which the coordinator would remove on
+    closing the pool; killed, it leaves them to the workers (sweep._orphaned), not to the
+    resource tracker's 'There appear to be 5 leaked semaphore objects'."""
+    proc, log = _started_sweep(tmp_path)
+    semaphores = _semaphores(proc.pid)
+    assert len(semaphores) >= 5, semaphores
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    assert _left_after(proc.pid, 5.0) == []
+    assert [p for p in semaphores if p.exists()] == []
+    assert "leaked" not in log.read_text()
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads Linux's /proc")
 def test_ctrl_c_stops_a_sweep_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:

@@ -31,10 +31,11 @@ Execution
 Calls are submitted to an executor and their outcomes written as they complete. By default
 the executor is a pool of ``workers`` processes (forked from a fork server; all cores by
 default) that die with the process that started them: each watches it
-(:func:`_watch_parent`) and exits when it ends, even by SIGKILL, after which the fork server
-and multiprocessing's resource tracker exit too; the workers ignore Ctrl-C, and an
-interrupted sweep terminates them before it returns (``KeyboardInterrupt`` propagates; the
-finished cases are on disk for ``resume``). With
+(:func:`_watch_parent`) and exits when it ends, even by SIGKILL, removing the named
+semaphores of the pool's queues (:func:`_orphaned`: nothing left for multiprocessing's
+resource tracker to warn of), after which the fork server and the resource tracker exit
+too; the workers ignore Ctrl-C, and an interrupted sweep terminates them before it returns
+(``KeyboardInterrupt`` propagates; the finished cases are on disk for ``resume``). With
 ``scheduler`` the same calls go to Dask distributed: ``"local"`` starts a
 ``LocalCluster`` of ``workers`` single-threaded processes, ``"tcp://HOST:PORT"`` connects to an
 existing scheduler. Dask is imported only then (``pip install -e '.[cluster]'``). Every call
@@ -332,8 +333,9 @@ def worker_context(preload: Sequence[str] = ()) -> Any:
     return context
 
 
-def _watch_parent(parent: int) -> None:
-    """Block until process ``parent`` has ended, then end this process at once.
+def _watch_parent(parent: int, semaphores: Sequence[str] = ()) -> None:
+    """Block until process ``parent`` has ended, then remove the pool's ``semaphores``
+    (:func:`_orphaned`) and end this process at once.
 
     A pool's workers wait on queues whose write ends they hold themselves, and each holds the
     fork server's liveness pipe, so without this they, the fork server and the resource
@@ -343,24 +345,51 @@ def _watch_parent(parent: int) -> None:
     try:
         handle = os.pidfd_open(parent)
     except ProcessLookupError:
-        os._exit(1)
+        _orphaned(semaphores)
     except (AttributeError, OSError):  # no pidfd on this system: poll
         while True:
             time.sleep(0.5)
             try:
                 os.kill(parent, 0)
             except ProcessLookupError:
-                os._exit(1)
+                _orphaned(semaphores)
     select.select([handle], [], [])
+    _orphaned(semaphores)
+
+
+def _orphaned(semaphores: Sequence[str]) -> None:
+    """End a worker whose coordinator has ended, after removing the named semaphores of the
+    pool's queues: the coordinator made them (the fork server's workers open them by name)
+    and would have removed them on closing the pool, but a SIGKILL leaves them to the
+    resource tracker, which warns of leaked semaphores. Each worker tries; the one whose
+    unlink succeeds tells the tracker, so that it has nothing left to clean up."""
+    from multiprocessing import resource_tracker, synchronize
+
+    for name in semaphores:
+        try:
+            synchronize.sem_unlink(name)
+        except OSError:  # another worker was first
+            continue
+        resource_tracker.unregister(name, "semaphore")
     os._exit(1)
 
 
-def _start_worker(parent: int) -> None:
+def _start_worker(parent: int, semaphores: Sequence[str] = ()) -> None:
     """Initializer of a local worker: ignore Ctrl-C (the coordinator stops the pool) and exit
-    as soon as the coordinator ``parent`` ends (:func:`_watch_parent`)."""
+    as soon as the coordinator ``parent`` ends, removing the pool's ``semaphores``
+    (:func:`_watch_parent`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_parent, args=(parent,), name="watch-coordinator",
-                     daemon=True).start()
+    threading.Thread(target=_watch_parent, args=(parent, semaphores),
+                     name="watch-coordinator", daemon=True).start()
+
+
+def _semaphores(pool: ProcessPoolExecutor) -> tuple[str, ...]:
+    """The names of the semaphores of ``pool``'s call and result queues (the locks and the
+    bounded semaphore of a ``multiprocessing`` queue; named where workers are not forked)."""
+    queues = [getattr(pool, "_call_queue", None), getattr(pool, "_result_queue", None)]
+    locks = [getattr(q, attr, None) for q in queues for attr in ("_rlock", "_wlock", "_sem")]
+    names = [getattr(getattr(lock, "_semlock", None), "name", None) for lock in locks]
+    return tuple(name for name in names if name)
 
 
 class LocalExecutor:
@@ -374,6 +403,10 @@ class LocalExecutor:
     def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
         self._pool = ProcessPoolExecutor(workers, mp_context=worker_context(preload),
                                          initializer=_start_worker, initargs=(os.getpid(),))
+        # the queues exist once the pool does, its workers start at the first submit: each
+        # learns the names of the queues' semaphores, to remove them if this process is
+        # killed (ProcessPoolExecutor has no public way to pass them)
+        self._pool._initargs = (os.getpid(), _semaphores(self._pool))
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
         return self._pool.submit(fn, *args)
