@@ -7,12 +7,14 @@ outputs (``--out`` left out) in a git repository holding a copy of the checkout'
 ``results/``, and leave ``git status`` clean: a quick run never writes into the committed
 results. The other pages' commands run from the repository root with their outputs
 redirected to a temporary folder through ``TTWR_RUNS``. ``python`` blocks of a page are
-executed in order in one namespace, and ``toml`` blocks are loaded as scenario files (a
+executed in order in one namespace (a block that imports a library not installed, one the
+package does not depend on, is left out), and ``toml`` blocks are loaded as scenario files (a
 path-only snippet gets a default speed).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import shutil
@@ -102,10 +104,21 @@ def test_a_documented_command_runs(page: str, command: str, tmp_path: Path,
                               f"{changed}"
 
 
+IMPORT = re.compile(r"^(?:from|import)\s+(\w+)", re.M)
+
+
+def not_installed(body: str) -> list[str]:
+    """The top-level modules a block imports that are not installed (an example of a library
+    the package does not depend on, such as Stable-Baselines3)."""
+    return [name for name in IMPORT.findall(body) if importlib.util.find_spec(name) is None]
+
+
 @pytest.mark.parametrize("page", [p for p in PAGES if blocks(p, "python")], ids=lambda p: p.name)
 def test_the_python_examples_of_a_page_run(page: Path) -> None:
     namespace: dict = {}
     for body in blocks(page, "python"):
+        if not_installed(body):  # its own test skips it the same way (tests/gym/test_env.py)
+            continue
         exec(compile(body, str(page), "exec"), namespace)
 
 

@@ -5,6 +5,7 @@ make_vec steps several copies. Skipped where Gymnasium is not installed."""
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import replace
 
@@ -15,7 +16,9 @@ gym = pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
+from ttwr_mj.core.errors import ParameterError  # noqa: E402
 from ttwr_mj.gym import ENV_ID  # noqa: E402
+from ttwr_mj.gym.env import IDEAL_TORQUE_LIMIT, PathTrackingEnv  # noqa: E402
 from ttwr_mj.sim.config import preset  # noqa: E402
 from ttwr_mj.sim.run import make_controller, run_scenario  # noqa: E402
 
@@ -27,8 +30,10 @@ EXPECTED_WARNINGS = ("symmetric and normalized space", "observation space minimu
 
 
 @pytest.mark.parametrize("engine", ENGINES)
-def test_gymnasiums_checker_passes_on_both_plants(engine):
-    env = gym.make(ENV_ID, engine=engine, scenario="cycloid")
+@pytest.mark.parametrize("render_mode", [None, pytest.param("rgb_array", marks=pytest.mark.render)])
+def test_gymnasiums_checker_passes_on_both_plants(engine, render_mode):
+    env = gym.make(ENV_ID, engine=engine, scenario="cycloid", render_mode=render_mode,
+                   width=64, height=48)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
@@ -38,6 +43,69 @@ def test_gymnasiums_checker_passes_on_both_plants(engine):
     limit = preset("cycloid").motor.torque_limit
     np.testing.assert_array_equal(env.action_space.high, [limit, limit])
     env.close()
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_seeded_random_policy_rolls_out_and_renders_as_ttwr_mj_render_draws(engine):
+    """A frame is the render command's picture of the current state: not blank, and the
+    same for the same seed."""
+    frames = []
+    for _ in range(2):
+        env = gym.make(ENV_ID, engine=engine, scenario="circle", render_mode="rgb_array",
+                       width=64, height=48)
+        env.reset(seed=3)
+        env.action_space.seed(3)
+        for _ in range(100):
+            _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            assert np.isfinite(reward) and not truncated
+            assert reward == pytest.approx(sum(info["reward_terms"].values()), rel=1e-12)
+            if terminated:
+                break
+        frames.append(env.render())
+        env.close()
+    frame = frames[0]
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10.0  # not blank
+    np.testing.assert_array_equal(frames[0], frames[1])
+    assert set(info["reward_terms"]) == {"lateral_p", "lateral_q", "along", "torque"}
+    assert 0.0 < info["progress"] < 1.0
+
+
+@pytest.mark.parametrize(("kwargs", "action", "match"), [
+    ({}, np.array([1.0]), r"action = array\(\[1\.\]\) has shape \(1,\): must be \(2,\)"),
+    ({}, [math.nan, 0.0], r"action = \[nan, 0\.0\] must be finite torques"),
+    ({}, "fast", r"action = 'fast' is not two numbers"),
+])
+def test_a_bad_action_is_refused_naming_it(kwargs, action, match):
+    env = gym.make(ENV_ID, engine="analytic", scenario="cycloid", **kwargs)
+    env.reset(seed=0)
+    with pytest.raises(ParameterError, match=match):
+        env.step(action)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"preview": (math.nan,)}, r"PathTrackingEnv\.preview = \(nan,\): nan is out of range: "
+                               r"each distance must be a finite number >= 0"),
+    ({"preview": 1.0}, r"PathTrackingEnv\.preview = 1\.0 must be distances"),
+    ({"torque_limit": 0.0}, r"torque_limit = 0\.0 is out of range"),
+    ({"render_mode": "human"}, r"render_mode = 'human' is not one of None, 'rgb_array'"),
+])
+def test_bad_arguments_are_refused_naming_them(kwargs, match):
+    with pytest.raises(ParameterError, match=match):
+        PathTrackingEnv(engine="analytic", scenario="cycloid", **kwargs)
+
+
+def test_the_action_space_is_bounded_and_an_action_outside_it_is_clipped():
+    sc = replace(preset("cycloid"), actuator="ideal")
+    env = gym.make(ENV_ID, engine="analytic", scenario=sc)
+    np.testing.assert_array_equal(env.action_space.high, [IDEAL_TORQUE_LIMIT] * 2)
+    rewards = []
+    for action in ([1e6, -1e6], [IDEAL_TORQUE_LIMIT, -IDEAL_TORQUE_LIMIT]):
+        env.reset(seed=0)
+        _, reward, *_ = env.step(np.array(action))
+        rewards.append(reward)
+    assert rewards[0] == rewards[1]
 
 
 @pytest.mark.parametrize("engine", ENGINES)
@@ -104,3 +172,24 @@ def test_a_lost_path_terminates_the_episode():
         if terminated or truncated:
             break
     assert terminated and info["ended"] == "lost" and abs(obs[0]) > 0.1 and reward < 0.0
+    assert info["status"] == "lost" and "off the path" in info["message"]
+
+
+@pytest.mark.slow
+def test_the_ppo_example_of_the_docs_trains_a_few_thousand_steps():
+    """docs/gym.md's Stable-Baselines3 example (not a dependency: skipped without it)."""
+    sb3 = pytest.importorskip("stable_baselines3")
+    env = gym.make(ENV_ID, engine="analytic", scenario="cycloid", start_noise=(0.02, 0.05))
+    model = sb3.PPO("MlpPolicy", env, n_steps=512, batch_size=64, seed=0, verbose=0)
+    model.learn(total_timesteps=2048)
+    obs, _ = env.reset(seed=1)
+    total = 0.0
+    for _ in range(200):
+        action, _ = model.predict(obs, deterministic=True)
+        assert action.shape == (2,)
+        obs, reward, terminated, truncated, _ = env.step(action)
+        total += reward
+        if terminated or truncated:
+            break
+    assert math.isfinite(total)
+    env.close()

@@ -23,23 +23,38 @@ Observation (float64, shape (9 + len(preview),)), for P and Q's nearest points o
  9..  curvature k [1/m] of the path ``preview`` metres ahead of P's nearest point
 ====  =========================================================================
 
+The action is the two torques, a ``Box`` [-T_max, T_max]^2: T_max is ``torque_limit`` [N m],
+by default the drives' torque limit (2.55 N m), or :data:`IDEAL_TORQUE_LIMIT` for ideal
+actuators. An action outside the box is clipped into it; one that is not two finite numbers
+is refused (:class:`~ttwr_mj.core.errors.ParameterError` naming it).
+
 Reward per step, an integral over the control period dt (so that returns do not depend on
 the control period), with the path tolerance sigma = 0.1 m of the regimes
-(:data:`~ttwr_mj.core.regime.CRITERIA`) and the drives' torque limit T_max (1 N m for ideal
-actuators):
+(:data:`~ttwr_mj.core.regime.CRITERIA`):
 
     r = -dt [ (e_P^2 + w_trailer e_Q^2 + w_along lag^2) / sigma^2
               + w_torque (T_r^2 + T_l^2) / (2 T_max^2) ]
 
+``info["reward_terms"]`` holds its four terms (``lateral_p``, ``lateral_q``, ``along``,
+``torque``, each with its sign and dt: they sum to the reward).
+
 An episode terminates when the plant fails (MuJoCo warning, tipping, flight, singularity) or
 the path is lost (|e_P| > sigma), and is truncated at the end of the path (P's odometry s
 reaches its length) or at the scenario's duration. ``info`` holds the contract's
-:class:`~ttwr_mj.core.contract.Observation` (``"observation"``), the plant's failure
-(``"status"``, ``"message"``) and why the episode ended (``"ended"``).
+:class:`~ttwr_mj.core.contract.Observation` (``"observation"``), the status (``"status"``:
+the plant's failure, ``"lost"``, or ``""`` while the episode runs) and its ``"message"``,
+the progress along the path (``"progress"``, :meth:`PathTrackingEnv.progress`), the reward
+terms and why the episode ended (``"ended"``).
 
 ``reset(seed=...)`` seeds the start: with ``start_noise = (d_lateral, d_heading)`` the robot
 starts displaced sideways and turned by uniform draws from [-d, d] (default no noise: every
 reset is the scenario's start).
+
+``render_mode="rgb_array"``: :meth:`~PathTrackingEnv.render` returns the current state as
+``ttwr-mj render`` draws it (:func:`ttwr_mj.output.video.live_frame`: the MuJoCo scene
+offscreen, the path, the traces of P and Q, the slip-free ghost, the contacts coloured by
+slip, the text), ``width`` x ``height`` px; on the analytic engine the MuJoCo model of the
+same robot is drawn at the analytic pose.
 """
 
 from __future__ import annotations
@@ -55,8 +70,10 @@ from ttwr_mj.core.angles import TWO_PI
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.regime import CRITERIA
+from ttwr_mj.core.trajectory import Status
+from ttwr_mj.output import video
 from ttwr_mj.sim.config import named_scenario
-from ttwr_mj.sim.run import ENGINES, make_plant
+from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
 #: Default preview distances [m] of the curvature ahead of P's nearest point.
@@ -64,6 +81,14 @@ PREVIEW = (0.25, 0.5, 1.0)
 #: Names of the observation vector's entries before the curvature preview.
 OBSERVATION_NAMES = ("lateral_p", "heading_p", "lateral_q", "heading_q", "v", "omega", "phi",
                      "along_lag", "v_target")
+#: The action bound T_max [N m] for ideal actuators (unlimited torque sources): four times
+#: the default drives' 2.55 N m, above what the paper's controller asks at speed scale 1.
+IDEAL_TORQUE_LIMIT = 10.0
+#: The columns of the trace a rendered frame draws (and its text shows), from each step's
+#: observation: on the analytic engine the MuJoCo model drawn at its pose is at rest.
+_TRACED = ("t", "x", "y", "x0", "y0", "v", "phi")
+#: The terms of the reward, as ``info["reward_terms"]`` names them.
+REWARD_TERMS = ("lateral_p", "lateral_q", "along", "torque")
 
 
 class PathTrackingEnv(gym.Env):
@@ -82,19 +107,38 @@ class PathTrackingEnv(gym.Env):
         Reward weights of the trailer's lateral error, the along-track lag and the torques.
     start_noise:
         Half-widths (lateral [m], heading [rad]) of the seeded random start.
+    torque_limit:
+        T_max [N m], the bound of the action box; None: the drives' torque limit, or
+        :data:`IDEAL_TORQUE_LIMIT` for ideal actuators.
+    render_mode:
+        None or ``"rgb_array"`` (:meth:`render`).
+    width, height:
+        Size [px] of a rendered frame (at most the scene's offscreen buffer).
+
+    Raises
+    ------
+    ParameterError
+        An unknown engine or render mode, a ``preview`` that is not finite distances >= 0, a
+        negative or non-finite weight or noise, a ``torque_limit`` not finite and > 0.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
 
     def __init__(self, engine: str = "analytic", scenario: str | Scenario = "cycloid", *,
                  preview: tuple[float, ...] = PREVIEW, w_trailer: float = 1.0,
                  w_along: float = 1.0, w_torque: float = 0.01,
-                 start_noise: tuple[float, float] = (0.0, 0.0)) -> None:
+                 start_noise: tuple[float, float] = (0.0, 0.0),
+                 torque_limit: float | None = None, render_mode: str | None = None,
+                 width: int = 640, height: int = 480) -> None:
         if engine not in ENGINES:
             raise ParameterError(f"engine = {engine!r} is not one of {', '.join(ENGINES)}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ParameterError(f"PathTrackingEnv.render_mode = {render_mode!r} is not one of "
+                                 f"None, {', '.join(map(repr, self.metadata['render_modes']))}")
+        self.render_mode = render_mode
         self.scenario = scenario if isinstance(scenario, Scenario) else named_scenario(scenario)
         self.engine = engine
-        self.preview = tuple(float(d) for d in preview)
+        self.preview = _distances(preview)
         for name, value in (("w_trailer", w_trailer), ("w_along", w_along),
                             ("w_torque", w_torque), *zip(("start_noise[0]", "start_noise[1]"),
                                                          start_noise, strict=True)):
@@ -105,14 +149,28 @@ class PathTrackingEnv(gym.Env):
         self.plant = make_plant(self.scenario, engine)
         self.plant.path = self.scenario.path
         drive = self.scenario.drive
-        limit = math.inf if drive is None else drive.torque_limit
-        self._torque_scale = 1.0 if drive is None else limit
+        if torque_limit is None:
+            limit = IDEAL_TORQUE_LIMIT if drive is None else drive.torque_limit
+        elif isinstance(torque_limit, int | float) and not isinstance(torque_limit, bool) \
+                and math.isfinite(torque_limit) and torque_limit > 0.0:
+            limit = float(torque_limit)
+        else:
+            raise ParameterError(f"PathTrackingEnv.torque_limit = {torque_limit!r} is out of "
+                                 "range: must be a finite number > 0 [N m]")
+        self._torque_scale = limit
         self.action_space = spaces.Box(-limit, limit, shape=(2,), dtype=np.float64)
         size = len(OBSERVATION_NAMES) + len(self.preview)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self._speed = self.scenario.speed_target
         self._steps = math.ceil(self.scenario.duration / self.plant.control_period - 1e-9)
         self._obs: Observation | None = None
+        self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
+        # render_mode "rgb_array": the renderer, the plant it draws, the slip-free ghost and
+        # the trace of P and Q, made at the first render (width and height checked then)
+        self.width, self.height = width, height
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.plant.control_period}
+        self._view: tuple[Any, Any, Any] | None = None
+        self._trace: dict[str, list[float]] = {c: [] for c in _TRACED}
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -127,35 +185,92 @@ class PathTrackingEnv(gym.Env):
                          heading + turn, self.scenario.phi0)
         self._step = 0
         self._obs = self.plant.measure()
+        self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
+        for column in self._trace.values():
+            column.clear()
+        self._extend_trace(self._obs)
         vector, _ = self._vector(self._obs)
         return vector, self._info("")
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Hold the torques ``action`` (clipped into the action space) for one period."""
+        """Hold the torques ``action`` (clipped into the action space) for one period.
+
+        Raises
+        ------
+        ParameterError
+            ``action`` is not two finite numbers (T_r, T_l) [N m].
+        """
         if self._obs is None:
             raise gym.error.ResetNeeded("call reset() before step()")
-        low, high = self.action_space.low, self.action_space.high
-        right = min(max(float(action[0]), low[0]), high[0])
-        left = min(max(float(action[1]), low[1]), high[1])
+        right, left = self._torques(action)
         obs = self.plant.advance(right, left)
         self._step += 1
         dt = self.plant.control_period
         w_trailer, w_along, w_torque = self.weights
-        torque = w_torque * (right * right + left * left) / (2.0 * self._torque_scale ** 2)
+        torque = -dt * w_torque * (right * right + left * left) / (2.0 * self._torque_scale ** 2)
         if obs is None:  # the plant failed: the last valid observation stays
             vector, _ = self._vector(self._obs)
-            return vector, -dt * torque, True, False, self._info("failed")
+            self._terms = {**dict.fromkeys(REWARD_TERMS, 0.0), "torque": torque}
+            failure = self.plant.failure()
+            self._status, self._message = ("diverged", "") if failure is None else (
+                str(failure[0]), failure[1])
+            return vector, torque, True, False, self._info("failed")
         self._obs = obs
+        self._extend_trace(obs)
         vector, lag = self._vector(obs)
-        sigma = CRITERIA.path_tolerance
-        reward = -dt * ((vector[0] ** 2 + w_trailer * vector[2] ** 2 + w_along * lag ** 2)
-                        / sigma ** 2 + torque)
-        lost = abs(vector[0]) > sigma
+        scale = -dt / CRITERIA.path_tolerance ** 2
+        self._terms = {"lateral_p": scale * float(vector[0]) ** 2,
+                       "lateral_q": scale * w_trailer * float(vector[2]) ** 2,
+                       "along": scale * w_along * lag ** 2, "torque": torque}
+        reward = sum(self._terms.values())
+        lost = abs(vector[0]) > CRITERIA.path_tolerance
+        if lost:
+            self._status = "lost"
+            self._message = (f"t = {obs.t:.4f} s: P is {abs(vector[0]):.3g} m off the path "
+                             f"(more than {CRITERIA.path_tolerance:g} m)")
         truncated = not lost and (obs.s >= self.scenario.path.length
                                   or self._step >= self._steps)
         ended = "lost" if lost else ("end of path" if obs.s >= self.scenario.path.length
                                      else "t_end" if truncated else "")
         return vector, float(reward), lost, truncated, self._info(ended)
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``, the current state as an (height, width, 3) uint8
+        frame (see the module notes); None without a render mode.
+
+        Raises
+        ------
+        ttwr_mj.output.video.GLUnavailableError
+            No offscreen OpenGL context (``MUJOCO_GL``, ``docs/outputs.md``).
+        """
+        if self.render_mode is None:
+            return None
+        if self._obs is None:
+            raise gym.error.ResetNeeded("call reset() before render()")
+        renderer, plant, ghost = self._view or self._open_view()
+        if plant is not self.plant:  # the analytic engine: its pose on the MuJoCo model
+            o = self._obs
+            plant.reset(o.x, o.y, o.theta, o.phi)
+        status = Status(self._status) if self._status else Status.OK
+        return video.live_frame(renderer, plant, self.scenario.path, ghost, self._trace,
+                                status, self._message)
+
+    def close(self) -> None:
+        if self._view is not None:
+            self._view[0].close()
+            self._view = None
+        super().close()
+
+    def progress(self) -> float:
+        """The fraction of the path covered, in [0, 1]: P's odometry over the path's length.
+
+        TODO(progress): read the progress of ``ttwr_mj.core.metrics`` once it gives one per
+        state (the issue "Past the onset, answers that converge"); this hook is what
+        ``info["progress"]`` calls.
+        """
+        if self._obs is None:
+            return 0.0
+        return min(max(float(self._obs.s) / self.scenario.path.length, 0.0), 1.0)
 
     # ------------------------------------------------------------------ internals
     def _vector(self, obs: Observation) -> tuple[np.ndarray, float]:
@@ -178,7 +293,59 @@ class PathTrackingEnv(gym.Env):
         return vector.astype(np.float64), lag
 
     def _info(self, ended: str) -> dict[str, Any]:
-        failure = self.plant.failure()
-        status, message = ("", "") if failure is None else (str(failure[0]), failure[1])
-        return {"observation": self._obs, "status": status, "message": message,
+        return {"observation": self._obs, "status": self._status, "message": self._message,
+                "progress": self.progress(), "reward_terms": dict(self._terms),
                 "ended": ended}
+
+    def _torques(self, action: Any) -> tuple[float, float]:
+        """(T_r, T_l) of ``action``, clipped into the action space; ParameterError unless it
+        is two finite numbers."""
+        try:
+            torques = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParameterError(f"PathTrackingEnv.step: action = {action!r} is not two "
+                                 "numbers (T_r, T_l) [N m]") from None
+        if torques.shape != (2,):
+            raise ParameterError(f"PathTrackingEnv.step: action = {action!r} has shape "
+                                 f"{torques.shape}: must be (2,), the torques (T_r, T_l) [N m]")
+        if not np.isfinite(torques).all():
+            raise ParameterError(f"PathTrackingEnv.step: action = {action!r} must be finite "
+                                 "torques (T_r, T_l) [N m]")
+        right, left = np.clip(torques, self.action_space.low, self.action_space.high).tolist()
+        return right, left
+
+    def _extend_trace(self, obs: Observation) -> None:
+        if self.render_mode is not None:
+            for column in _TRACED:
+                self._trace[column].append(float(getattr(obs, column)))
+
+    def _open_view(self) -> tuple[Any, Any, Any]:
+        """The renderer, the MuJoCo plant it draws (this one, or on the analytic engine a
+        MuJoCo plant of the same robot) and the ghost (the slip-free run of the scenario)."""
+        plant = self.plant if self.engine == "mujoco" else make_plant(self.scenario, "mujoco")
+        max_width, max_height = video.offscreen_buffer(plant.model_file)
+        for name, value, most in (("width", self.width, max_width),
+                                  ("height", self.height, max_height)):
+            if isinstance(value, bool) or not isinstance(value, int) \
+                    or not 16 <= value <= most:
+                raise ParameterError(f"PathTrackingEnv.{name} = {value!r} is out of range: "
+                                     f"must be an integer in [16, {most}] px (the scene's "
+                                     "offscreen buffer)")
+        renderer = video.open_renderer(plant.model, self.width, self.height)
+        ghost = run_scenario(self.scenario, "analytic")
+        self._view = (renderer, plant, ghost)
+        return self._view
+
+
+def _distances(preview: Any) -> tuple[float, ...]:
+    """``preview`` as a tuple of finite distances >= 0 [m], or ParameterError naming it."""
+    try:
+        values = tuple(float(d) for d in preview)
+    except (TypeError, ValueError):
+        raise ParameterError(f"PathTrackingEnv.preview = {preview!r} must be distances [m] "
+                             "ahead of P, e.g. (0.25, 0.5, 1.0)") from None
+    bad = [d for d in values if not (math.isfinite(d) and d >= 0.0)]
+    if bad:
+        raise ParameterError(f"PathTrackingEnv.preview = {preview!r}: {bad[0]!r} is out of "
+                             "range: each distance must be a finite number >= 0 [m]")
+    return values

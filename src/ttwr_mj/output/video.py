@@ -270,10 +270,33 @@ def record(plant: MujocoPlant, scenario: Scenario, fps: float, t_end: float) -> 
     traj = run_scenario(scenario, "mujoco", plant=recorder, t_end=t_end)
     table = plant.decode(recorder.samples)
     data = {c: table[:, i].copy() for i, c in enumerate(plant.columns)}
-    return Recording(model=plant.model, robot=plant.robot, qpos=np.array(recorder.qpos), data=data,
-                     friction=plant.settings.friction, status=traj.status,
-                     message=traj.message,
+    return _recording(plant, np.array(recorder.qpos), data, traj.status, traj.message)
+
+
+def _recording(plant: MujocoPlant, qpos: np.ndarray, data: dict[str, np.ndarray],
+               status: Status, message: str) -> Recording:
+    return Recording(model=plant.model, robot=plant.robot, qpos=qpos, data=data,
+                     friction=plant.settings.friction, status=status, message=message,
                      patch_friction=tuple(p.friction for p in plant.patches))
+
+
+def live_frame(renderer: mujoco.Renderer, plant: MujocoPlant, path: Curve, ghost: Trajectory,
+               trace: dict[str, Sequence[float]], status: Status = Status.OK,
+               message: str = "", camera: str = "follow") -> np.ndarray:
+    """The frame of ``plant``'s current state, drawn as :class:`RunView` draws a recording's
+    (the path, the traces, the slip-free ``ghost``, the contacts and the text), for a run
+    stepped by someone else (the Gymnasium environment): ``trace`` holds trajectory columns
+    of every step so far, the current state last (at least t, x, y, x0 and y0 [s, m]), which
+    replace the plant's; the other columns (the contacts) are the plant's current state."""
+    row = dict(zip(plant.columns, plant.decode([plant.sample()])[0].tolist(), strict=True))
+    n = len(trace["t"])
+    data = {c: np.full(n, value) for c, value in row.items()}
+    for column, values in trace.items():
+        data[column] = np.asarray(values, dtype=float)
+    qpos = np.broadcast_to(plant.data.qpos, (n, plant.model.nq))  # only the last is drawn
+    view = RunView(renderer, _recording(plant, qpos, data, status, message), path, ghost,
+                   camera)
+    return view.frame(n - 1)
 
 
 # ---------------------------------------------------------------------------- pictures
