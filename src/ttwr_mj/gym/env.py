@@ -82,7 +82,8 @@ PREVIEW = (0.25, 0.5, 1.0)
 OBSERVATION_NAMES = ("lateral_p", "heading_p", "lateral_q", "heading_q", "v", "omega", "phi",
                      "along_lag", "v_target")
 #: The action bound T_max [N m] for ideal actuators (unlimited torque sources): four times
-#: the default drives' 2.55 N m, above what the paper's controller asks at speed scale 1.
+#: the default drives' 2.55 N m, above what the paper's controller asks at speed scale 1
+#: (at most 2.08 N m in the rolling cases of results/friction/cases.csv).
 IDEAL_TORQUE_LIMIT = 10.0
 #: The columns of the trace a rendered frame draws (and its text shows), from each step's
 #: observation: on the analytic engine the MuJoCo model drawn at its pose is at rest.
