@@ -14,6 +14,7 @@ path-only snippet gets a default speed).
 
 from __future__ import annotations
 
+import fnmatch
 import importlib.util
 import os
 import re
@@ -130,3 +131,67 @@ def test_the_scenario_snippets_of_a_page_load(page: Path, tmp_path: Path) -> Non
         file = tmp_path / f"snippet{i}.toml"
         file.write_text(body)
         assert load_scenario(file).path.length > 0
+
+
+# ------------------------------------------------------------- the README's command table
+def command_table() -> dict[str, str]:
+    """The "writes" column of the README's command table, by command."""
+    rows = re.findall(r"^\| `([\w-]+)` \|.*\| (.*) \|$", (ROOT / "README.md").read_text(),
+                      re.M)
+    return dict(rows)
+
+
+def written(command: str) -> tuple[str, ...] | None:
+    """The files (patterns) ``command`` writes, from the code that writes them; None for a
+    command that writes no file of its own (it prints, or runs the others)."""
+    from ttwr_mj.cli import render, simulate
+    from ttwr_mj.studies import controllers, friction, mismatch, paper, validation
+
+    files = {"validate": validation.FILES, "simulate": simulate.FILES, "reproduce": paper.FILES,
+             "sweep": friction.FILES, "monte-carlo": mismatch.FILES,
+             "controllers": controllers.FILES,
+             "render": tuple(f"*{suffix}" for suffix in render.SUFFIXES)}
+    if command == "bench":
+        import argparse
+
+        from ttwr_mj.cli import bench
+
+        parser = argparse.ArgumentParser()
+        bench.configure(parser)
+        return (Path(parser.get_default("out")).name,)
+    return files.get(command)
+
+
+def named_files(cell: str) -> list[str]:
+    """The file names a cell gives in backticks (``trajectory.csv` and `.json``: the second
+    is trajectory.json); not a printed line nor a folder."""
+    names: list[str] = []
+    for token in re.findall(r"`([^`]+)`", cell):
+        if " " in token or token.endswith("/"):
+            continue
+        if token.startswith(".") and names and not names[-1].startswith("*"):
+            token = Path(names[-1]).stem + token
+        names.append(token if not token.startswith(".") else f"*{token}")
+    return names
+
+
+def test_the_readme_command_table_says_what_each_command_writes() -> None:
+    """Every file the "writes" column names is one the command writes, and every table or
+    report it writes (not the per-case files, the sidecars or the figures, which the column
+    may describe in words) is named there."""
+    table = command_table()
+    assert set(table) >= {"validate", "simulate", "sweep", "monte-carlo", "controllers",
+                          "render", "reproduce", "bench"}
+    for command, cell in table.items():
+        files = written(command)
+        if files is None:
+            continue
+        names = named_files(cell)
+        for name in names:
+            assert any(fnmatch.fnmatch(name, pattern) or name == pattern for pattern in files), \
+                f"README: `{command}` writes {name!r}, the code says {files}"
+        reports = [p for p in files if "/" not in p and not p.endswith((".meta.json", ".png"))
+                   and p.endswith((".json", ".csv", ".md", ".mp4"))]
+        for pattern in reports:
+            assert any(fnmatch.fnmatch(name, pattern) or name == pattern for name in names), \
+                f"README: `{command}` writes {pattern!r}, which its row does not name: {cell}"

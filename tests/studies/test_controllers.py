@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -77,3 +78,31 @@ def test_the_folder_holds_the_table_the_numbers_and_the_figure(study):
     assert len((out / "runs.csv").read_text().splitlines()) == len(rows) + 1 == 7
     assert (out / "cross_track.png").stat().st_size > 0
     assert all(math.isfinite(r["torque_rms_nm"]) for r in rows)
+
+
+def test_a_users_controller_joins_the_comparison(tmp_path, capsys):
+    """The README: the paper's controller against the baseline, "or yours"."""
+    from ttwr_mj.cli import main
+
+    example = Path(__file__).resolve().parents[2] / "docs" / "examples" / "my_controller.py"
+    out = tmp_path / "controllers"
+    assert main(["controllers", "--scenario", "circle", "--t-end", "0.3", "--controller",
+                 f"{example}:PurePursuit", "--out", str(out)]) == 0
+    runs = json.loads((out / "runs.json").read_text())
+    assert {r["controller"] for r in runs["runs"]} == {"paper", "baseline", "PurePursuit"}
+    assert len(runs["runs"]) == 9  # 3 controllers x (analytic floor, mujoco floor and ice)
+    assert all(v["closer_tractor"] in ("paper", "baseline", "PurePursuit")
+               for v in runs["verdicts"])
+    assert "| PurePursuit |" in (out / "REPORT.md").read_text()
+
+
+def test_a_controller_compared_already_or_that_does_not_load_is_refused(tmp_path, capsys):
+    from ttwr_mj.cli import main
+
+    for spec, match in (("baseline", "--controller 'baseline' is compared already"),
+                        ("nowhere.py:Foo", "nowhere.py': no such file")):
+        with pytest.raises(SystemExit) as stop:
+            main(["controllers", "--controller", spec, "--out", str(tmp_path / "c")])
+        assert stop.value.code == 2
+        assert match in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()

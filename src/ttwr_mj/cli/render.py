@@ -11,7 +11,8 @@ Writes OUT (default runs/videos/SCENARIO-CAMERA[-montage].mp4; git-ignored), the
 last frame, with the full traces; default OUT with .png) and OUT with .json (options,
 scenario, run statuses, versions). Every path is checked before the first frame: OUT must
 end in .mp4 and the poster in .png, neither may be a folder, and their folders must be
-writable.
+writable. The three files are written all or none (a failed write, a full disk, removes the
+others). Exits 1 when a run failed (diverged, error, timeout: its video shows it so far).
 Offscreen rendering uses MUJOCO_GL (default here: egl, which also runs on Mesa's llvmpipe).
 
 Examples:
@@ -38,6 +39,9 @@ from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.output import video
 from ttwr_mj.sim.provenance import provenance
 
+#: What a render writes, by suffix: the video, its poster and its record.
+VIDEO, POSTER, RECORD = SUFFIXES = (".mp4", ".png", ".json")
+
 
 def configure(parser: argparse.ArgumentParser) -> None:
     add_scenario_arguments(parser, engine=False)
@@ -49,12 +53,12 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     frictions = frictions_from_args(args, parser, scenario)
     montage = args.montage_friction is not None
     out = args.out or RUNS / "videos" / (
-        f"{scenario.name}-{args.camera}{'-montage' if montage else ''}.mp4")
-    out = check_file(out, f"--out {out}", ".mp4")
-    poster = check_file(args.poster or out.with_suffix(".png"),
-                        f"--poster {args.poster or out.with_suffix('.png')}", ".png")
-    record = check_file(out.with_suffix(".json"), f"the record {out.with_suffix('.json')}",
-                        ".json")
+        f"{scenario.name}-{args.camera}{'-montage' if montage else ''}{VIDEO}")
+    out = check_file(out, f"--out {out}", VIDEO)
+    poster = check_file(args.poster or out.with_suffix(POSTER),
+                        f"--poster {args.poster or out.with_suffix(POSTER)}", POSTER)
+    record = check_file(out.with_suffix(RECORD), f"the record {out.with_suffix(RECORD)}",
+                        RECORD)
     start = time.perf_counter()
     try:
         recordings, last = video.render_frictions(

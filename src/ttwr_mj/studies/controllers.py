@@ -20,18 +20,24 @@ patches, so it runs the floor only.
 Returning to the path: a run that slipped (:func:`ttwr_mj.core.regime.slipping`) returns
 when the tractor's cross-track error comes back within :data:`RETURN_TOLERANCE` of the path
 at some sample after its last slipping sample.
+
+A user's controller (``--controller FILE.py:ClassName``, :func:`with_user`) joins the
+comparison as a third controller, named by its class: every case runs it too, the figure
+draws it, and each verdict's closer controller is the closest of all three (the ratios stay
+the paper's over the baseline's).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.files import atomic_write_json, atomic_write_text
 from ttwr_mj.core.metrics import cross_track, path_metrics
 from ttwr_mj.core.params import GroundPatch
@@ -40,7 +46,7 @@ from ttwr_mj.core.trajectory import APPLIED_COLUMNS, FAILURES, Trajectory
 from ttwr_mj.output.figures import plt, save_figure
 from ttwr_mj.output.tables import csv_text, markdown_table
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
-from ttwr_mj.sim.controllers import NAMED, ControllerClass
+from ttwr_mj.sim.controllers import NAMED, ControllerClass, resolve
 from ttwr_mj.sim.provenance import provenance, write_sidecar
 from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
@@ -73,12 +79,36 @@ def placed_patch(template: GroundPatch, path: Any) -> GroundPatch:
     return replace(template, center=(x, y), yaw=float(path.heading(half)))
 
 
-def case_scenario(path: str, ground: str, controller: str, t_end: float | None = None
-                  ) -> Scenario:
-    """The preset ``path`` on ``ground`` driven by ``controller`` (a key of
-    :data:`CONTROLLERS`), with ``t_end`` [s] if given."""
+def with_user(spec: str | None) -> dict[str, str | None]:
+    """:data:`CONTROLLERS` and, with ``spec`` (``--controller``), the user's controller,
+    named by its class (``ClassName``).
+
+    Raises
+    ------
+    ParameterError
+        ``spec`` names a controller compared already (``paper``, ``baseline``) or its class
+        has the name of one.
+    ConfigError
+        The controller does not load (:func:`~ttwr_mj.sim.controllers.resolve`,
+        :class:`~ttwr_mj.sim.controllers.ControllerClass`).
+    """
+    if spec is None:
+        return dict(CONTROLLERS)
+    source = resolve(spec)
+    name = None if source is None else source.rpartition(":")[2]
+    if source in CONTROLLERS.values() or name in CONTROLLERS:
+        raise ParameterError(f"--controller {spec!r} is compared already: the comparison "
+                             f"runs {' and '.join(CONTROLLERS)}; give your own class")
+    ControllerClass(source)  # loads and builds it: refused here, before any run
+    return {**CONTROLLERS, name: source}
+
+
+def case_scenario(path: str, ground: str, controller: str, t_end: float | None = None,
+                  controllers: Mapping[str, str | None] = CONTROLLERS) -> Scenario:
+    """The preset ``path`` on ``ground`` driven by ``controller`` (a key of ``controllers``,
+    by default :data:`CONTROLLERS`), with ``t_end`` [s] if given."""
     sc = preset(path)
-    source = CONTROLLERS[controller]
+    source = controllers[controller]
     changes: dict[str, Any] = {
         "controller_class": None if source is None else ControllerClass(source)}
     if ground == "ice":
@@ -121,16 +151,18 @@ def run_metrics(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
     }
 
 
-def compare_controllers(paths: Sequence[str] = PRESETS, *, t_end: float | None = None
+def compare_controllers(paths: Sequence[str] = PRESETS, *, t_end: float | None = None,
+                        controllers: Mapping[str, str | None] = CONTROLLERS,
                         ) -> tuple[list[dict[str, Any]], dict[tuple, Trajectory]]:
-    """Run every (path, plant, ground, controller) case; the rows (JSON-ready) and the
-    trajectories by (path, engine, ground, controller)."""
+    """Run every (path, plant, ground, controller) case, for each controller of
+    ``controllers`` (:func:`with_user`); the rows (JSON-ready) and the trajectories by
+    (path, engine, ground, controller)."""
     rows, runs = [], {}
     for path in paths:
         for engine, grounds in (("analytic", ("floor",)), ("mujoco", GROUNDS)):
             for ground in grounds:
-                for controller in CONTROLLERS:
-                    sc = case_scenario(path, ground, controller, t_end)
+                for controller in controllers:
+                    sc = case_scenario(path, ground, controller, t_end, controllers)
                     traj = run_scenario(sc, engine)
                     runs[path, engine, ground, controller] = traj
                     rows.append({"path": path, "engine": engine, "ground": ground,
@@ -139,8 +171,9 @@ def compare_controllers(paths: Sequence[str] = PRESETS, *, t_end: float | None =
 
 
 def verdicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per (path, plant, ground): which controller keeps the tractor and the trailer closer
-    to the path (by the max), and which of them returned after a slip."""
+    """Per (path, plant, ground): which controller keeps the tractor and the trailer closest
+    to the path (by the max; the paper's on a tie), the paper's max over the baseline's, and
+    which of them returned after a slip."""
     out = []
     keys = list(dict.fromkeys((r["path"], r["engine"], r["ground"]) for r in rows))
     for key in keys:
@@ -150,7 +183,7 @@ def verdicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
         entry = {"path": key[0], "engine": key[1], "ground": key[2], "failed": failed}
         for body in ("tractor", "trailer"):
             p, b = paper[f"{body}_max_m"], base[f"{body}_max_m"]
-            entry[f"closer_{body}"] = "baseline" if b < p else "paper"
+            entry[f"closer_{body}"] = min(pair, key=lambda c: pair[c][f"{body}_max_m"])
             entry[f"{body}_max_ratio"] = p / b if b > 0.0 else math.inf
         entry["returned"] = {c: r["returned"] for c, r in pair.items()}
         out.append(entry)
@@ -159,11 +192,11 @@ def verdicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def error_figure(paths: Sequence[str], runs: dict[tuple, Trajectory]) -> plt.Figure:
     """The tractor's cross-track error over time on the ice patch (MuJoCo), one panel per
-    path, both controllers, the return tolerance dashed."""
+    path, every controller of ``runs``, the return tolerance dashed."""
     fig, axes = plt.subplots(len(paths), 1, figsize=(8, 2.6 * len(paths)), squeeze=False)
     for ax, path in zip(axes[:, 0], paths, strict=True):
         curve = preset(path).path
-        for controller in CONTROLLERS:
+        for controller in dict.fromkeys(k[3] for k in runs if k[0] == path):
             traj = runs[path, "mujoco", "ice", controller]
             ax.semilogy(traj["t"], np.maximum(cross_track(curve, traj.tractor_xy()), 1e-6),
                         label=controller)
@@ -225,18 +258,21 @@ FILES = ("runs.json", "runs.csv", "runs.meta.json", "REPORT.md", "cross_track.pn
 
 
 def write(out: str | Path, command: str, paths: Sequence[str] = PRESETS, *,
-          t_end: float | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
-    """Run the comparison and write ``runs.json``, ``runs.csv`` (with ``runs.meta.json``),
-    ``REPORT.md`` and ``cross_track.png`` into ``out``; return the rows and the verdicts."""
+          t_end: float | None = None, controllers: Mapping[str, str | None] = CONTROLLERS,
+          ) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Run the comparison of ``controllers`` (:func:`with_user`) and write ``runs.json``,
+    ``runs.csv`` (with ``runs.meta.json``), ``REPORT.md`` and ``cross_track.png`` into
+    ``out``; return the rows and the verdicts."""
     out = Path(out)
-    rows, runs = compare_controllers(paths, t_end=t_end)
+    rows, runs = compare_controllers(paths, t_end=t_end, controllers=controllers)
     verdict = verdicts(rows)
     save_figure(error_figure(paths, runs), out / "cross_track.png")
     atomic_write_json(out / "runs.json", {"runs": rows, "verdicts": verdict,
                                           "return_tolerance_m": RETURN_TOLERANCE,
                                           "provenance": provenance(command)})
     atomic_write_text(out / "runs.csv", csv_text(COLUMNS, rows))
+    user = {} if dict(controllers) == CONTROLLERS else {"controllers": dict(controllers)}
     write_sidecar(out / "runs.csv", command, {"paths": list(paths), "t_end": t_end,
-                                              "return_tolerance_m": RETURN_TOLERANCE})
+                                              "return_tolerance_m": RETURN_TOLERANCE, **user})
     atomic_write_text(out / "REPORT.md", report_markdown(rows, verdict, command))
     return rows, verdict
