@@ -315,6 +315,9 @@ def summarise(names: list[str], work: Path, command: str) -> None:
             sections += [f"- `{mutant}` equivalent: {reason} ({change})"]
         sections.append("")
     OUT_DIR.mkdir(parents=True, exist_ok=True)
+    from ttwr_mj.sim.provenance import provenance  # the commit and versions it ran on
+
+    summary["provenance"] = provenance(command)
     (OUT_DIR / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (OUT_DIR / "REPORT.md").write_text("\n".join([*report, *table, "", *sections]).rstrip()
                                        + "\n")

@@ -530,3 +530,17 @@ def test_the_circle_videos_poster_and_frames_are_drawn_as_committed(video_slice)
     assert max(errors.values()) <= FRAME_TOLERANCE, (
         f"{RESULTS}/videos/circle-follow.mp4 differs from its frames drawn now by {errors} "
         f"levels on average (tolerance {FRAME_TOLERANCE}); {regenerate_hint('videos')}")
+
+
+def test_every_results_file_names_the_commit_it_was_made_from():
+    """Every JSON file of results/ (but the per-case files, whose folder's record has it)
+    names in its provenance the commit of the code that made it."""
+    missing = []
+    for file in sorted(RESULTS.rglob("*.json")):
+        if "cases" in file.relative_to(RESULTS).parts:
+            continue
+        record = json.loads(file.read_text())
+        source = (record.get("provenance") or {}).get("source") or {}
+        if not source.get("commit"):
+            missing.append(str(file.relative_to(RESULTS)))
+    assert missing == []
