@@ -74,7 +74,7 @@ import pytest
 from PIL import Image
 
 from ttwr_mj.cli.regenerate import STEPS
-from ttwr_mj.output import video
+from ttwr_mj.output import gl, video
 from ttwr_mj.output.tables import csv_text
 from ttwr_mj.sim.config import PRESETS, preset, scenario_file
 from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
@@ -508,6 +508,8 @@ def video_slice() -> tuple[dict, dict, dict[int, np.ndarray], np.ndarray]:
     try:
         renderer = video.open_renderer(plant.model, width, height, options["quality"])
     except video.GLUnavailableError as exc:
+        if gl.probe() is None:  # a new process renders: this one must too (tests/conftest.py)
+            pytest.fail(f"a new process renders offscreen but the tests' does not: {exc}")
         pytest.skip(str(exc))
     try:
         recording = video.record(plant, run, options["fps"], t_end)
@@ -555,3 +557,17 @@ def test_the_circle_videos_poster_and_frames_are_drawn_as_committed(video_slice)
     assert max(errors.values()) <= FRAME_TOLERANCE, (
         f"{RESULTS}/videos/circle-follow.mp4 differs from its frames drawn now by {errors} "
         f"levels on average (tolerance {FRAME_TOLERANCE}); {regenerate_hint('videos')}")
+
+
+def test_every_results_file_names_the_commit_it_was_made_from():
+    """Every JSON file of results/ (but the per-case files, whose folder's record has it)
+    names in its provenance the commit of the code that made it."""
+    missing = []
+    for file in sorted(RESULTS.rglob("*.json")):
+        if "cases" in file.relative_to(RESULTS).parts:
+            continue
+        record = json.loads(file.read_text())
+        source = (record.get("provenance") or {}).get("source") or {}
+        if not source.get("commit"):
+            missing.append(str(file.relative_to(RESULTS)))
+    assert missing == []

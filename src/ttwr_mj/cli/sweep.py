@@ -54,10 +54,11 @@ from ttwr_mj.studies.friction.report import onset_table
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
-                        help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
-    parser.add_argument("--config", nargs="+", metavar="FILE",
-                        help="scenario files (TOML) to sweep instead of --scenario")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--scenario", nargs="+", default=list(PRESETS), metavar="S",
+                       help=f"paper scenarios: {', '.join(PRESETS)} (default all)")
+    which.add_argument("--config", nargs="+", metavar="FILE",
+                       help="scenario files (TOML) to sweep instead of --scenario")
     parser.add_argument("--friction", metavar="LIST",
                         help="ground friction coefficients >= 1e-5; START:STOP:N is "
                              "log-spaced (default 18 values log-spaced from 0.01 to 1.5; with "
@@ -93,7 +94,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         speeds = parse_grid(args.speed_scale, "--speed-scale", log=False)
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
-                                   patch_frictions=patch, controller=args.controller)
+                                   patch_frictions=patch, controller=args.controller,
+                                   controller_limit=args.controller_limit)
         members = check_members(args.members, "--members")
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         folder = output_folder(args.out, RUNS / "friction", friction.FILES)
