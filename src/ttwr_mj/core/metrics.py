@@ -7,6 +7,7 @@ Pure numpy: works on trajectories of either plant.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -56,10 +57,44 @@ PROGRESS_STEP = 2e-3
 PROGRESS_REACH = 0.25
 
 
+class Progress:
+    """Progress [m] along ``path``, updated point by point (:func:`progress` of a whole run,
+    the Gymnasium environment's as it steps): :meth:`update` takes the next point of P and
+    the foot of its nearest point on the whole curve, and returns the progress so far."""
+
+    def __init__(self, path: Curve) -> None:
+        self.path = path
+        self._grid, self._xy = path.sample(PROGRESS_STEP)
+        self._seg = np.diff(self._xy, axis=0)
+        self._seg_len2 = np.einsum("ij,ij->i", self._seg, self._seg)
+        self._ds = float(self._grid[1] - self._grid[0])
+        self.s = 0.0
+        self._pt = self._xy[0].tolist()
+
+    def update(self, pt: Sequence[float], foot: float) -> float:
+        """The progress after P reached ``pt`` (x, y) [m], whose nearest point on the curve
+        has the arc length ``foot`` [m] (see :func:`progress`)."""
+        reach = math.hypot(pt[0] - self._pt[0], pt[1] - self._pt[1]) + PROGRESS_REACH
+        if abs(foot - self.s) > reach:  # the nearest point is elsewhere: search the window
+            last, ds = len(self._seg) - 1, self._ds
+            i0 = min(int(self.s / ds), last)
+            i1 = min(int((self.s + reach) / ds) + 1, last) + 1
+            seg = self._seg[i0:i1]
+            rel = np.asarray(pt, dtype=float) - self._xy[i0:i1]
+            u = np.clip(np.einsum("ij,ij->i", rel, seg) / self._seg_len2[i0:i1], 0.0, 1.0)
+            off = rel - u[:, None] * seg
+            j = int(np.argmin(np.einsum("ij,ij->i", off, off)))
+            foot = float(self._grid[i0 + j] + u[j] * ds)
+        self.s = min(max(self.s, foot), self.path.length)
+        self._pt = [float(pt[0]), float(pt[1])]
+        return self.s
+
+
 def progress(path: Curve, points: np.ndarray,
              near: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """Progress [m] along the path at each point (N, 2) of a run, in order: the arc length of
-    the path point nearest the point, looked for only near the previous progress.
+    the path point nearest the point, looked for only near the previous progress
+    (:class:`Progress`).
 
     For point k, with p_{k-1} the previous progress (0 before the first) and
     reach_k = d_k + ``PROGRESS_REACH`` (d_k the distance from point k-1, from the path's
@@ -75,27 +110,9 @@ def progress(path: Curve, points: np.ndarray,
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     _, foot = path.nearest(points) if near is None else near
-    grid, xy = path.sample(PROGRESS_STEP)
-    seg = np.diff(xy, axis=0)
-    seg_len2 = np.einsum("ij,ij->i", seg, seg)
-    ds = grid[1] - grid[0]
-    out = np.empty(len(points))
-    prev_s, prev_pt = 0.0, xy[0].tolist()
-    last = len(seg) - 1
-    for k, (pt, s_k) in enumerate(zip(points.tolist(), foot.tolist(), strict=True)):
-        reach = math.hypot(pt[0] - prev_pt[0], pt[1] - prev_pt[1]) + PROGRESS_REACH
-        if abs(s_k - prev_s) > reach:  # the nearest point is elsewhere: search the window
-            i0 = min(int(prev_s / ds), last)
-            i1 = min(int((prev_s + reach) / ds) + 1, last) + 1
-            rel = np.asarray(pt) - xy[i0:i1]
-            u = np.clip(np.einsum("ij,ij->i", rel, seg[i0:i1]) / seg_len2[i0:i1], 0.0, 1.0)
-            off = rel - u[:, None] * seg[i0:i1]
-            j = int(np.argmin(np.einsum("ij,ij->i", off, off)))
-            s_k = float(grid[i0 + j] + u[j] * ds)
-        prev_s = max(prev_s, s_k)
-        out[k] = prev_s
-        prev_pt = pt
-    return np.minimum(out, path.length)
+    tracker = Progress(path)
+    return np.array([tracker.update(pt, s) for pt, s in zip(points.tolist(), foot.tolist(),
+                                                              strict=True)])
 
 
 def _rms(x: np.ndarray) -> float:

@@ -39,8 +39,9 @@ the control period), with the path tolerance sigma = 0.1 m of the regimes
 ``torque``, each with its sign and dt: they sum to the reward).
 
 An episode terminates when the plant fails (MuJoCo warning, tipping, flight, singularity) or
-the path is lost (|e_P| > sigma), and is truncated at the end of the path (P's odometry s
-reaches its length) or at the scenario's duration. ``info`` holds the contract's
+the path is lost (|e_P| > sigma), and is truncated at the goal (``ttwr_mj.sim.loop.at_goal``:
+P's odometry past the path's length and P within sigma of the path's end) or at the
+scenario's duration. ``info`` holds the contract's
 :class:`~ttwr_mj.core.contract.Observation` (``"observation"``), the status (``"status"``:
 the plant's failure, ``"lost"``, or ``""`` while the episode runs) and its ``"message"``,
 the progress along the path (``"progress"``, :meth:`PathTrackingEnv.progress`), the reward
@@ -69,10 +70,12 @@ from gymnasium import spaces
 from ttwr_mj.core.angles import TWO_PI
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.metrics import Progress
 from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output import video
 from ttwr_mj.sim.config import named_scenario
+from ttwr_mj.sim.loop import at_goal
 from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
@@ -164,6 +167,7 @@ class PathTrackingEnv(gym.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self._speed = self.scenario.speed_target
         self._steps = math.ceil(self.scenario.duration / self.plant.control_period - 1e-9)
+        self._goal = self.scenario.path.position(self.scenario.path.length)
         self._obs: Observation | None = None
         self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
         # render_mode "rgb_array": the renderer, the plant it draws, the slip-free ghost and
@@ -186,11 +190,13 @@ class PathTrackingEnv(gym.Env):
                          heading + turn, self.scenario.phi0)
         self._step = 0
         self._obs = self.plant.measure()
+        self._progress = Progress(path)
         self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
         for column in self._trace.values():
             column.clear()
         self._extend_trace(self._obs)
-        vector, _ = self._vector(self._obs)
+        vector, _, foot = self._vector(self._obs)
+        self._progress.update((self._obs.x, self._obs.y), foot)
         return vector, self._info("")
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
@@ -210,7 +216,7 @@ class PathTrackingEnv(gym.Env):
         w_trailer, w_along, w_torque = self.weights
         torque = -dt * w_torque * (right * right + left * left) / (2.0 * self._torque_scale ** 2)
         if obs is None:  # the plant failed: the last valid observation stays
-            vector, _ = self._vector(self._obs)
+            vector, _, _ = self._vector(self._obs)
             self._terms = {**dict.fromkeys(REWARD_TERMS, 0.0), "torque": torque}
             failure = self.plant.failure()
             self._status, self._message = ("diverged", "") if failure is None else (
@@ -218,7 +224,8 @@ class PathTrackingEnv(gym.Env):
             return vector, torque, True, False, self._info("failed")
         self._obs = obs
         self._extend_trace(obs)
-        vector, lag = self._vector(obs)
+        vector, lag, foot = self._vector(obs)
+        self._progress.update((obs.x, obs.y), foot)
         scale = -dt / CRITERIA.path_tolerance ** 2
         self._terms = {"lateral_p": scale * float(vector[0]) ** 2,
                        "lateral_q": scale * w_trailer * float(vector[2]) ** 2,
@@ -229,10 +236,10 @@ class PathTrackingEnv(gym.Env):
             self._status = "lost"
             self._message = (f"t = {obs.t:.4f} s: P is {abs(vector[0]):.3g} m off the path "
                              f"(more than {CRITERIA.path_tolerance:g} m)")
-        truncated = not lost and (obs.s >= self.scenario.path.length
-                                  or self._step >= self._steps)
-        ended = "lost" if lost else ("end of path" if obs.s >= self.scenario.path.length
-                                     else "t_end" if truncated else "")
+        path = self.scenario.path
+        goal = bool(at_goal(self._goal, obs.s, obs.x, obs.y, path.length))
+        truncated = not lost and (goal or self._step >= self._steps)
+        ended = "lost" if lost else ("goal" if goal else "t_end" if truncated else "")
         return vector, float(reward), lost, truncated, self._info(ended)
 
     def render(self) -> np.ndarray | None:
@@ -263,19 +270,17 @@ class PathTrackingEnv(gym.Env):
         super().close()
 
     def progress(self) -> float:
-        """The fraction of the path covered, in [0, 1]: P's odometry over the path's length.
-
-        TODO(progress): read the progress of ``ttwr_mj.core.metrics`` once it gives one per
-        state (the issue "Past the onset, answers that converge"); this hook is what
-        ``info["progress"]`` calls.
-        """
+        """The fraction of the path covered, in [0, 1]: P's progress along it
+        (:class:`ttwr_mj.core.metrics.Progress`: the arc length of its nearest path point,
+        followed lap by lap, never decreasing), not its odometry."""
         if self._obs is None:
             return 0.0
-        return min(max(float(self._obs.s) / self.scenario.path.length, 0.0), 1.0)
+        return self._progress.s / self.scenario.path.length
 
     # ------------------------------------------------------------------ internals
-    def _vector(self, obs: Observation) -> tuple[np.ndarray, float]:
-        """The observation vector of ``obs`` and the along-track lag [m]."""
+    def _vector(self, obs: Observation) -> tuple[np.ndarray, float, float]:
+        """The observation vector of ``obs``, the along-track lag [m] and the arc length [m]
+        of the path point nearest P."""
         path = self.scenario.path
         points = np.array([[obs.x, obs.y], [obs.x0, obs.y0]])
         _, s_near = path.nearest(points)
@@ -291,7 +296,7 @@ class PathTrackingEnv(gym.Env):
         curvature = np.atleast_1d(path.curvature(ahead))
         vector = np.concatenate([[lateral[0], head_err[0], lateral[1], head_err[1], obs.v,
                                   obs.omega, obs.phi, lag, v_target], curvature])
-        return vector.astype(np.float64), lag
+        return vector.astype(np.float64), lag, float(s_near[0])
 
     def _info(self, ended: str) -> dict[str, Any]:
         return {"observation": self._obs, "status": self._status, "message": self._message,
