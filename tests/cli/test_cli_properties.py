@@ -65,8 +65,10 @@ def runs_or_refuses(argv: list[str], capsys: pytest.CaptureFixture) -> None:
     except SystemExit as stop:
         code = stop.code
         err = capsys.readouterr().err
-        assert code == 2 and err.strip().splitlines()[-1].startswith(
-            f"ttwr-mj {argv[0]}: error: "), (argv, err)
+        lines = err.strip().splitlines()  # the error, then where the options are told
+        assert code == 2 and lines[-1] == f"see `ttwr-mj {argv[0]} --help`", (argv, err)
+        assert len(lines) >= 2 and lines[-2].startswith(f"ttwr-mj {argv[0]}: error: "), (
+            argv, err)
         return
     err = capsys.readouterr().err
     assert code in (0, 1), (argv, code, err)
