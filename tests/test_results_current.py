@@ -73,7 +73,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from ttwr_mj.cli.regenerate import STEPS
+from ttwr_mj.cli.regenerate import LONG_STEPS, STEPS
 from ttwr_mj.output import gl, video
 from ttwr_mj.output.tables import csv_text
 from ttwr_mj.sim.config import PRESETS, preset, scenario_file
@@ -133,7 +133,7 @@ VALIDATE_SCENARIO = "circle"
 # ---------------------------------------------------------------------------- helpers
 def step_of(folder: str) -> str:
     """The ``ttwr-mj regenerate`` step that writes ``folder`` (relative to results/)."""
-    for name, argv in STEPS.items():
+    for name, argv in {**STEPS, **LONG_STEPS}.items():
         out = argv[argv.index("--out") + 1].format(out="")
         if out.strip("/") == folder or Path(out.strip("/")).parent.as_posix() == folder:
             return name

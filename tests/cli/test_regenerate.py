@@ -9,12 +9,12 @@ from pathlib import Path
 import pytest
 
 from ttwr_mj.cli import COMMANDS, main
-from ttwr_mj.cli.regenerate import STEPS, commands, refresh_includes
+from ttwr_mj.cli.regenerate import LONG_STEPS, STEPS, commands, refresh_includes
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize("step", list(STEPS))
+@pytest.mark.parametrize("step", [*STEPS, *LONG_STEPS])
 def test_every_step_is_a_command_line_its_command_accepts(step, capsys):
     """argparse reads the whole line (each option known, each value of its type) and stops at
     --help without running anything."""
@@ -31,12 +31,18 @@ def test_the_steps_write_into_the_folder_asked_for_and_cover_results():
     version comparisons (written once per version change, results/versions/README.md)."""
     out = Path("/somewhere/results")
     targets = set()
-    for _, argv in commands(out):
+    for _, argv in [*commands(out), *commands(out, long=True)]:
         target = Path(argv[argv.index("--out") + 1])
         assert out in target.parents
         targets.add(target.relative_to(out).parts[0])
     committed = {p.name for p in (ROOT / "results").iterdir()} - {"versions", "mutation"}
     assert committed <= targets
+
+
+def test_the_long_tier_runs_on_its_own():
+    assert [name for name, _ in commands(Path("r"), long=True)] == list(LONG_STEPS)
+    assert not set(LONG_STEPS) & {name for name, _ in commands(Path("r"))}
+    assert [name for name, _ in commands(Path("r"), only=["convergence"])] == ["convergence"]
 
 
 def test_only_and_skip_choose_the_steps():

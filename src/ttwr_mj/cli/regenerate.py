@@ -10,8 +10,12 @@ The last step, docs, copies the tables the pages include (<!--include FILE--> bl
 README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
 
+The long tier (--long: the convergence ladder, results/convergence/) does not fit the hour
+and runs on its own.
+
 Examples:
-  ttwr-mj regenerate                       # everything into results/ (about half an hour)
+  ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
+  ttwr-mj regenerate --long                # the long tier (about 40 minutes)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -28,10 +32,10 @@ from pathlib import Path
 STEPS: dict[str, tuple[str, ...]] = {
     "validate": ("validate", "--out", "{out}/validate"),
     "paper": ("reproduce", "--out", "{out}/paper"),
-    "friction": ("sweep", "--out", "{out}/friction"),
+    "friction": ("sweep", "--friction", "0.02:1.5:12", "--speed-scale", "1,2",
+                 "--out", "{out}/friction"),
     "ice-patch": ("sweep", "--config", "scenarios/ice-patch.toml", "--patch-friction",
                   "0.01:1:8", "--speed-scale", "1", "--out", "{out}/ice-patch"),
-    "convergence": ("convergence", "--out", "{out}/convergence"),
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
                                   "analytic", "--cases", "64",
                                   "--out", "{out}/mismatch/cycloid-analytic"),
@@ -51,6 +55,11 @@ STEPS: dict[str, tuple[str, ...]] = {
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 
+#: The long tier (``--long``): the studies that do not fit the hour, run and committed on
+#: their own, each with its provenance.
+LONG_STEPS: dict[str, tuple[str, ...]] = {
+    "convergence": ("convergence", "--out", "{out}/convergence"),
+}
 #: The step after the commands: the pages' included tables, refreshed from the results.
 DOCS = "docs"
 
@@ -87,16 +96,23 @@ def refresh_includes(results: Path, pages: tuple[str, ...] = PAGES) -> list[Path
 def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results"),
                         help="the results folder (default %(default)s)")
-    parser.add_argument("--only", nargs="+", choices=[*STEPS, DOCS], metavar="STEP",
-                        help=f"run only these steps ({', '.join([*STEPS, DOCS])})")
-    parser.add_argument("--skip", nargs="+", choices=[*STEPS, DOCS], metavar="STEP", default=(),
+    parser.add_argument("--long", action="store_true",
+                        help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
+                             "40 minutes on 2 cores), then the docs step")
+    names = [*STEPS, *LONG_STEPS, DOCS]
+    parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
+                        help=f"run only these steps ({', '.join(names)})")
+    parser.add_argument("--skip", nargs="+", choices=names, metavar="STEP", default=(),
                         help="leave these steps out")
 
 
 def commands(out: Path, only: list[str] | None = None,
-             skip: tuple[str, ...] | list[str] = ()) -> list[tuple[str, list[str]]]:
-    """(step, arguments) of each step to run, in order."""
-    return [(name, [a.format(out=out) for a in args]) for name, args in STEPS.items()
+             skip: tuple[str, ...] | list[str] = (), long: bool = False
+             ) -> list[tuple[str, list[str]]]:
+    """(step, arguments) of each step to run, in order: the steps of the regular tier, or
+    with ``long`` those of the long tier (``--only`` picks from either)."""
+    tier = {**STEPS, **LONG_STEPS} if only is not None else LONG_STEPS if long else STEPS
+    return [(name, [a.format(out=out) for a in args]) for name, args in tier.items()
             if (only is None or name in only) and name not in skip]
 
 
@@ -104,7 +120,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from ttwr_mj.cli import main
     from ttwr_mj.sim.provenance import source
 
-    steps = commands(args.out, args.only, args.skip)
+    steps = commands(args.out, args.only, args.skip, args.long)
     docs = (args.only is None or DOCS in args.only) and DOCS not in args.skip
     if not steps and not docs:
         parser.error("--only and --skip leave no step to run")
