@@ -96,7 +96,7 @@ def test_a_list_is_values_or_a_range_log_spaced_for_friction(text: str, log: boo
     ("0.1,a", "is not a LIST"),
     ("0:1:3", "log-spaced range needs START and STOP > 0"),
     ("0.1:1", "a range is START:STOP:N"),
-    ("0.1:1:0", "N = '0' must be an integer >= 1"),
+    ("0.1:1:0", r"N = '0' must be an integer in \[1, 1e\+06\]"),
 ])
 def test_a_bad_list_is_rejected_naming_the_option(text: str, match: str) -> None:
     with pytest.raises(ParameterError, match=match):

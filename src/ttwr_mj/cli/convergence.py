@@ -2,7 +2,7 @@
 
 Numerical rungs (the time step 1, 0.5, 0.25 ms at a fixed 2 ms control period; a tighter
 solver) must agree; model rungs (the normal rows' time constant, the contact's impedance,
-the friction rows' damping, impratio) change the contact law and give its sensitivity. Each
+the friction rows' damping) change the contact law and give its sensitivity. Each
 preset's onset is bracketed on every rung; each reference case (the presets at 0.5 and 0.1
 times their predicted onset, the cycloid at twice the paper's speed, the ice patch) is an
 ensemble of --members runs from perturbed starts, compared with the default rung's by

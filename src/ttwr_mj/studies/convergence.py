@@ -7,8 +7,8 @@ The ladder (:data:`RUNGS`) keeps two kinds of settings apart:
   control period held at 2 ms by 2, 4 and 8 physics steps), and a tighter solver
   (tolerance 1e-14, 400 iterations);
 - **model** rungs change the contact law itself (the normal rows' time constant, the
-  contact's impedance d, the friction rows' damping b_f, impratio; models/README.md steps 12
-  and 13): the spread over them is the model's sensitivity, reported, not required to
+  contact's impedance d, the friction rows' damping b_f; models/README.md steps 12 and 13):
+  the spread over them is the model's sensitivity, reported, not required to
   vanish. The pyramidal cone is not a rung: it ignores the friction rows' own reference
   (solreffriction), and the impedance it then needs (``MujocoSettings``) brings the skid hop
   back.
@@ -70,7 +70,6 @@ RUNGS: dict[str, tuple[str, dict[str, Any]]] = {
     "impedance 0.003": ("model", {"contact_impedance": 0.003}),
     "friction rows b_f / 2": ("model", {
         "friction_damping": 0.5 * MujocoSettings().friction_damping}),
-    "impratio 1e4": ("model", {"impratio": 1e4}),
 }
 DEFAULT_RUNG = "dt 1 ms"
 #: Frictions, as multiples of the predicted onset, where each preset's onset is looked for.
