@@ -15,7 +15,7 @@ and runs on its own.
 
 Examples:
   ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
-  ttwr-mj regenerate --long                # the long tier (about 40 minutes)
+  ttwr-mj regenerate --long                # the long tier (about half an hour)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -58,7 +58,9 @@ STEPS: dict[str, tuple[str, ...]] = {
 #: The long tier (``--long``): the studies that do not fit the hour, run and committed on
 #: their own, each with its provenance.
 LONG_STEPS: dict[str, tuple[str, ...]] = {
-    "convergence": ("convergence", "--out", "{out}/convergence"),
+    # 24 runs an ensemble: a difference of 0.4 in a status probability detected with power
+    # 0.8 (studies.ensemble.members_for(0.4)); the default 44 (0.3) takes about twice as long
+    "convergence": ("convergence", "--members", "24", "--out", "{out}/convergence"),
 }
 #: The step after the commands: the pages' included tables, refreshed from the results.
 DOCS = "docs"
@@ -98,7 +100,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the results folder (default %(default)s)")
     parser.add_argument("--long", action="store_true",
                         help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
-                             "40 minutes on 2 cores), then the docs step")
+                             "half an hour on 2 cores), then the docs step")
     names = [*STEPS, *LONG_STEPS, DOCS]
     parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
                         help=f"run only these steps ({', '.join(names)})")
