@@ -8,7 +8,8 @@ outputs (``--out`` left out) in a git repository holding a copy of the checkout'
 results. The other pages' commands run from the repository root with their outputs
 redirected to a temporary folder through ``TTWR_RUNS``. ``python`` blocks of a page are
 executed in order in one namespace (a block that imports a library not installed, one the
-package does not depend on, is left out), and ``toml`` blocks are loaded as scenario files (a
+package does not depend on, or whose first line says what it needs, ``# needs SLURM``, is
+left out), and ``toml`` blocks are loaded as scenario files (a
 path-only snippet gets a default speed).
 """
 
@@ -118,7 +119,9 @@ def not_installed(body: str) -> list[str]:
 def test_the_python_examples_of_a_page_run(page: Path) -> None:
     namespace: dict = {}
     for body in blocks(page, "python"):
-        if not_installed(body):  # its own test skips it the same way (tests/gym/test_env.py)
+        # a library the package does not depend on (its own test skips the same way), or a
+        # block marked "# needs SLURM" (a batch scheduler): shown, not run
+        if not_installed(body) or body.startswith("# needs "):
             continue
         exec(compile(body, str(page), "exec"), namespace)
 

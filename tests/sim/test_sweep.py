@@ -337,3 +337,71 @@ def test_ctrl_c_stops_a_sweep_cleanly_and_says_how_to_resume(tmp_path: Path) -> 
     stderr = log.read_text()
     assert "Traceback" not in stderr
     assert stderr.rstrip().endswith(f"--out {tmp_path / 'sweep'} --resume"), stderr
+
+
+# -- how it scales: tasks of several calls, a window of them in flight ---------------------
+def test_a_million_single_case_calls_are_ten_thousand_tasks() -> None:
+    from ttwr_mj.sim.sweep import MAX_TASKS, _tasks
+
+    calls = list(range(1_000_000))
+    tasks = _tasks(calls)
+    assert len(tasks) == MAX_TASKS == 10_000
+    assert {len(t) for t in tasks} == {100} and [c for t in tasks for c in t] == calls
+    assert _tasks(calls[:7]) == [[c] for c in range(7)]  # few calls: one a task
+    assert _tasks([]) == []
+
+
+def test_only_a_window_of_tasks_is_in_flight_and_every_task_comes_back_once(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scheduler holds a window of tasks, not the whole sweep (dask/distributed#2181):
+    what a 10^6-case study needs to stay responsive."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ttwr_mj.sim import sweep as runner
+
+    monkeypatch.setattr(runner, "MIN_IN_FLIGHT", 8)
+    in_flight, most, lock = 0, 0, threading.Lock()
+
+    class Threads:
+        slots = 1
+
+        def __init__(self) -> None:
+            self.pool = ThreadPoolExecutor(2)
+
+        def submit(self, fn, *args):
+            nonlocal in_flight, most
+            with lock:
+                in_flight += 1
+                most = max(most, in_flight)
+            future = self.pool.submit(fn, *args)
+            future.add_done_callback(lambda _: self.done())
+            return future
+
+        def done(self) -> None:
+            nonlocal in_flight
+            with lock:
+                in_flight -= 1
+
+    cases = [runner.Case(str(i), {"x": i, "sleep": 0.001}) for i in range(200)]
+    tasks = [[[(case, 1)]] for case in cases]
+    executor = Threads()
+    seen = [task[0][0][0].config["x"] for task, future in runner._submitted(executor, TOY, tasks)
+            if future.result()[0][0][0].metrics["y"] == task[0][0][0].config["x"] ** 2]
+    executor.pool.shutdown()
+    assert sorted(seen) == list(range(200))
+    assert most <= 8
+
+
+def test_a_sweep_runs_on_a_cluster_object_the_caller_keeps(tmp_path: Path) -> None:
+    """docs/dask.md's recipe with a LocalCluster standing in for a SLURMCluster or a
+    PBSCluster: run_sweep takes the cluster itself, runs the cases on it, and leaves it to
+    its owner."""
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=":0", silence_logs=40) as cluster:
+        configs = [{"x": x} for x in range(5)]
+        result = run_sweep(TOY, configs, tmp_path, scheduler=cluster, progress=False)
+        assert [r["metrics"]["y"] for r in result.records] == [0, 1, 4, 9, 16]
+        with distributed.Client(cluster) as client:  # still running
+            assert client.submit(abs, -3).result() == 3

@@ -28,7 +28,11 @@ again gives the same record, so neither is retried. Missing and corrupt cases ru
 
 Execution
 ---------
-Calls are submitted to an executor and their outcomes written as they complete. By default
+Calls are grouped into tasks (one call a task, or several consecutive calls once a sweep
+has more than :data:`MAX_TASKS` calls), submitted to an executor a window at a time (at most
+``max(MIN_IN_FLIGHT, IN_FLIGHT_PER_SLOT x slots)`` tasks in flight, the next one as one
+finishes), and their outcomes written as they complete; so a 10^6-case study is 10^4 tasks
+of which the scheduler holds about a thousand (``docs/dask.md``, "How it scales"). By default
 the executor is a pool of ``workers`` processes (forked from a fork server; all cores by
 default) that die with the process that started them: each watches it
 (:func:`_watch_parent`) and exits when it ends, even by SIGKILL, removing the named
@@ -59,13 +63,14 @@ import json
 import math
 import multiprocessing
 import os
+import queue
 import select
 import signal
 import sys
 import threading
 import time
 from collections.abc import Callable, Hashable, Iterator, Mapping, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -89,6 +94,13 @@ PRELOAD = ("mujoco", "ttwr_mj.sim.run")
 MAX_CASES = 1_000_000
 #: Seconds to wait for a Dask scheduler before calling it unreachable.
 CONNECT_TIMEOUT_S = 5.0
+#: Most tasks of one sweep: calls are merged into tasks of several calls beyond it, so that
+#: a 10^6-case study of single-case calls is 10^4 tasks (docs/dask.md, "How it scales").
+MAX_TASKS = 10_000
+#: Tasks kept submitted per worker slot, and at least: the others wait in this process and
+#: go as tasks finish, so the scheduler holds a few thousand tasks, not every one of them.
+IN_FLIGHT_PER_SLOT = 4
+MIN_IN_FLIGHT = 1024
 
 
 class SweepError(ParameterError):
@@ -317,9 +329,12 @@ def execute(run: CaseFunction, configs: list[dict[str, Any]],
 class Executor(Protocol):
     """What the sweep needs of an executor (a process pool or a Dask client)."""
 
-    def submit(self, fn: Callable[..., Any], *args: Any) -> Any: ...
+    #: Calls it runs at once (worker processes, or the Dask workers' threads at its start).
+    slots: int
 
-    def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]: ...
+    def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """A future of ``fn(*args)``: ``result()``, ``add_done_callback(fn)``."""
+        ...
 
     def close(self, abort: bool = False) -> None: ...
 
@@ -401,6 +416,7 @@ class LocalExecutor:
     """
 
     def __init__(self, workers: int, preload: Sequence[str] = ()) -> None:
+        self.slots = workers
         self._pool = ProcessPoolExecutor(workers, mp_context=worker_context(preload),
                                          initializer=_start_worker, initargs=(os.getpid(),))
         # the queues exist once the pool does, its workers start at the first submit: each
@@ -411,8 +427,6 @@ class LocalExecutor:
     def submit(self, fn: Callable[..., Any], *args: Any) -> Future:
         return self._pool.submit(fn, *args)
 
-    def as_completed(self, futures: Sequence[Future]) -> Iterator[Future]:
-        return as_completed(futures)
 
     def close(self, abort: bool = False) -> None:
         """Wait for the running calls and stop the workers; ``abort``: terminate them first
@@ -427,7 +441,10 @@ class LocalExecutor:
 
 class DaskExecutor:
     """A Dask distributed client: of a new ``LocalCluster`` (``scheduler="local"``, ``workers``
-    single-threaded processes) or of the scheduler at the address ``scheduler``.
+    single-threaded processes), of the scheduler at the address ``scheduler``, or of a
+    cluster object the caller made and keeps (anything with a ``scheduler_address``:
+    dask-jobqueue's ``SLURMCluster`` and ``PBSCluster``, a ``LocalCluster``;
+    ``docs/dask.md``), which it leaves running.
 
     Raises
     ------
@@ -436,7 +453,7 @@ class DaskExecutor:
         ``CONNECT_TIMEOUT_S``.
     """
 
-    def __init__(self, scheduler: str, workers: int) -> None:
+    def __init__(self, scheduler: Any, workers: int) -> None:
         try:
             from dask import distributed
         except ImportError as exc:
@@ -445,22 +462,23 @@ class DaskExecutor:
         self._distributed = distributed
         self._cluster = None
         if scheduler == "local":
+            # the scheduler's HTTP server on a free port (None still takes 8787, and warns
+            # where another cluster of this machine holds it)
             self._cluster = distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=40)
-            self._client = distributed.Client(self._cluster)
-            return
+                dashboard_address=":0", silence_logs=40)
+            scheduler = self._cluster
+        address = getattr(scheduler, "scheduler_address", scheduler)
         try:
-            self._client = distributed.Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+            self._client = distributed.Client(address, timeout=f"{CONNECT_TIMEOUT_S}s")
         except (OSError, TimeoutError, ValueError) as exc:
-            raise SweepError(f"cannot reach the Dask scheduler at --scheduler {scheduler!r} "
+            raise SweepError(f"cannot reach the Dask scheduler at --scheduler {address!r} "
                              f"within {CONNECT_TIMEOUT_S:g} s: {exc}") from None
+        self.slots = sum(self._client.nthreads().values())  # 0 for a cluster still starting
 
     def submit(self, fn: Callable[..., Any], *args: Any) -> Any:
         return self._client.submit(fn, *args, pure=False)
 
-    def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]:
-        return iter(self._distributed.as_completed(futures))
 
     def close(self, abort: bool = False) -> None:
         self._client.close()
@@ -477,12 +495,13 @@ def check_workers(workers: int | None) -> int:
     return workers
 
 
-def open_executor(workers: int, scheduler: str | None,
-                  preload: Sequence[str] = ()) -> Executor:
+def open_executor(workers: int, scheduler: Any, preload: Sequence[str] = ()) -> Executor:
     """The local pool (``scheduler`` None; its fork server imports the modules ``preload``)
-    or a Dask client (see :class:`DaskExecutor`)."""
+    or a Dask client (see :class:`DaskExecutor`: ``"local"``, an address or a cluster)."""
     if scheduler is None:
         return LocalExecutor(workers, preload)
+    if hasattr(scheduler, "scheduler_address"):
+        return DaskExecutor(scheduler, workers)
     if not isinstance(scheduler, str) or not scheduler.strip():
         raise SweepError(f"--scheduler = {scheduler!r} must be 'local' or an address "
                          "such as tcp://HOST:8786")
@@ -528,9 +547,51 @@ def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep,
     return calls
 
 
+def _tasks(calls: Sequence[Any], max_tasks: int = MAX_TASKS) -> list[list[Any]]:
+    """``calls`` in order, as at most ``max_tasks`` tasks of consecutive calls (one call a
+    task while they are fewer; sizes that differ by at most one)."""
+    n = len(calls)
+    parts = min(n, max_tasks)
+    bounds = [n * k // parts for k in range(parts + 1)] if parts else [0]
+    return [list(calls[a:b]) for a, b in itertools.pairwise(bounds)]
+
+
+def execute_calls(run: CaseFunction, calls: list[tuple[list[dict[str, Any]], float]]
+                  ) -> list[tuple[list[Outcome], float]]:
+    """One task: :func:`execute` of each call ``(configs, limit_s)`` in turn."""
+    return [execute(run, configs, limit) for configs, limit in calls]
+
+
+def _submitted(executor: Executor, sweep: Sweep, tasks: Sequence[list[list[tuple[Case, int]]]]
+               ) -> Iterator[tuple[list[list[tuple[Case, int]]], Any]]:
+    """Each task with its future as it finishes, submitting ahead only a window of
+    ``max(MIN_IN_FLIGHT, IN_FLIGHT_PER_SLOT x slots)`` tasks, topped up by half a window
+    once half of it has finished: a Dask scheduler is slow to take 10^5 tasks at once
+    (dask/distributed#2181), and this process holds the rest as plain lists. A finished
+    future is found by its done callback (a queue), not by scanning the running ones."""
+    window = max(MIN_IN_FLIGHT, IN_FLIGHT_PER_SLOT * executor.slots)
+    waiting = iter(tasks)
+    running: dict[Any, list[list[tuple[Case, int]]]] = {}
+    finished: queue.SimpleQueue = queue.SimpleQueue()
+    while True:
+        room = window - len(running)
+        for task in itertools.islice(waiting, room):
+            future = executor.submit(execute_calls, sweep.run, [
+                ([c.config for c, _ in call], sweep.timeout_s * len(call)) for call in task])
+            running[future] = task
+            future.add_done_callback(finished.put)
+            room -= 1
+        if not running:
+            return
+        top_up = window // 2 if room == 0 else 0  # room left: nothing is waiting any more
+        while len(running) > top_up:
+            future = finished.get()
+            yield running.pop(future), future
+
+
 def run_sweep(
     sweep: Sweep, configs: Sequence[Mapping[str, Any]], out: str | Path, *,
-    workers: int | None = None, scheduler: str | None = None, resume: bool = False,
+    workers: int | None = None, scheduler: Any = None, resume: bool = False,
     progress: bool | None = None,
 ) -> SweepResult:
     """Run the cases of ``configs`` not yet finished and return every case's record.
@@ -546,7 +607,9 @@ def run_sweep(
     workers:
         Processes of the local pool or of a Dask LocalCluster (default: all cores).
     scheduler:
-        None (local pool), ``"local"`` (a Dask LocalCluster) or a Dask scheduler address.
+        None (local pool), ``"local"`` (a Dask LocalCluster), a Dask scheduler address or a
+        Dask cluster object (``SLURMCluster``, ``PBSCluster``, ``LocalCluster``: anything
+        with a ``scheduler_address``; the caller keeps and closes it).
     resume:
         Skip finished cases, retry failed ones (see the module notes).
     progress:
@@ -573,23 +636,18 @@ def run_sweep(
         (out / CASES_DIR).mkdir(parents=True, exist_ok=True)
         with tqdm(total=len(todo), desc=sweep.name, unit="case", file=sys.stderr,
                   disable=None if progress is None else not progress, smoothing=0.1) as bar:
-            futures = {}
-            for call in _calls(todo, sweep, workers):
-                limit = sweep.timeout_s * len(call)
-                future = executor.submit(execute, sweep.run, [c.config for c, _ in call], limit)
-                futures[future] = call
-            for future in executor.as_completed(list(futures)):
-                call = futures[future]
+            tasks = _tasks(_calls(todo, sweep, max(workers, executor.slots)))
+            for task, future in _submitted(executor, sweep, tasks):
                 try:
-                    outcomes, wall = future.result()
+                    results = future.result()
                 except Exception as exc:  # the worker died (pool broken, Dask lost it)
-                    outcomes = [Outcome(Status.ERROR, message=f"the worker failed: "
-                                                              f"{type(exc).__name__}: {exc}")
-                                ] * len(call)
-                    wall = float("nan")
-                for (case, attempt), outcome in zip(call, outcomes, strict=True):
-                    write_case(out, case, versions, outcome, attempt, wall / len(call))
-                bar.update(len(call))
+                    failed = Outcome(Status.ERROR, message=f"the worker failed: "
+                                                           f"{type(exc).__name__}: {exc}")
+                    results = [([failed] * len(call), float("nan")) for call in task]
+                for call, (outcomes, wall) in zip(task, results, strict=True):
+                    for (case, attempt), outcome in zip(call, outcomes, strict=True):
+                        write_case(out, case, versions, outcome, attempt, wall / len(call))
+                    bar.update(len(call))
         finished = True
     finally:
         executor.close(abort=not finished)
