@@ -9,13 +9,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ttwr_mj.core.controller import Controller, lqr_gain
+from ttwr_mj.core.controller import Controller, Preview, lqr_gain
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import cross_track, deviation, path_metrics, speed_error
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.motor import Envelope
 from ttwr_mj.core.params import ControllerParams, MotorParams, RobotParams
+from ttwr_mj.core.target import RampCruise, RestToRest, SpeedProfile
 from ttwr_mj.core.trajectory import FAILURES, Status
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_scenario
@@ -401,3 +402,22 @@ def test_the_preview_tabulated_in_small_blocks_is_the_one_tabulated_at_once(monk
     times = [0.0, 0.0125, 0.0071, 0.0139, 0.3005, 0.7, 1.5, 0.2, 1.9995, 2.0]
     for t in times:
         assert small.at(t) == whole.at(t), t
+
+
+@pytest.mark.parametrize("profile", [RampCruise(speed=0.4), RampCruise(speed=0.5, scale=2.0),
+                                     RestToRest(length=7.4, alpha=0.5)])
+def test_the_preview_starts_where_its_forcing_is_resolvable_whatever_the_horizon(
+        profile: SpeedProfile) -> None:
+    """An own circle (ramp to 0.4 m/s, t_end 80 s) started the backward solve where the
+    forcing was about 1e-175: scipy warned of an invalid division, and at a horizon of 200 s
+    its steps grew past the ramp (b of 1e-9 where it is -0.15). Now b does not depend on the
+    horizon, and is zero to its tolerance once the ramp is over (warnings are errors here)."""
+    gain, riccati = lqr_gain(ControllerParams())
+    times = (0.5, 1.0, 3.0, 10.0, 20.0)
+    short = Preview.solve(profile, gain, riccati, 20.0)
+    for horizon in (80.0, 200.0, 1000.0):
+        long = Preview.solve(profile, gain, riccati, horizon)
+        assert [long.at(t) for t in times] == pytest.approx([short.at(t) for t in times],
+                                                            rel=1e-9, abs=1e-12)
+        assert abs(long.at(long.start - 1.0)) < 1e-10 and long.at(long.start + 1.0) == 0.0
+    assert abs(profile(short.start)[1]) < 1e-16  # the forcing left out

@@ -90,10 +90,19 @@ class Preview:
     #: Grid points evaluated at a time (65.5 s of b at dt = 1 ms, 0.5 MB).
     BLOCK = 65536
 
-    def __init__(self, solution: Any, dt: float, size: int) -> None:
+    #: Neglected forcing: the solve starts where |dv~/dt| stays below this fraction of
+    #: ``atol`` x slowest rate / |P[:, 1]|, so what it leaves out of b is at most that
+    #: fraction of ``atol`` (and it never starts in forcing of 1e-175 that the solver's error
+    #: estimate cannot resolve: an invalid division, and steps that grow past the ramp).
+    NEGLECT = 1e-3
+    #: Absolute tolerance of the backward solve.
+    ATOL = 1e-12
+
+    def __init__(self, solution: Any, dt: float, size: int, start: float = math.inf) -> None:
         self._solution = solution  # b(t) of the backward solve (scipy OdeSolution)
         self.dt = dt  # grid spacing [s]
         self.size = size  # grid points from t = 0 to the horizon
+        self.start = start  # where the backward solve started [s]: b = 0 after it
         self._table: list[float] = []  # b[1](i dt), plain floats for the per-step path
 
     @classmethod
@@ -102,26 +111,30 @@ class Preview:
         dt: float = 1e-3,
     ) -> Preview:
         a_cl = np.array([[0.0, 1.0], [0.0, 0.0]]) - np.array([[0.0], [1.0]]) @ gain
-        # Integrate backward from well past the horizon, where b has forgotten b(+inf) = 0.
+        # Integrate backward from well past the horizon, where b has forgotten b(+inf) = 0,
+        # or from where the forcing has died out if that comes first (b = 0 after it).
         slowest = float(np.min(np.abs(np.linalg.eigvals(a_cl).real)))
-        t_far = horizon + 30.0 / slowest
+        tol = cls.NEGLECT * cls.ATOL * slowest / float(np.max(np.abs(riccati[:, 1])))
+        t_far = min(horizon + 30.0 / slowest, speed.quiet_after(tol))
         m = -a_cl.T
 
         def rhs(t: float, b: np.ndarray) -> np.ndarray:
             eta1 = -speed(t)[1]
             return m @ b - riccati[:, 1] * eta1
 
-        sol = solve_ivp(rhs, (t_far, 0.0), [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12,
-                        dense_output=True)
+        sol = solve_ivp(rhs, (t_far, 0.0), [0.0, 0.0], method="DOP853", rtol=1e-10,
+                        atol=cls.ATOL, dense_output=True)
         # the grid of np.arange(0, horizon + 2 dt, dt): t_i = i * dt
-        return cls(sol.sol, dt, math.ceil((horizon + 2.0 * dt) / dt))
+        return cls(sol.sol, dt, math.ceil((horizon + 2.0 * dt) / dt), t_far)
 
     def _extend(self, need: int) -> list[float]:
         """The table filled to at least ``need`` points (at most ``size``)."""
         tab = self._table
         stop = min(self.size, max(need, len(tab) + self.BLOCK))
         times = np.arange(len(tab), stop, dtype=float) * self.dt
-        tab.extend(self._solution(times)[1].tolist())
+        inside = times[times <= self.start]  # b = 0 past the start of the solve
+        tab.extend(self._solution(inside)[1].tolist() if len(inside) else [])
+        tab.extend([0.0] * (len(times) - len(inside)))
         return tab
 
     def at(self, t: float) -> float:

@@ -39,8 +39,28 @@ class SpeedProfile:
         v, dv, s = self._raw(k * t)
         return k * v, k * k * dv, s
 
+    def quiet_after(self, tol: float) -> float:
+        """A time [s] after which |dv~/dt| < ``tol`` [m/s^2] for ever; inf where the profile
+        does not say (the forcing of the controller's preview may last)."""
+        return math.inf
+
     def describe(self) -> dict[str, Any]:
         return {"kind": type(self).__name__, **asdict(self)}
+
+
+def _decayed(c: float, tol: float) -> float:
+    """The x >= 0 past which c (1 + x) exp(-x) < ``tol`` (it decreases for x > 0): x + a
+    margin of 1, from Newton's method on log(1 + x) - x = log(tol / c)."""
+    if c <= tol:
+        return 0.0
+    target = math.log(tol / c)
+    x = 1.0 - target  # above the root: the log(1 + x) term only lifts the left side
+    for _ in range(50):
+        step = (math.log1p(x) - x - target) / (1.0 / (1.0 + x) - 1.0)
+        x -= step
+        if abs(step) < 1e-9 * x:
+            break
+    return x + 1.0
 
 
 @dataclass(frozen=True)
@@ -55,6 +75,12 @@ class RestToRest(SpeedProfile):
         e = math.exp(-al * t)
         peak = la * al * al
         return peak * t * e, peak * e * (1.0 - al * t), la * (1.0 - (1.0 + al * t) * e)
+
+    def quiet_after(self, tol: float) -> float:
+        """|dv~/dt| = k^2 l alpha^2 |1 - x| exp(-x) <= k^2 l alpha^2 (1 + x) exp(-x), x =
+        alpha k t."""
+        k = self.scale
+        return _decayed(k * k * self.length * self.alpha ** 2, tol) / (self.alpha * k)
 
 
 @dataclass(frozen=True)
@@ -73,6 +99,11 @@ class RampCruise(SpeedProfile):
         e = math.exp(-al * t)
         s = vv * (t - (2.0 - 2.0 * e - al * t * e) / al)
         return vv * (1.0 - (1.0 + al * t) * e), vv * al * al * t * e, s
+
+    def quiet_after(self, tol: float) -> float:
+        """|dv~/dt| = k^2 V alpha x exp(-x) <= k^2 V alpha (1 + x) exp(-x), x = alpha k t."""
+        k = self.scale
+        return _decayed(k * k * self.speed * self.alpha, tol) / (self.alpha * k)
 
 
 @dataclass(frozen=True)
