@@ -80,11 +80,13 @@ _MESSAGE_KIND = re.compile(r"[:\d]| for \d| at t")
 
 
 def _observations(onset: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    """Statements the sweep's numbers support, computed from them."""
+    """Statements the sweep's numbers support, computed from them: the cases counted are the
+    grid's (the onset's refinement adds runs near the onset, not cases of the grid)."""
     found = onset["onsets"]
     driven = [on for on in found if on["predicted_wheel"].startswith("tractor")]
     factor = [on["predicted"] / on["predicted_lateral"] for on in found
               if on["predicted_lateral"] > 0]
+    rows = [r for r in rows if r.get("stage", "grid") == "grid"]
     broken = [r for r in rows if not r["slip_free"]]
     kinds: dict[str, int] = {}
     for r in broken:
