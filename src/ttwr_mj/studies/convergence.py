@@ -15,7 +15,8 @@ The ladder (:data:`RUNGS`) keeps two kinds of settings apart:
 
 The reference cases: the open-loop straight skid (:func:`skids`, 2.55 N m per driven wheel
 at friction 0.1 and 0.5: its hop fraction, load spread, traction against Coulomb's and
-energy balance), each preset at 0.5 and 0.1 times its
+energy balance), the cycloid at friction 0.4 (:data:`FIXED`), each preset at 0.5 and 0.1
+times its
 predicted onset (the Coulomb demand of its slip-free twin), the cycloid at twice the paper's
 speed at friction 1, and the ice patch; each an ensemble of ``members`` runs from perturbed
 starts (:mod:`ttwr_mj.studies.ensemble`). The onset of each preset is located on every rung
@@ -77,6 +78,10 @@ ONSET_LADDER = (0.7, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.4)
 #: Past the onset (the reference ensembles) and below it, as multiples of the prediction.
 PAST = (0.5, 0.1)
 BELOW = 1.5
+#: Reference cases at a stated friction besides those: (preset, friction). The cycloid at
+#: 0.4 (its onset 0.54) is the case whose single run changed status when the time step
+#: halved under model 0.3 (issue 24).
+FIXED = (("cycloid", 0.4),)
 #: The perturbation scales of the two ensembles below the onset.
 SCALES = (1.0, 10.0)
 ICE_PATCH = "ice-patch.toml"
@@ -123,6 +128,10 @@ def rung_configs(rung: str, predicted: Mapping[str, float], ice: str,
                              settings=settings, t_end=t_end), "ladder")
         add(friction_configs([name], [_round(k * onset) for k in PAST], [1.0],
                              settings=settings, t_end=t_end), "reference")
+    for name, friction in FIXED:
+        if name in predicted:
+            add(friction_configs([name], [friction], [1.0], settings=settings, t_end=t_end),
+                "reference")
     if "cycloid" in predicted:
         add(friction_configs(["cycloid"], [1.0], [2.0], settings=settings, t_end=t_end),
             "reference")
