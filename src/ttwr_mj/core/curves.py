@@ -16,7 +16,7 @@ with its first three derivatives; the concrete curves only provide r, r', r'', r
 
 Units are m and rad throughout. Curvature is signed, positive when turning left
 (counter-clockwise). A curve that cannot be used (cusp, zero speed, bad parameter) raises
-:class:`~ttwr_mj.errors.PathError` naming the parameter, the value and the reason.
+:class:`~ttwr_mj.core.errors.PathError` naming the parameter, the value and the reason.
 """
 
 from __future__ import annotations

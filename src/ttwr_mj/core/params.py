@@ -1,7 +1,7 @@
 """Parameters of the robot, the controller and the MuJoCo simulation.
 
 Frozen dataclasses in SI units (m, kg, kg m^2, s, rad), validated on construction: a bad value
-raises :class:`~ttwr_mj.errors.ParameterError` naming the parameter, the value and the valid
+raises :class:`~ttwr_mj.core.errors.ParameterError` naming the parameter, the value and the valid
 range. Change one with :func:`dataclasses.replace`, which validates again.
 """
 

@@ -201,7 +201,7 @@ class Recording:
     patch_friction:
         The friction of each ground patch of the run (drawn tinted by it).
     status, message:
-        How the run ended (:class:`~ttwr_mj.trajectory.Status`).
+        How the run ended (:class:`~ttwr_mj.core.trajectory.Status`).
     """
 
     model: mujoco.MjModel

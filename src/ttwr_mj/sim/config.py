@@ -6,7 +6,7 @@ A file has the sections ``[robot]``, ``[path]`` (required, with ``kind``), ``[sp
 ``[motor]`` and ``[ground]`` (its array of tables ``[[ground.patches]]``); see
 ``docs/scenario-files.md`` for every key and ``scenarios/*.toml`` for the shipped ones.
 Any error (syntax, unknown key, wrong type, missing key, value out of range, bad waypoint
-file) raises :class:`~ttwr_mj.errors.ConfigError` naming the file, the key and what was
+file) raises :class:`~ttwr_mj.core.errors.ConfigError` naming the file, the key and what was
 expected; unknown keys get a "did you mean" suggestion.
 """
 

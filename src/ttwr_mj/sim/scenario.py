@@ -32,7 +32,7 @@ class Scenario:
 
     ``speed`` is the tangential speed target of the dynamic target; ``static_speed`` the one
     of the static target (Eq. 35), defaulting to ``speed``. ``speed_scale`` (kappa) makes the
-    run kappa times faster over the same path (see :class:`~ttwr_mj.target.SpeedProfile`),
+    run kappa times faster over the same path (see :class:`~ttwr_mj.core.target.SpeedProfile`),
     and divides ``t_end``. A run ends at its goal (the end of the path reached) or at t_end,
     whichever is first. ``actuator`` is ``"motor"`` (the drives of ``motor`` on both plants,
     the default) or ``"ideal"`` (the paper's unlimited torque sources); ``patches`` are the

@@ -8,7 +8,7 @@ Case files
 ----------
 Each case is identified by :func:`case_key`, a hash of its full configuration and of the
 package and MuJoCo versions. Its result is written by the coordinating process, atomically
-(:mod:`ttwr_mj.io`: temporary file, flush, fsync, rename), to ``OUT/cases/<key>.json``: the
+(:mod:`ttwr_mj.core.files`: temporary file, flush, fsync, rename), to ``OUT/cases/<key>.json``: the
 schema tag, key, configuration, versions, status, message, metrics, attempts and wall time,
 sealed with a SHA-256 checksum of all of it. Aggregates are built by reading the case files
 of the sweep's keys (:func:`collect`), never by appending to a shared file, so a sweep killed

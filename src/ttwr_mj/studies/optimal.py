@@ -2,11 +2,12 @@
 
 The paper tunes mu by hand ("an appropriate steering angle coefficient is obtained by means of
 a parameter tuning", Section 7). Here it is found by optimisation on the slip-free plant: a
-coarse scan of mu, all cases in one vectorised run (:mod:`ttwr_mj.grid`), then a bounded
-scalar refinement (Brent) between the neighbours of the best scan point, each evaluation a
-closed-loop run. The error is the trailer's cross-track error (RMS) or the paper's J_r
-(Eq. 38). Any plant can evaluate a given mu (:func:`trailer_error_at`), so the optimum found
-on the analytic plant can be checked on MuJoCo.
+coarse scan of mu, all cases in one vectorised run
+(:func:`ttwr_mj.sim.run.run_batch_scenario`), then a bounded scalar refinement (Brent)
+between the neighbours of the best scan point, each evaluation a closed-loop run. The error is
+the trailer's cross-track error (RMS) or the paper's J_r (Eq. 38). Any plant can evaluate a
+given mu (:func:`trailer_error_at`), so the optimum found on the analytic plant can be checked
+on MuJoCo.
 
 On a circle the answer is known in closed form (:func:`circle_mu`).
 """
@@ -46,8 +47,8 @@ def check_metric(name: str) -> str:
 
 def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
                   settle: float = 0.0) -> float:
-    """The trailer's error against ``path``: RMS of :func:`~ttwr_mj.metrics.cross_track`
-    over the samples [m] (``"rms"``) or :func:`~ttwr_mj.metrics.j_r` [m^2] (``"jr"``).
+    """The trailer's error against ``path``: RMS of :func:`~ttwr_mj.core.metrics.cross_track`
+    over the samples [m] (``"rms"``) or :func:`~ttwr_mj.core.metrics.j_r` [m^2] (``"jr"``).
 
     ``settle`` [m]: the samples where the tractor has travelled less than this arc length
     are left out (the transient from the initial hitch angle; one lap on a circle measures
@@ -214,7 +215,7 @@ def circle_mu(radius: float, link: float) -> float:
     P (equal base angles pi/2 - alpha): beta = alpha (Definition 1). The headings theta0 and
     theta are the tangent directions at Q and P, which differ by the central angle: phi =
     theta - theta0 = 2 alpha. Hence beta = phi / 2, mu = 1/2, whatever a. In the formulas of
-    :meth:`~ttwr_mj.model.SlipFreeModel.circle_steady_state`: sin(phi) / cos(phi/2) =
+    :meth:`~ttwr_mj.core.model.SlipFreeModel.circle_steady_state`: sin(phi) / cos(phi/2) =
     2 sin(phi/2) = a / R and R0 = a sin(phi/2) + sqrt(R^2 - a^2 cos^2(phi/2)) = R. The chord
     exists for a < 2R (at a = 2R, beta = pi/2, the model's singularity). The paper states the
     sufficient condition a < R (Section 6.3).

@@ -139,7 +139,8 @@ class SpecElements:
         return self._get("pair", name)
 
     def check_all(self) -> None:
-        """Raise :class:`ModelError` for the first element of :mod:`ttwr_mj.names` missing."""
+        """Raise :class:`ModelError` for the first element of
+        :mod:`ttwr_mj.plants.mujoco.names` missing."""
         for kind, group in (("body", names.BODIES), ("joint", names.JOINTS),
                             ("geom", names.GEOMS), ("site", names.SITES),
                             ("equality", names.EQUALITIES), ("actuator", names.MOTORS),

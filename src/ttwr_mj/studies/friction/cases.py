@@ -234,7 +234,7 @@ FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, 
 
 # ---------------------------------------------------------------------------- metrics
 def monotone(traj: Trajectory, tol: float = 1e-9) -> Trajectory:
-    """``traj`` with a non-decreasing arc length, for :func:`ttwr_mj.metrics.deviation`.
+    """``traj`` with a non-decreasing arc length, for :func:`ttwr_mj.core.metrics.deviation`.
 
     Dips of s below ``tol`` [m] (rounding at a standstill: v = -1e-19 m/s) are flattened by
     the running maximum; the run is cut before the first larger dip (a robot rolling back
@@ -255,8 +255,8 @@ def case_metrics(traj: Trajectory, twin: Trajectory, estimate: CoulombEstimate,
 
     Per wheel the largest and RMS lateral slip (``max_lat_slip_<wheel>``,
     ``rms_lat_slip_<wheel>``) and the largest longitudinal slip; over all wheels those of
-    :func:`ttwr_mj.metrics.contact_metrics`; the largest tractor and trailer distance to the
-    twin at equal arc length (:func:`ttwr_mj.metrics.deviation` of the :func:`monotone`
+    :func:`ttwr_mj.core.metrics.contact_metrics`; the largest tractor and trailer distance to the
+    twin at equal arc length (:func:`ttwr_mj.core.metrics.deviation` of the :func:`monotone`
     runs); the largest friction use and gear residual; the twin's Coulomb estimate and peak
     speed; ``floor_predicted_mps``, the documented slip floor at the twin's largest v omega.
 

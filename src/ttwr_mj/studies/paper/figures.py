@@ -98,7 +98,7 @@ def run_on(scenario: Scenario, column: str) -> Trajectory:
 
 def paper_mu(scenario: str, link: float) -> float | None:
     """The best mu the paper reports for ``scenario`` at link length ``link`` [m], if any
-    (on the circle, 0.5 for every link; see :func:`ttwr_mj.optimal.circle_mu`)."""
+    (on the circle, 0.5 for every link; see :func:`ttwr_mj.studies.optimal.circle_mu`)."""
     if scenario == "circle":
         return PAPER_BEST_MU[("circle", 1.0)]
     return PAPER_BEST_MU.get((scenario, round(float(link), 6)))
@@ -112,7 +112,8 @@ def mujoco_status(probe_time: float = 1.0) -> dict[str, Any]:
     try:
         import ttwr_mj.plants.mujoco.plant  # noqa: F401
     except Exception as exc:  # any import failure means: no MuJoCo plant
-        return {"available": False, "reason": f"ttwr_mj.mujoco_plant does not import: {exc!r}"}
+        return {"available": False,
+                "reason": f"ttwr_mj.plants.mujoco.plant does not import: {exc!r}"}
     sc = replace(ideal("cycloid"), t_end=probe_time)
     try:
         traj = run_scenario(sc, "mujoco")
@@ -270,7 +271,7 @@ def jr_grid_figure(mus: Sequence[float] = FIG7_MU, links: Sequence[float] = FIG7
     N = 62000), ``rms_m`` (trailer cross-track RMS), each (len(links), len(mus)) with NaN
     where a run failed, ``status``; per a the grid minimum of each (``best_*``,
     :func:`grid_minimum`); and for each a of ``refine`` the optimum of
-    :func:`~ttwr_mj.optimal.optimal_mu` (J_r) with, where the paper gives a best mu, the
+    :func:`~ttwr_mj.studies.optimal.optimal_mu` (J_r) with, where the paper gives a best mu, the
     J_r of both on every engine of ``engines``.
     """
     sc = ideal("cycloid")
@@ -304,7 +305,7 @@ def jr_grid_figure(mus: Sequence[float] = FIG7_MU, links: Sequence[float] = FIG7
 def optimum_check(scenario: Scenario, metric: str = "jr",
                   engines: Sequence[str] = ("analytic",), scan: Sequence[float] | None = None,
                   ) -> dict:
-    """:func:`~ttwr_mj.optimal.optimal_mu` on the analytic plant, then the error at that mu
+    """:func:`~ttwr_mj.studies.optimal.optimal_mu` on the analytic plant, then the error at that mu
     and at the paper's best mu (where it gives one) on each engine.
 
     Returns ``{"link_m", "metric", "mu_opt", "error_opt", "evaluations", "mu_paper",
@@ -379,10 +380,11 @@ def circle_figure(engines: Sequence[str] = ("analytic",), mus: Sequence[float] =
     """Fig. 9: the circle of radius sqrt(2) at a = 1 m for mu = 0 and 0.5.
 
     ``runs[engine][f"{mu:g}"]`` holds :func:`run_summary` (with the steady radii of
-    :func:`~ttwr_mj.metrics.circle_steady_state`) and the paths; ``closed_form`` the steady
-    hitch angle and trailer radius of :meth:`~ttwr_mj.model.SlipFreeModel.circle_steady_state`
-    and the mu of :func:`~ttwr_mj.optimal.circle_mu`. ``long_link`` runs mu = 1/2 with a link
-    longer than the radius (R < a < 2R, analytic) to test the condition of Section 6.3.
+    :func:`~ttwr_mj.core.metrics.circle_steady_state`) and the paths; ``closed_form`` the
+    steady hitch angle and trailer radius of
+    :meth:`~ttwr_mj.core.model.SlipFreeModel.circle_steady_state` and the mu of
+    :func:`~ttwr_mj.studies.optimal.circle_mu`. ``long_link`` runs mu = 1/2 with a link longer
+    than the radius (R < a < 2R, analytic) to test the condition of Section 6.3.
     """
     sc = ideal("circle")
     radius = sc.path.radius
@@ -481,9 +483,9 @@ def kinematic_check(links: Sequence[float] = FIG7_REFINE, mus: Sequence[float] =
 
     In the slip-free model the trailer's path depends on the tractor's path and phi(0) only:
     Eq. 10 divided by v is dphi/ds = k(s) - omega0 / v = k(s) - (sin(phi) / (a (1 - mu)
-    cos(beta)) + h k(s)) (:meth:`~ttwr_mj.model.SlipFreeModel.trailer_velocity` at v = 1,
+    cos(beta)) + h k(s)) (:meth:`~ttwr_mj.core.model.SlipFreeModel.trailer_velocity` at v = 1,
     omega = k). It is integrated by RK4 in s (step ``ds`` [m]) from phi(0) = 0 for every mu
-    at once and Q placed by :meth:`~ttwr_mj.model.SlipFreeModel.trailer_pose`. Returns per
+    at once and Q placed by :meth:`~ttwr_mj.core.model.SlipFreeModel.trailer_pose`. Returns per
     link length the J_r [m^2] for each mu and the grid minimum (:func:`grid_minimum`).
     """
     path = preset(scenario).path

@@ -43,7 +43,7 @@ def target_xy(path: Curve) -> dict[str, list[float]]:
 
 def signed_offset(path: Curve, points: np.ndarray) -> np.ndarray:
     """Cross-track error with a side [m], shape (N,): positive left of the path's direction
-    of travel, negative right; the magnitude is :func:`~ttwr_mj.metrics.cross_track`."""
+    of travel, negative right; the magnitude is :func:`~ttwr_mj.core.metrics.cross_track`."""
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     _, s = path.nearest(points)
     rel = points - path.position(s)
