@@ -253,7 +253,7 @@ def reproduction_markdown(figs: Mapping[str, Any], meta: Mapping[str, Any]) -> s
         "our value meets the criterion in the 'paper' column.", "",
         f"Of {len(rows)} claims: " + "; ".join(counts) + ".",
         "", "## Claims", "", table, _disagreements_markdown(figs, rows),
-        "## Optimal mu (ttwr_mj.optimal.optimal_mu)", "",
+        "## Optimal mu (ttwr_mj.studies.optimal.optimal_mu)", "",
         "Coarse vectorised scan of mu, then bounded Brent refinement (xatol 1e-3); J_r in "
         "m^2.", "", opt, _checks_markdown(figs), _saturation_markdown(figs),
         _engines_markdown(figs, engines),
