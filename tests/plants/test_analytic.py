@@ -14,9 +14,10 @@ import pytest
 
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.model import BETA_LIMIT, SingularityError
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.trajectory import Status
-from ttwr_mj.plants.analytic import BatchAnalyticPlant
+from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.loop import run_batch_closed_loop
 from ttwr_mj.sim.run import make_controller, run_batch_scenario, run_scenario
@@ -101,6 +102,16 @@ def test_the_batch_plant_reports_the_singularity_per_case() -> None:
     status, message = plant.failure(0)
     assert status == Status.SINGULAR
     assert "pi/2" in message
+
+
+def test_a_runge_kutta_stage_past_the_singularity_raises_singularity_error() -> None:
+    # An ArithmeticError, so that the scalar plant's ``except ArithmeticError`` (which turns
+    # any arithmetic failure of a step into Status.SINGULAR) still catches it.
+    assert issubclass(SingularityError, ArithmeticError)
+    plant = AnalyticPlant(RobotParams(link_length=0.4, mu=0.5))
+    phi = 1.01 * BETA_LIMIT / 0.5
+    with pytest.raises(SingularityError, match=r"^beta reached the singularity pi/2$"):
+        plant._rhs([0.0, 0.0, 0.0, phi, 0.5, 0.0, 0.0], 0.0, 0.0)
 
 
 def test_the_runner_wants_one_meta_dict_per_case() -> None:

@@ -29,7 +29,7 @@ from ttwr_mj import __version__
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_positive
-from ttwr_mj.core.model import BETA_LIMIT, SlipFreeModel
+from ttwr_mj.core.model import BETA_LIMIT, SingularityError, SlipFreeModel
 from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
@@ -102,7 +102,7 @@ class AnalyticPlant:
     def _rhs(self, st: list[float], tr: float, tl: float) -> list[float]:
         _, _, th, phi, v, om, _ = st
         if abs(self.model.mu * phi) >= BETA_LIMIT:
-            raise ArithmeticError("beta reached the singularity pi/2")
+            raise SingularityError("beta reached the singularity pi/2")
         env = self._envelope
         if env is not None:
             spin_r, spin_l = wheel_spins(v, om, self.model.r, self.model.d)
