@@ -47,8 +47,6 @@ DEFAULT_SPEED_SCALES = (0.5, 1.0, 2.0, 3.0)
 #: Cases that differ only in the swept friction share these (and the friction not swept)
 #: and run as one MuJoCo batch.
 GROUP_FIELDS = ("scenario", "speed_scale", "mu", "link", "t_end", "actuator", "rung")
-#: What a sweep varies: the floor's friction, or the ground patches'.
-SWEPT = ("friction", "patch_friction")
 
 
 def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
