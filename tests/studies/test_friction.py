@@ -261,3 +261,17 @@ def test_the_refinement_narrows_a_bracket_to_2_percent_in_passes_of_at_most_15_r
     done = [twin_rolled(_record(f, s)) for f, s in ((0.05, 1e-2), (0.0505, 1e-4))]
     assert refinement(case_rows(done)) == []
     assert refinement(case_rows([_record(f, s) for f, s in ((0.05, 1e-2), (0.1, 1e-4))])) == []
+
+
+def test_a_patch_the_runs_never_reach_is_said_so_not_read_as_a_demand_at_t_0() -> None:
+    # issue 29 row 7: a 2 s run of the ice patch never reaches the patch: the demand on it is
+    # unknown (NaN), and the table says why instead of "reached at t = 0.00 s"
+    from ttwr_mj.studies.friction.report import onset_table
+
+    entry = {"scenario": "ice-patch", "speed_scale": 1.0, "peak_speed_mps": 0.5,
+             "bracket": [None, 0.01], "measured": None, "predicted": math.nan,
+             "predicted_lateral": math.nan, "predicted_wheel": "tractor_left",
+             "predicted_t_s": 0.0, "ratio": None, "limit": "friction"}
+    table = onset_table({"onsets": [entry]})
+    assert "never: the runs end before any wheel is on the swept ground" in table
+    assert "t = 0.00 s" not in table

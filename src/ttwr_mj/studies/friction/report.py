@@ -31,14 +31,20 @@ def _bracket(on: Mapping[str, Any]) -> str:
 def onset_table(onset: Mapping[str, Any]) -> str:
     """Measured and predicted onset frictions side by side, as a markdown table."""
     rows = [[on["scenario"], on["speed_scale"], on["peak_speed_mps"], _bracket(on),
-             on["predicted"], on["predicted_lateral"],
-             f"{on['predicted_wheel']} at t = {on['predicted_t_s']:.2f} s", on["ratio"],
-             on["limit"]]
+             on["predicted"], on["predicted_lateral"], _reached(on), on["ratio"], on["limit"]]
             for on in onset["onsets"]]
     return markdown_table(["scenario", "speed scale", "peak speed [m/s]",
                            "measured onset (bracket)", "Coulomb mu_required",
                            "lateral only", "reached by", "measured / predicted",
                            "limit"], rows)
+
+
+def _reached(on: Mapping[str, Any]) -> str:
+    """Where the demand on the swept ground peaks, or that the runs never load it (a patch
+    the runs end before reaching: their t_end is too short for the sweep to say anything)."""
+    if not on["predicted"] > 0:
+        return "never: the runs end before any wheel is on the swept ground (t_end too short)"
+    return f"{on['predicted_wheel']} at t = {on['predicted_t_s']:.2f} s"
 
 
 SUMMARY_DERIVATION = """\
