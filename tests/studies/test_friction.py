@@ -275,3 +275,18 @@ def test_a_patch_the_runs_never_reach_is_said_so_not_read_as_a_demand_at_t_0() -
     table = onset_table({"onsets": [entry]})
     assert "never: the runs end before any wheel is on the swept ground" in table
     assert "t = 0.00 s" not in table
+
+
+def test_a_run_cut_short_while_it_rolled_counts_as_slip_free() -> None:
+    # issue 29 row 7: the README's `sweep --t-end 8` on the circle ends every case
+    # `incomplete`; slip is judged on what was run, so friction 1 (slip at the floor) is
+    # slip-free and 0.05 (slipping) is not, and the onset lies between them
+    def cut(friction: float, slip: float) -> dict:
+        rec = _record(friction, slip, status="incomplete")
+        rec["metrics"]["twin_status"] = "incomplete"
+        return rec
+
+    rows = case_rows([cut(0.05, 0.11), cut(1.0, 1.7e-4)])
+    assert [r["slip_free"] for r in rows] == [False, True]
+    [onset] = onsets(rows)
+    assert onset["bracket"] == [0.05, 1.0] and onset["limit"] == "friction"

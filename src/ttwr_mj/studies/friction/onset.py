@@ -208,7 +208,7 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     for group in _groups(rows).values():
         lo, hi = _bracket(group)
         measured = math.sqrt(lo * hi) if lo is not None and hi is not None else None
-        twin_rolled = all(r.get("twin_status") == Status.OK for r in group)
+        twin_rolled = all(r.get("twin_status") in SLIP_FREE_STATUSES for r in group)
         first = next((r for r in group if r["mu_required_wheel"]), group[0])
         swept = first["swept"]
         ground = "mu_required_floor" if swept == "friction" else "mu_required_patches"
@@ -219,7 +219,8 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "floor_friction": first["friction"], "patch_friction": first["patch_friction"],
             "measured": measured, "bracket": [lo, hi], "predicted": predicted,
             "resolution": None if measured is None else hi / lo - 1.0,
-            # the slip-free twin with the same drives fails too: the motors set the limit
+            # the slip-free twin with the same drives does not roll either (lost, stalled: not
+            # cut short by t_end): the motors set the limit
             "limit": "friction" if twin_rolled else "motors",
             # where the demand on the swept ground is reached (untouched ground: the run's)
             **{f"predicted_{name}": _either(first.get(f"{ground}_{name}"),
@@ -256,7 +257,7 @@ def refinement(rows: Sequence[Mapping[str, Any]], resolution: float = ONSET_RESO
         lo, hi = _bracket(group)
         if lo is None or hi is None or hi / lo - 1.0 <= resolution * (1 + 1e-9):
             continue
-        if not all(r.get("twin_status") == Status.OK for r in group):
+        if not all(r.get("twin_status") in SLIP_FREE_STATUSES for r in group):
             continue
         n = min(math.ceil(math.log(hi / lo) / math.log1p(resolution)) - 1, most)
         values = [float(f"{v:.6g}") for v in
