@@ -102,7 +102,7 @@ def write(out: str | Path, records: Sequence[Mapping[str, Any]], scenarios: Sequ
     # each group's setup is its grid case of the largest friction (the grid comes first and
     # in order of friction; the refinement and the ensembles reuse the group's setup)
     setups = {"|".join(map(str, group_of(r["config"]))): r["config"]["setup"] for r in records
-              if r["config"].get("stage", "grid") == "grid"}
+              if r["config"].get("stage", "grid") == "grid" and not r["config"].get("member")}
     write_sidecar(out / "cases.csv", command, {"cases": len(records), "groups": setups})
     atomic_write_json(out / "onset.json", {**onset, "provenance": provenance(command)})
     rows = case_rows(records)
