@@ -81,7 +81,7 @@ from ttwr_mj.sim.run import ENGINES, make_plant, run_scenario
 from ttwr_mj.sim.sweep import run_sweep
 from ttwr_mj.studies import controllers, paper
 from ttwr_mj.studies.compare import compare_files
-from ttwr_mj.studies.convergence import RUNGS, predicted_onsets
+from ttwr_mj.studies.convergence import FIXED, PAST, RUNGS, _round, predicted_onsets
 from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs, group_of
 from ttwr_mj.studies.friction.onset import CONFIG_FIELDS, sweep_aggregate
 from ttwr_mj.studies.mismatch.cases import plan_monte_carlo, sweep_of
@@ -104,6 +104,10 @@ RESIDUALS = {"newton_euler_residual": 1e-12}
 #: Runs that roll (validate, paper, mismatch, the slip-free friction cases): the ends of CI
 #: differ by at most 6.7e-10 (validate: trailer_radius_spread_m of the analytic circle).
 RTOL = 5e-9
+#: Fig. 3's d1 cycloid with the default drives on MuJoCo (mujoco_motor): under model 0.4.0's
+#: soft normal the ends of CI differ by 7.3e-9 in one yaw-rate error sample (the run that
+#: saturates its drives for seconds); 2e-8 is 2.7 times that.
+PAPER_RTOL = 2e-8
 #: The controllers across the ice patch, a sharp slip: 1.3e-9 between the ends of CI, 8.4e-8
 #: between the two CPUs (both the baseline's tractor_rms_m).
 CONTROLLERS_RTOL = 5e-7
@@ -277,10 +281,10 @@ def paper_slice() -> tuple[dict, dict]:
 
 def test_the_data_of_fig3_are_the_committed_ones(paper_slice, tmp_path):
     """Every number of Fig. 3: the target curve drawn, the summaries and thinned series of the
-    d1 cycloid with the dynamic and the static target on every column. The ends of CI: 8.5e-11
-    (max_gear_residual_rad)."""
+    d1 cycloid with the dynamic and the static target on every column. The ends of CI: 7.3e-9
+    (the mujoco_motor column's yaw_error, :data:`PAPER_RTOL`)."""
     committed, fresh = paper_slice
-    assert_current(differences(committed, fresh, tmp_path), "paper/fig3.json")
+    assert_current(differences(committed, fresh, tmp_path), "paper/fig3.json", PAPER_RTOL)
 
 
 # ---------------------------------------------------------------------------- friction
@@ -389,19 +393,23 @@ def test_the_ice_patch_sweep_is_the_committed_one(tmp_path):
 
 
 # ---------------------------------------------------------------------------- convergence
-def test_the_convergence_studys_predicted_onsets_and_its_ladder_are_the_committed_ones(
-        tmp_path):
-    """The convergence study's frame made again: its rungs (the settings of each) and every
-    preset's predicted onset (its slip-free twin's Coulomb demand, not chaotic: rounding
-    only), from which the frictions of its ladder and of its reference cases follow. The
-    runs themselves are the sweeps' (checked above), at other frictions."""
+def test_the_convergence_studys_ladder_and_reference_cases_are_the_committed_ones(tmp_path):
+    """The convergence study's frame made again: its rungs (the settings of each) and its
+    reference cases, whose frictions follow from every preset's predicted onset (its
+    slip-free twin's Coulomb demand, not chaotic: rounding only, far below the 4 digits the
+    frictions keep). The runs themselves are the sweeps' (checked above), at other
+    frictions."""
     name = "convergence/convergence.json"
     committed = read_json(name)
+    predicted = predicted_onsets()
+    cases = [f"{scen} x1 friction {_round(k * onset):g}" for scen, onset in predicted.items()
+             for k in PAST]
+    cases += [f"{scen} x1 friction {f:g}" for scen, f in FIXED]
+    cases += ["cycloid x2 friction 1", "ice-patch x1 friction 1"]
     fresh = {"rungs": {k: {"kind": v[0], "settings": v[1]} for k, v in RUNGS.items()},
-             "predicted": predicted_onsets()}
+             "references": sorted(cases)}
     old = {"rungs": recorded(committed, name, "rungs"),
-           "predicted": {scen: next(v["predicted"] for k, v in per.items() if k in RUNGS)
-                         for scen, per in recorded(committed, name, "onsets").items()}}
+           "references": sorted(recorded(committed, name, "references"))}
     assert_current(differences(old, json.loads(json.dumps(fresh)), tmp_path), name, RTOL)
 
 

@@ -25,10 +25,15 @@ from ttwr_mj.sim.run import run_batch_scenario
 def full_table(speed, gain, riccati, horizon: float, dt: float = 1e-3) -> np.ndarray:
     """b[1] on the whole grid at once, as Eq. 24's preview was tabulated before it was lazy."""
     a_cl = np.array([[0.0, 1.0], [0.0, 0.0]]) - np.array([[0.0], [1.0]]) @ gain
-    t_far = horizon + 30.0 / float(np.min(np.abs(np.linalg.eigvals(a_cl).real)))
+    slowest = float(np.min(np.abs(np.linalg.eigvals(a_cl).real)))
+    # from well past the horizon, or from where the forcing has died out (b = 0 after it)
+    tol = Preview.NEGLECT * Preview.ATOL * slowest / float(np.max(np.abs(riccati[:, 1])))
+    t_far = min(horizon + 30.0 / slowest, speed.quiet_after(tol))
     sol = solve_ivp(lambda t, b: -a_cl.T @ b + riccati[:, 1] * speed(t)[1], (t_far, 0.0),
-                    [0.0, 0.0], method="DOP853", rtol=1e-10, atol=1e-12, dense_output=True)
-    return sol.sol(np.arange(0.0, horizon + 2.0 * dt, dt))[1]
+                    [0.0, 0.0], method="DOP853", rtol=1e-10, atol=Preview.ATOL,
+                    dense_output=True)
+    grid = np.arange(0.0, horizon + 2.0 * dt, dt)
+    return np.where(grid <= t_far, sol.sol(grid)[1], 0.0)
 
 
 @pytest.mark.parametrize("name", ["cycloid", "circle"])

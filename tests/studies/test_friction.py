@@ -138,7 +138,9 @@ def test_a_patch_sweep_reports_the_regime_past_the_onset(tmp_path: Path) -> None
     grid = [r for r in rows if r["stage"] == "grid"]
     assert [float(r["patch_friction"]) for r in grid] == [0.02, 1.0]
     ice, dry = grid
-    assert ice["status"] in ("slipped", "lost") and dry["status"] == "ok"
+    # past the onset on ice: it skids and finishes, loses the path, or stops short of the goal
+    # (stalled: the skid cost progress the odometry counted)
+    assert ice["status"] in ("slipped", "lost", "stalled") and dry["status"] == "ok"
     # past the onset an ensemble, below it one run
     assert (int(ice["ensemble_runs"]), int(dry["ensemble_runs"])) == (4, 1)
     ensembles = json.loads((out / "ensembles.json").read_text())["cases"]
