@@ -589,6 +589,11 @@ class Polynomial(Curve):
         return {"coefficients": list(self.coefficients), "t_range": [self._t0, self._t1]}
 
 
+#: The radii [m] and laps a circle may have: beyond them its arithmetic overflows or
+#: underflows long before any robot could follow it.
+CIRCLE_RADII, MAX_LAPS = (1e-6, 1e6), 1e6
+
+
 class Circle(Curve):
     """A circle (or arc) starting at the origin with heading +x (Section 6.3).
 
@@ -609,6 +614,10 @@ class Circle(Curve):
                  turn: str = "left") -> None:
         self.radius = _positive("Circle", "radius", radius)
         self.laps = _positive("Circle", "laps", laps)
+        if not (CIRCLE_RADII[0] <= self.radius <= CIRCLE_RADII[1] and self.laps <= MAX_LAPS):
+            raise PathError(f"Circle: radius = {radius!r} m and laps = {laps!r} are out of "
+                            f"range: the radius must be in [{CIRCLE_RADII[0]:g}, "
+                            f"{CIRCLE_RADII[1]:g}] m and laps <= {MAX_LAPS:g}")
         if turn not in _TURNS:
             raise PathError(f"Circle.turn = {turn!r} is not one of {', '.join(_TURNS)}")
         self.turn = turn
