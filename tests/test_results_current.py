@@ -502,7 +502,7 @@ def decoded_frames(file: Path, count: int, height: int, width: int) -> np.ndarra
 def video_slice() -> tuple[dict, dict, dict[int, np.ndarray], np.ndarray]:
     """(committed record, fresh record, fresh frames ``FRAMES`` by index, fresh last frame)
     of videos/circle-follow, drawn as ``ttwr-mj render`` draws it
-    (:func:`ttwr_mj.studies.videos.render_frictions`: one recording, the analytic ghost, a
+    (:func:`ttwr_mj.studies.videos.render_runs`: one recording, the analytic ghost, a
     :class:`~ttwr_mj.output.video.RunView`) with the options its record holds."""
     name = "videos/circle-follow.json"
     record = read_json(name)

@@ -34,7 +34,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
 
     for module, name in ((ttwr_mj.cli.simulate, "run_scenario"),
                          (ttwr_mj.cli.validate, "validate"), (friction, "run_study"),
-                         (paper, "reproduce"), (ttwr_mj.cli.render, "render_frictions")):
+                         (paper, "reproduce"), (ttwr_mj.cli.render, "render_runs")):
         monkeypatch.setattr(module, name, started)
 
 

@@ -72,6 +72,29 @@ def test_a_seeded_random_policy_rolls_out_and_renders_as_ttwr_mj_render_draws(en
     assert 0.0 < info["progress"] < 1.0
 
 
+@pytest.mark.render
+@pytest.mark.parametrize("engine", ["analytic", "tyre"])
+def test_another_engine_renders_the_mujoco_model_posed_from_its_run(engine):
+    """On a plant without a MuJoCo state the frame is the MuJoCo model posed from the
+    plant's samples (output/pose.py): a picture, and the robot moved between two frames."""
+    scenario = replace(preset("cycloid"), t_end=0.4)  # a short ghost: a test of seconds
+    env = gym.make(ENV_ID, engine=engine, scenario=scenario, render_mode="rgb_array",
+                   width=64, height=48)
+    env.reset()
+    first = env.render()
+    controller = make_controller(scenario)
+    controller.reset(scenario)
+    info = {"observation": env.unwrapped.plant.measure()}
+    for _ in range(150):  # 0.3 s
+        _, _, terminated, truncated, info = env.step(np.array(controller(info["observation"])))
+        assert not (terminated or truncated)
+    frame = env.render()
+    env.close()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10.0  # not blank
+    assert np.abs(frame.astype(float) - first).mean() > 0.1  # it moved, the traces grew
+
+
 @pytest.mark.parametrize(("kwargs", "action", "match"), [
     ({}, np.array([1.0]), r"action = array\(\[1\.\]\) has shape \(1,\): must be \(2,\)"),
     ({}, [math.nan, 0.0], r"action = \[nan, 0\.0\] must be finite torques"),

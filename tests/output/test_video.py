@@ -149,7 +149,30 @@ def test_a_montage_puts_each_friction_in_its_own_panel(gl: None, tmp_path: Path)
     assert [run["friction"] for run in meta["runs"]] == [1.0, 0.05]
 
 
+@pytest.mark.render
+def test_two_engines_render_side_by_side_each_in_its_own_panel(
+        gl: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """MuJoCo live beside the tyre plant posed from its trajectory: one video, a panel per
+    engine, as many frames as a MuJoCo run of the same length (t = 0, 1/30, ..., 0.2 s)."""
+    monkeypatch.setenv("MUJOCO_GL", GL_ENV["MUJOCO_GL"])
+    out = tmp_path / "engines.mp4"
+    assert main(["render", "--scenario", "cycloid", "--engine", "mujoco", "tyre",
+                 "--duration", "0.2", "--width", "64", "--height", "48", "--out",
+                 str(out)]) == 0
+    video, _ = read_video(out, tmp_path / "frames")
+    assert video.shape == (7, 48, 128, 3)  # two 64 x 48 panels side by side
+    left, right = video[:, :, :64].astype(float), video[:, :, 64:].astype(float)
+    assert min(panel.std() for panel in right) > 10.0  # the posed robot: a picture
+    assert np.abs(left - right).mean() > 0.1  # the labels differ: MuJoCo and tyre
+    assert np.abs(right[-1] - right[0]).mean() > 0.1  # the posed robot moved
+    meta = json.loads((tmp_path / "engines.json").read_text())
+    assert meta["engines"] == ["mujoco", "tyre"]
+    assert [run["frames"] for run in meta["runs"]] == [7, 7]
+
+
 @pytest.mark.parametrize(("args", "message"), [
+    (["--engine", "mujoco", "bogus"], r"argument --engine: invalid choice: 'bogus' \(choose "
+                                      r"from '?analytic'?, '?mujoco'?, '?tyre'?\)"),
     (["--width", "4000"], r"argument --width: 4000 is out of range: must be an even integer "
                           r"in \[16, 1920\]"),
     (["--height", "2000"], r"argument --height: 2000 is out of range: .*\[16, 1080\]"),

@@ -312,7 +312,7 @@ def add_video_arguments(parser: argparse.ArgumentParser) -> None:
                         help="one panel per ground friction, side by side (e.g. "
                              "1.0,0.3,0.1,0.03: a 2 x 2 grid)")
     parser.add_argument("--out", type=Path, help="video file, .mp4 (default "
-                        f"{RUNS}/videos/SCENARIO-CAMERA[-montage].mp4)")
+                        f"{RUNS}/videos/SCENARIO-CAMERA[-montage][-ENGINES].mp4)")
     parser.add_argument("--poster", type=Path,
                         help="PNG of the last frame, .png (default the video's name with .png)")
 

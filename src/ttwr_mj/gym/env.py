@@ -52,10 +52,13 @@ starts displaced sideways and turned by uniform draws from [-d, d] (default no n
 reset is the scenario's start).
 
 ``render_mode="rgb_array"``: :meth:`~PathTrackingEnv.render` returns the current state as
-``ttwr-mj render`` draws it (:func:`ttwr_mj.output.video.live_frame`: the MuJoCo scene
+``ttwr-mj render`` draws it (:class:`ttwr_mj.output.video.RunView`: the MuJoCo scene
 offscreen, the path, the traces of P and Q, the slip-free ghost, the contacts coloured by
-slip, the text), ``width`` x ``height`` px; on any other engine than MuJoCo (the analytic,
-the tyre plant) the MuJoCo model of the same robot is drawn at that plant's pose.
+slip where the engine has contacts, the text), ``width`` x ``height`` px. The environment
+keeps the plant's sample of every step (:meth:`~ttwr_mj.plants.base.Plant.sample`, which
+changes no state); on MuJoCo the frame is the plant's live state, on any other engine (the
+analytic, the tyre plant) the MuJoCo model of the same robot posed from those samples'
+columns (:class:`ttwr_mj.output.pose.Poser`: its pose, hitch, gear and wheel spins).
 """
 
 from __future__ import annotations
@@ -74,6 +77,7 @@ from ttwr_mj.core.metrics import Progress
 from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output import video
+from ttwr_mj.output.pose import Poser
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.engines import ANALYTIC, MUJOCO, get
@@ -90,9 +94,6 @@ OBSERVATION_NAMES = ("lateral_p", "heading_p", "lateral_q", "heading_q", "v", "o
 #: the default drives' 2.55 N m, above what the paper's controller asks at speed scale 1
 #: (at most 2.08 N m in the rolling cases of results/friction/cases.csv).
 IDEAL_TORQUE_LIMIT = 10.0
-#: The columns of the trace a rendered frame draws (and its text shows), from each step's
-#: observation: on another engine the MuJoCo model drawn at its pose is at rest.
-_TRACED = ("t", "x", "y", "x0", "y0", "v", "phi")
 #: The terms of the reward, as ``info["reward_terms"]`` names them.
 REWARD_TERMS = ("lateral_p", "lateral_q", "along", "torque")
 
@@ -176,12 +177,14 @@ class PathTrackingEnv(gym.Env):
         self._goal = self.scenario.path.position(self.scenario.path.length)
         self._obs: Observation | None = None
         self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
-        # render_mode "rgb_array": the renderer, the plant it draws, the slip-free ghost and
-        # the trace of P and Q, made at the first render (width and height checked then)
+        # render_mode "rgb_array": the renderer, the MuJoCo plant it draws (this one, or a
+        # Poser of one), the slip-free ghost, made at the first render (width and height
+        # checked then); the plant's samples since the reset, decoded in blocks as they come
         self.width, self.height = width, height
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.plant.control_period}
         self._view: tuple[Any, Any, Any] | None = None
-        self._trace: dict[str, list[float]] = {c: [] for c in _TRACED}
+        self._samples: list[Any] = []
+        self._rows: list[np.ndarray] = []
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -198,9 +201,9 @@ class PathTrackingEnv(gym.Env):
         self._obs = self.plant.measure()
         self._progress = Progress(path)
         self._status, self._message, self._terms = "", "", dict.fromkeys(REWARD_TERMS, 0.0)
-        for column in self._trace.values():
-            column.clear()
-        self._extend_trace(self._obs)
+        self._samples.clear()
+        self._rows.clear()
+        self._keep_sample()
         vector, _, foot = self._vector(self._obs)
         self._progress.update((self._obs.x, self._obs.y), foot)
         return vector, self._info("")
@@ -229,7 +232,7 @@ class PathTrackingEnv(gym.Env):
                 str(failure[0]), failure[1])
             return vector, torque, True, False, self._info("failed")
         self._obs = obs
-        self._extend_trace(obs)
+        self._keep_sample()
         vector, lag, foot = self._vector(obs)
         self._progress.update((obs.x, obs.y), foot)
         scale = -dt / CRITERIA.path_tolerance ** 2
@@ -261,13 +264,21 @@ class PathTrackingEnv(gym.Env):
             return None
         if self._obs is None:
             raise gym.error.ResetNeeded("call reset() before render()")
-        renderer, plant, ghost = self._view or self._open_view()
-        if plant is not self.plant:  # another engine: its pose on the MuJoCo model
-            o = self._obs
-            plant.reset(o.x, o.y, o.theta, o.phi)
+        renderer, drawn, ghost = self._view or self._open_view()
+        if self._samples:
+            self._rows.append(self.plant.decode(self._samples))
+            self._samples.clear()
+        table = np.concatenate(self._rows)
+        data = {c: table[:, i] for i, c in enumerate(self.plant.columns)}
         status = Status(self._status) if self._status else Status.OK
-        return video.live_frame(renderer, plant, self.scenario.path, ghost, self._trace,
-                                status, self._message)
+        if isinstance(drawn, Poser):  # another engine: its run on the MuJoCo model
+            recording = drawn.recording(data, status, self._message)
+        else:  # only the last (the current) state is drawn
+            qpos = np.broadcast_to(drawn.data.qpos, (len(table), drawn.model.nq))
+            recording = video.recording_of(drawn, qpos, data, status, self._message)
+        view = video.RunView(renderer, recording, self.scenario.path, ghost, "follow",
+                             contacts=get(self.engine).capabilities.contacts)
+        return view.frame(len(recording) - 1)
 
     def close(self) -> None:
         if self._view is not None:
@@ -325,16 +336,16 @@ class PathTrackingEnv(gym.Env):
         right, left = np.clip(torques, self.action_space.low, self.action_space.high).tolist()
         return right, left
 
-    def _extend_trace(self, obs: Observation) -> None:
+    def _keep_sample(self) -> None:
         if self.render_mode is not None:
-            for column in _TRACED:
-                self._trace[column].append(float(getattr(obs, column)))
+            self._samples.append(self.plant.sample())
 
     def _open_view(self) -> tuple[Any, Any, Any]:
-        """The renderer, the MuJoCo plant it draws (this one, or on another engine a
-        MuJoCo plant of the same robot) and the ghost (the slip-free run of the scenario)."""
-        plant = self.plant if isinstance(self.plant, MujocoPlant) \
-            else make_plant(self.scenario, MUJOCO.name)
+        """The renderer, what it draws (this MuJoCo plant, or on another engine a
+        :class:`~ttwr_mj.output.pose.Poser` of a MuJoCo plant of the same robot) and the
+        ghost (the slip-free run of the scenario)."""
+        live = isinstance(self.plant, MujocoPlant)
+        plant = self.plant if live else make_plant(self.scenario, MUJOCO.name)
         max_width, max_height = video.offscreen_buffer(plant.model_file)
         for name, value, most in (("width", self.width, max_width),
                                   ("height", self.height, max_height)):
@@ -346,7 +357,7 @@ class PathTrackingEnv(gym.Env):
                                      valid=f"an integer in [16, {most}]")
         renderer = video.open_renderer(plant.model, self.width, self.height)
         ghost = run_scenario(self.scenario, ANALYTIC.name)
-        self._view = (renderer, plant, ghost)
+        self._view = (renderer, plant if live else Poser(plant), ghost)
         return self._view
 
 

@@ -2,8 +2,10 @@
 ghost of the slip-free analytic robot, contacts coloured by slip, and a text overlay.
 
 This module draws; it runs nothing. A :class:`Recording` (the MuJoCo state ``qpos`` and the
-plant's columns at the frame times) comes from :func:`ttwr_mj.studies.videos.record`, which runs
-the closed loop, or from :func:`recording_of` for a plant stepped by someone else.
+plant's columns at the frame times) has two sources: a MuJoCo run's live state
+(:func:`ttwr_mj.studies.videos.record`, which runs the closed loop, or :func:`recording_of`
+for a plant stepped by someone else, the Gymnasium environment) and the trajectory of any
+engine, on which :class:`ttwr_mj.output.pose.Poser` poses the MuJoCo model of the same robot.
 :class:`RunView` replays a recording: ``qpos`` into its own ``MjData``, ``mj_forward``,
 ``Renderer.update_scene``, the overlays appended to ``scene.geoms`` (``mjv_initGeom`` /
 ``mjv_connector``), ``render``, and the text drawn onto the pixels with Pillow (the Python
@@ -77,6 +79,7 @@ _RGBA = {
 }
 _LEGEND = (("path", "target path"), ("P", "P"), ("Q", "Q"), ("ghost", "slip-free"),
            ("rolls", "rolls"), ("slips", "slips"), ("lifted", "no contact"))
+_CONTACT_LEGEND = 4  # the legend's entries before the contacts'
 _Z_PATH, _Z_TRACE = 0.002, 0.004  # [m] heights of the floor lines above the floor
 _EYE = np.eye(3).ravel()
 _ZERO = np.zeros(3)
@@ -219,25 +222,6 @@ def recording_of(plant: MujocoPlant, qpos: np.ndarray, data: dict[str, np.ndarra
                      patch_friction=tuple(p.friction for p in plant.patches))
 
 
-def live_frame(renderer: mujoco.Renderer, plant: MujocoPlant, path: Curve, ghost: Trajectory,
-               trace: dict[str, Sequence[float]], status: Status = Status.OK,
-               message: str = "", camera: str = "follow") -> np.ndarray:
-    """The frame of ``plant``'s current state, drawn as :class:`RunView` draws a recording's
-    (the path, the traces, the slip-free ``ghost``, the contacts and the text), for a run
-    stepped by someone else (the Gymnasium environment): ``trace`` holds trajectory columns
-    of every step so far, the current state last (at least t, x, y, x0 and y0 [s, m]), which
-    replace the plant's; the other columns (the contacts) are the plant's current state."""
-    row = dict(zip(plant.columns, plant.decode([plant.sample()])[0].tolist(), strict=True))
-    n = len(trace["t"])
-    data = {c: np.full(n, value) for c, value in row.items()}
-    for column, values in trace.items():
-        data[column] = np.asarray(values, dtype=float)
-    qpos = np.broadcast_to(plant.data.qpos, (n, plant.model.nq))  # only the last is drawn
-    view = RunView(renderer, recording_of(plant, qpos, data, status, message), path,
-                   ghost, camera)
-    return view.frame(n - 1)
-
-
 # ---------------------------------------------------------------------------- pictures
 def _rgba(key: str) -> np.ndarray:
     return np.array(_RGBA[key], dtype=np.float32)
@@ -264,12 +248,23 @@ class RunView:
         as translucent boxes at its poses interpolated to the frame times.
     camera:
         One of :data:`CAMERAS`.
+    contacts:
+        Whether the run's engine has contacts (its
+        :class:`~ttwr_mj.sim.engines.Capabilities`): their spheres, the largest slip, the
+        ground's friction and their legend are drawn only then (the recording then holds the
+        contact columns).
+    label:
+        A first line of the text (the engine's title, where views of several engines stand
+        side by side); none if empty.
     """
 
     def __init__(self, renderer: mujoco.Renderer, recording: Recording, path: Curve,
-                 ghost: Trajectory, camera: str) -> None:
+                 ghost: Trajectory, camera: str, *, contacts: bool = True,
+                 label: str = "") -> None:
         self.renderer = renderer
         self.recording = recording
+        self.contacts = contacts
+        self.label = label
         m = recording.model
         robot = recording.robot
         self.camera = (follow_camera(m, robot.link_length) if camera == "follow"
@@ -300,7 +295,7 @@ class RunView:
         self._ghost = {c: np.interp(d["t"], ghost["t"], ghost[c])
                        for c in ("x", "y", "theta", "x0", "y0", "theta0")}
         self._slip = np.max([np.hypot(d[f"lat_slip_{w}"], d[f"long_slip_{w}"])
-                             for w in WHEELS], axis=0)
+                             for w in WHEELS], axis=0) if contacts else None
         self._last: tuple[int, np.ndarray] | None = None
 
     @staticmethod
@@ -324,7 +319,8 @@ class RunView:
         for (points, kept), key in zip(self._traces, ("P", "Q"), strict=True):
             self._polyline(scene, points[[*kept[kept < k], k]], key)
         self._draw_ghost(scene, k)
-        self._draw_contacts(scene, k)
+        if self.contacts:
+            self._draw_contacts(scene, k)
         image = self._annotate(self.renderer.render(), k)
         self._last = (k, image)
         return image
@@ -379,16 +375,18 @@ class RunView:
 
     def _annotate(self, pixels: np.ndarray, k: int) -> np.ndarray:
         rec, d = self.recording, self.recording.data
-        ground = f"friction {rec.friction:g}"
-        if self._patches:
+        ground = f"friction {rec.friction:g}" if self.contacts else "no contacts: slip-free"
+        if self._patches and self.contacts:
             ground += "; patches " + ", ".join(f"{f:g}" for f in self._patches)
         lines = [
+            *([self.label] if self.label else []),
             ground,
             f"t {d['t'][k]:6.2f} s   v {d['v'][k]:+.2f} m/s",
             f"phi {math.degrees(d['phi'][k]):+6.1f} deg  beta {math.degrees(d['beta'][k]):+6.1f}"
             " deg",
-            f"max slip {self._slip[k]:.2g} m/s (slips > {self.threshold:.2g})",
         ]
+        if self._slip is not None:
+            lines.append(f"max slip {self._slip[k]:.2g} m/s (slips > {self.threshold:.2g})")
         font = self._font
         if k == len(self) - 1 and rec.status != Status.OK:
             chars = max(10, int(pixels.shape[1] / (0.55 * font.size)))
@@ -403,7 +401,7 @@ class RunView:
         for i, line in enumerate(lines):
             draw.text((pad, pad + i * step), line, font=font, fill=(255, 255, 255))
         x, y = pad, image.height - step
-        for key, label in _LEGEND:
+        for key, label in _LEGEND if self.contacts else _LEGEND[:_CONTACT_LEGEND]:
             colour = tuple(round(255 * c) for c in _RGBA[key][:3])
             draw.rectangle((x, y + pad, x + font.size - 2 * pad, y + font.size - pad),
                            fill=colour)

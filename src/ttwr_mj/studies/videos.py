@@ -1,19 +1,22 @@
-"""Videos of MuJoCo runs, a study: run the scenario at each ground friction and draw the runs
-side by side (:func:`render_frictions`, ``ttwr-mj render``).
+"""Videos of runs, a study: run the scenario on each engine at each ground friction and draw
+the runs side by side (:func:`render_runs`, ``ttwr-mj render``).
 
 Simulation and picture are separate steps. :func:`record` runs the closed loop once
 (:func:`~ttwr_mj.sim.loop.run_closed_loop`, the same controller as ``ttwr-mj simulate``)
 through a :class:`FrameRecorder`, a plant proxy that keeps the MuJoCo state ``qpos`` and the
 plant's :meth:`~ttwr_mj.plants.mujoco.plant.MujocoPlant.sample` at the frame times
 t_k = k / fps (at the control step nearest to each, within half a control period), so the
-frame rate does not depend on the physics step; :mod:`ttwr_mj.output.video` draws the
-recordings (:class:`~ttwr_mj.output.video.RunView`) and encodes the video.
+frame rate does not depend on the physics step. A run of another engine (the slip-free
+plant, the tyre plant) poses the MuJoCo model from its trajectory instead
+(:func:`ttwr_mj.output.pose.posed_recording`). :mod:`ttwr_mj.output.video` draws the
+recordings of both sources alike (:class:`~ttwr_mj.output.video.RunView`) and encodes the
+video.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +25,7 @@ import numpy as np
 
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
+from ttwr_mj.output.pose import posed_recording
 from ttwr_mj.output.video import (
     Recording,
     RunView,
@@ -31,10 +35,11 @@ from ttwr_mj.output.video import (
     write_video,
 )
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
+from ttwr_mj.sim.engines import ANALYTIC, MUJOCO, get
 from ttwr_mj.sim.run import make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
-__all__ = ["FrameRecorder", "record", "render_frictions"]
+__all__ = ["FrameRecorder", "Run", "record", "render_runs"]
 
 
 class FrameRecorder:
@@ -93,38 +98,69 @@ def record(plant: MujocoPlant, scenario: Scenario, fps: float, t_end: float) -> 
     return recording_of(plant, np.array(recorder.qpos), data, traj.status, traj.message)
 
 
+@dataclass(frozen=True)
+class Run:
+    """One panel of a video: the engine that ran it (a registered name) and its recording."""
 
-def render_frictions(scenario: Scenario, frictions: Sequence[float], out: str | Path, *,
-                     camera: str = "follow", width: int = 640, height: int = 480,
-                     fps: float = 30.0, quality: str = "fast",
-                     t_end: float | None = None) -> tuple[list[Recording], np.ndarray]:
-    """Run the scenario on MuJoCo at each ground friction and write one video of the runs side
-    by side (one run: a plain video) to ``out``.
+    engine: str
+    recording: Recording
 
-    Every renderer is opened before the first simulation, so a missing OpenGL backend
+
+def render_runs(scenario: Scenario, out: str | Path, *, engines: Sequence[str] = ("mujoco",),
+                frictions: Sequence[float] | None = None, camera: str = "follow",
+                width: int = 640, height: int = 480, fps: float = 30.0, quality: str = "fast",
+                t_end: float | None = None) -> tuple[list[Run], np.ndarray]:
+    """Run the scenario on each engine at each ground friction and write one video of the
+    runs side by side (one run: a plain video) to ``out``.
+
+    The panels go friction by friction (default: the scenario's friction only), engine by
+    engine within each. An engine whose plant is the MuJoCo plant is recorded live
+    (:func:`record`: its contact state); any other's trajectory poses the MuJoCo model of the
+    same robot (:class:`~ttwr_mj.output.pose.Poser`), with the same overlays, the contacts
+    only where the engine has them (:class:`~ttwr_mj.sim.engines.Capabilities`). With two
+    engines or more each panel names its engine. Every renderer is opened before the first
+    simulation, so a missing OpenGL backend
     (:class:`~ttwr_mj.output.video.GLUnavailableError`) fails at once. Each panel has
     ``width`` x ``height`` px and shows the analytic ghost (friction plays no part in it: one
-    analytic run for all). The run stops at ``t_end`` [s] (default: the scenario's duration)
+    analytic run for all). The runs stop at ``t_end`` [s] (default: the scenario's duration)
     or at the goal (:func:`ttwr_mj.sim.loop.at_goal`).
+
+    Raises
+    ------
+    ParameterError
+        An engine that is not registered (:func:`ttwr_mj.sim.engines.get`) or that cannot
+        run the scenario (:func:`ttwr_mj.sim.engines.check_scenario`).
 
     Returns
     -------
-    The recordings, one per friction, and the last frame of the video (for a poster).
+    The runs, one per panel, and the last frame of the video (for a poster).
     """
     t_end = scenario.duration if t_end is None else min(t_end, scenario.duration)
-    runs = [replace(scenario, ground=replace(scenario.ground, friction=f)) for f in frictions]
-    plants = [make_plant(run, "mujoco") for run in runs]
+    frictions = (scenario.ground.friction,) if frictions is None else frictions
+    runs = [(engine, replace(scenario, ground=replace(scenario.ground, friction=f)))
+            for f in frictions for engine in engines]
+    plants = [make_plant(run, engine) for engine, run in runs]
+    drawn = [plant if isinstance(plant, MujocoPlant) else make_plant(run, MUJOCO.name)
+             for plant, (_, run) in zip(plants, runs, strict=True)]
     renderers: list[mujoco.Renderer] = []
     try:
-        for plant in plants:
+        for plant in drawn:
             renderers.append(open_renderer(plant.model, width, height, quality))
-        recordings = [record(plant, run, fps, t_end)
-                      for plant, run in zip(plants, runs, strict=True)]
-        ghost = run_scenario(scenario, "analytic", t_end=t_end)
-        views = [RunView(r, rec, scenario.path, ghost, camera)
-                 for r, rec in zip(renderers, recordings, strict=True)]
+        done = []
+        for plant, model, (engine, run) in zip(plants, drawn, runs, strict=True):
+            if plant is model:
+                recording = record(plant, run, fps, t_end)
+            else:
+                traj = run_scenario(run, engine, plant=plant, t_end=t_end)
+                recording = posed_recording(model, traj, fps)
+            done.append(Run(engine, recording))
+        ghost = run_scenario(scenario, ANALYTIC.name, t_end=t_end)
+        views = [RunView(r, run.recording, scenario.path, ghost, camera,
+                         contacts=get(run.engine).capabilities.contacts,
+                         label=get(run.engine).title if len(engines) > 1 else "")
+                 for r, run in zip(renderers, done, strict=True)]
         last = write_video(out, video_frames(views), fps)
     finally:
         for renderer in renderers:
             renderer.close()
-    return recordings, last
+    return done, last
