@@ -55,6 +55,11 @@ STEPS: dict[str, tuple[str, ...]] = {
     "video-montage": ("render", "--scenario", "circle", "--duration", "20",
                       "--montage-friction", "1.0,0.05,0.02,0.01", "--width", "320",
                       "--height", "240", "--out", "{out}/videos/circle-follow-montage.mp4"),
+    # MuJoCo (live) beside the tyre plant (the MuJoCo model posed from its trajectory), the
+    # whole cycloid (601 frames, two 640x480 panels): about 2.5 min wall (50 s of CPU) on 2
+    # busy cores and 1.6 MB, extrapolated from --duration 2 and 5 of the same command
+    "video-engines": ("render", "--scenario", "cycloid", "--engine", "mujoco", "tyre",
+                      "--out", "{out}/videos/engines-cycloid.mp4"),
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 
