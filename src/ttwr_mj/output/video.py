@@ -179,19 +179,21 @@ def simplify(points: np.ndarray, tolerance: float) -> np.ndarray:
 # ---------------------------------------------------------------------------- recording
 @dataclass(frozen=True)
 class Recording:
-    """The MuJoCo state at the frame times of one closed-loop run.
+    """The MuJoCo state at the frame times of one closed-loop run: a MuJoCo run's own, or
+    the MuJoCo model posed from another engine's run (:class:`ttwr_mj.output.pose.Poser`).
 
     Attributes
     ----------
     model:
-        The compiled model the run used (replay ``qpos`` on it).
+        The compiled model the run used, or the one posed (replay ``qpos`` on it).
     robot:
         Its parameters.
     qpos:
         (N, nq) generalised positions at the frame times.
     data:
-        The plant's columns (``MujocoPlant.columns``: t, x, y, ..., lat_slip_*, long_slip_*,
-        load_*) at the frame times, each (N,).
+        The run's plant's columns (``MujocoPlant.columns``: t, x, y, ..., lat_slip_*,
+        long_slip_*, load_*; those of the plant of another engine) at the frame times, each
+        (N,).
     friction:
         Ground friction coefficient of the run.
     patch_friction:
