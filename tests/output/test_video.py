@@ -49,6 +49,36 @@ def test_an_offscreen_frame_renders_in_the_test_process(gl: None) -> None:
         renderer.close()
 
 
+@pytest.mark.parametrize(("quality", "features", "flags", "samples", "shadow"), [
+    ("fast", None, (False, False, False), 0, 4096),
+    ("full", None, (True, True, True), 4, render.SHADOW_MAP),
+    ("fast", ("reflection",), (False, True, False), 0, 4096),
+    ("fast", ("multisample", "skybox"), (False, False, True), 4, 4096),
+])
+def test_a_renderer_draws_the_features_of_its_quality_or_those_named(
+        gl: None, quality: str, features: tuple[str, ...] | None,
+        flags: tuple[bool, bool, bool], samples: int, shadow: int) -> None:
+    """Each feature the bench times alone is the one switched on, and only it (the scene's
+    flags, the offscreen multisampling, the shadow map: 4096 is MuJoCo's default)."""
+    model = mujoco.MjModel.from_xml_string("<mujoco/>")
+    renderer = render.open_renderer(model, 16, 16, quality, features)
+    try:
+        got = tuple(bool(renderer.scene.flags[getattr(mujoco.mjtRndFlag, f)])
+                    for f in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX"))
+        assert got == flags
+        view = renderer.model
+        assert (view.vis.quality.offsamples, view.vis.quality.shadowsize) == (samples, shadow)
+        assert model.vis.quality.offsamples == 4  # the caller's model is left as it was
+    finally:
+        renderer.close()
+
+
+def test_an_unknown_feature_is_refused_naming_it() -> None:
+    with pytest.raises(ValueError, match="'shadows'.*shadow, reflection"):
+        render.open_renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 16, 16,
+                            features=("shadows",))
+
+
 def test_the_tests_choose_the_backend_as_the_command_does() -> None:
     """In a shell without MUJOCO_GL, ``ttwr-mj render`` picks EGL by itself; the tests must
     too, or the in-process video tests skip on a machine that can render."""

@@ -3,14 +3,25 @@ as ``ttwr-mj render`` makes them."""
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 from functools import partial
 from pathlib import Path
 
 from ttwr_mj.bench.report import cpu_seconds, timed
-from ttwr_mj.output.video import RunView, open_renderer, video_frames, write_video
+from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.output.video import (
+    FEATURES,
+    Recording,
+    RunView,
+    open_renderer,
+    video_frames,
+    write_video,
+)
+from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import make_plant, run_scenario
+from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.videos import record
 
 
@@ -41,7 +52,37 @@ def measure(quick: bool) -> dict[str, float]:
             cpu = cpu_seconds() - cpu
         out[f"render_fps_640x480{suffix}"] = len(view) / seconds
         out[f"render_cpu_ms_per_frame_640x480{suffix}"] = 1e3 * cpu / (repeat * len(view))
+    out |= _features(plant, recording, scenario, ghost, repeat)
     return out
+
+
+def _features(plant: MujocoPlant, recording: Recording, scenario: Scenario, ghost: Trajectory,
+              repeat: int) -> dict[str, float]:
+    """Where the time of ``full`` goes: the drawing time [ms] per frame (no encoding) with no
+    feature (``render_ms_per_frame_640x480_none``), with each of
+    :data:`~ttwr_mj.output.video.FEATURES` alone and with all (``_all``), the sets timed in
+    turn within each repeat so that the machine's load falls on all alike (median)."""
+    sets = {"none": (), **{f: (f,) for f in FEATURES}, "all": FEATURES}
+    renderers = {name: open_renderer(plant.model, 640, 480, features=fs)
+                 for name, fs in sets.items()}
+    try:
+        views = {name: RunView(r, recording, scenario.path, ghost, "follow")
+                 for name, r in renderers.items()}
+        times: dict[str, list[float]] = {name: [] for name in sets}
+        for _ in range(repeat):
+            for name, view in views.items():
+                seconds, _ = timed(partial(_draw, view), 1)
+                times[name].append(1e3 * seconds / len(view))
+    finally:
+        for r in renderers.values():
+            r.close()
+    return {f"render_ms_per_frame_640x480_{name}": statistics.median(t)
+            for name, t in times.items()}
+
+
+def _draw(view: RunView) -> None:
+    for k in range(len(view)):
+        view.frame(k)
 
 
 def _encode(view: RunView, path: Path, fps: float) -> None:

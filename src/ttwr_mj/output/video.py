@@ -62,8 +62,16 @@ CAMERAS = ("follow", "overview")
 FOLLOW_DISTANCE = (1.2, 1.5)  # follow camera distance [m] = 1.2 + 1.5 x link length a
 GHOST_SCALE = 1.15  # the ghost's boxes are this much larger than the chassis, to show as a shell
 #: ``fast``: no shadows, reflections, skybox or multisampling (30 frames/s at 640x480 on two
-#: CPU cores with llvmpipe); ``full``: all four, multisampling as the model sets it.
+#: CPU cores with llvmpipe); ``full``: all four, multisampling as the model sets it and a
+#: shadow map of :data:`SHADOW_MAP` px. Each feature's cost per frame is measured by
+#: ``ttwr-mj bench --only render`` (``render_ms_per_frame_640x480_<feature>``).
 QUALITIES = ("fast", "full")
+#: The rendering features of ``full`` that ``fast`` leaves out: the scene flags and the
+#: offscreen multisampling.
+FEATURES = ("shadow", "reflection", "skybox", "multisample")
+#: [px] The side of the shadow map at ``full``: MuJoCo's default 4096 costs about twice the
+#: frame time of 1024 on llvmpipe (bench), and a 640x480 frame resolves no finer shadow edge.
+SHADOW_MAP = 1024
 LINE_TOLERANCE = 0.005  # [m] polylines drawn within this distance of the true curves
 CRF = 30  # H.264 constant rate factor: small files, the scene is mostly flat colour
 X264_PRESET = "veryfast"  # a third of the encoding time of the default (medium)
@@ -96,21 +104,29 @@ def offscreen_buffer(scene: str | Path = names.DEFAULT_MODEL) -> tuple[int, int]
 
 
 def open_renderer(model: mujoco.MjModel, width: int, height: int,
-                  quality: str = "fast") -> mujoco.Renderer:
+                  quality: str = "fast", features: Sequence[str] | None = None
+                  ) -> mujoco.Renderer:
     """An offscreen renderer of ``width`` x ``height`` px in ``quality`` (see
-    :data:`QUALITIES`); a failure to create the OpenGL context raises
+    :data:`QUALITIES`), or with just ``features`` (a subset of :data:`FEATURES`, for the
+    bench's cost of each); a failure to create the OpenGL context raises
     :class:`GLUnavailableError`.
 
     The renderer draws a copy of ``model``: the multisampling of the offscreen buffer
-    (``vis.quality.offsamples``, 4 in MuJoCo's default, about 60 % of the drawing time on
-    llvmpipe) is read from the model when the context is made, and ``fast`` turns it off.
+    (``vis.quality.offsamples``, 4 in MuJoCo's default) and the shadow map's size are read
+    from the model when the context is made; ``fast`` turns multisampling off.
     """
     if quality not in QUALITIES:
         raise ValueError(f"quality = {quality!r} is not one of {', '.join(QUALITIES)}")
-    full = quality == "full"
+    if features is None:
+        features = FEATURES if quality == "full" else ()
+    unknown = sorted(set(features) - set(FEATURES))
+    if unknown:
+        raise ValueError(f"features = {unknown!r} are not among {', '.join(FEATURES)}")
     view_model = copy.copy(model)
-    if not full:
+    if "multisample" not in features:
         view_model.vis.quality.offsamples = 0
+    if "shadow" in features:
+        view_model.vis.quality.shadowsize = min(int(model.vis.quality.shadowsize), SHADOW_MAP)
     try:
         renderer = mujoco.Renderer(view_model, height=height, width=width)
     except Exception as exc:  # the GL backends fail in many ways (FatalError, ImportError, ...)
@@ -119,8 +135,9 @@ def open_renderer(model: mujoco.MjModel, width: int, height: int,
             f"no offscreen OpenGL context with MUJOCO_GL={backend!r} "
             f"({type(exc).__name__}: {exc}); {gl.advice(backend)}"
         ) from exc
-    for flag in ("mjRND_SHADOW", "mjRND_REFLECTION", "mjRND_SKYBOX"):
-        renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = full
+    for feature, flag in (("shadow", "mjRND_SHADOW"), ("reflection", "mjRND_REFLECTION"),
+                          ("skybox", "mjRND_SKYBOX")):
+        renderer.scene.flags[getattr(mujoco.mjtRndFlag, flag)] = feature in features
     return renderer
 
 
