@@ -74,7 +74,7 @@ def test_a_renderer_draws_the_features_of_its_quality_or_those_named(
 
 
 def test_an_unknown_feature_is_refused_naming_it() -> None:
-    with pytest.raises(ValueError, match="'shadows'.*shadow, reflection"):
+    with pytest.raises(ValueError, match=r"'shadows'.*shadow, reflection"):
         render.open_renderer(mujoco.MjModel.from_xml_string("<mujoco/>"), 16, 16,
                             features=("shadows",))
 
