@@ -11,7 +11,7 @@ import pytest
 
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.sim.config import load_scenario, preset, scenario_file
-from ttwr_mj.studies.tyre_onset import creep_tolerance, tyre_onset
+from ttwr_mj.studies.tyre.onset import creep_tolerance, tyre_onset
 
 
 @pytest.mark.parametrize(("name", "t_end"), [("circle", 3.0), ("cycloid", 1.0)])

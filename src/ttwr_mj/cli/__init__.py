@@ -37,6 +37,7 @@ COMMANDS = {
     "sweep": "sweep",
     "convergence": "convergence",
     "cross-validate": "cross_validate",
+    "tyre": "tyre",
     "monte-carlo": "monte_carlo",
     "render": "render",
     "reproduce": "reproduce",

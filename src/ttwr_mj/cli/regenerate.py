@@ -68,6 +68,10 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # regular tier's hour no longer holds
     "cross-validation": ("cross-validate", "--ice-patch", "scenarios/ice-patch.toml",
                          "--out", "{out}/cross-validation"),
+    # the tyre plant against the slip-free plant (docs/tyre.md): the whole presets at three
+    # stiffnesses, the ladder's first 5 s at 3 substeps, 48 onset runs: about 16 min on a
+    # loaded 2-core machine, more than a few minutes of the regular tier
+    "tyre": ("tyre", "--out", "{out}/tyre"),
 }
 #: The step after the commands: the pages' included tables, refreshed from the results.
 DOCS = "docs"
