@@ -114,10 +114,12 @@ def fit_slope(stiffness: Sequence[float], deviation_m: Sequence[float],
     """The least-squares slope of log deviation against log stiffness and its two-sided
     ``confidence`` interval (Student's t with n - 2 degrees of freedom), from n >= 3 points
     with every value > 0."""
-    x, y = np.log(np.asarray(stiffness, float)), np.log(np.asarray(deviation_m, float))
-    if len(x) < 3 or len(x) != len(y) or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ParameterError(f"fit_slope: {len(x)} stiffnesses and {len(y)} deviations: "
+    c, dev = np.asarray(stiffness, float), np.asarray(deviation_m, float)
+    good = np.all(np.isfinite(c) & (c > 0.0)) and np.all(np.isfinite(dev) & (dev > 0.0))
+    if len(c) < 3 or len(c) != len(dev) or not good:
+        raise ParameterError(f"fit_slope: {len(c)} stiffnesses and {len(dev)} deviations: "
                              "three or more of each, every value finite and > 0")
+    x, y = np.log(c), np.log(dev)
     fit = stats.linregress(x, y)
     half = float(stats.t.ppf(0.5 + confidence / 2.0, len(x) - 2) * fit.stderr)
     return {"slope": float(fit.slope), "low": float(fit.slope - half),
