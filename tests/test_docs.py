@@ -148,11 +148,20 @@ def written(command: str) -> tuple[str, ...] | None:
     """The files (patterns) ``command`` writes, from the code that writes them; None for a
     command that writes no file of its own (it prints, or runs the others)."""
     from ttwr_mj.cli import render, simulate
-    from ttwr_mj.studies import controllers, cross_validation, friction, mismatch, paper, validation
+    from ttwr_mj.studies import (
+        controllers,
+        cross_validation,
+        friction,
+        mismatch,
+        paper,
+        tyre,
+        validation,
+    )
 
     files = {"validate": validation.FILES, "simulate": simulate.FILES, "reproduce": paper.FILES,
              "sweep": friction.FILES, "monte-carlo": mismatch.FILES,
              "controllers": controllers.FILES, "cross-validate": cross_validation.FILES,
+             "tyre": tyre.FILES,
              "render": tuple(f"*{suffix}" for suffix in render.SUFFIXES)}
     if command == "bench":
         import argparse

@@ -55,18 +55,20 @@ def test_the_fit_needs_three_positive_points(dev: list[float]) -> None:
 
 def test_the_ladder_scales_both_stiffnesses_of_the_stiff_end() -> None:
     rungs = ladder_rungs([3.0, 10.0])
-    assert list(rungs) == ["stiff", "stiff x3", "stiff x10"]
+    assert list(rungs) == ["stiff", "stiff-x3", "stiff-x10"]
     stiff = PUBLISHED["stiff"]
-    assert rungs["stiff x10"] == {k: 10.0 * v for k, v in stiff.items()}
+    assert rungs["stiff-x10"] == {k: 10.0 * v for k, v in stiff.items()}
     assert check_stiffer([10.0, 3.0]) == [3.0, 10.0]
 
 
 def test_the_tables_rows_carry_the_records_in_their_units() -> None:
     row = {"scenario": "circle", "rung": "defaults", "cornering_stiffness": 400.0,
            "longitudinal_stiffness": 600.0, "tractor_max_m": 6.3e-3, "trailer_max_m": 6.1e-3,
-           "status": "ok"}
+           "max_lateral_slip_mps": 1.1e-3, "max_longitudinal_slip_mps": 0.9e-3,
+           "max_friction_use": 0.1, "status": "ok"}
     assert deviation_rows([row]) == [["circle", "defaults", 400.0, 600.0,
-                                      pytest.approx(6.3), pytest.approx(6.1), "ok"]]
+                                      pytest.approx(6.3), pytest.approx(6.1),
+                                      pytest.approx(1.1), pytest.approx(0.9), 0.1, "ok"]]
     fit = {"scenario": "circle", "points": 4, "slope": -1.01, "low": -1.05, "high": -0.97,
            "trailer_slope": -0.99, "trailer_low": -1.02, "trailer_high": -0.96}
     assert slope_rows([fit]) == [["circle", 4, -1.01, "[-1.05, -0.97]", -0.99,
@@ -97,7 +99,7 @@ def test_a_tiny_study_writes_its_files_with_what_validate_measures(tmp_path) -> 
     summary = json.loads((out / "summary.json").read_text())
     assert summary["provenance"]["command"].startswith("ttwr-mj tyre")
     assert [r["rung"] for r in summary["deviation"]] == list(PUBLISHED)
-    assert [r["rung"] for r in summary["ladder"]] == ["stiff", "stiff x3", "stiff x10"]
+    assert [r["rung"] for r in summary["ladder"]] == ["stiff", "stiff-x3", "stiff-x10"]
     (fit,) = summary["slopes"]
     assert fit["low"] <= fit["slope"] <= fit["high"] and summary["cornering"] is None
     # the batch's defaults rung against the scalar runs validate makes: the vectorised

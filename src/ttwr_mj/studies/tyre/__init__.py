@@ -34,7 +34,7 @@ from scipy import stats
 
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.metrics import circle_steady_state, deviation
+from ttwr_mj.core.metrics import circle_steady_state, contact_metrics, deviation
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.plants.tyre.params import TyreParams
 from ttwr_mj.sim.engines import ANALYTIC, TYRE
@@ -63,13 +63,16 @@ MAX_STIFFER = 1000.0
 LADDER_T_END = 5.0
 #: The slope's interval: a two-sided confidence level of the least-squares fit.
 CONFIDENCE = 0.95
+#: The tyre runs' contact metrics a row keeps (:func:`ttwr_mj.core.metrics.contact_metrics`).
+CONTACT = ("max_lateral_slip_mps", "max_longitudinal_slip_mps", "max_friction_use")
 #: The steady cornering's preset.
 CORNERING = "circle"
 
 
 def rung_name(multiple: float) -> str:
-    """The name of a ladder rung: ``stiff`` or ``stiff x<multiple>``."""
-    return "stiff" if multiple == 1.0 else f"stiff x{multiple:g}"
+    """The name of a ladder rung: ``stiff`` or ``stiff-x<multiple>`` (no space: a quote's key
+    names it, ``tests/test_quotes.py``)."""
+    return "stiff" if multiple == 1.0 else f"stiff-x{multiple:g}"
 
 
 def check_stiffer(multiples: Sequence[float]) -> list[float]:
@@ -93,12 +96,14 @@ def compare(scenario: Scenario, rungs: Mapping[str, Mapping[str, float]]
             ) -> tuple[list[dict[str, Any]], Trajectory, dict[str, Trajectory]]:
     """Run ``scenario`` on the slip-free plant and, as one batch, on the tyre plant at each
     rung (name -> stiffnesses); the rows (scenario, rung, stiffnesses, deviations, status),
-    the slip-free run and the tyre runs by rung."""
+    the slip-free run and the tyre runs by rung; a row holds the :data:`CONTACT` metrics of
+    its tyre run too."""
     twin = run_scenario(scenario, ANALYTIC.name)
     runs = dict(zip(rungs, run_batch([with_tyres(scenario, s) for s in rungs.values()],
                                      TYRE.name), strict=True))
     rows = [{"scenario": scenario.name, "rung": name, **dict(rungs[name]),
-             **deviation(twin, traj), "status": traj.status.value, "t_end_s": scenario.t_end}
+             **deviation(twin, traj), **{k: contact_metrics(traj)[k] for k in CONTACT},
+             "status": traj.status.value, "t_end_s": scenario.t_end}
             for name, traj in runs.items()]
     return rows, twin, runs
 

@@ -18,11 +18,20 @@ from ttwr_mj.output.tables import markdown_table
 MM = 1e3  # m -> mm
 
 
+#: The deviation tables' header.
+DEVIATION_HEADER = ["scenario", "tyres", "C_alpha [N/rad]", "C_x [N]", "tractor dev. [mm]",
+                    "trailer dev. [mm]", "max lat. slip [mm/s]", "max long. slip [mm/s]",
+                    "max friction use", "status"]
+
+
 def deviation_rows(rows: Sequence[Mapping[str, Any]]) -> list[list[Any]]:
     """The deviation table's rows: scenario, rung, C_alpha [N/rad], C_x [N], the tractor's
-    and the trailer's largest deviation [mm], the tyre run's status."""
+    and the trailer's largest deviation [mm], the tyre run's largest lateral and longitudinal
+    slip [mm/s] and friction use, its status."""
     return [[r["scenario"], r["rung"], r["cornering_stiffness"], r["longitudinal_stiffness"],
-             MM * r["tractor_max_m"], MM * r["trailer_max_m"], r["status"]] for r in rows]
+             MM * r["tractor_max_m"], MM * r["trailer_max_m"], MM * r["max_lateral_slip_mps"],
+             MM * r["max_longitudinal_slip_mps"], r["max_friction_use"], r["status"]]
+            for r in rows]
 
 
 def slope_rows(slopes: Sequence[Mapping[str, Any]]) -> list[list[Any]]:
@@ -58,8 +67,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
             "drives; deviations are the largest distances between the two plants' paths at "
             "equal tractor arc length (`ttwr-mj validate`'s).\n\n"
             "## At friction 1: the deviation at the published stiffnesses (whole runs)\n\n")
-    text += markdown_table(["scenario", "tyres", "C_alpha [N/rad]", "C_x [N]",
-                            "tractor dev. [mm]", "trailer dev. [mm]", "status"],
+    text += markdown_table(DEVIATION_HEADER,
                            deviation_rows(summary["deviation"]))
     text += (f"\n## Convergence: the slope of log deviation against log C\n\nThe stiff end "
              f"and {', '.join(f'x{m:g}' for m in summary['stiffer'])} of it, both "
@@ -69,8 +77,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
              "(convergence.png).\n\n")
     text += markdown_table(["scenario", "rungs", "tractor slope", "interval", "trailer slope",
                             "interval"], slope_rows(summary["slopes"]))
-    text += "\n" + markdown_table(["scenario", "tyres", "C_alpha [N/rad]", "C_x [N]",
-                                   "tractor dev. [mm]", "trailer dev. [mm]", "status"],
+    text += "\n" + markdown_table(DEVIATION_HEADER,
                                   deviation_rows(summary["ladder"]))
     text += ("\n## Onset: the first wheel at friction x load, against the Coulomb estimate\n\n"
              "The defaults, the whole runs; difference and tolerance in %.\n\n")
