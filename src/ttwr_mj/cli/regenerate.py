@@ -10,12 +10,12 @@ The last step, docs, copies the tables the pages include (<!--include FILE--> bl
 README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
 
-The long tier (--long: the convergence ladder, results/convergence/) does not fit the hour
-and runs on its own.
+The long tier (--long: the convergence ladder, results/convergence/, the cross-validation
+and the tyre study) does not fit the hour and runs on its own.
 
 Examples:
   ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
-  ttwr-mj regenerate --long                # the long tier (about 45 min)
+  ttwr-mj regenerate --long                # the long tier (about an hour)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -69,8 +69,9 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     "cross-validation": ("cross-validate", "--ice-patch", "scenarios/ice-patch.toml",
                          "--out", "{out}/cross-validation"),
     # the tyre plant against the slip-free plant (docs/tyre.md): the whole presets at three
-    # stiffnesses, the ladder's first 5 s at 3 substeps, 48 onset runs: about 16 min on a
-    # loaded 2-core machine, more than a few minutes of the regular tier
+    # stiffnesses, the ladder's first 5 s at 3 substeps, 2 x 8 onset runs a preset: 384 s of
+    # one core (measured on a 2-core machine shared with other work: 15.6 min at 41 % of a
+    # core), more than the few minutes a step of the regular tier takes
     "tyre": ("tyre", "--out", "{out}/tyre"),
 }
 #: The step after the commands: the pages' included tables, refreshed from the results.
@@ -111,7 +112,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the results folder (default %(default)s)")
     parser.add_argument("--long", action="store_true",
                         help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
-                             "45 min on 2 cores), then the docs step")
+                             "an hour on 2 cores), then the docs step")
     names = [*STEPS, *LONG_STEPS, DOCS]
     parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
                         help=f"run only these steps ({', '.join(names)})")

@@ -95,7 +95,7 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
 
 def convergence_figure(summary: Mapping[str, Any]) -> plt.Figure:
     """Log-log: each preset's tractor deviation [mm] on the ladder against C_alpha, its
-    fitted line, and a slope -1 guide through the softest rung of the first preset."""
+    fitted slope drawn from its first rung, and a slope -1 guide above the first preset."""
     fig, ax = plt.subplots(figsize=(6.0, 4.5))
     fits = {s["scenario"]: s for s in summary["slopes"]}
     for name, fit in fits.items():
