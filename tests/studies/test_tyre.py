@@ -13,9 +13,17 @@ import pytest
 from ttwr_mj.cli import main
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import deviation
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_scenario
-from ttwr_mj.studies.tyre import PUBLISHED, check_stiffer, fit_slope, ladder_rungs, with_tyres
+from ttwr_mj.studies.tyre import (
+    PUBLISHED,
+    check_stiffer,
+    cornering,
+    fit_slope,
+    ladder_rungs,
+    with_tyres,
+)
 from ttwr_mj.studies.tyre.report import (
     cornering_rows,
     deviation_rows,
@@ -123,3 +131,51 @@ def test_a_bad_ladder_names_the_option_and_its_range(value: str, tmp_path, capsy
     if value != "three":
         assert "each in (1, 1000]" in err
     assert not (tmp_path / "t").exists()
+
+
+def steady_circle(radius_q: float, lat_slip: float) -> Trajectory:
+    """Two laps of a steady turn on the circle preset's circle: P on it at 0.5 m/s, Q on a
+    circle of radius ``radius_q`` about its centre, the trailer wheels' lateral slip
+    ``lat_slip`` [m/s]."""
+    path = preset("circle").path
+    (cx, cy), r, v = path.center, path.radius, 0.5
+    angle = np.linspace(0.0, 4.0 * np.pi, 2001)
+    n = angle.size
+    data = {c: np.zeros(n) for c in BASE_COLUMNS}
+    data.update(t=angle * r / v, x=cx + r * np.cos(angle), y=cy + r * np.sin(angle),
+                x0=cx + radius_q * np.cos(angle - 0.5), y0=cy + radius_q * np.sin(angle - 0.5),
+                v=np.full(n, v), omega=np.full(n, v / r), s=angle * r)
+    data.update({f"lat_slip_trailer_{side}": np.full(n, lat_slip) for side in ("right", "left")})
+    return Trajectory(data)
+
+
+def test_the_cornering_check_is_the_linear_tyre_formula() -> None:
+    """On the preset circle (R = sqrt 2 m, v0 = 0.5 m/s, omega = v0 / R, m_R = 6 + 2 x 2 kg,
+    d = 0.2 m, a = 1 m, C_alpha = 400 N/rad) the formula of docs/tyre.md gives
+    u = -m_R v0 omega (v0^2 - omega^2 d^2 / 4) / (2 C_alpha v0), evaluated here by hand."""
+    sc = preset("circle")
+    r = 2.0 ** 0.5
+    omega = 0.5 / r
+    u = -10.0 * 0.5 * omega * (0.25 - omega ** 2 * 0.01) / (2.0 * 400.0 * 0.5)
+    turn = cornering(sc, steady_circle(r, 0.0), steady_circle(r + 3e-3, -1.2e-3))
+    assert turn["v0_mps"] == pytest.approx(0.5, rel=1e-9)
+    assert turn["lateral_slip_formula_mps"] == pytest.approx(u, rel=1e-9)
+    assert u == pytest.approx(-1.0993e-3, rel=1e-4)  # docs/tyre.md's -1.10 mm/s
+    assert turn["lateral_slip_mps"] == pytest.approx(-1.2e-3, rel=1e-12)
+    assert turn["slip_angle_rad"] == pytest.approx(np.arctan(-1.2e-3 / 0.5), rel=1e-9)
+    assert turn["trailer_radius_m"] == pytest.approx(r + 3e-3, rel=1e-9)
+    assert turn["trailer_radius_formula_m"] == pytest.approx(r + 1.0 * abs(np.arctan(u / 0.5)),
+                                                             rel=1e-9)
+    with pytest.raises(ParameterError, match="is not on a circle"):
+        cornering(preset("cycloid"), steady_circle(r, 0.0), steady_circle(r, 0.0))
+
+
+@pytest.mark.parametrize(("option", "value", "valid"), [("--points", "1", ">= 2"),
+                                                         ("--rounds", "0", ">= 1")])
+def test_a_bad_onset_grid_is_refused_before_any_run(option: str, value: str, valid: str,
+                                                    tmp_path, capsys) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["tyre", option, value, "--out", str(tmp_path / "t")])
+    assert exit_.value.code == 2
+    assert f"{option}) = {value} is out of range: must be an integer {valid}" in \
+        capsys.readouterr().err

@@ -42,7 +42,7 @@ from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.cross_validation import TYRE_RANGE
-from ttwr_mj.studies.tyre.onset import tyre_onset
+from ttwr_mj.studies.tyre.onset import check_grid, tyre_onset
 from ttwr_mj.studies.tyre.report import write_files
 
 _DEFAULTS = {f.name: f.default for f in fields(TyreParams)}
@@ -191,6 +191,7 @@ def run_study(scenarios: Sequence[Scenario], multiples: Sequence[float] = STIFFE
     if not (math.isfinite(ladder_t_end) and ladder_t_end > 0.0):
         raise ParameterError(f"--ladder-t-end = {ladder_t_end!r} is out of range: the "
                              "ladder's runs [s], a finite number > 0")
+    check_grid(points, rounds)
     published, ladder, onsets, turn = [], [], [], None
     for sc in scenarios:
         if progress:

@@ -96,6 +96,17 @@ def saturates(traj: Trajectory) -> bool:
     return bool(np.nanmax(use, initial=0.0) >= 1.0 - SATURATED)
 
 
+def check_grid(points: int, rounds: int, span: float = 0.5) -> None:
+    """Refuse a bracket :func:`tyre_onset` cannot make: ParameterError naming the value (and
+    the option of ``ttwr-mj tyre`` that sets it) and its range."""
+    for name, value, ok, valid in (("points", points, points >= 2, "an integer >= 2"),
+                                   ("rounds", rounds, rounds >= 1, "an integer >= 1"),
+                                   ("span", span, 0.0 < span < 1.0, "in (0, 1)")):
+        if not ok:
+            raise ParameterError(f"tyre_onset: {name} (--{name}) = {value!r} is out of range: "
+                                 f"must be {valid}")
+
+
 def tyre_onset(scenario: Scenario, *, points: int = 8, rounds: int = 2,
                span: float = 0.5) -> TyreOnset:
     """Bracket the tyre plant's onset on ``scenario`` (its floor friction is replaced; no
@@ -113,9 +124,7 @@ def tyre_onset(scenario: Scenario, *, points: int = 8, rounds: int = 2,
         raise ParameterError("has ground patches: the tyre onset is that of the floor",
                              owner="Scenario", field="ground.patches",
                              value=len(scenario.ground.patches), valid="none")
-    if points < 2 or rounds < 1 or not 0.0 < span < 1.0:
-        raise ParameterError(f"tyre_onset: points = {points!r} (>= 2), rounds = {rounds!r} "
-                             f"(>= 1), span = {span!r} (in (0, 1))")
+    check_grid(points, rounds, span)
     sc = replace(scenario, record_period=scenario.control_period)
     twin = run_scenario(sc, ANALYTIC.name)
     estimate = coulomb_estimate(sc.robot, twin, tyre_loads(sc))
