@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from ttwr_mj.core.errors import ParameterError, require_finite, require_positive, require_range
-from ttwr_mj.core.topology import Topology, Tractor, Trailer, Wheel
+from ttwr_mj.core.topology import MAX_MAGNITUDE, Topology, Tractor, Trailer, Wheel
 
 __all__ = [
     "ACTUATORS",
@@ -36,11 +36,6 @@ __all__ = [
 #: The smallest friction coefficient MuJoCo honours (``mjMINMU``): it silently raises any
 #: smaller contact friction to this value, so the parameters refuse it.
 MIN_FRICTION = 1e-5
-
-
-#: Largest size of a robot parameter (SI units): the slip-free model multiplies up to four
-#: lengths, masses and gear ratios, which must stay far inside double precision.
-MAX_MAGNITUDE = 1e6
 
 
 @dataclass(frozen=True)
@@ -99,15 +94,16 @@ class RobotParams:
 
     @property
     def topology(self) -> Topology:
-        """The robot as a tractor and its one trailer (:class:`ttwr_mj.core.topology.Topology`)."""
+        """The robot as a tractor and its one trailer (:class:`ttwr_mj.core.topology.Topology`),
+        every value exactly this one's: both axles carry the same wheels and track."""
+        wheel = Wheel(mass=self.wheel_mass, radius=self.wheel_radius,
+                      spin_inertia=self.wheel_spin_inertia, yaw_inertia=self.wheel_yaw_inertia)
         return Topology(
-            tractor=Tractor(mass=self.tractor_mass, yaw_inertia=self.tractor_yaw_inertia),
+            tractor=Tractor(mass=self.tractor_mass, yaw_inertia=self.tractor_yaw_inertia,
+                            wheel=wheel, track=self.track),
             trailers=(Trailer(link_length=self.link_length, mu=self.mu, mass=self.trailer_mass,
-                              yaw_inertia=self.trailer_yaw_inertia),),
-            wheel=Wheel(mass=self.wheel_mass, radius=self.wheel_radius,
-                        spin_inertia=self.wheel_spin_inertia,
-                        yaw_inertia=self.wheel_yaw_inertia),
-            track=self.track)
+                              yaw_inertia=self.trailer_yaw_inertia, wheel=wheel,
+                              track=self.track),))
 
     def to_dict(self) -> dict[str, float]:
         return asdict(self)

@@ -1,8 +1,11 @@
 """The robot's topology as data: a tractor and a chain of trailers, and the names of each.
 
 A :class:`Topology` is what is fixed in the robot's shape: the tractor (its mass properties
-and its two driven wheels) and a list of :class:`Trailer` records, each hitched behind the
-body before it by its link, with its gear coefficient and its mass properties. Today's robot
+and its axle of two driven wheels) and a list of :class:`Trailer` records, each hitched at the
+axle midpoint of the body before it by its link, with its gear coefficient, its mass
+properties and its own axle (wheels and track). It is validated on construction: a bad value
+raises :class:`~ttwr_mj.core.errors.ParameterError` naming the body (``tractor``,
+``trailers[k]``, k the trailer's index), the field, the value and the valid range. Today's robot
 (:class:`ttwr_mj.core.params.RobotParams`) is the one-trailer case,
 :attr:`ttwr_mj.core.params.RobotParams.topology`. The names of everything that has one per
 trailer are generated here, so that a chain gets them without any literal list to extend:
@@ -16,16 +19,17 @@ Naming: trailer k (k = 0 is today's trailer) has its pose ``x{k}, y{k}, theta{k}
 midpoint of its axle, and its yaw); the first hitch keeps ``phi`` and ``beta``, hitch k >= 1
 gets ``phi_{k}`` and ``beta_{k}`` (``phi0`` already names the initial hitch angle of a run).
 Hitch k joins trailer k to the body before it (the tractor for k = 0). ``docs/model.md``
-("A chain of trailers") plans the slip-free model of a chain.
+(section 9) derives the slip-free model of a chain (:mod:`ttwr_mj.core.chain`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.errors import ParameterError, require_finite, require_positive
 
 __all__ = [
+    "MAX_MAGNITUDE",
     "SIDES",
     "TRACTOR_POSE",
     "Topology",
@@ -37,6 +41,10 @@ __all__ = [
     "trailer_body",
 ]
 
+#: Largest size of a robot parameter (SI units): the slip-free model multiplies up to four
+#: lengths, masses and gear ratios, which must stay far inside double precision.
+MAX_MAGNITUDE = 1e6
+
 #: The tractor's pose: P = (x, y), the midpoint of its axle [m], and its yaw theta [rad].
 TRACTOR_POSE = ("x", "y", "theta")
 #: The sides of an axle, in the order of the wheels (right at y = -d/2 of its axle).
@@ -45,8 +53,9 @@ SIDES = ("right", "left")
 
 @dataclass(frozen=True)
 class Wheel:
-    """The wheels' properties, the same on every axle (Table 2): mass M_w [kg], radius r [m],
-    spin inertia I_w about the axle and yaw inertia I_wd about the vertical [kg m^2]."""
+    """The properties of one axle's two wheels (Table 2): mass M_w [kg], radius r [m], spin
+    inertia I_w about the axle and yaw inertia I_wd about the vertical through the wheel
+    [kg m^2]."""
 
     mass: float
     radius: float
@@ -57,26 +66,33 @@ class Wheel:
 @dataclass(frozen=True)
 class Tractor:
     """The tractor body without its wheels: mass M_f [kg] and yaw inertia I_fd [kg m^2]
-    about the vertical through P (its axle midpoint, where its centre of mass lies)."""
+    about the vertical through P (its axle midpoint, where its centre of mass lies); its two
+    driven ``wheel`` s on an axle of ``track`` d [m]."""
 
     mass: float
     yaw_inertia: float
+    wheel: Wheel
+    track: float
 
 
 @dataclass(frozen=True)
 class Trailer:
     """One trailer of the chain, hitched at the axle midpoint of the body before it.
 
-    ``link_length`` a [m] is |P_k Q_k|, from the hitch point to this trailer's axle midpoint
-    Q_k; ``mu`` its gear coefficient, beta_k = mu_k phi_k (Eq. 4); ``mass`` M_r [kg] and
-    ``yaw_inertia`` I_rd [kg m^2] about the vertical through Q_k (its centre of mass), without
-    the wheels.
+    ``link_length`` a [m] is |Q_{k-1} Q_k|, from the hitch point (the axle midpoint of the
+    body ahead: P for k = 0, Q_{k-1} after) to this trailer's axle midpoint Q_k; ``mu`` its
+    gear coefficient, beta_k = mu_k phi_k (Eq. 4), mu_k = 1 - m_k < 1 with the gear ratio
+    m_k > 0; ``mass`` M_r [kg] and ``yaw_inertia`` I_rd [kg m^2] about the vertical through
+    Q_k (its centre of mass), without the wheels; its two passive ``wheel`` s on an axle of
+    ``track`` d [m].
     """
 
     link_length: float
     mu: float
     mass: float
     yaw_inertia: float
+    wheel: Wheel
+    track: float
 
 
 def hitch_suffix(k: int) -> str:
@@ -94,21 +110,72 @@ def axle_wheels(body: str) -> tuple[str, str]:
     return (f"{body}_{SIDES[0]}", f"{body}_{SIDES[1]}")
 
 
+def _check_size(owner: str, name: str, value: float) -> None:
+    if abs(value) > MAX_MAGNITUDE:
+        raise ParameterError(
+            f"is out of range: its size must be at most {MAX_MAGNITUDE:g} (SI units; beyond, "
+            "the model's products of lengths, masses and gear ratios overflow)", owner=owner,
+            field=name, value=value, valid=f"in [-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
+
+
+def _check_body(owner: str, where: str, body: Tractor | Trailer) -> None:
+    """Validate ``body`` (named ``where``: ``tractor`` or ``trailers[k]``) and its axle."""
+    if not isinstance(body.wheel, Wheel):
+        raise ParameterError("is not a Wheel", owner=owner, field=f"{where}.wheel",
+                             value=body.wheel, valid="a Wheel")
+    values = [(f"{where}.{f.name}", getattr(body, f.name)) for f in fields(body)
+              if f.name != "wheel"]
+    values += [(f"{where}.wheel.{f.name}", getattr(body.wheel, f.name))
+               for f in fields(body.wheel)]
+    for name, value in values:
+        if name == f"{where}.mu":
+            if require_finite(owner, name, value) >= 1.0:
+                raise ParameterError(
+                    "is out of range: must be < 1 (mu = 1 - m with the gear ratio m > 0, "
+                    "Eq. 4)", owner=owner, field=name, value=value, valid="< 1")
+        else:
+            require_positive(owner, name, value)
+        _check_size(owner, name, value)
+
+
 @dataclass(frozen=True)
 class Topology:
-    """A tractor pulling a chain of trailers (at least one), on axles of ``track`` d [m]
-    with the wheels ``wheel``; trailer 0 is hitched to the tractor, trailer k to trailer
-    k - 1."""
+    """A tractor pulling a chain of trailers (at least one); trailer 0 is hitched at the
+    tractor's axle midpoint P, trailer k at the axle midpoint Q_{k-1} of trailer k - 1.
+
+    Every value is checked on construction (lengths, masses, inertias finite and > 0, each
+    mu finite and < 1, sizes at most :data:`MAX_MAGNITUDE`); an error names its body
+    (``Topology.trailers[1].mu = 1.2 is out of range: must be < 1 ...``).
+    """
 
     tractor: Tractor
     trailers: tuple[Trailer, ...]
-    wheel: Wheel
-    track: float
 
     def __post_init__(self) -> None:
+        owner = type(self).__name__
+        object.__setattr__(self, "trailers", tuple(self.trailers))
         if not self.trailers:
-            raise ParameterError(owner="Topology", field="trailers", value=self.trailers,
+            raise ParameterError(owner=owner, field="trailers", value=self.trailers,
                                  valid="at least one Trailer")
+        if not isinstance(self.tractor, Tractor):
+            raise ParameterError("is not a Tractor", owner=owner, field="tractor",
+                                 value=self.tractor, valid="a Tractor")
+        _check_body(owner, "tractor", self.tractor)
+        for k, trailer in enumerate(self.trailers):
+            if not isinstance(trailer, Trailer):
+                raise ParameterError("is not a Trailer", owner=owner, field=f"trailers[{k}]",
+                                     value=trailer, valid="a Trailer")
+            _check_body(owner, f"trailers[{k}]", trailer)
+
+    def axle(self, wheel: str) -> Tractor | Trailer:
+        """The body whose axle carries ``wheel`` (a name of :meth:`wheels`): its ``wheel``
+        and ``track`` are that wheel's."""
+        wheels = self.wheels()
+        if wheel not in wheels:
+            raise ParameterError(owner=type(self).__name__, field="wheel", value=wheel,
+                                 valid=f"one of {', '.join(wheels)}")
+        k = wheels.index(wheel) // 2
+        return self.tractor if k == 0 else self.trailers[k - 1]
 
     def trailer_pose(self, k: int) -> tuple[str, str, str]:
         """The pose names of trailer ``k``: Q_k = (x{k}, y{k}) and its yaw theta{k}."""

@@ -156,7 +156,7 @@ def build_spec(
     key = el.key(names.HOME_KEY)
     qpos = [0.0] * qpos_size(spec)
     adr = qpos_address(spec, names.ROOT_JOINT)
-    qpos[adr:adr + 7] = [0.0, 0.0, topology.wheel.radius, 1.0, 0.0, 0.0, 0.0]
+    qpos[adr:adr + 7] = [0.0, 0.0, topology.tractor.wheel.radius, 1.0, 0.0, 0.0, 0.0]
     key.qpos = qpos
     key.ctrl = [0.0] * len(spec.actuators)
 

@@ -1,5 +1,6 @@
 """A wheel's piece of the model: its body, spin hinge, tire and rim, and its explicit pair
-with the floor (README, steps 3 and 12); the same on every axle."""
+with the floor (README, steps 3 and 12); the same piece on every axle, with that axle's
+wheel and track."""
 
 from __future__ import annotations
 
@@ -26,14 +27,16 @@ _Z_TO_Y_QUAT = (math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0)  # a cylinder's axis 
 def set_wheel(el: SpecElements, wheel: str, topology: Topology, settings: MujocoSettings,
               floor: mujoco.MjsGeom, friction: float) -> None:
     """Write ``wheel`` (a name of ``topology.wheels()``): right at y = -d/2 of its axle; spin
-    inertia I_w about the axle (body y), I_wd otherwise; its tire of ``settings.wheel_shape``
+    inertia I_w about the axle (body y), I_wd otherwise (the wheel and track of its axle,
+    :meth:`~ttwr_mj.core.topology.Topology.axle`); its tire of ``settings.wheel_shape``
     with the floor's ``friction``.
 
     The ground outranks the wheels: a wheel's contact takes the floor's (or the patch's)
     friction and the floor carries the wheels' contact settings; the wheel touches the
     ground through its explicit pair only (:func:`set_wheel_pair`, README step 12).
     """
-    r, d, props, path = topology.wheel.radius, topology.track, topology.wheel, el.path
+    axle = topology.axle(wheel)
+    r, d, props, path = axle.wheel.radius, axle.track, axle.wheel, el.path
     body = el.body(names.WHEEL_BODY.format(wheel))
     body.pos = (0.0, -d / 2.0 if wheel.endswith("right") else d / 2.0, 0.0)
     body.mass = props.mass
