@@ -19,7 +19,7 @@ SRC = Path(ttwr_mj.__file__).resolve().parent
 #: The modules behind the face: each declares ``__all__``.
 PUBLIC = ("sim.scenario", "sim.config", "sim.run", "sim.engines", "core.params",
           "core.profiles", "core.curves", "core.trajectory", "core.metrics", "core.contract",
-          "core.paper_controller", "core.errors", "core.topology", "jobs.sweep")
+          "core.paper_controller", "core.errors", "core.topology", "core.chain", "jobs.sweep")
 
 
 @pytest.mark.parametrize("name", ttwr_mj.__all__)
