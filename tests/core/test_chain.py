@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ttwr_mj.core.chain import ChainModel
+from ttwr_mj.core.chain import ChainModel, circle_radii
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SingularityError, SlipFreeModel
 from ttwr_mj.core.params import RobotParams
@@ -354,3 +354,100 @@ def test_bad_input_is_refused_naming_the_field() -> None:
     with pytest.raises(SingularityError, match="beta_1 reached the singularity"):
         model.derivative([0.0, 0.0, 0.0, 0.0, math.pi, 0.5, 0.0], 0.0, 0.0)
 
+
+# -- steady circles (docs/model.md, section 10) ----------------------------------------------
+
+
+def test_circle_radii_of_one_trailer_are_the_slip_free_models_and_the_circle_presets() -> None:
+    # N = 1 is section 7: the same root, bit for bit; the circle preset (a = 1 m, mu = 1/2,
+    # R = sqrt 2 m) puts the trailer on sqrt 2 = 1.414 m, the radius results/validate records
+    # for the analytic run (the mean over its last lap, within the spread it records).
+    import json
+    from pathlib import Path
+
+    from ttwr_mj.sim.config import preset
+
+    for robot in ROBOTS:
+        for radius in (1.0, 2.5):
+            phis, radii = circle_radii(robot.topology, radius)
+            assert (phis[0], radii[0]) == SlipFreeModel(robot).circle_steady_state(radius)
+    circle = preset("circle")
+    phis, radii = circle_radii(circle.robot.topology, circle.path.radius)
+    assert radii[0] == pytest.approx(math.sqrt(2.0), abs=1e-15)
+    summary = Path(__file__).resolve().parents[2] / "results" / "validate" / "summary.json"
+    run = json.loads(summary.read_text())["circle"]["analytic"]["circle"]
+    assert abs(run["trailer_radius_m"] - radii[0]) < run["trailer_radius_spread_m"]
+    assert f"{radii[0]:.4g}" == "1.414"
+    assert phis[0] == pytest.approx(run["hitch_angle_rad"], abs=1e-6)
+
+
+def steady_chain(trailers: tuple[Trailer, ...]) -> Topology:
+    return Topology(tractor=BASE.tractor, trailers=trailers)
+
+
+@pytest.mark.parametrize("trailers", [TRAILERS[:2], TRAILERS[:4], TRAILERS[::-1]],
+                         ids=["N=2", "N=4", "N=4 reversed"])
+@pytest.mark.parametrize("radius", [1.2, 3.0])
+def test_circle_radii_put_every_axle_on_its_circle(trailers, radius: float) -> None:
+    # Geometry only: P at (R, 0) heading +y (a left turn about the origin) and the chain at
+    # the returned hitch angles (Eq. 7, ChainModel.poses) put every Q_k at R_k from the
+    # centre with its heading tangent there, as a rigid turn of the whole chain about the
+    # centre needs. Rounding of the geometry: measured 3.1e-15 m; bound 1e-14 m (3x).
+    top = steady_chain(trailers)
+    phis, radii = circle_radii(top, radius)
+    poses = ChainModel(top).poses(radius, 0.0, 0.5 * math.pi, phis)
+    for (x, y, th), r_k in zip(poses, radii, strict=True):
+        assert math.hypot(x, y) == pytest.approx(r_k, abs=1e-14)
+        assert x * math.cos(th) + y * math.sin(th) == pytest.approx(0.0, abs=1e-14)
+    # the recursion moves the radius at every hitch whose gear is not 1/2
+    for k, trailer in enumerate(trailers):
+        ahead = radius if k == 0 else radii[k - 1]
+        assert (abs(radii[k] - ahead) < 1e-12) == (trailer.mu == 0.5)
+
+
+def test_a_chain_at_mu_half_shares_the_tractors_circle() -> None:
+    # Every mu_k = 1/2 and every a_k < 2R: each trailer on R (rounding, measured 2.2e-16 m;
+    # bound 1e-13), at phi_k = 2 asin(a_k / 2R) (brentq's 1e-15: measured 2.0e-15 relative);
+    # a link of 2R or more has no steady angle, and the error names its trailer.
+    links = (0.3, 1.9, 1.2, 0.05, 1.99)
+    top = steady_chain(tuple(replace(TRAILERS[1], link_length=a) for a in links))
+    phis, radii = circle_radii(top, 1.0)
+    np.testing.assert_allclose(radii, 1.0, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(phis, [2 * math.asin(a / 2) for a in links], rtol=1e-13)
+    long = replace(top, trailers=(*top.trailers[:2], replace(TRAILERS[1], link_length=2.0)))
+    with pytest.raises(ValueError, match=r"trailer 2: no steady hitch angle on a circle of "
+                                         r"radius 0\.99+8 m for a = 2\.0 m, mu = 0\.5"):
+        circle_radii(long, 1.0)
+    # one gear off 1/2 moves that trailer and every one after it off the circle
+    off = replace(top, trailers=(top.trailers[0], replace(top.trailers[2], mu=0.45),
+                                 *top.trailers[2:4]))
+    _, radii = circle_radii(off, 1.0)
+    assert abs(radii[0] - 1.0) < 1e-13 and all(abs(r - 1.0) > 1e-3 for r in radii[1:])
+
+
+@pytest.mark.parametrize("trailers", [(TRAILERS[0], TRAILERS[3]), TRAILERS[:3]],
+                         ids=["N=2", "N=3"])
+def test_the_chain_model_settles_on_the_recursions_circles(trailers) -> None:
+    # The chain's dynamics with the torque map holding V' = 0 (continuous feedback inside the
+    # RK4 stages): the tractor runs on the circle R = v / omega about the origin, the hitches
+    # start straight and settle (the slowest hitch mode decays at ~2 /s at v = 3 m/s). After
+    # 15 s at dt = 10 ms each Q_k's distance from the centre is the recursion's R_k to RK4's
+    # error: measured 6.8e-11 m at worst (N = 2 and 3), the tractor's own radius off by
+    # 6.6e-11 m; both fall 16x at dt = 5 ms (the error is RK4's, h^4; the transient is gone
+    # by 10 s). Bound 5e-10 m (7x).
+    top = steady_chain(trailers)
+    model, n = ChainModel(top), len(trailers)
+    radius, speed, dt = 2.0, 3.0, 0.01
+    _, radii = circle_radii(top, radius)
+
+    def rhs(s: list[float]) -> list[float]:
+        return model.derivative(s, *model.torques(s[3:3 + n], s[-2], s[-1], 0.0, 0.0))
+
+    state = [radius, 0.0, 0.5 * math.pi, *[0.0] * n, speed, speed / radius]
+    for _ in range(1500):
+        state = rk4_step(rhs, state, dt)
+    poses = model.poses(state[0], state[1], state[2], state[3:3 + n])
+    assert math.hypot(state[0], state[1]) == pytest.approx(radius, abs=5e-10)
+    got = [math.hypot(x, y) for x, y, _ in poses]
+    np.testing.assert_allclose(got, radii, rtol=0, atol=5e-10)
+    assert all(abs(r - radius) > 1e-2 for r in radii)  # every trailer off the tractor's circle

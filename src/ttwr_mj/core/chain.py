@@ -39,10 +39,10 @@ import math
 from collections.abc import Sequence
 
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.model import BETA_LIMIT, SingularityError
+from ttwr_mj.core.model import BETA_LIMIT, SingularityError, steady_hitch
 from ttwr_mj.core.topology import Topology, Tractor, Trailer
 
-__all__ = ["ChainModel"]
+__all__ = ["ChainModel", "circle_radii"]
 
 
 def _effective(body: Tractor | Trailer) -> tuple[float, float]:
@@ -199,3 +199,22 @@ class ChainModel:
         dv, dom, rates = self.accelerations(phis, v, omega, torque_right, torque_left)
         return [v * math.cos(theta), v * math.sin(theta), omega, *rates, dv, dom]
 
+
+def circle_radii(topology: Topology, radius: float) -> tuple[list[float], list[float]]:
+    """Steady hitch angles phi_k [rad] and trailer radii R_k [m] behind a tractor whose P
+    runs on a circle of ``radius`` R [m] turning left (``docs/model.md``, section 10).
+
+    The recursion down the chain: trailer k's hitch point is the axle midpoint of the body
+    ahead, which runs on the circle R_{k-1} (R_{-1} = R) along its heading, so trailer k
+    settles at sin(phi_k) / cos(mu_k phi_k) = a_k / R_{k-1} on the circle
+    R_k = R_{k-1} cos(phi_k - beta_k) / cos(beta_k) (:func:`ttwr_mj.core.model.steady_hitch`).
+    """
+    phis, radii = [], []
+    for k, trailer in enumerate(topology.trailers):
+        try:
+            phi, radius = steady_hitch(trailer.link_length, trailer.mu, radius)
+        except ValueError as exc:
+            raise ValueError(f"trailer {k}: {exc}") from exc
+        phis.append(phi)
+        radii.append(radius)
+    return phis, radii

@@ -210,32 +210,39 @@ class SlipFreeModel:
 
     # -- steady state on a circle -------------------------------------------------------------
     def circle_steady_state(self, radius: float) -> tuple[float, float]:
-        """Steady hitch angle phi [rad] and trailer radius R0 [m] for P on a circle.
+        """Steady hitch angle phi [rad] and trailer radius R0 [m] for P on a circle
+        (:func:`steady_hitch` with this robot's a and mu)."""
+        return steady_hitch(self.a, self.mu, radius)
 
-        A tractor on a circle of radius R turning left at constant speed has phi_dot = 0 when
-        sin(phi) / cos(mu phi) = a / R (Eq. 10 with omega = v / R). Both bodies then turn at
-        the same rate about the centre, so R0 / R = v0 / v = cos(phi - beta) / cos(beta)
-        (Eq. 8), i.e. R0 = a cos(phi - beta) / sin(phi).
-        """
-        from scipy.optimize import brentq
 
-        a, mu = self.a, self.mu
-        if radius <= 0.0 or not math.isfinite(radius):
-            raise ValueError(f"radius = {radius!r} must be a finite number > 0")
+def steady_hitch(a: float, mu: float, radius: float) -> tuple[float, float]:
+    """Steady hitch angle phi [rad] and trailer radius R0 [m] behind a hitch point on a circle.
 
-        def residual(phi: float) -> float:
-            return math.sin(phi) - a / radius * math.cos(mu * phi)
+    A hitch point moving along its body's heading on a circle of radius R turning left at
+    constant speed leaves its trailer (link a [m], gear mu) with phi_dot = 0 when
+    sin(phi) / cos(mu phi) = a / R (Eq. 10 with omega = v / R). Both bodies then turn at the
+    same rate about the centre, so R0 / R = v0 / v = cos(phi - beta) / cos(beta) (Eq. 8), i.e.
+    R0 = a cos(phi - beta) / sin(phi). The hitch point is P for the first trailer and the
+    axle midpoint of the trailer ahead down a chain (``docs/model.md``, sections 7 and 10).
+    """
+    from scipy.optimize import brentq
 
-        # residual(0) < 0; the first root lies where sin(phi) grows past a/R cos(mu phi),
-        # below pi (jackknife) and below the singularity |mu phi| = pi/2.
-        upper = min(math.pi / 2.0, BETA_LIMIT / abs(mu)) if mu else math.pi / 2.0
-        if residual(upper) <= 0.0 and mu:
-            upper = min(math.pi, BETA_LIMIT / abs(mu))
-        if residual(upper) <= 0.0:
-            raise ValueError(
-                f"no steady hitch angle on a circle of radius {radius!r} m for a = {a!r} m, "
-                f"mu = {mu!r}: the trailer cannot settle (a / R too large)"
-            )
-        phi = brentq(residual, 0.0, upper, xtol=1e-15, rtol=1e-15)
-        beta = mu * phi
-        return phi, a * math.cos(phi - beta) / math.sin(phi)
+    if radius <= 0.0 or not math.isfinite(radius):
+        raise ValueError(f"radius = {radius!r} must be a finite number > 0")
+
+    def residual(phi: float) -> float:
+        return math.sin(phi) - a / radius * math.cos(mu * phi)
+
+    # residual(0) < 0; the first root lies where sin(phi) grows past a/R cos(mu phi),
+    # below pi (jackknife) and below the singularity |mu phi| = pi/2.
+    upper = min(math.pi / 2.0, BETA_LIMIT / abs(mu)) if mu else math.pi / 2.0
+    if residual(upper) <= 0.0 and mu:
+        upper = min(math.pi, BETA_LIMIT / abs(mu))
+    if residual(upper) <= 0.0:
+        raise ValueError(
+            f"no steady hitch angle on a circle of radius {radius!r} m for a = {a!r} m, "
+            f"mu = {mu!r}: the trailer cannot settle (a / R too large)"
+        )
+    phi = brentq(residual, 0.0, upper, xtol=1e-15, rtol=1e-15)
+    beta = mu * phi
+    return phi, a * math.cos(phi - beta) / math.sin(phi)
