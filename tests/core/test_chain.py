@@ -451,3 +451,25 @@ def test_the_chain_model_settles_on_the_recursions_circles(trailers) -> None:
     got = [math.hypot(x, y) for x, y, _ in poses]
     np.testing.assert_allclose(got, radii, rtol=0, atol=5e-10)
     assert all(abs(r - radius) > 1e-2 for r in radii)  # every trailer off the tractor's circle
+
+
+def test_hitch_rates_are_the_diagonal_of_the_lower_triangular_hitch_equations() -> None:
+    # N = 1: SlipFreeModel.hitch_rate, the same operations (bit for bit). N = 4: central
+    # differences (h = 1e-6) of the hitch rates at fixed V: d(phi_j')/d(phi_k) = 0 for j < k
+    # exactly (a hitch does not see those behind it), and the diagonal is hitch_rates to the
+    # differences' h^2 + eps / h: measured 9.5e-11 relative to max(|rate|, 1); bound 1e-9.
+    for robot in ROBOTS:
+        assert ChainModel(robot.topology).hitch_rates([0.2], -1.3, 0.4) == [
+            SlipFreeModel(robot).hitch_rate(0.2, -1.3)]
+    model = ChainModel(chain(4))
+    rng = np.random.default_rng(60)
+    h = 1e-6
+    for _ in range(3):
+        _, _, _, phis, v, om = random_state(rng, 4)
+        rates = model.hitch_rates(phis, v, om)
+        for k in range(4):
+            up = model.velocities([p + h * (j == k) for j, p in enumerate(phis)], v, om)[1]
+            down = model.velocities([p - h * (j == k) for j, p in enumerate(phis)], v, om)[1]
+            column = [(a - b) / (2 * h) for a, b in zip(up, down, strict=True)]
+            assert column[:k] == [0.0] * k
+            assert column[k] == pytest.approx(rates[k], rel=1e-9, abs=1e-9)

@@ -115,6 +115,22 @@ class ChainModel:
             speeds.append((u, w))
         return speeds, rates
 
+    def hitch_rates(self, phis: Sequence[float], v: float, omega: float) -> list[float]:
+        """d(phi_k')/d(phi_k) [1/s] at fixed V and fixed hitches ahead, for every hitch:
+        -u_{k-1} g_k'(phi_k), the eigenvalues of the hitch modes (the hitch equations are
+        lower-triangular in the hitch angles; ``SlipFreeModel.hitch_rate`` for k = 0)."""
+        speeds, _ = self.velocities(phis, v, omega)
+        out = []
+        for k, (a, mu, om, phi) in enumerate(zip(self.a, self.mu, self.one_minus_mu, phis,
+                                                 strict=True)):
+            u = v if k == 0 else speeds[k - 1][0]
+            beta = mu * phi
+            cb = math.cos(beta)
+            g_p = (math.cos(phi) * cb + mu * math.sin(phi) * math.sin(beta)) \
+                / (a * om * cb * cb)
+            out.append(-u * g_p)
+        return out
+
     # -- dynamics -----------------------------------------------------------------------------
     def terms(self, phis: Sequence[float], v: float, omega: float) -> tuple:
         """Mass matrix entries and velocity terms of the reduced dynamics.

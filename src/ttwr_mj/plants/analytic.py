@@ -1,6 +1,7 @@
 """The slip-free analytic plants: the reduced dynamics (Eq. 16) integrated under the torques,
-for one robot (:class:`AnalyticPlant`) and for N robots at once (:class:`BatchAnalyticPlant`,
-parameter grids such as Fig. 7 in one integration).
+for one robot (:class:`AnalyticPlant`), for N robots at once (:class:`BatchAnalyticPlant`,
+parameter grids such as Fig. 7 in one integration) and for a tractor pulling a chain of
+trailers (:class:`ChainPlant`).
 
 They integrate Mbar V_dot + C = B T together with the kinematics (Eq. 13), with the torques
 held constant over each control period (zero-order hold, as a digital controller and the
@@ -20,18 +21,21 @@ the arithmetic of the scalar plant of case i and their trajectories agree to rou
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from ttwr_mj import __version__
+from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_positive
 from ttwr_mj.core.model import BETA_LIMIT, SingularityError, SlipFreeModel
 from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
+from ttwr_mj.core.topology import Topology
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
 
 #: |lambda h| beyond which classical Runge-Kutta diverges on a decaying mode (the stability
@@ -333,3 +337,122 @@ def stiff_message(t: float, stiffness: float) -> str:
     return (f"t = {t:.4f} s: the hitch mode is too stiff for the integration step: "
             f"|v g'(phi)| h = {stiffness:.3g} > {RK4_STABILITY} (RK4's stability limit; the "
             "link a (1 - mu) is short for this speed: use more substeps or a shorter period)")
+
+
+class ChainPlant:
+    """The slip-free plant of a tractor and its chain of trailers
+    (:class:`~ttwr_mj.core.chain.ChainModel`), integrated as :class:`AnalyticPlant` is: RK4
+    with ``substeps`` steps per control period, the torques held, through the drives'
+    envelope with a ``motor``.
+
+    Its methods are those of :class:`~ttwr_mj.plants.base.Plant` with the topology in place
+    of the robot: :meth:`reset` takes a hitch angle per trailer, :meth:`measure` returns the
+    fields of :meth:`~ttwr_mj.core.topology.Topology.observation_fields` (every trailer's
+    pose and hitch; for one trailer the fields and values of :class:`AnalyticPlant`'s
+    observation) and :attr:`columns` are the topology's base columns. It is not an engine
+    of the registry yet: the runners, the controller contract and the trajectory take one
+    trailer (``docs/model.md``, section 9).
+    """
+
+    def __init__(self, topology: Topology, control_period: float = 1e-3, substeps: int = 1,
+                 motor: MotorParams | None = None) -> None:
+        self.topology = topology
+        self.model = ChainModel(topology)
+        self.motor = motor
+        self._envelope = None if motor is None else Envelope(motor)
+        self.control_period = require_positive("ChainPlant", "control_period", control_period)
+        if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
+            raise ParameterError("must be an integer >= 1", owner="ChainPlant",
+                                 field="substeps", value=substeps, valid="an integer >= 1")
+        self.substeps = substeps
+        self._h = self.control_period / substeps
+        self.columns = (*(c for c in topology.base_columns() if c not in ("T_r", "T_l")),
+                        *SPIN_COLUMNS)
+        self.observation_type = namedtuple("ChainObservation", topology.observation_fields())
+        self.path: Curve | None = None
+        self.reset(0.0, 0.0, 0.0, [0.0] * self.model.n)
+
+    def reset(self, x: float, y: float, theta: float, phis: Sequence[float]) -> None:
+        """Place the chain at rest: P at (x, y) [m], tractor yaw theta, hitch angles phis."""
+        if len(phis) != self.model.n:
+            raise ParameterError(f"must hold one hitch angle per trailer ({self.model.n})",
+                                 owner="ChainPlant", field="phis", value=tuple(phis),
+                                 valid=f"{self.model.n} angles")
+        self.t = 0.0
+        self.state = [float(x), float(y), float(theta), *map(float, phis), 0.0, 0.0, 0.0]
+        self._failure: tuple[Status, str] | None = None
+        self._check()
+
+    def measure(self) -> tuple:
+        """t, s, v, omega, each hitch's (phi_k, beta_k), the tractor's pose, each trailer's
+        pose (Eq. 7, :meth:`~ttwr_mj.core.chain.ChainModel.poses`) and the path."""
+        n, st = self.model.n, self.state
+        x, y, th, phis, (v, om, s) = st[0], st[1], st[2], st[3:3 + n], st[3 + n:]
+        hitches = [a for mu, phi in zip(self.model.mu, phis, strict=True) for a in (phi, mu * phi)]
+        poses = [c for pose in self.model.poses(x, y, th, phis) for c in pose]
+        return self.observation_type(self.t, s, v, om, *hitches, x, y, th, *poses, self.path)
+
+    def _rhs(self, st: list[float], tr: float, tl: float) -> list[float]:
+        v, om = st[-3], st[-2]
+        env = self._envelope
+        if env is not None:
+            spin_r, spin_l = wheel_spins(v, om, self.model.r, self.model.d)
+            tr, tl = env.apply(tr, spin_r), env.apply(tl, spin_l)
+        return [*self.model.derivative(st[:-1], tr, tl), v]
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> tuple | None:
+        """Hold the torques for one control period; the new :meth:`measure`, or None once
+        the chain has failed (:meth:`failure`)."""
+        if self._failure is not None:
+            return None
+        st = self.state
+        try:
+            for _ in range(self.substeps):
+                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h)
+        except (ArithmeticError, ValueError) as exc:
+            self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
+            return None
+        self.state = st
+        self.t += self.control_period
+        self._check()
+        return None if self._failure is not None else self.measure()
+
+    def _check(self) -> None:
+        n, st = self.model.n, self.state
+        phis, v, om = st[3:3 + n], st[3 + n], st[4 + n]
+        if not all(math.isfinite(c) for c in st):
+            self._failure = (Status.DIVERGED, f"t = {self.t:.4f} s: non-finite state {st}")
+            return
+        for k, (mu, phi) in enumerate(zip(self.model.mu, phis, strict=True)):
+            if abs(mu * phi) >= BETA_LIMIT:
+                self._failure = (
+                    Status.SINGULAR, f"t = {self.t:.4f} s: |beta_{k}| = {abs(mu * phi):.4f} "
+                    "rad reached the singularity pi/2 of the slip-free model")
+                return
+        stiffness = max(-rate * self._h for rate in self.model.hitch_rates(phis, v, om))
+        if stiffness > RK4_STABILITY:
+            self._failure = (Status.DIVERGED, stiff_message(self.t, stiffness))
+
+    def failure(self) -> tuple[Status, str] | None:
+        return self._failure
+
+    def recordable(self) -> bool:
+        """Whether the current state is finite."""
+        return all(math.isfinite(c) for c in self.state)
+
+    def sample(self) -> list[float]:
+        """[t, x, y, theta, phi_0 .. phi_{N-1}, v, omega, s]: the time and the state."""
+        return [self.t, *self.state]
+
+    def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
+        """Rows in the order of :attr:`columns`: the poses from the geometry, beta_k =
+        mu_k phi_k and the slip-free spins of the driven wheels."""
+        n, rows = self.model.n, []
+        for t, x, y, th, *rest in samples:
+            phis, (v, om, s) = rest[:n], rest[n:]
+            poses = [c for pose in self.model.poses(x, y, th, phis) for c in pose]
+            hitches = [a for mu, p in zip(self.model.mu, phis, strict=True) for a in (p, mu * p)]
+            rows.append([t, x, y, th, *poses, *hitches, v, om, s,
+                         *wheel_spins(v, om, self.model.r, self.model.d)])
+        return np.array(rows, dtype=float).reshape(len(rows), len(self.columns))
