@@ -11,7 +11,14 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from ttwr_mj.core.errors import ParameterError, require_finite, require_positive, require_range
-from ttwr_mj.core.topology import MAX_MAGNITUDE, Topology, Tractor, Trailer, Wheel
+from ttwr_mj.core.topology import (
+    MAX_MAGNITUDE,
+    Topology,
+    Tractor,
+    Trailer,
+    Wheel,
+    require_size,
+)
 
 __all__ = [
     "ACTUATORS",
@@ -71,12 +78,7 @@ class RobotParams:
                 "is out of range: must be < 1 (mu = 1 - m with the gear ratio m > 0, Eq. 4)",
                 owner=owner, field="mu", value=self.mu, valid="< 1")
         for f in fields(self):
-            if abs(getattr(self, f.name)) > MAX_MAGNITUDE:
-                raise ParameterError(
-                    f"is out of range: its size must be at most {MAX_MAGNITUDE:g} (SI units; "
-                    "beyond, the model's products of lengths, masses and gear ratios "
-                    "overflow)", owner=owner, field=f.name, value=getattr(self, f.name),
-                    valid=f"in [-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
+            require_size(owner, f.name, getattr(self, f.name))
 
     @property
     def gear_ratio(self) -> float:

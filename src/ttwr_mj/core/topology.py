@@ -38,6 +38,7 @@ __all__ = [
     "Wheel",
     "axle_wheels",
     "hitch_suffix",
+    "require_size",
     "trailer_body",
 ]
 
@@ -110,7 +111,9 @@ def axle_wheels(body: str) -> tuple[str, str]:
     return (f"{body}_{SIDES[0]}", f"{body}_{SIDES[1]}")
 
 
-def _check_size(owner: str, name: str, value: float) -> None:
+def require_size(owner: str, name: str, value: float) -> None:
+    """Raise :class:`ParameterError` if the robot parameter ``value`` is larger in size than
+    :data:`MAX_MAGNITUDE`."""
     if abs(value) > MAX_MAGNITUDE:
         raise ParameterError(
             f"is out of range: its size must be at most {MAX_MAGNITUDE:g} (SI units; beyond, "
@@ -135,7 +138,7 @@ def _check_body(owner: str, where: str, body: Tractor | Trailer) -> None:
                     "Eq. 4)", owner=owner, field=name, value=value, valid="< 1")
         else:
             require_positive(owner, name, value)
-        _check_size(owner, name, value)
+        require_size(owner, name, value)
 
 
 @dataclass(frozen=True)
