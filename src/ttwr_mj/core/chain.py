@@ -72,8 +72,8 @@ class ChainModel:
         self.n = len(topology.trailers)
         self.m_tractor, self.j_tractor = _effective(topology.tractor)
         trailers = topology.trailers
-        self.m_trailers = tuple(_effective(t)[0] for t in trailers)
-        self.j_trailers = tuple(_effective(t)[1] for t in trailers)
+        self.m_trailers, self.j_trailers = map(tuple, zip(*map(_effective, trailers),
+                                                          strict=True))
         self.a = tuple(t.link_length for t in trailers)
         self.mu = tuple(t.mu for t in trailers)
         self.one_minus_mu = tuple(1.0 - t.mu for t in trailers)
