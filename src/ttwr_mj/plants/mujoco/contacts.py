@@ -61,10 +61,11 @@ def contact_slots(wheel_shape: str, patches: bool) -> int:
     return CONTACT_SLOTS[wheel_shape] * (2 if patches else 1)
 #: Contact slots of a caster's sensor (a sphere: one point).
 CASTER_SLOTS = 1
-#: The contact sensors: per wheel a force and a motion sensor, then one force sensor per
-#: caster (front, rear).
-FORCE_SENSORS = {w: f"{w}_contact_force" for w in WHEELS}
-MOTION_SENSORS = {w: f"{w}_contact_motion" for w in WHEELS}
+#: The contact sensors: per wheel a force and a motion sensor (the names of a wheel's, and
+#: those of the one-trailer robot's wheels), then one force sensor per caster (front, rear).
+FORCE_SENSOR, MOTION_SENSOR = "{}_contact_force", "{}_contact_motion"
+FORCE_SENSORS = {w: FORCE_SENSOR.format(w) for w in WHEELS}
+MOTION_SENSORS = {w: MOTION_SENSOR.format(w) for w in WHEELS}
 CASTER_SENSORS = {"caster": "caster_contact_force", "rear_caster": "rear_caster_contact_force"}
 #: Columns of the contact block of a row, in order.
 CONTACT_COLUMNS = (
@@ -104,11 +105,13 @@ def add_spin_sensors(spec: mujoco.MjSpec) -> None:
                         objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=names.WHEEL_JOINTS[wheel])
 
 
-def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str, patches: bool = False) -> None:
+def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str,
+                        wheels: tuple[str, ...], patches: bool = False) -> None:
     """Append the contact sensors to ``spec``, after the model's own sensors (which keep
     their addresses).
 
-    Between the ground (the world body, first) and each tire (second),
+    Between the ground (the world body, first) and the tire (second) of each of ``wheels``
+    (the robot's, :meth:`ttwr_mj.core.topology.Topology.wheels`),
     :func:`contact_slots` slots
     each of ``{wheel}_contact_force`` (``data="found force"``, ``reduce="maxforce"``,
     evaluated with the accelerations: the forces of the last constraint solve in the contact
@@ -118,11 +121,11 @@ def add_contact_sensors(spec: mujoco.MjSpec, wheel_shape: str, patches: bool = F
     ``data="found force"`` (``CASTER_SLOTS``) for each caster. They add no state.
     """
     slots = contact_slots(wheel_shape, patches)
-    for wheel in WHEELS:
-        geom = names.WHEEL_GEOMS[wheel]
-        _add_sensor(spec, FORCE_SENSORS[wheel], geom, _FOUND | _FORCE, _MAXFORCE, slots)
-        _add_sensor(spec, MOTION_SENSORS[wheel], geom, _FOUND | _NORMAL | _TANGENT | _LINVEL,
-                    _MINDIST, slots)
+    for wheel in wheels:
+        geom = names.WHEEL_GEOM.format(wheel)
+        _add_sensor(spec, FORCE_SENSOR.format(wheel), geom, _FOUND | _FORCE, _MAXFORCE, slots)
+        _add_sensor(spec, MOTION_SENSOR.format(wheel), geom,
+                    _FOUND | _NORMAL | _TANGENT | _LINVEL, _MINDIST, slots)
     for caster, geom in (("caster", names.CASTER_GEOM), ("rear_caster", names.REAR_CASTER_GEOM)):
         _add_sensor(spec, CASTER_SENSORS[caster], geom, _FOUND | _FORCE, _MAXFORCE,
                     CASTER_SLOTS)

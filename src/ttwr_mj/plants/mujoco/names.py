@@ -9,7 +9,8 @@ What the robot has one of per trailer (its link, hitch, gear, body, wheels, site
 sensors) is named by :func:`trailer_names` from the trailer's index, as
 :mod:`ttwr_mj.core.topology` names its pose and hitch: trailer 0 keeps today's names, trailer
 k >= 1 takes the suffix ``_{k}`` on the word of its body (``link_1``, ``hitch_1``,
-``trailer_1_hinge``, ``trailer_1_right_wheel``). :func:`element_names` lists every element
+``trailer_1_hinge``, ``trailer_1_right_wheel``); :func:`trailer_renames` maps trailer 0's
+names to trailer k's for the builder's copy. :func:`element_names` lists every element
 of a topology's model; the module's tuples (:data:`BODIES` ...) are those of the one-trailer
 robot.
 """
@@ -21,7 +22,7 @@ from importlib.resources import files
 from pathlib import Path
 
 from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS, RobotParams
-from ttwr_mj.core.topology import Topology, hitch_suffix, trailer_body
+from ttwr_mj.core.topology import Topology, axle_wheels, hitch_suffix, trailer_body
 
 # ---------------------------------------------------------------------------- model files
 #: The MJCF files: the package data ``ttwr_mj.models``, built from the checkout's models/.
@@ -59,6 +60,24 @@ def trailer_names(k: int) -> TrailerNames:
         link_roll=f"link{n}_roll", link_geom=f"link{n}_rod", gear=f"gear{n}", body=body,
         hinge=f"{body}_hinge", chassis=f"{body}_chassis", site=f"{body}_axle_center",
         sensors=(f"{body}_pos", f"{body}_quat", f"{body}_linvel", f"{body}_angvel"))
+
+
+def wheel_names(wheel: str) -> tuple[str, ...]:
+    """The names of ``wheel``'s body, spin hinge, tire, rim and floor pair."""
+    return tuple(f.format(wheel) for f in (WHEEL_BODY, WHEEL_JOINT, WHEEL_GEOM,
+                                           WHEEL_RIM_GEOM, FLOOR_PAIR))
+
+
+def trailer_renames(k: int) -> dict[str, str]:
+    """Each name of trailer 0's elements (its hitch, body, site, sensors, gear, wheels and
+    their floor pairs) mapped to trailer ``k``'s: the builder copies trailer 0's elements of
+    the static MJCF for every further trailer of a chain and renames them with this."""
+    first, other = trailer_names(0), trailer_names(k)
+    pairs = [*zip(vars(first).values(), vars(other).values(), strict=True)]
+    for w0, wk in zip(axle_wheels(first.body), axle_wheels(other.body), strict=True):
+        pairs += zip(wheel_names(w0), wheel_names(wk), strict=True)
+    return {old: new for a, b in pairs
+            for old, new in (zip(a, b, strict=True) if isinstance(a, tuple) else [(a, b)])}
 
 
 #: The one-trailer robot's trailer.

@@ -9,7 +9,8 @@ and the spec is compiled. Nothing is written into the compiled :class:`mujoco.Mj
 The model is composed from per-body pieces, one module each: :mod:`.tractor` (the body, its
 spring casters and drives), :mod:`.hitch` (a trailer's link and gear), :mod:`.trailer`,
 :mod:`.wheels` and :mod:`.ground` (the floor, the patches, the wheels' contact pairs);
-:mod:`.spec` composes them over the robot's topology (:func:`build_spec`, :func:`build_model`),
+:mod:`.spec` composes them over the robot's topology (:func:`build_spec`, :func:`build_model`;
+a chain's further trailers are renamed copies of the file's trailer, :func:`add_trailer`),
 :mod:`.elements` finds the file and its named elements, :mod:`.statics` gives the loads at
 rest and :mod:`.record` reads the compiled settings back. Every name used outside is
 re-exported here (``mjcf.build_model``, ``mjcf.CASTER_ARM``, ...).
@@ -79,6 +80,7 @@ from ttwr_mj.plants.mujoco.mjcf.tractor import (
     tractor_com_yaw_inertia,
 )
 from ttwr_mj.plants.mujoco.mjcf.trailer import (
+    add_trailer,
     set_trailer,
 )
 from ttwr_mj.plants.mujoco.mjcf.wheels import (
@@ -103,6 +105,7 @@ __all__ = [
     "CompiledFields",
     "SpecElements",
     "add_patches",
+    "add_trailer",
     "box_inertia",
     "build_model",
     "build_spec",

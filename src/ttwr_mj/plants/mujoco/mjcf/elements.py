@@ -7,7 +7,8 @@ from typing import Any
 
 import mujoco
 
-from ttwr_mj.core.errors import ModelError
+from ttwr_mj.core.errors import ModelError, ParameterError
+from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.topology import Topology
 from ttwr_mj.plants.mujoco import names
 
@@ -20,6 +21,22 @@ MJ_INTEGRATORS = {
 }
 MJ_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC,
             "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
+def topology_of(robot: RobotParams | Topology) -> Topology:
+    """The robot's :class:`~ttwr_mj.core.topology.Topology`: ``robot`` itself, or a
+    :class:`~ttwr_mj.core.params.RobotParams`' one-trailer topology.
+
+    Raises
+    ------
+    ParameterError
+        If ``robot`` is neither.
+    """
+    if isinstance(robot, RobotParams):
+        return robot.topology
+    if not isinstance(robot, Topology):
+        raise ParameterError(f"robot = {robot!r} must be a RobotParams or a Topology")
+    return robot
 
 
 def find_model_file(name: str | Path) -> Path:

@@ -8,7 +8,7 @@ import math
 import mujoco
 
 from ttwr_mj.core.errors import ModelError
-from ttwr_mj.core.params import WHEELS, GroundPatch, MujocoSettings
+from ttwr_mj.core.params import GroundPatch, MujocoSettings
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.mjcf.elements import SpecElements
 
@@ -91,13 +91,14 @@ def patch_vertices(patch: GroundPatch, k: int) -> list[float]:
 
 
 def add_patches(spec: mujoco.MjSpec, floor: mujoco.MjsGeom,
-                patches: tuple[GroundPatch, ...],
+                patches: tuple[GroundPatch, ...], wheels: tuple[str, ...],
                 settings: MujocoSettings = MujocoSettings()) -> None:  # noqa: B008 (frozen)
     """Add each ground patch as a mesh geom on the floor: a mat with bevelled edges
     (:func:`patch_vertices`), the k-th with its top at (k + 1) ``PATCH_THICKNESS`` (later
     patches on top), with the floor's contact settings (contype, priority, condim, solref,
-    solimp) and its own friction, tinted by it (:func:`patch_rgba`); and for each wheel an
-    explicit pair with it (:func:`set_wheel_pair`, named ``names.PATCH_PAIR``)."""
+    solimp) and its own friction, tinted by it (:func:`patch_rgba`); and for each of
+    ``wheels`` (the robot's, :meth:`ttwr_mj.core.topology.Topology.wheels`) an explicit pair
+    with it (:func:`set_wheel_pair`, named ``names.PATCH_PAIR``)."""
     world = spec.worldbody
     for k, patch in enumerate(patches):
         half = 0.5 * patch.yaw
@@ -112,9 +113,9 @@ def add_patches(spec: mujoco.MjSpec, floor: mujoco.MjsGeom,
         for attr in ("contype", "conaffinity", "condim", "priority", "solref", "solimp",
                      "margin", "gap"):
             setattr(geom, attr, getattr(floor, attr))
-        for wheel in WHEELS:
+        for wheel in wheels:
             pair = spec.add_pair(name=names.PATCH_PAIR.format(index=k, wheel=wheel),
-                                 geomname1=geom.name, geomname2=names.WHEEL_GEOMS[wheel])
+                                 geomname1=geom.name, geomname2=names.WHEEL_GEOM.format(wheel))
             set_wheel_pair(pair, geom, patch.friction, settings)
 
 

@@ -5,6 +5,7 @@ the ground, the drives, the home pose and the sensors; compile.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +13,7 @@ import mujoco
 
 from ttwr_mj.core.errors import ModelError, ParameterError
 from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
+from ttwr_mj.core.topology import Topology
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.contacts import add_contact_sensors, add_spin_sensors
 from ttwr_mj.plants.mujoco.index import ModelIndex
@@ -22,6 +24,7 @@ from ttwr_mj.plants.mujoco.mjcf.elements import (
     find_model_file,
     qpos_address,
     qpos_size,
+    topology_of,
 )
 from ttwr_mj.plants.mujoco.mjcf.ground import add_patches, set_floor
 from ttwr_mj.plants.mujoco.mjcf.hitch import (
@@ -36,47 +39,60 @@ from ttwr_mj.plants.mujoco.mjcf.tractor import (
     set_tractor,
     tractor_com_yaw_inertia,
 )
-from ttwr_mj.plants.mujoco.mjcf.trailer import set_trailer
+from ttwr_mj.plants.mujoco.mjcf.trailer import add_trailer, set_trailer
 from ttwr_mj.plants.mujoco.mjcf.wheels import set_wheel
 
 
-def check_robot(robot: RobotParams) -> RobotParams:
+def check_robot(robot: RobotParams | Topology) -> RobotParams | Topology:
     """Return ``robot`` if it can be built in the MuJoCo scene, whose compiler asks every
     body's principal inertias to satisfy A + B >= C.
 
     The chassis boxes, casters and the link's roll satisfy it for any positive parameters;
-    the link rod needs a > :data:`MIN_LINK_LENGTH`, and each wheel (spin inertia I_w about
-    its axle, I_wd about the other two axes) I_w <= 2 I_wd, as every rigid disc does. The
-    trailer must start on the floor: a <= :data:`MAX_LINK_LENGTH`.
+    each link rod needs a > :data:`MIN_LINK_LENGTH`, and each wheel (spin inertia I_w about
+    its axle, I_wd about the other two axes) I_w <= 2 I_wd, as every rigid disc does. Each
+    trailer must start on the floor: a <= :data:`MAX_LINK_LENGTH` (a chain starts straight,
+    so the sum of its links).
 
     Raises
     ------
     ParameterError
-        Naming the parameter, its value and the range the model needs.
+        Naming the parameter (for a :class:`~ttwr_mj.core.topology.Topology`, with the
+        trailer's index), its value and the range the model needs.
     """
-    if not robot.link_length > MIN_LINK_LENGTH:
-        raise ParameterError(
-            f"is out of range for the MuJoCo plant: must be > {MIN_LINK_LENGTH:.4g} m (sqrt(3) "
-            f"x the link rod's radius {LINK_RADIUS:g} m, for its inertias to satisfy A + B >= "
-            "C)", owner="RobotParams", field="link_length", value=robot.link_length,
-            valid=f"> {MIN_LINK_LENGTH:.4g}")
-    if robot.link_length > MAX_LINK_LENGTH:
-        raise ParameterError(
-            f"is out of range for the MuJoCo plant: must be <= {MAX_LINK_LENGTH:g} m (the "
-            "half-size of the scene's floor, where the trailer starts)", owner="RobotParams",
-            field="link_length", value=robot.link_length, valid=f"<= {MAX_LINK_LENGTH:g}")
-    if robot.wheel_spin_inertia > 2.0 * robot.wheel_yaw_inertia:
+    topology = topology_of(robot)
+    params = isinstance(robot, RobotParams)
+    owner = "RobotParams" if params else "Topology"
+    start = 0.0
+    for k, trailer in enumerate(topology.trailers):
+        a = trailer.link_length
+        field = "link_length" if params else f"trailers[{k}].link_length"
+        start += a
+        if not a > MIN_LINK_LENGTH:
+            raise ParameterError(
+                f"is out of range for the MuJoCo plant: must be > {MIN_LINK_LENGTH:.4g} m "
+                f"(sqrt(3) x the link rod's radius {LINK_RADIUS:g} m, for its inertias to "
+                "satisfy A + B >= C)", owner=owner, field=field, value=a,
+                valid=f"> {MIN_LINK_LENGTH:.4g}")
+        if start > MAX_LINK_LENGTH:
+            limit = (f"must be <= {MAX_LINK_LENGTH:g} m" if k == 0 else
+                     f"the links up to this one must sum to <= {MAX_LINK_LENGTH:g} m")
+            raise ParameterError(
+                f"is out of range for the MuJoCo plant: {limit} (the half-size of the scene's "
+                "floor, where the trailer starts)", owner=owner, field=field, value=a,
+                valid=f"<= {MAX_LINK_LENGTH - (start - a):g}")
+    wheel = topology.wheel
+    if wheel.spin_inertia > 2.0 * wheel.yaw_inertia:
         raise ParameterError(
             "is out of range for the MuJoCo plant: must be <= 2 x wheel_yaw_inertia = "
-            f"{2.0 * robot.wheel_yaw_inertia!r} kg m^2 (a wheel's inertias satisfy A + B >= C)",
-            owner="RobotParams", field="wheel_spin_inertia", value=robot.wheel_spin_inertia,
-            valid=f"<= 2 x wheel_yaw_inertia = {2.0 * robot.wheel_yaw_inertia!r}")
+            f"{2.0 * wheel.yaw_inertia!r} kg m^2 (a wheel's inertias satisfy A + B >= C)",
+            owner=owner, field="wheel_spin_inertia" if params else "wheel.spin_inertia",
+            value=wheel.spin_inertia, valid=f"<= 2 x wheel_yaw_inertia = "
+            f"{2.0 * wheel.yaw_inertia!r}")
     return robot
 
 
 def _check_inputs(robot: Any, settings: Any, motor: Any, ground: Any) -> None:
-    if not isinstance(robot, RobotParams):
-        raise ParameterError(f"robot = {robot!r} must be a RobotParams")
+    topology_of(robot)  # a RobotParams or a Topology
     if not isinstance(settings, MujocoSettings):
         raise ParameterError(f"settings = {settings!r} must be a MujocoSettings")
     if motor is not None and not isinstance(motor, MotorParams):
@@ -88,7 +104,7 @@ def _check_inputs(robot: Any, settings: Any, motor: Any, ground: Any) -> None:
 
 
 def build_spec(
-    robot: RobotParams,
+    robot: RobotParams | Topology,
     settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
     scene: str | Path = names.DEFAULT_MODEL,
     motor: MotorParams | None = None,
@@ -99,10 +115,14 @@ def build_spec(
     appended after the model's own sensors
     (:func:`ttwr_mj.plants.mujoco.contacts.add_contact_sensors`, ``add_spin_sensors``).
 
-    The robot is composed from its topology (:attr:`RobotParams.topology`): the tractor and
+    The robot is composed from its topology (``robot`` itself, or
+    :attr:`RobotParams.topology`, the one-trailer case): the tractor and
     its casters (:mod:`~ttwr_mj.plants.mujoco.mjcf.tractor`), then each trailer with its
-    hitch (:mod:`~ttwr_mj.plants.mujoco.mjcf.hitch`, :mod:`~ttwr_mj.plants.mujoco.mjcf.trailer`),
-    then every wheel (:mod:`~ttwr_mj.plants.mujoco.mjcf.wheels`) on the ground
+    hitch (:mod:`~ttwr_mj.plants.mujoco.mjcf.hitch`, :mod:`~ttwr_mj.plants.mujoco.mjcf.trailer`:
+    the static MJCF holds trailer 0, hitched at P; trailer k >= 1 is a renamed copy of it
+    hitched at Q_{k-1}, :func:`~ttwr_mj.plants.mujoco.mjcf.trailer.add_trailer`, with a
+    gear equality of its own), then every wheel (:mod:`~ttwr_mj.plants.mujoco.mjcf.wheels`)
+    on the ground
     (:mod:`~ttwr_mj.plants.mujoco.mjcf.ground`). ``motor`` makes the actuators DC-motor drives
     (:func:`set_drives`; None: ideal torque sources); ``ground`` gives the floor's friction
     and adds its patches (:func:`add_patches`).
@@ -118,13 +138,16 @@ def build_spec(
     """
     _check_inputs(robot, settings, motor, ground)
     friction, patches = ground.friction, ground.patches
-    topology = robot.topology
+    topology = topology_of(robot)
     path = find_model_file(scene)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except ValueError as exc:  # XML syntax or a missing include
         raise ModelError(f"cannot load {path}: {exc}") from exc
     el = SpecElements(spec, path)
+    el.check_all(replace(topology, trailers=topology.trailers[:1]))  # the file's: trailer 0
+    for k in range(1, len(topology.trailers)):
+        add_trailer(spec, path, k)
     el.check_all(topology)
 
     # -- options
@@ -137,8 +160,8 @@ def build_spec(
     opt.tolerance = settings.solver_tolerance
 
     # -- the robot, piece by piece, and the ground its wheels touch
-    set_tractor(el, robot, settings)
-    casters = set_casters(el, robot, settings)
+    set_tractor(el, topology, settings)
+    casters = set_casters(el, topology, settings)
     for k, trailer in enumerate(topology.trailers):
         set_hitch(el, k, trailer, settings)
         set_trailer(el, k, trailer)
@@ -149,7 +172,7 @@ def build_spec(
         if geom.priority <= floor.priority or geom.condim != 1:
             raise ModelError(f"geom {geom.name!r} in {path} must be condim 1 with priority "
                              "above the floor's (a frictionless caster)")
-    add_patches(spec, floor, patches, settings)
+    add_patches(spec, floor, patches, topology.wheels(), settings)
     set_drives(spec, el, motor)
 
     # -- home keyframe: straight pose at rest, P at (0, 0, r)
@@ -162,20 +185,21 @@ def build_spec(
 
     # -- contact sensors of the contact columns and the drives' spin rates (after the
     #    model's own sensors)
-    add_contact_sensors(spec, settings.wheel_shape, bool(patches))
+    add_contact_sensors(spec, settings.wheel_shape, topology.wheels(), bool(patches))
     add_spin_sensors(spec)
     return spec
 
 
 def build_model(
-    robot: RobotParams,
+    robot: RobotParams | Topology,
     settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
     scene: str | Path = names.DEFAULT_MODEL,
     motor: MotorParams | None = None,
     ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
 ) -> mujoco.MjModel:
-    """Compile the TTWR model of ``robot`` with ``settings``, the drives of ``motor`` (None:
-    ideal torque sources) and the ``ground`` (see :func:`build_spec`).
+    """Compile the TTWR model of ``robot`` (a robot, or the topology of a chain) with
+    ``settings``, the drives of ``motor`` (None: ideal torque sources) and the ``ground``
+    (see :func:`build_spec`).
 
     Returns
     -------

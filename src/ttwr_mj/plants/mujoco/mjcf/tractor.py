@@ -8,8 +8,9 @@ import mujoco
 
 from ttwr_mj.core.errors import ModelError, ParameterError
 from ttwr_mj.core.params import MotorParams, MujocoSettings, RobotParams
+from ttwr_mj.core.topology import Topology
 from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.mjcf.elements import SpecElements
+from ttwr_mj.plants.mujoco.mjcf.elements import SpecElements, topology_of
 
 # ---------------------------------------------------------------- choices (README, steps 4-9)
 CASTER_ARM = 0.25  # L_c [m]: the two spring casters touch the floor this far ahead of / behind P
@@ -32,17 +33,18 @@ def box_inertia(mass: float, yaw_inertia: float, height: float = BODY_HEIGHT):
     return (side, side, yaw_inertia)
 
 
-def caster_pitch_inertia(robot: RobotParams) -> float:
+def caster_pitch_inertia(robot: RobotParams | Topology) -> float:
     """I' [kg m^2]: inertia of the tractor's pitch about its axle with both casters down.
 
     The body's pitch inertia about P (box rule) plus the two strokes' armature, 2 a L_c^2 (the
     casters stay on the floor, so their masses hardly move: m_c (r - r_c)^2 each, neglected).
     """
-    body = box_inertia(robot.tractor_mass, robot.tractor_yaw_inertia)[1]
+    tractor = topology_of(robot).tractor
+    body = box_inertia(tractor.mass, tractor.yaw_inertia)[1]
     return body + 2.0 * CASTER_ARMATURE * CASTER_ARM**2
 
 
-def caster_damping(robot: RobotParams) -> float:
+def caster_damping(robot: RobotParams | Topology) -> float:
     """Damping c [N s/m] of each caster slide: ``CASTER_DAMPING_RATIO`` of the pitch mode.
 
     With both casters on the floor the tractor pitches about its axle on the two springs:
@@ -53,7 +55,7 @@ def caster_damping(robot: RobotParams) -> float:
             / CASTER_ARM)
 
 
-def tractor_com_yaw_inertia(robot: RobotParams, settings: MujocoSettings) -> float:
+def tractor_com_yaw_inertia(robot: RobotParams | Topology, settings: MujocoSettings) -> float:
     """Yaw inertia [kg m^2] of the tractor body about its centre of mass, I_fd - M_f |e|^2.
 
     The COM sits e = (``settings.tractor_com_x``, ``settings.tractor_com_y``) off P and the
@@ -64,14 +66,17 @@ def tractor_com_yaw_inertia(robot: RobotParams, settings: MujocoSettings) -> flo
     ParameterError
         When the offset is so large that the inertia about the COM is not > 0.
     """
+    tractor = topology_of(robot).tractor
+    field = ("RobotParams.tractor_yaw_inertia" if isinstance(robot, RobotParams)
+             else "Topology.tractor.yaw_inertia")
     e2 = settings.tractor_com_x**2 + settings.tractor_com_y**2
-    izz = robot.tractor_yaw_inertia - robot.tractor_mass * e2
+    izz = tractor.yaw_inertia - tractor.mass * e2
     if izz <= 0.0:
         raise ParameterError(
             f"MujocoSettings.tractor_com_x, tractor_com_y = {settings.tractor_com_x!r}, "
             f"{settings.tractor_com_y!r} m is out of range: the yaw inertia about P, "
-            f"RobotParams.tractor_yaw_inertia = {robot.tractor_yaw_inertia!r}, must exceed "
-            f"M_f |e|^2 = {robot.tractor_mass * e2!r} kg m^2")
+            f"{field} = {tractor.yaw_inertia!r}, must exceed "
+            f"M_f |e|^2 = {tractor.mass * e2!r} kg m^2")
     return izz
 
 
@@ -97,27 +102,28 @@ def set_drives(spec: mujoco.MjSpec, elements: SpecElements, motor: MotorParams |
         act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
 
 
-def set_tractor(el: SpecElements, robot: RobotParams, settings: MujocoSettings) -> None:
+def set_tractor(el: SpecElements, topology: Topology, settings: MujocoSettings) -> None:
     """Write the tractor body: frame at P, z = r; COM at P + e (0 by default); yaw inertia
     I_fd about P (:func:`tractor_com_yaw_inertia`); its chassis box of that yaw inertia."""
-    com_yaw = tractor_com_yaw_inertia(robot, settings)
+    com_yaw = tractor_com_yaw_inertia(topology, settings)
+    props = topology.tractor
     tractor = el.body(names.TRACTOR_BODY)
-    tractor.pos = (0.0, 0.0, robot.wheel_radius)
-    tractor.mass = robot.tractor_mass
+    tractor.pos = (0.0, 0.0, topology.wheel.radius)
+    tractor.mass = props.mass
     tractor.ipos = (settings.tractor_com_x, settings.tractor_com_y, 0.0)
-    tractor.inertia = box_inertia(robot.tractor_mass, com_yaw)
-    side = math.sqrt(6.0 * robot.tractor_yaw_inertia / robot.tractor_mass) / 2.0
+    tractor.inertia = box_inertia(props.mass, com_yaw)
+    side = math.sqrt(6.0 * props.yaw_inertia / props.mass) / 2.0
     chassis = el.geom(names.TRACTOR_CHASSIS_GEOM)
     chassis.pos, chassis.size = (0.0, 0.0, 0.0), (side, side, BODY_HEIGHT / 2.0)
 
 
-def set_casters(el: SpecElements, robot: RobotParams,
+def set_casters(el: SpecElements, topology: Topology,
                 settings: MujocoSettings) -> list[mujoco.MjsGeom]:
     """Write the spring casters at +-L_c: ball centre r - r_c below P at q = 0 (touching the
     floor); spring push k (q - springref) = F0 down on the caster at q = 0; damping
     :func:`caster_damping`. Returns the two ball geoms (front, rear)."""
-    r = robot.wheel_radius
-    damping = caster_damping(robot)
+    r = topology.wheel.radius
+    damping = caster_damping(topology)
     casters = []
     for sign, body_name, joint_name, geom_name, ball_name, strut_name in (
             (1.0, names.CASTER_BODY, names.CASTER_JOINT, names.CASTER_GEOM,
