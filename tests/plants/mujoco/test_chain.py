@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import shutil
 import xml.etree.ElementTree as ET
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import cache
 
 import mujoco
@@ -22,7 +22,7 @@ from scipy.integrate import solve_ivp
 
 from ttwr_mj.core.errors import ModelError, ParameterError
 from ttwr_mj.core.params import Ground, GroundPatch, MotorParams, MujocoSettings, RobotParams
-from ttwr_mj.core.topology import Topology, Trailer
+from ttwr_mj.core.topology import Topology, Trailer, axle_wheels, trailer_body
 from ttwr_mj.plants.mujoco import mjcf, names
 from ttwr_mj.plants.mujoco.chain import ChainReader
 from ttwr_mj.plants.mujoco.contacts import FORCE_SENSOR
@@ -124,11 +124,12 @@ def test_a_chain_at_rest_stands_on_the_analytic_static_loads(mus):
     expected = mjcf.static_loads(topology, gravity=g)
     assert sum(expected.values()) == pytest.approx(g * mujoco.mj_getTotalmass(model),
                                                    rel=1e-12)
-    index = ModelIndex(model)
+    index, row = ModelIndex(model), reader.contacts(data)
     for wheel in topology.wheels():
         adr = index.sensor(FORCE_SENSOR.format(wheel))
         found, load = data.sensordata[adr:adr + 2]
-        assert found == 1.0
+        assert found == 1.0 and row[f"load_{wheel}"] == load  # the decoded column
+        assert abs(row[f"lat_slip_{wheel}"]) < 1e-6 and row[f"friction_use_{wheel}"] < 1e-3
         if wheel.startswith("tractor"):
             # each tractor wheel gains the caster springs' deflection k |q| (measured 0.010 N
             # for one trailer, test_mjcf.py: below 0.1 N)
@@ -210,10 +211,19 @@ def _fit_circle(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
     return cx, cy, math.sqrt(c[2] + cx**2 + cy**2)
 
 
+@dataclass
+class Circle:
+    radius_p: float  # [m] of P's steady circle
+    radii: list[float]  # [m] of each Q_k's
+    slip_angle: float  # [rad] of the axles' contact creep there: slip_floor / speed
+    omega: float  # [rad/s] steady yaw rate of the tractor
+    contacts: dict[str, float]  # mean of each contact column over the steady window
+    model: mujoco.MjModel
+
+
 @cache
-def _mujoco_circle(mus: tuple[float, ...]) -> tuple[float, list[float], float]:
-    """The steady radius of P and of each Q_k on MuJoCo, and the slip angle of the axles'
-    contact creep there (slip_floor / speed)."""
+def _mujoco_circle(mus: tuple[float, ...]) -> Circle:
+    """The steady circle of the chain ``mus`` on MuJoCo."""
     topology = chain(*mus)
     model = mjcf.build_model(topology)
     data = mujoco.MjData(model)
@@ -224,7 +234,7 @@ def _mujoco_circle(mus: tuple[float, ...]) -> tuple[float, list[float], float]:
         names.TRACTOR_ANGVEL_SENSOR) + 2
     dt = 2 * model.opt.timestep
     iv = iw = 0.0
-    rows = []
+    rows, contacts, omegas = [], [], []
     for _ in range(round(T_END / dt)):
         pose = reader.pose(data)
         th = pose["theta"]
@@ -240,11 +250,15 @@ def _mujoco_circle(mus: tuple[float, ...]) -> tuple[float, list[float], float]:
         mujoco.mj_forward(model, data)
         if data.time >= T_STEADY:
             rows.append(reader.pose(data))
+            contacts.append(reader.contacts(data))
+            omegas.append(data.sensordata[spin])
     assert not data.warning.number.any()
     col = {c: np.array([r[c] for r in rows]) for c in rows[0]}
     radius_p = _fit_circle(col["x"], col["y"])[2]
     radii = [_fit_circle(col[f"x{k}"], col[f"y{k}"])[2] for k in range(len(mus))]
-    return radius_p, radii, mjcf.slip_floor(model, SPEED, SPEED / RADIUS) / SPEED
+    return Circle(radius_p, radii, mjcf.slip_floor(model, SPEED, SPEED / RADIUS) / SPEED,
+                  float(np.mean(omegas)),
+                  {c: float(np.mean([r[c] for r in contacts])) for c in contacts[0]}, model)
 
 
 def no_slip_radii(topology: Topology, radius: float) -> list[float]:
@@ -319,7 +333,8 @@ def test_the_no_slip_reference_is_the_closed_form_of_the_steady_chain(mus):
 @pytest.mark.parametrize("mus", [(0.5, 0.5), (0.0, 0.3, -0.5), (0.4, 0.4, 0.4)])
 def test_each_trailer_rides_the_steady_radius_of_the_no_slip_chain(mus):
     topology = chain(*mus)
-    radius_p, radii, slip_angle = _mujoco_circle(mus)
+    run = _mujoco_circle(mus)
+    radius_p, radii, slip_angle = run.radius_p, run.radii, run.slip_angle
     assert radius_p == pytest.approx(RADIUS, abs=1e-3)  # the drive holds v / omega
     expected = no_slip_radii(topology, radius_p)  # behind P's own measured circle
     # Contact creep: each axle slips outward at the slip floor u = slip_floor(v, omega),
@@ -335,3 +350,25 @@ def test_each_trailer_rides_the_steady_radius_of_the_no_slip_chain(mus):
     assert (error > 0.0).all() and (error < bound).all(), (error, bound)
     if all(mu == 0.5 for mu in mus):  # Theorem 1 down the chain: all on the tractor's circle
         assert max(abs(r - radius_p) for r in radii) < bound[-1]
+
+
+@pytest.mark.parametrize("mus", [(0.0, 0.3, -0.5), (0.4, 0.4, 0.4)])
+def test_the_slip_columns_of_a_chain_read_each_trailer_axle(mus):
+    # The contact columns of every wheel of the chain, decoded by the one Sampler. The
+    # first trailer's axle slips outward at the slip floor of its own speed,
+    # u = slip_floor(v_0, omega) with v_0 = omega R_0 (test_plant.py's check for one
+    # trailer, margin 2 % as there: the formula neglects the contact point's unconstrained
+    # acceleration and the PI loop's residual oscillation). Every axle slips outward, its
+    # two wheels alike (a rigid axle turning about the centre: the same velocity along it,
+    # to the steady window's residual oscillation), far inside the friction cone. (Further
+    # down the chain the measured slip falls below the floor of the axle's own speed, to
+    # 0.87 of it at the third trailer: not derived here; docs/model.md section 10.)
+    run = _mujoco_circle(mus)
+    predicted = mjcf.slip_floor(run.model, run.omega * run.radii[0], run.omega)
+    for wheel in axle_wheels(trailer_body(0)):
+        assert -run.contacts[f"lat_slip_{wheel}"] / predicted == pytest.approx(1.0, abs=0.02)
+    for k in range(len(mus)):
+        right, left = (run.contacts[f"lat_slip_{w}"] for w in axle_wheels(trailer_body(k)))
+        assert right < 0.0 and right == pytest.approx(left, rel=1e-6), k
+        for wheel in axle_wheels(trailer_body(k)):
+            assert 0.0 < run.contacts[f"friction_use_{wheel}"] < 0.15, wheel

@@ -11,7 +11,9 @@ tractor's yaw theta; Q_k = (x{k}, y{k}) and trailer k's yaw theta{k}; hitch k's 
 phi_k = wrap(theta_{k-1} - theta_k) (theta_{-1} = theta, the tractor's) and its steering
 angle beta_k, the direction of the link from Q_k to the hitch point (P, or Q_{k-1}) relative
 to trailer k's heading, both from the bodies' world poses. The gear makes beta_k = mu_k
-phi_k; :meth:`ChainReader.gear_residuals` measures how well.
+phi_k; :meth:`ChainReader.gear_residuals` measures how well. :meth:`ChainReader.contacts`
+decodes the contact columns of every wheel of the chain, with the meanings of
+:mod:`ttwr_mj.plants.mujoco.contacts` (``lat_slip_trailer_1_right``, ...).
 """
 
 from __future__ import annotations
@@ -23,22 +25,28 @@ import numpy as np
 
 from ttwr_mj.core.angles import wrap, yaw
 from ttwr_mj.core.errors import ParameterError
+from ttwr_mj.core.params import Ground, MujocoSettings
 from ttwr_mj.core.topology import TRACTOR_POSE, Topology
 from ttwr_mj.plants.mujoco import names
+from ttwr_mj.plants.mujoco.contacts import HEAD, CaseConstants, Sampler, contact_columns
 from ttwr_mj.plants.mujoco.index import ModelIndex
+from ttwr_mj.plants.mujoco.plant import ground_friction
 
 __all__ = ["ChainReader"]
 
 
 class ChainReader:
     """The poses of the tractor and of each trailer of ``topology`` in ``model`` (its
-    :func:`~ttwr_mj.plants.mujoco.mjcf.build_model`), read from the pose sensors.
+    :func:`~ttwr_mj.plants.mujoco.mjcf.build_model` with ``settings`` and ``ground``), read
+    from the pose sensors, and the contact columns of its wheels.
 
-    Ids and addresses are resolved once; :meth:`pose` reads one ``MjData``'s sensors, which
-    describe the state after ``mj_forward`` (or ``mj_step1``).
+    Ids and addresses are resolved once; :meth:`pose` and :meth:`contacts` read one
+    ``MjData``, whose sensors describe the state after ``mj_forward`` (or ``mj_step1``).
     """
 
-    def __init__(self, model: mujoco.MjModel, topology: Topology) -> None:
+    def __init__(self, model: mujoco.MjModel, topology: Topology,
+                 settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen)
+                 ground: Ground = Ground()) -> None:  # noqa: B008 (frozen, never mutated)
         index = ModelIndex(model)
         self.model, self.topology = model, topology
         chain = [names.trailer_names(k) for k in range(len(topology.trailers))]
@@ -51,6 +59,10 @@ class ChainReader:
         self._root = index.qpos(names.ROOT_JOINT)
         self._mu = np.array([t.mu for t in topology.trailers])
         self.columns = (*TRACTOR_POSE, *topology.trailer_poses(), *topology.hitches())
+        self.sampler = Sampler(index, settings.wheel_shape, CaseConstants(
+            topology.trailers[0].mu, topology.wheel.radius, ground.patches,
+            ground_friction(model, ground.patches)), topology.wheels())
+        self.contact_columns = contact_columns(topology.wheels())
 
     def reset(self, data: mujoco.MjData, x: float = 0.0, y: float = 0.0, theta: float = 0.0,
               phi: tuple[float, ...] | None = None) -> None:
@@ -104,3 +116,12 @@ class ChainReader:
         hitches = [self.topology.hitch(k) for k in range(len(self.topology.trailers))]
         return np.array([abs(wrap(pose[beta] - mu * pose[phi]))
                          for (phi, beta), mu in zip(hitches, self._mu, strict=True)])
+
+    def contacts(self, data: mujoco.MjData) -> dict[str, float]:
+        """The contact columns (:attr:`contact_columns`: lat_slip, long_slip, load,
+        friction_use and slip_power of every wheel, the casters' loads, the drives' spins) of
+        ``data``, whose forces are those of its last ``mj_forward``."""
+        sample = self.sampler.gather(np.zeros(len(HEAD)), data.sensordata, data.xmat,
+                                     data.xpos, data.cvel, data.subtree_com)
+        block = self.sampler.contact_block(sample)
+        return dict(zip(self.contact_columns, block.tolist(), strict=True))

@@ -10,7 +10,8 @@ sensors and, per wheel, the world axle, the centre, ``cvel`` and the centre of m
 tree (for the rim velocity of a wheel without contact). :meth:`Sampler.decode` turns many
 samples into trajectory rows at once.
 
-What the contact columns mean (per wheel, in the order of ``WHEELS``):
+What the contact columns mean (per wheel, in the order of ``WHEELS``, or of a chain's
+:meth:`~ttwr_mj.core.topology.Topology.wheels`):
 
 - ``lat_slip``: the velocity of the tire's material point at the contact along the axle
   (body y, pointing left) [m/s]: the mean over the wheel's contact points of the motion
@@ -61,23 +62,22 @@ def contact_slots(wheel_shape: str, patches: bool) -> int:
     return CONTACT_SLOTS[wheel_shape] * (2 if patches else 1)
 #: Contact slots of a caster's sensor (a sphere: one point).
 CASTER_SLOTS = 1
-#: The contact sensors: per wheel a force and a motion sensor (the names of a wheel's, and
-#: those of the one-trailer robot's wheels), then one force sensor per caster (front, rear).
+#: The contact sensors: per wheel a force and a motion sensor (the names of a wheel's), then
+#: one force sensor per caster (front, rear).
 FORCE_SENSOR, MOTION_SENSOR = "{}_contact_force", "{}_contact_motion"
-FORCE_SENSORS = {w: FORCE_SENSOR.format(w) for w in WHEELS}
-MOTION_SENSORS = {w: MOTION_SENSOR.format(w) for w in WHEELS}
 CASTER_SENSORS = {"caster": "caster_contact_force", "rear_caster": "rear_caster_contact_force"}
-#: Columns of the contact block of a row, in order.
-CONTACT_COLUMNS = (
-    *[f"lat_slip_{w}" for w in WHEELS],
-    *[f"long_slip_{w}" for w in WHEELS],
-    *[f"load_{w}" for w in WHEELS],
-    *[f"friction_use_{w}" for w in WHEELS],
-    *[f"slip_power_{w}" for w in WHEELS],
-    "load_caster",
-    "load_rear_caster",
-    *SPIN_COLUMNS,
-)
+
+
+def contact_columns(wheels: tuple[str, ...]) -> tuple[str, ...]:
+    """Columns of the contact block of a row of a robot with ``wheels``, in order."""
+    return (*(f"{quantity}_{w}" for quantity in ("lat_slip", "long_slip", "load",
+                                                 "friction_use", "slip_power")
+              for w in wheels),
+            "load_caster", "load_rear_caster", *SPIN_COLUMNS)
+
+
+#: Columns of the contact block of a row of the one-trailer robot, in order.
+CONTACT_COLUMNS = contact_columns(WHEELS)
 # data bits of a contact sensor (XML data="found force normal tangent linvel") and reductions
 _FOUND, _FORCE, _NORMAL, _TANGENT, _LINVEL = 1, 2, 32, 64, 128
 _MINDIST, _MAXFORCE = 1, 2
@@ -151,8 +151,8 @@ class CaseConstants:
     friction: np.ndarray
 
     def friction_at(self, xy: np.ndarray) -> np.ndarray:
-        """The friction under points (..., [N,] 4, 2) [m] (the wheels' centres)."""
-        region = region_of(self.patches, xy)  # (..., [N,] 4)
+        """The friction under points (..., [N,] W, 2) [m] (the W wheels' centres)."""
+        region = region_of(self.patches, xy)  # (..., [N,] W)
         table = np.asarray(self.friction)
         if table.ndim == 1:
             return table[region]
@@ -170,19 +170,26 @@ class Sampler:
         The wheels' geom shape (sets the contact slots).
     constants:
         mu, r and the ground (patches, friction) of the case(s).
+    wheels:
+        The robot's wheels (:meth:`~ttwr_mj.core.topology.Topology.wheels`; the one-trailer
+        robot's by default), whose contact columns :meth:`contact_block` decodes.
     """
 
-    def __init__(self, index: ModelIndex, wheel_shape: str, constants: CaseConstants) -> None:
+    def __init__(self, index: ModelIndex, wheel_shape: str, constants: CaseConstants,
+                 wheels: tuple[str, ...] = WHEELS) -> None:
         m = index.model
         self.shape = wheel_shape
         # the slots the model's sensors hold (contact_slots: more with ground patches)
-        self.slots = k = index.sensor_dim(FORCE_SENSORS[WHEELS[0]]) // _FORCE_SLOT
+        self.wheels = wheels
+        self.slots = k = index.sensor_dim(FORCE_SENSOR.format(wheels[0])) // _FORCE_SLOT
         self.constants = constants
         sensors = SensorAddresses.of(index)
-        force = [np.arange(index.sensor(FORCE_SENSORS[w]),
-                           index.sensor(FORCE_SENSORS[w]) + k * _FORCE_SLOT) for w in WHEELS]
-        motion = [np.arange(index.sensor(MOTION_SENSORS[w]),
-                            index.sensor(MOTION_SENSORS[w]) + k * _MOTION_SLOT) for w in WHEELS]
+        force = [np.arange(index.sensor(FORCE_SENSOR.format(w)),
+                           index.sensor(FORCE_SENSOR.format(w)) + k * _FORCE_SLOT)
+                 for w in wheels]
+        motion = [np.arange(index.sensor(MOTION_SENSOR.format(w)),
+                            index.sensor(MOTION_SENSOR.format(w)) + k * _MOTION_SLOT)
+                  for w in wheels]
         casters = [np.arange(index.sensor(c), index.sensor(c) + CASTER_SLOTS * _FORCE_SLOT)
                    for c in CASTER_SENSORS.values()]
         pq = np.array([sensors.tractor_pos, sensors.tractor_pos + 1, sensors.trailer_pos,
@@ -191,7 +198,7 @@ class Sampler:
         blocks = {"pq": pq, "force": np.concatenate(force), "motion": np.concatenate(motion),
                   "casters": np.concatenate(casters), "spin": spins}
         self.sensor_index = np.concatenate(list(blocks.values()))
-        bodies = np.array([index.body(names.WHEEL_BODIES[w]) for w in WHEELS])[:, None]
+        bodies = np.array([index.body(names.WHEEL_BODY.format(w)) for w in wheels])[:, None]
         roots = np.array([int(m.body_rootid[b]) for b in bodies[:, 0]])[:, None]
         self.axle_index = (9 * bodies + [1, 4, 7]).ravel()  # column y of xmat (row-major)
         self.centre_index = (3 * bodies + np.arange(3)).ravel()
@@ -234,28 +241,29 @@ class Sampler:
         gear = np.abs(wrap_array(beta - self.constants.mu * phi))
         return np.concatenate([
             np.stack([t, px, py, th, qx, qy, th0, phi, beta, v, om, s], axis=-1),
-            self._contact_columns(samples), gear[..., None],
+            self.contact_block(samples), gear[..., None],
         ], axis=-1)
 
-    def _contact_columns(self, samples: np.ndarray) -> np.ndarray:
-        """Contact columns (..., 24) of samples (..., K) (see the module notes). A one-point
-        contact (ellipsoid, sphere) gives the velocity of its point exactly."""
+    def contact_block(self, samples: np.ndarray) -> np.ndarray:
+        """The contact columns (..., 5 W + 4) of samples (..., K), W wheels, in the order of
+        :func:`contact_columns` (see the module notes). A one-point contact (ellipsoid,
+        sphere) gives the velocity of its point exactly."""
         lay = self.layout
         lead = samples.shape[:-1]
-        nw, k = len(WHEELS), self.slots
+        nw, k = len(self.wheels), self.slots
         force = samples[..., lay["force"]].reshape(*lead, nw, k, _FORCE_SLOT)
         if force[..., 0, 0].max(initial=0.0) > k:
             raise ModelError(f"a wheel touched the floor at more than the {k} contact point(s) "
                              f"its sensors hold (wheel shape {self.shape!r}): raise "
                              "CONTACT_SLOTS")
         on = force[..., 0] > 0.0
-        load = np.where(on, force[..., 1], 0.0).sum(axis=-1)  # (..., 4)
+        load = np.where(on, force[..., 1], 0.0).sum(axis=-1)  # (..., W)
         tang = np.where(on, np.hypot(force[..., 2], force[..., 3]), 0.0).sum(axis=-1)
         motion = samples[..., lay["motion"]].reshape(*lead, nw, k, _MOTION_SLOT)
         found = motion[..., 0] > 0.0
         normal, tangent, rel = motion[..., 1:4], motion[..., 4:7], motion[..., 7:10]
         world = (rel[..., :1] * normal + rel[..., 1:2] * tangent
-                 + rel[..., 2:3] * _cross(normal, tangent))  # (..., 4, k, 3)
+                 + rel[..., 2:3] * _cross(normal, tangent))  # (..., W, k, 3)
         count = found.sum(axis=-1)
         u = (world * found[..., None]).sum(axis=-2) / np.maximum(count, 1)[..., None]
         if not count.all():
@@ -275,7 +283,7 @@ class Sampler:
                                samples[..., lay["spin"]]], axis=-1)
 
     def _rim_velocity(self, samples: np.ndarray) -> np.ndarray:
-        """World velocity (..., 4, 3) of each wheel's rim point below its centre:
+        """World velocity (..., W, 3) of each wheel's rim point below its centre:
         v_c + omega x (p - c), from ``cvel`` (angular, then linear at c, the centre of mass of
         the wheel's tree)."""
         lay = self.layout
