@@ -8,7 +8,8 @@ its engine's name, their deviation, the largest lateral slip and gear residual),
 (slip and gear residual over time), and prints the table. Exits 1 when a run failed
 (diverged; a physical regime such as slipped or lost is a result). OUT defaults to
 runs/validate (git-ignored); a folder holding an earlier validate run is replaced whole, one
-holding other files is refused.
+holding other files is refused. The six runs go to one worker process per core (``--workers``),
+with the same files as one by one (``--workers 1``).
 
 Examples:
   ttwr-mj validate --scenario circle --engine analytic
@@ -27,6 +28,7 @@ from ttwr_mj.cli.args import (
     with_actuator,
 )
 from ttwr_mj.core.trajectory import FAILURES
+from ttwr_mj.jobs.pool import check_workers
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.engines import check_scenario, get, names
 from ttwr_mj.studies.validation import FILES, summary_markdown, validate
@@ -51,6 +53,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              f"contacts, {' '.join(default_engines())}: the pair whose "
                              "deviation the summary gives)")
     parser.add_argument("--out", help=f"output folder (default {RUNS / 'validate'})")
+    parser.add_argument("--workers", type=int,
+                        help="worker processes of the runs (default: all cores; 1: one by "
+                             "one in this process)")
     add_actuator_argument(parser)
 
 
@@ -62,10 +67,12 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         for scenario in scenarios:
             for engine in args.engine:
                 check_scenario(scenario, engine)
+        workers = check_workers(args.workers)
     except BOUNDARY_ERRORS as exc:
         parser.error(str(exc))
     folder = output_folder(args.out, RUNS / "validate", FILES)
-    summary = validate(scenarios, args.engine, folder.path, command=args.command_line)
+    summary = validate(scenarios, args.engine, folder.path, command=args.command_line,
+                       workers=workers)
     folder.finish()
     print(summary_markdown(summary))
     print(f"wrote {folder.path}/")

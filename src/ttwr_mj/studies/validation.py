@@ -3,11 +3,19 @@
 compute (:func:`validate_scenario`: both runs, their metrics and their deviation) -> verdicts
 (each run's status) -> figures and markdown (:func:`scenario_figures`,
 :func:`summary_markdown`); :func:`validate` runs every scenario and writes the folder.
+
+:func:`validate` makes its runs (one per scenario and engine) on a pool of worker processes
+(:class:`ttwr_mj.jobs.pool.LocalExecutor`, all cores by default), the longest first (the
+engines with contacts), and draws each scenario's figures while the others run. A run is
+:func:`ttwr_mj.sim.run.run_scenario` wherever it runs, so the files are those of the runs made
+one by one, bit for bit (``tests/studies/test_validation.py``). The runs cannot share a
+batch: the three scenarios differ in their path, and one scenario's two runs in their engine.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import closing
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +24,7 @@ from tqdm import tqdm
 from ttwr_mj.core.metrics import contact_metrics, deviation, path_metrics
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
+from ttwr_mj.jobs.pool import LocalExecutor, check_workers
 from ttwr_mj.output.figures import (
     path_figure,
     plt,
@@ -32,14 +41,18 @@ from ttwr_mj.studies.ensemble import convergence_note
 
 
 def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict, dict]:
-    """Run one scenario on each engine; return (summary entry, trajectories by engine).
-    With a slip-free run and one with contacts, the entry holds their ``deviation`` and the
-    latter's largest slip and gear residual."""
-    runs: dict[str, Trajectory] = {}
+    """Run one scenario on each engine, in this process; return (summary entry,
+    trajectories by engine) (:func:`scenario_entry`)."""
+    runs = {engine: run_scenario(scenario, engine) for engine in engines}
+    return scenario_entry(scenario, runs), runs
+
+
+def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, Any]:
+    """The summary entry of one scenario from its runs (trajectories by engine, in the order
+    of the engines): each run's metrics under its engine's name and, with a slip-free run and
+    one with contacts, their ``deviation`` and the latter's largest slip and gear residual."""
     entry: dict[str, Any] = {"scenario": scenario.describe()}
-    for engine in engines:
-        traj = run_scenario(scenario, engine)
-        runs[engine] = traj
+    for engine, traj in runs.items():
         metrics = path_metrics(scenario.path, traj, scenario.speed_target)
         metrics.update(contact_metrics(traj))
         metrics["message"] = traj.message
@@ -50,7 +63,25 @@ def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict,
         contact = entry[contact_run]
         entry["max_lateral_slip_mps"] = contact.get("max_lateral_slip_mps")
         entry["max_gear_residual_rad"] = contact.get("max_gear_residual_rad")
-    return entry, runs
+    return entry
+
+
+def _runs(jobs: Sequence[tuple[Scenario, str]], workers: int | None
+          ) -> Iterator[Trajectory]:
+    """:func:`run_scenario` of each (scenario, engine) of ``jobs``, in their order: made on
+    ``workers`` processes (at most one per job), those on an engine with contacts submitted
+    first (the longest), or one by one in this process when that is one worker."""
+    workers = min(check_workers(workers), len(jobs))
+    if workers == 1:
+        yield from (run_scenario(*job) for job in jobs)
+        return
+    executor = LocalExecutor(workers, preload=[__name__])
+    try:
+        order = sorted(range(len(jobs)), key=lambda i: not get(jobs[i][1]).capabilities.contacts)
+        futures = {i: executor.submit(run_scenario, *jobs[i]) for i in order}
+        yield from (futures[i].result() for i in range(len(jobs)))
+    finally:
+        executor.close(abort=True)
 
 
 def _slip_free(runs: dict[str, Any]) -> str | None:
@@ -128,20 +159,25 @@ CONVERGED = convergence_note(["every column and status"], [])
 
 def validate(
     scenarios: Sequence[Scenario], engines: Sequence[str], out: str | Path,
-    progress: bool | None = None, command: str | None = None,
+    progress: bool | None = None, command: str | None = None, workers: int | None = None,
 ) -> dict[str, dict]:
     """Validate every scenario and write ``summary.json`` (with the provenance of
-    ``command``, :func:`ttwr_mj.sim.provenance.provenance`), ``summary.md`` and the plots."""
+    ``command``, :func:`ttwr_mj.sim.provenance.provenance`), ``summary.md`` and the plots.
+
+    The runs go to ``workers`` processes (default: all cores, at most one per run; see the
+    module notes); ``workers = 1`` makes them one by one in this process."""
     out = Path(out)
     summary: dict[str, dict] = {}
     bar = tqdm(scenarios, desc="validate", unit="scenario",
                disable=None if progress is None else not progress)
-    for scenario in bar:
-        bar.set_postfix_str(scenario.name)
-        entry, runs = validate_scenario(scenario, engines)
-        summary[scenario.name] = entry
-        for name, figure in scenario_figures(scenario, runs).items():
-            save_figure(figure, out / name)
+    jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
+    with closing(_runs(jobs, workers)) as runs:
+        for scenario in bar:
+            bar.set_postfix_str(scenario.name)
+            trajs = {engine: next(runs) for engine in engines}
+            summary[scenario.name] = scenario_entry(scenario, trajs)
+            for name, figure in scenario_figures(scenario, trajs).items():
+                save_figure(figure, out / name)
     atomic_write_json(out / "summary.json", {**summary, "convergence": CONVERGED,
                                              "provenance": provenance(command)})
     atomic_write_text(out / "summary.md", summary_markdown(summary))
