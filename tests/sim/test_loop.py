@@ -83,6 +83,28 @@ def test_after_a_mujoco_warning_the_batch_keeps_the_last_sample_of_the_run():
                                          abs=1e-9)
 
 
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_a_case_runs_the_same_whether_its_neighbour_fails_or_not():
+    """Once a case of the batch has failed, the others step by ids (``Batch.step(ids)``) and
+    their samples take their own ``mj_forward``: case 1's run is bit for bit the one it has
+    beside a neighbour that does not fail (tests/sim/test_batch_invariance.py: alone)."""
+    sc = replace(preset("cycloid"), t_end=0.5)
+    runs = []
+    for corrupt in (False, True):
+        plant = BatchMujocoPlant([sc.robot] * 2, [sc.mujoco] * 2, motor=sc.drive)
+        plant.reset(*sc.path.start_pose(), 0.0)
+        qvel = plant.batch.bind("qvel")
+        controller = batch_controller(sc, [sc.robot] * 2)
+        if corrupt:
+            controller = Corrupting(controller, qvel[:1])
+        runs.append(run_batch_closed_loop(plant, controller, [sc] * 2))
+    assert runs[1][0].status is Status.DIVERGED
+    calm, beside = runs[0][1], runs[1][1]
+    assert beside.status is calm.status
+    for column in calm.columns:
+        assert np.array_equal(beside[column], calm[column], equal_nan=True), column
+
+
 def test_every_row_holds_the_commanded_and_the_applied_torques():
     sc = replace(preset("cycloid"), t_end=0.5)
     plant = make_plant(sc, "analytic")
