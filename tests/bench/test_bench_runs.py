@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from ttwr_mj.bench import batch, grid, monte_carlo
+from ttwr_mj.bench import batch, ensemble, grid, monte_carlo, validate
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -52,3 +52,27 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
                 "batch_closed_loop_steps_per_s", "batch_closed_loop_threads_steps_per_s",
                 "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
+
+
+def test_the_batch_timer_starts_each_case_from_its_offset() -> None:
+    # an ensemble's members differ only by their start: the ceiling must step each from its own
+    sc = batch.BatchTimer.cycloid([1.0], t_end=0.1, nthread=1).scenario
+    shift = [[0.0, 0.0, 0.0, 0.0], [0.0, 0.02, 0.0, 0.05]]
+    timer = batch.BatchTimer([sc, sc], nthread=1, offsets=shift)
+    timer.plant.reset(*timer.start.T)
+    obs = timer.plant.measure()
+    # settling moves P by less than 1 mm (the wheels sink into their soft contact)
+    assert obs.y[1] - obs.y[0] == pytest.approx(0.02, abs=1e-3)
+    assert obs.phi[1] - obs.phi[0] == pytest.approx(0.05, abs=1e-3)
+
+
+@pytest.mark.slow
+def test_the_ensemble_and_validate_benchmarks_time_what_they_count() -> None:
+    out = ensemble.measure(quick=True)
+    assert out["ensemble_cases"] == 4 * out["ensemble_workers"]
+    assert out["ensemble_ratio"] == pytest.approx(
+        out["ensemble_cases_per_min"] / out["ensemble_raw_cases_per_min"], rel=1e-12)
+    out = validate.measure(quick=True)
+    assert out["validate_runs"] == 6
+    assert out["validate_speedup"] == pytest.approx(
+        out["validate_one_by_one_s"] / out["validate_s"], rel=1e-12)

@@ -14,7 +14,6 @@ import numpy as np
 import pytest
 
 from ttwr_mj.cli import main
-from ttwr_mj.cli.validate import default_engines
 from ttwr_mj.core.errors import ConfigError, ParameterError
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.regime import CRITERIA, slip_speeds
@@ -25,7 +24,12 @@ from ttwr_mj.sim.config import SCENARIO_DIR, load_scenario, preset
 from ttwr_mj.sim.engines import TYRE
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.studies.mismatch.cases import CONTACT_METRICS, plan_monte_carlo
-from ttwr_mj.studies.validation import scenario_figures, summary_markdown, validate_scenario
+from ttwr_mj.studies.validation import (
+    default_engines,
+    scenario_figures,
+    summary_markdown,
+    validate_scenario,
+)
 
 
 def short(name: str = "polynomial", t_end: float = 1.0):

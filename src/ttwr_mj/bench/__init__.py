@@ -14,7 +14,17 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ttwr_mj.bench import analytic, batch, closed_loop, grid, monte_carlo, render
+from ttwr_mj.bench import (
+    analytic,
+    batch,
+    batch_size,
+    closed_loop,
+    ensemble,
+    grid,
+    monte_carlo,
+    render,
+    validate,
+)
 
 __all__ = ["registry"]
 
@@ -22,5 +32,6 @@ __all__ = ["registry"]
 def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
     """Every benchmark by name (the names of ``ttwr-mj bench --only``)."""
     return {"analytic": analytic.measure, "mujoco": closed_loop.measure, "grid": grid.measure,
-            "batch": batch.measure, "monte-carlo": monte_carlo.measure,
-            "render": render.measure}
+            "batch": batch.measure, "batch-size": batch_size.measure,
+            "monte-carlo": monte_carlo.measure, "ensemble": ensemble.measure,
+            "validate": validate.measure, "render": render.measure}

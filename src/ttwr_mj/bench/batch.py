@@ -51,11 +51,15 @@ class BatchTimer:
     """One batch of the benchmark: the MuJoCo ``scenarios`` (one per simulation, differing in
     robot, friction and tractor COM), timed in closed loop with the paper's controller (of
     each case's robot, or of ``controller_robot`` for every case) and as an open-loop replay of
-    the closed loop's torques (the same physics)."""
+    the closed loop's torques (the same physics). ``offsets`` (N, 4) shift each case's start
+    as :func:`ttwr_mj.sim.run.run_batch` does (an ensemble's members); default none."""
 
     def __init__(self, scenarios: Sequence[Scenario], nthread: int,
-                 controller_robot: RobotParams | None = None) -> None:
+                 controller_robot: RobotParams | None = None, offsets: Any = None) -> None:
         self.scenario = sc = scenarios[0]
+        self.start = np.array([[*sc.path.start_pose(), s.phi0] for s in scenarios])
+        if offsets is not None:
+            self.start = self.start + np.asarray(offsets, dtype=float)
         robots = [s.robot for s in scenarios]
         self.plant = BatchMujocoPlant(robots, [s.mujoco for s in scenarios], nthread=nthread,
                                       grounds=[s.ground for s in scenarios])
@@ -74,7 +78,7 @@ class BatchTimer:
     def closed(self) -> float:
         """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
         sc, plant = self.scenario, self.plant
-        plant.reset(*sc.path.start_pose(), sc.phi0)
+        plant.reset(*self.start.T)
         start = time.perf_counter()
         run_batch_closed_loop(plant, self.controller, self.scenarios)
         seconds = time.perf_counter() - start
@@ -87,7 +91,7 @@ class BatchTimer:
         """Wall time [s] of the last closed loop's torques replayed open loop, each case for
         the periods it ran: ``Batch.step`` alone, no Python controller, no recording."""
         plant, nsub = self.plant, self.scenario.mujoco.control_substeps
-        plant.reset(*self.scenario.path.start_pose(), self.scenario.phi0)
+        plant.reset(*self.start.T)
         ctrl = plant.batch.bind("ctrl")
         act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
         stage = int(mujoco.mjtStage.mjSTAGE_VEL)

@@ -2,8 +2,9 @@
 analytic plant and on the MuJoCo plant, driven by the same controller, and compared.
 
 ``--engine analytic tyre`` compares the tyre plant instead (the default pair is
-:func:`default_engines`). Writes OUT/summary.json (per scenario: each plant's metrics under
-its engine's name, their deviation, the largest lateral slip and gear residual), summary.md
+:func:`ttwr_mj.studies.validation.default_engines`). Writes OUT/summary.json (per scenario:
+each plant's metrics under its engine's name, their deviation, the largest lateral slip and
+gear residual), summary.md
 (the table), <scenario>_paths.png (target and each plant's paths) and <scenario>_slip.png
 (slip and gear residual over time), and prints the table. Exits 1 when a run failed
 (diverged; a physical regime such as slipped or lost is a result). OUT defaults to
@@ -30,16 +31,8 @@ from ttwr_mj.cli.args import (
 from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.jobs.pool import check_workers
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
-from ttwr_mj.sim.engines import check_scenario, get, names
-from ttwr_mj.studies.validation import FILES, summary_markdown, validate
-
-
-def default_engines() -> list[str]:
-    """The engines validated by default: the first registered slip-free engine and the first
-    with contacts (their capabilities; ``analytic`` and ``mujoco``), the pair whose deviation
-    :func:`~ttwr_mj.studies.validation.validate_scenario` reports."""
-    return [next(n for n in names() if want(get(n).capabilities))
-            for want in (lambda c: c.slip_free, lambda c: c.contacts)]
+from ttwr_mj.sim.engines import check_scenario, names
+from ttwr_mj.studies.validation import FILES, default_engines, summary_markdown, validate
 
 
 def configure(parser: argparse.ArgumentParser) -> None:

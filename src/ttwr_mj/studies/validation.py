@@ -40,6 +40,14 @@ from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.ensemble import convergence_note
 
 
+def default_engines() -> list[str]:
+    """The engines validated by default: the first registered slip-free engine and the first
+    with contacts (their capabilities; ``analytic`` and ``mujoco``), the pair whose deviation
+    :func:`validate_scenario` reports."""
+    return [next(n for n in names() if want(get(n).capabilities))
+            for want in (lambda c: c.slip_free, lambda c: c.contacts)]
+
+
 def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict, dict]:
     """Run one scenario on each engine, in this process; return (summary entry,
     trajectories by engine) (:func:`scenario_entry`)."""
@@ -75,7 +83,8 @@ def _runs(jobs: Sequence[tuple[Scenario, str]], workers: int | None
     if workers == 1:
         yield from (run_scenario(*job) for job in jobs)
         return
-    executor = LocalExecutor(workers, preload=[__name__])
+    # the fork server imports only the runner, not the figures' matplotlib: it starts sooner
+    executor = LocalExecutor(workers, preload=[run_scenario.__module__])
     try:
         order = sorted(range(len(jobs)), key=lambda i: not get(jobs[i][1]).capabilities.contacts)
         futures = {i: executor.submit(run_scenario, *jobs[i]) for i in order}

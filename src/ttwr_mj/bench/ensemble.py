@@ -1,0 +1,58 @@
+"""An ensemble past the onset (``ttwr-mj bench --only ensemble``): its members through the
+sweep runner as the friction study runs them, against raw batched stepping of the same
+members."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from typing import Any
+
+from ttwr_mj.bench.batch import BatchTimer
+from ttwr_mj.jobs.sweep import run_sweep
+from ttwr_mj.studies.ensemble import perturbation
+from ttwr_mj.studies.friction.cases import (
+    FRICTION_SWEEP,
+    case_identity,
+    friction_configs,
+    members_of,
+    scenario_of,
+)
+
+#: The ground friction of the ensemble: past the cycloid's onset at speed scale 1 (0.539,
+#: results/friction/onset.json), where one run is no answer and the members differ by seed.
+FRICTION = 0.3
+
+
+def measure(quick: bool) -> dict[str, Any]:
+    """An ensemble of the cycloid at friction :data:`FRICTION` (speed scale 1):
+    ``cores`` x ``FRICTION_SWEEP.batch_size`` members (4 per core and runs of 1 s with
+    ``quick``), each started from the offsets of
+    :func:`ttwr_mj.studies.ensemble.perturbation` of its identity and member number.
+
+    ``ensemble_cases_per_min``: the members through the crash-safe sweep runner on one worker
+    process per core (:data:`~ttwr_mj.studies.friction.cases.FRICTION_SWEEP`: each call a
+    MuJoCo batch and its analytic twin, metrics and case files; timed from the start of the
+    worker pool to the last case file). ``ensemble_raw_cases_per_min``, the ceiling: the same
+    members as one batch on ``cores`` native threads, their closed-loop torques replayed open
+    loop (``Batch.step`` only, each member for the control periods it ran).
+    ``ensemble_ratio`` = ensemble / raw.
+    """
+    cores = os.cpu_count() or 1
+    size, t_end = (4, 1.0) if quick else (FRICTION_SWEEP.batch_size, None)
+    config = friction_configs(["cycloid"], [FRICTION], [1.0], t_end=t_end)[0]
+    configs = [config, *members_of(config, cores * size)]
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_sweep(FRICTION_SWEEP, configs, tmp, workers=cores, progress=False)
+        seconds = time.perf_counter() - start
+    offsets = [perturbation(case_identity(c), c["member"]) for c in configs]
+    timer = BatchTimer([scenario_of(c) for c in configs], nthread=cores, offsets=offsets)
+    timer.closed()
+    raw = timer.raw()
+    cases = len(configs)
+    return {"ensemble_cases": cases, "ensemble_friction": FRICTION,
+            "ensemble_workers": cores, "ensemble_cases_per_min": 60.0 * cases / seconds,
+            "ensemble_raw_cases_per_min": 60.0 * cases / raw,
+            "ensemble_raw_steps_per_s": timer.steps / raw, "ensemble_ratio": raw / seconds}
