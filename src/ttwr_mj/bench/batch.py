@@ -4,6 +4,7 @@ times one batch both ways (the Monte Carlo benchmark's too)."""
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import time
@@ -49,10 +50,12 @@ class _TorqueLog:
 
 class BatchTimer:
     """One batch of the benchmark: the MuJoCo ``scenarios`` (one per simulation, differing in
-    robot, friction and tractor COM), timed in closed loop with the paper's controller (of
-    each case's robot, or of ``controller_robot`` for every case) and as an open-loop replay of
-    the closed loop's torques (the same physics). ``offsets`` (N, 4) shift each case's start
-    as :func:`ttwr_mj.sim.run.run_batch` does (an ensemble's members); default none."""
+    robot, friction and tractor COM; with the drives of the first, as
+    :func:`ttwr_mj.sim.run.run_batch` has them), timed in closed loop with the paper's
+    controller (of each case's robot, or of ``controller_robot`` for every case) and as an
+    open-loop replay of the closed loop's torques (the same physics). ``offsets`` (N, 4)
+    shift each case's start as :func:`ttwr_mj.sim.run.run_batch` does (an ensemble's
+    members); default none."""
 
     def __init__(self, scenarios: Sequence[Scenario], nthread: int,
                  controller_robot: RobotParams | None = None, offsets: Any = None) -> None:
@@ -62,7 +65,7 @@ class BatchTimer:
             self.start = self.start + np.asarray(offsets, dtype=float)
         robots = [s.robot for s in scenarios]
         self.plant = BatchMujocoPlant(robots, [s.mujoco for s in scenarios], nthread=nthread,
-                                      grounds=[s.ground for s in scenarios])
+                                      motor=sc.drive, grounds=[s.ground for s in scenarios])
         self.scenarios = list(scenarios)
         self.controller = _TorqueLog(batch_controller(sc, robots, controller_robot))
         self.periods = np.zeros(len(scenarios), dtype=int)  # control periods each case ran
@@ -89,8 +92,10 @@ class BatchTimer:
 
     def raw(self) -> float:
         """Wall time [s] of the last closed loop's torques replayed open loop, each case for
-        the periods it ran: ``Batch.step`` alone, no Python controller, no recording."""
+        the periods it ran: ``Batch.step`` alone, no Python controller, no recording; the
+        torques clipped to the drives' limit as the plant clips them."""
         plant, nsub = self.plant, self.scenario.mujoco.control_substeps
+        lim = math.inf if plant.motor is None else plant.motor.torque_limit
         plant.reset(*self.start.T)
         ctrl = plant.batch.bind("ctrl")
         act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
@@ -101,8 +106,8 @@ class BatchTimer:
             live = periods > k
             ids = None if live.all() else np.flatnonzero(live)
             rows = slice(None) if ids is None else ids
-            ctrl[rows, act_r] = right[rows]
-            ctrl[rows, act_l] = left[rows]
+            ctrl[rows, act_r] = np.clip(right[rows], -lim, lim)
+            ctrl[rows, act_l] = np.clip(left[rows], -lim, lim)
             plant.batch.step(ids, nstep=nsub, stage=stage)
         return time.perf_counter() - start
 
