@@ -73,6 +73,6 @@ def test_the_ensemble_and_validate_benchmarks_time_what_they_count() -> None:
     assert out["ensemble_ratio"] == pytest.approx(
         out["ensemble_cases_per_min"] / out["ensemble_raw_cases_per_min"], rel=1e-12)
     out = validate.measure(quick=True)
-    assert out["validate_runs"] == 6
+    assert out["validate_runs"] == 2  # quick: the circle on both engines
     assert out["validate_speedup"] == pytest.approx(
         out["validate_one_by_one_s"] / out["validate_s"], rel=1e-12)

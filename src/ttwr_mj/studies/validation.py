@@ -4,9 +4,10 @@ compute (:func:`validate_scenario`: both runs, their metrics and their deviation
 (each run's status) -> figures and markdown (:func:`scenario_figures`,
 :func:`summary_markdown`); :func:`validate` runs every scenario and writes the folder.
 
-:func:`validate` makes its runs (one per scenario and engine) on a pool of worker processes
-(:class:`ttwr_mj.jobs.pool.LocalExecutor`, all cores by default), the longest first (the
-engines with contacts), and draws each scenario's figures while the others run. A run is
+:func:`validate` makes its runs (one per scenario and engine) on every core (by default):
+in this process and on a pool of worker processes for the others
+(:class:`ttwr_mj.jobs.pool.LocalExecutor`), the longest first (the engines with contacts),
+and draws each scenario's figures while the pool runs the others. A run is
 :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, so the files are those of the runs made
 one by one, bit for bit (``tests/studies/test_validation.py``). The runs cannot share a
 batch: the three scenarios differ in their path, and one scenario's two runs in their engine.
@@ -14,7 +15,9 @@ batch: the three scenarios differ in their path, and one scenario's two runs in 
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Iterator, Sequence
+from concurrent.futures import Future
 from contextlib import closing
 from pathlib import Path
 from typing import Any
@@ -76,19 +79,37 @@ def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str,
 
 def _runs(jobs: Sequence[tuple[Scenario, str]], workers: int | None
           ) -> Iterator[Trajectory]:
-    """:func:`run_scenario` of each (scenario, engine) of ``jobs``, in their order: made on
-    ``workers`` processes (at most one per job), those on an engine with contacts submitted
-    first (the longest), or one by one in this process when that is one worker."""
+    """:func:`run_scenario` of each (scenario, engine) of ``jobs``, yielded in their order,
+    made by ``workers`` processes (at most one per job): this one and a pool of the others.
+    The longest jobs (on an engine with contacts) go first: to an idle worker of the pool,
+    else to this process whenever the next result is not ready (the pool's start and its
+    first imports overlap this process's first run). One worker: one by one, here."""
     workers = min(check_workers(workers), len(jobs))
     if workers == 1:
         yield from (run_scenario(*job) for job in jobs)
         return
     # the fork server imports only the runner, not the figures' matplotlib: it starts sooner
-    executor = LocalExecutor(workers, preload=[run_scenario.__module__])
+    executor = LocalExecutor(workers - 1, preload=[run_scenario.__module__])
     try:
-        order = sorted(range(len(jobs)), key=lambda i: not get(jobs[i][1]).capabilities.contacts)
-        futures = {i: executor.submit(run_scenario, *jobs[i]) for i in order}
-        yield from (futures[i].result() for i in range(len(jobs)))
+        waiting = deque(sorted(range(len(jobs)),
+                               key=lambda i: not get(jobs[i][1]).capabilities.contacts))
+        made: dict[int, Any] = {}  # job -> its trajectory, or the pool's future of it
+
+        def feed() -> None:
+            busy = sum(isinstance(v, Future) and not v.done() for v in made.values())
+            for _ in range(min(workers - 1 - busy, len(waiting))):
+                job = waiting.popleft()
+                made[job] = executor.submit(run_scenario, *jobs[job])
+
+        for i in range(len(jobs)):
+            feed()
+            while waiting and (i not in made
+                               or (isinstance(made[i], Future) and not made[i].done())):
+                job = waiting.popleft()
+                made[job] = run_scenario(*jobs[job])
+                feed()
+            value = made.pop(i)
+            yield value.result() if isinstance(value, Future) else value
     finally:
         executor.close(abort=True)
 
