@@ -4,6 +4,7 @@ times one batch both ways (the Monte Carlo benchmark's too)."""
 
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 import time
@@ -49,16 +50,22 @@ class _TorqueLog:
 
 class BatchTimer:
     """One batch of the benchmark: the MuJoCo ``scenarios`` (one per simulation, differing in
-    robot, friction and tractor COM), timed in closed loop with the paper's controller (of
-    each case's robot, or of ``controller_robot`` for every case) and as an open-loop replay of
-    the closed loop's torques (the same physics)."""
+    robot, friction and tractor COM; with the drives of the first, as
+    :func:`ttwr_mj.sim.run.run_batch` has them), timed in closed loop with the paper's
+    controller (of each case's robot, or of ``controller_robot`` for every case) and as an
+    open-loop replay of the closed loop's torques (the same physics). ``offsets`` (N, 4)
+    shift each case's start as :func:`ttwr_mj.sim.run.run_batch` does (an ensemble's
+    members); default none."""
 
     def __init__(self, scenarios: Sequence[Scenario], nthread: int,
-                 controller_robot: RobotParams | None = None) -> None:
+                 controller_robot: RobotParams | None = None, offsets: Any = None) -> None:
         self.scenario = sc = scenarios[0]
+        self.start = np.array([[*sc.path.start_pose(), s.phi0] for s in scenarios])
+        if offsets is not None:
+            self.start = self.start + np.asarray(offsets, dtype=float)
         robots = [s.robot for s in scenarios]
         self.plant = BatchMujocoPlant(robots, [s.mujoco for s in scenarios], nthread=nthread,
-                                      grounds=[s.ground for s in scenarios])
+                                      motor=sc.drive, grounds=[s.ground for s in scenarios])
         self.scenarios = list(scenarios)
         self.controller = _TorqueLog(batch_controller(sc, robots, controller_robot))
         self.periods = np.zeros(len(scenarios), dtype=int)  # control periods each case ran
@@ -74,7 +81,7 @@ class BatchTimer:
     def closed(self) -> float:
         """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
         sc, plant = self.scenario, self.plant
-        plant.reset(*sc.path.start_pose(), sc.phi0)
+        plant.reset(*self.start.T)
         start = time.perf_counter()
         run_batch_closed_loop(plant, self.controller, self.scenarios)
         seconds = time.perf_counter() - start
@@ -85,9 +92,11 @@ class BatchTimer:
 
     def raw(self) -> float:
         """Wall time [s] of the last closed loop's torques replayed open loop, each case for
-        the periods it ran: ``Batch.step`` alone, no Python controller, no recording."""
+        the periods it ran: ``Batch.step`` alone, no Python controller, no recording; the
+        torques clipped to the drives' limit as the plant clips them."""
         plant, nsub = self.plant, self.scenario.mujoco.control_substeps
-        plant.reset(*self.scenario.path.start_pose(), self.scenario.phi0)
+        lim = math.inf if plant.motor is None else plant.motor.torque_limit
+        plant.reset(*self.start.T)
         ctrl = plant.batch.bind("ctrl")
         act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
         stage = int(mujoco.mjtStage.mjSTAGE_VEL)
@@ -97,8 +106,8 @@ class BatchTimer:
             live = periods > k
             ids = None if live.all() else np.flatnonzero(live)
             rows = slice(None) if ids is None else ids
-            ctrl[rows, act_r] = right[rows]
-            ctrl[rows, act_l] = left[rows]
+            ctrl[rows, act_r] = np.clip(right[rows], -lim, lim)
+            ctrl[rows, act_l] = np.clip(left[rows], -lim, lim)
             plant.batch.step(ids, nstep=nsub, stage=stage)
         return time.perf_counter() - start
 
