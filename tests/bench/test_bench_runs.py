@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from ttwr_mj.bench import batch, ensemble, grid, monte_carlo, validate
+from ttwr_mj.bench import batch, ensemble, grid, monte_carlo, report, tyre, validate
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -22,6 +22,23 @@ def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolate
     assert out["grid_run_s"] == 5.0
     for key in ("grid_vectorised_s", "grid_loop_s", "grid_speedup"):
         assert math.isfinite(out[key]) and out[key] > 0.0, key
+
+
+def test_the_tyre_benchmark_runs_both_batches_it_compares(monkeypatch) -> None:
+    # Each rate is control periods over the cases that ran: the batches are the sizes named
+    # and the runs as long as the quick cut (1 s at the preset's 1 ms period: 1000 each).
+    runs = []
+
+    def batch_steps(scenario, engine, cases, quick):
+        runs.append((engine, cases, quick))
+        return report.batch_steps(scenario, engine, 2, quick)
+
+    monkeypatch.setattr(tyre, "batch_steps", batch_steps)
+    out = tyre.measure(quick=True)
+    assert runs == [("tyre", tyre.BATCH, True), ("analytic", tyre.BATCH, True)]
+    assert out["tyre_vs_analytic_batch_ratio"] == pytest.approx(
+        out["tyre_batch_steps_per_s"] / out["tyre_analytic_batch_steps_per_s"], rel=1e-12)
+    assert out["tyre_batch_steps_per_s"] > 0.0
 
 
 def test_the_monte_carlo_benchmark_times_the_command_beside_raw_stepping_of_its_cases() -> None:

@@ -23,6 +23,7 @@ from ttwr_mj.bench import (
     grid,
     monte_carlo,
     render,
+    tyre,
     validate,
 )
 
@@ -34,4 +35,4 @@ def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
     return {"analytic": analytic.measure, "mujoco": closed_loop.measure, "grid": grid.measure,
             "batch": batch.measure, "batch-size": batch_size.measure,
             "monte-carlo": monte_carlo.measure, "ensemble": ensemble.measure,
-            "validate": validate.measure, "render": render.measure}
+            "validate": validate.measure, "tyre": tyre.measure, "render": render.measure}

@@ -13,15 +13,20 @@ from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.studies.paper.figures import FIG7_LINK, FIG7_MU, grid_robots
 
+#: The scalar runs the loop is timed on by default, spread evenly over the grid (every k-th
+#: case): the whole loop of 1395 runs took 811 s of the bench's 18 min, and a run's cost
+#: varies over the grid only as its mu and a do, which an even spread samples.
+LOOP_CASES = 140
 
-def measure(quick: bool = False, loop_cases: int | None = None) -> dict[str, Any]:
+
+def measure(quick: bool = False, loop_cases: int | None = LOOP_CASES) -> dict[str, Any]:
     """Time the Fig. 7 grid (cycloid, mu x a, full closed-loop runs) vectorised and as a loop
     of scalar runs (:func:`ttwr_mj.sim.run.run_scenario`), in one process.
 
     ``quick`` uses a 9 x 5 grid and runs of 5 s instead of 45 x 31 and 20 s. ``loop_cases``
-    times the loop on the first cases only and extrapolates per case to the grid
-    (``grid_loop_cases`` says how many were run, ``grid_loop_extrapolated`` whether); the
-    default runs the whole loop. Times are wall-clock seconds.
+    times the loop on that many cases, spread evenly over the grid, and extrapolates per
+    case to the grid (``grid_loop_cases`` says how many were run, ``grid_loop_extrapolated``
+    whether); None runs the whole loop. Times are wall-clock seconds.
     """
     sc = preset("cycloid")
     mus, links = FIG7_MU, FIG7_LINK
@@ -34,7 +39,7 @@ def measure(quick: bool = False, loop_cases: int | None = None) -> dict[str, Any
     run_batch([replace(sc, robot=r) for r in robots])
     vectorised = time.perf_counter() - start
     start = time.perf_counter()
-    for robot in robots[:n_loop]:
+    for robot in robots[::len(robots) // n_loop][:n_loop]:
         run_scenario(replace(sc, robot=robot))
     loop = (time.perf_counter() - start) * len(robots) / n_loop
     return {

@@ -17,6 +17,7 @@ import platform
 import statistics
 import time
 from collections.abc import Callable, Iterable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +27,11 @@ from ttwr_mj.core.errors import OutputError
 from ttwr_mj.jobs.files import atomic_write_json
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.provenance import provenance, results_format
+from ttwr_mj.sim.run import run_batch
+from ttwr_mj.sim.scenario import Scenario
 
+#: [s] The runs of :func:`batch_steps` are cut here.
+BATCH_T_END = 5.0
 #: Figures the benchmarks no longer measure, each with why; an earlier record's value moves
 #: into its ``history`` when the record is next written.
 RETIRED = {
@@ -46,6 +51,16 @@ def timed(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
         result = fn()
         times.append(time.perf_counter() - t0)
     return statistics.median(times), result
+
+
+def batch_steps(scenario: Scenario, engine: str, cases: int, quick: bool) -> float:
+    """Control periods per second, summed over the cases, of ``cases`` copies of
+    ``scenario`` run as one batch on ``engine`` (:func:`ttwr_mj.sim.run.run_batch`), the
+    median of 3 (1 with ``quick``); runs cut at :data:`BATCH_T_END` s (1 s with ``quick``):
+    the figure is a rate, and the first seconds of a preset exercise every part of the loop."""
+    sc = replace(scenario, t_end=min(scenario.t_end, 1.0 if quick else BATCH_T_END))
+    seconds, trajs = timed(lambda: run_batch([sc] * cases, engine), 1 if quick else 3)
+    return float(sum(tr["t"][-1] for tr in trajs) / sc.control_period / seconds)
 
 
 def cpu_seconds() -> float:
