@@ -36,9 +36,6 @@ STEPS: dict[str, tuple[str, ...]] = {
                  "--out", "{out}/friction"),
     "ice-patch": ("sweep", "--config", "scenarios/ice-patch.toml", "--patch-friction",
                   "0.01:1:8", "--speed-scale", "1", "--out", "{out}/ice-patch"),
-    # the presets at 6 multiples of their Coulomb estimates and the ice patch at 3 frictions,
-    # on MuJoCo and the tyre plant: 16 members past the onset (a difference of 0.48 detected
-    # with power 0.8), 8 at each end of the tyre's stiffness range (docs/cross-validation.md)
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
                                   "analytic", "--cases", "64",
                                   "--out", "{out}/mismatch/cycloid-analytic"),
@@ -69,8 +66,10 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # 24 runs an ensemble: a difference of 0.4 in a status probability detected with power
     # 0.8 (studies.ensemble.members_for(0.4)); the default 44 (0.3) takes about twice as long
     "convergence": ("convergence", "--members", "24", "--out", "{out}/convergence"),
-    # 612 runs on two engines (docs/cross-validation.md): about 12 min on 2 cores, which the
-    # regular tier's hour no longer holds
+    # the presets at 6 multiples of their Coulomb estimates and the ice patch at 3 frictions,
+    # on MuJoCo and the tyre plant: 16 members past the onset (a difference of 0.48 detected
+    # with power 0.8), 8 at each end of the tyre's stiffness range; 612 runs
+    # (docs/cross-validation.md): 368 s on 2 cores shared with other work
     "cross-validation": ("cross-validate", "--ice-patch", "scenarios/ice-patch.toml",
                          "--out", "{out}/cross-validation"),
     # the tyre plant against the slip-free plant (docs/tyre.md): the whole presets at three
