@@ -7,10 +7,14 @@ the tractor's centre of mass and the friction, are drawn from their spreads (def
 of mass up to 3 cm off P along each axis, friction in [0.3, 1.0]; docs/monte-carlo.md) by a
 scrambled Sobol' sequence, and every case runs on the batched plants. The cases and, unless
 --no-sensitivity, Saltelli's design for the Sobol' indices (N (d + 2) runs for d sampled
-parameters) go through the crash-safe sweep runner. Writes, under --out: cases/<key>.json
-(one file per run, atomically; git-ignored), cases.csv, summary.json (statistics with
-bootstrap intervals, failure probability, sensitivities), summary.md, histograms.png and
-tornado.png. OUT defaults to runs/mismatch/SCENARIO-ENGINE (git-ignored); a folder holding
+parameters) go through the crash-safe sweep runner; then (--oat, default: the 3 parameters
+the indices rank first) N runs for each named parameter spread alone, the rest nominal.
+--convergence N1,N2,... gives the indices at those base samples too, from the same nested
+design (no more runs). Writes, under --out: cases/<key>.json (one file per run, atomically;
+git-ignored), cases.csv, summary.json (statistics with bootstrap intervals, the failure
+probability against the path tolerance, sensitivities with the unresolved ones flagged,
+the one-at-a-time runs), summary.md, histograms.png, failure.png, tornado.png and
+convergence.png. OUT defaults to runs/mismatch/SCENARIO-ENGINE (git-ignored); a folder holding
 an earlier Monte Carlo is replaced whole (its case files too, except those this run resumes
 from), one holding other files is refused. An interrupted run (Ctrl-C, or a killed process:
 its workers exit with it) continues with --resume.
@@ -41,9 +45,22 @@ from ttwr_mj.jobs.sweep import run_sweep
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.sim.engines import names
 from ttwr_mj.studies import mismatch
-from ttwr_mj.studies.mismatch.cases import BATCH_SIZES, plan_monte_carlo, sweep_of
+from ttwr_mj.studies.mismatch.cases import BATCH_SIZES, MonteCarlo, plan_monte_carlo, sweep_of
 from ttwr_mj.studies.mismatch.report import metric_table
 from ttwr_mj.studies.mismatch.spreads import read_spread_file
+from ttwr_mj.studies.mismatch.stats import OAT_COUNT, rank_for_oat, summarize
+
+#: ``--oat`` values besides a list of parameters.
+OAT_AUTO, OAT_NONE = "auto", "none"
+
+
+def _rungs(text: str) -> tuple[int, ...]:
+    """``--convergence 32,64,128``: integers (their range is checked by the plan)."""
+    try:
+        return tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of "
+                                         "integers") from None
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -65,6 +82,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="time limit [s] at speed scale 1 (default: the scenario's)")
     parser.add_argument("--no-sensitivity", action="store_true",
                         help="only the N cases, no Sobol' indices (N (d + 1) runs fewer)")
+    parser.add_argument("--convergence", type=_rungs, default=(), metavar="N1,N2,...",
+                        help="also give the Sobol' indices at these base samples (each <= "
+                             "--cases), from the same nested design: no more runs")
+    parser.add_argument("--oat", default=OAT_AUTO, metavar="P1,P2,...",
+                        help=f"parameters spread one at a time, N runs each, the rest "
+                             f"nominal: {OAT_AUTO!r} (default: the {OAT_COUNT} the indices "
+                             f"rank first, run after them), {OAT_NONE!r} or a comma-separated "
+                             "list")
     parser.add_argument("--out", type=Path,
                         help=f"output folder (default {RUNS}/mismatch/SCENARIO-ENGINE)")
     add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default "
@@ -73,27 +98,44 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    auto = args.oat == OAT_AUTO
+    named = () if auto or args.oat == OAT_NONE else tuple(args.oat.split(","))
+
+    def planned(oat: tuple[str, ...]) -> MonteCarlo:
+        return plan_monte_carlo(args.scenario, args.engine, args.cases, args.seed,
+                                spreads=spreads, spread_scale=args.spread_scale,
+                                sensitivity=not args.no_sensitivity, t_end=args.t_end,
+                                oat=oat, convergence=args.convergence)
+
     try:
         spreads = read_spread_file(args.spread) if args.spread else None
-        plan = plan_monte_carlo(args.scenario, args.engine, args.cases, args.seed,
-                                spreads=spreads, spread_scale=args.spread_scale,
-                                sensitivity=not args.no_sensitivity, t_end=args.t_end)
+        plan = planned(named)
         folder = output_folder(args.out, RUNS / "mismatch" / f"{plan.nominal.name}-{args.engine}",
                                mismatch.FILES)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     out = folder.path
+    sweep = sweep_of(args.engine, args.batch)
+    phases = []  # the sweeps before the last
     try:
-        result = run_sweep(sweep_of(args.engine, args.batch), plan.configs(), out,
-                           workers=args.workers, scheduler=args.scheduler, resume=args.resume)
+        result = run_sweep(sweep, plan.configs(), out, workers=args.workers,
+                           scheduler=args.scheduler, resume=args.resume)
+        ranked = tuple(rank_for_oat(summarize(plan, result.records))) if auto else ()
+        if ranked:  # the one-at-a-time runs of the parameters the indices rank first
+            print(f"one at a time: {', '.join(ranked)}")
+            plan = planned(ranked)
+            phases.append(result)
+            result = run_sweep(sweep, plan.configs(), out, workers=args.workers,
+                               scheduler=args.scheduler, resume=True)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:
         return interrupted(parser, args, folder)
     summary = mismatch.write(out, plan, result.records, args.command_line)
     folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
-    print(f"{summary['runs']} runs: {result.ran} run, {result.skipped} already finished, "
-          f"{result.corrupt} corrupt case files rerun")
+    for done in (*phases, result):
+        print(f"{len(done.records)} runs: {done.ran} run, {done.skipped} already finished, "
+              f"{done.corrupt} corrupt case files rerun")
     fp = summary["failure_probability"]
     print(f"failure probability {fp['value']:.3g} [{fp['ci'][0]:.3g}, {fp['ci'][1]:.3g}] "
           f"({fp['failed']} of {fp['cases']} cases)")

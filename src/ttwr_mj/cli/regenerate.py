@@ -27,6 +27,9 @@ import re
 import time
 from pathlib import Path
 
+#: The base samples of the slip-free Monte Carlo's index convergence.
+LADDER = "32,64,128,256,512,1024"
+
 #: The steps, in order: name -> the command (its arguments after ``ttwr-mj``), with the
 #: results folder ``{out}`` to fill in.
 STEPS: dict[str, tuple[str, ...]] = {
@@ -39,12 +42,17 @@ STEPS: dict[str, tuple[str, ...]] = {
     # the presets at 6 multiples of their Coulomb estimates and the ice patch at 3 frictions,
     # on MuJoCo and the tyre plant: 16 members past the onset (a difference of 0.48 detected
     # with power 0.8), 8 at each end of the tyre's stiffness range (docs/cross-validation.md)
+    # the slip-free Monte Carlo with its index convergence up to 1024 base samples (the
+    # ladder costs its largest rung: the design is nested), and the 3 one-at-a-time
+    # parameters (docs/monte-carlo.md)
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
-                                  "analytic", "--cases", "64",
+                                  "analytic", "--cases", "1024", "--convergence", LADDER,
                                   "--out", "{out}/mismatch/cycloid-analytic"),
     "mismatch-polynomial-analytic": ("monte-carlo", "--scenario", "polynomial", "--engine",
-                                     "analytic", "--cases", "64",
+                                     "analytic", "--cases", "1024", "--convergence", LADDER,
                                      "--out", "{out}/mismatch/polynomial-analytic"),
+    # MuJoCo at 32 base samples (481 runs and 96 one-at-a-time ones a path): the indices of
+    # `failed` are unresolved there and flagged; the ladder to 256 is in the long tier
     "mismatch-cycloid-mujoco": ("monte-carlo", "--scenario", "cycloid", "--cases", "32",
                                 "--out", "{out}/mismatch/cycloid-mujoco"),
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
@@ -68,6 +76,11 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # regular tier's hour no longer holds
     "cross-validation": ("cross-validate", "--ice-patch", "scenarios/ice-patch.toml",
                          "--out", "{out}/cross-validation"),
+    # the MuJoCo index convergence to 256 base samples on the cycloid: 3841 runs and 768
+    # one-at-a-time ones (docs/monte-carlo.md, "Cost")
+    "mismatch-cycloid-mujoco-256": ("monte-carlo", "--scenario", "cycloid", "--cases", "256",
+                                    "--convergence", "32,64,128,256",
+                                    "--out", "{out}/mismatch/cycloid-mujoco-256"),
 }
 #: The step after the commands: the pages' included tables, refreshed from the results.
 DOCS = "docs"

@@ -22,7 +22,12 @@ from ttwr_mj.output.tables import csv_text
 from ttwr_mj.sim.provenance import provenance, write_sidecar
 from ttwr_mj.studies.ensemble import convergence_note
 from ttwr_mj.studies.mismatch.cases import MonteCarlo
-from ttwr_mj.studies.mismatch.plots import histogram_figure, tornado_figure
+from ttwr_mj.studies.mismatch.plots import (
+    convergence_figure,
+    failure_figure,
+    histogram_figure,
+    tornado_figure,
+)
 from ttwr_mj.studies.mismatch.report import summary_markdown
 from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
 
@@ -37,15 +42,15 @@ CONVERGED = convergence_note(
      "(failure probability, indices): ensembles over the parameters' spread, not checked "
      "on the solver ladder"])
 FILES = (f"{CASES_DIR}/*.json", "cases.csv", "cases.meta.json", "summary.json", "summary.md",
-         "histograms.png", "tornado.png")
+         "histograms.png", "tornado.png", "failure.png", "convergence.png")
 
 
 def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
           command: str) -> dict[str, Any]:
     """Write a Monte Carlo's ``summary.json``, ``cases.csv`` (with ``cases.meta.json``),
-    ``histograms.png``,
-    ``tornado.png`` (with a sensitivity analysis) and ``summary.md`` from its case records;
-    return the summary."""
+    ``histograms.png``, ``failure.png``, ``tornado.png`` (with a sensitivity analysis),
+    ``convergence.png`` (with an index convergence) and ``summary.md`` from its case
+    records; return the summary."""
     out = Path(out)
     summary = summarize(plan, records)
     rows = case_rows(records)
@@ -56,9 +61,13 @@ def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]
         key: summary[key] for key in ("scenario", "source", "engine", "seed", "spread_scale",
                                       "t_end", "cases", "runs", "parameters")})
     save_figure(histogram_figure(rows, summary), out / "histograms.png")
-    if summary["sensitivity"] is not None:
-        save_figure(tornado_figure(summary), out / "tornado.png")
-    else:  # a tornado chart of an earlier run in this folder would read as this one's
-        (out / "tornado.png").unlink(missing_ok=True)
+    save_figure(failure_figure(summary), out / "failure.png")
+    # a figure of an earlier run in this folder would read as this one's
+    for name, key, draw in (("tornado.png", "sensitivity", tornado_figure),
+                            ("convergence.png", "index_convergence", convergence_figure)):
+        if summary[key] is not None:
+            save_figure(draw(summary), out / name)
+        else:
+            (out / name).unlink(missing_ok=True)
     atomic_write_text(out / "summary.md", summary_markdown(summary, command))
     return summary

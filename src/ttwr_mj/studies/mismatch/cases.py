@@ -16,14 +16,26 @@ analysis adds Saltelli's design (Saltelli et al. 2010): the rows of B and, per p
 the rows of AB_i (A with column i taken from B), N (d + 1) runs more. One more case runs the
 nominal robot. The first N points of the sequence do not depend on N (a sequence drawn to
 the next power of two and cut), so a larger N extends a smaller one with the same seed, and
-its finished cases are skipped on ``--resume``.
+its finished cases are skipped on ``--resume``; the index convergence
+(:func:`~ttwr_mj.studies.mismatch.stats.index_convergence`) reads the indices of every
+smaller N off the same runs.
+
+The one-at-a-time runs (``oat``) spread one parameter alone: per named parameter i, N runs
+with the nominal robot except parameter i, drawn from column i of A (the same values the
+Monte Carlo cases draw for it).
+
+Every run records, besides its metrics, the tractor's largest distance to the path
+(``peak_offset_m``) and the status it has when judged with the widest path tolerance of the
+failure curve (``status_tolerant``, :data:`WIDEST_TOLERANCE`): with those two, the run's
+status at any tolerance up to that one is known without running it again
+(:func:`status_at`).
 """
 
 from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -32,6 +44,7 @@ from scipy.stats import qmc
 
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, path_metrics
+from ttwr_mj.core.regime import CRITERIA, judge
 from ttwr_mj.core.trajectory import Status, Trajectory
 from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, deadline
 from ttwr_mj.sim import engines
@@ -59,6 +72,31 @@ def finished(status: str | Status) -> bool:
     return Status(status) in FINISHED
 
 
+#: The widest path tolerance [m] of the failure curve (``stats.TOLERANCES``): every run is
+#: judged again with it (``status_tolerant``), so that its status at any tolerance up to
+#: this one follows from its peak offset (:func:`status_at`).
+WIDEST_TOLERANCE = 0.5
+#: The statuses :func:`ttwr_mj.core.regime.judge` gives a run whose loop ended normally: only
+#: these depend on the path tolerance; a run that stopped on a failure keeps its status.
+JUDGED = frozenset({Status.OK, Status.SLIPPED, Status.LOST, Status.STALLED, Status.INCOMPLETE})
+
+
+def status_at(tolerance: float, status: str, peak_offset: float | None,
+              status_tolerant: str | None) -> Status:
+    """The status a run would have been judged with at the path ``tolerance`` [m] (at most
+    :data:`WIDEST_TOLERANCE`), from its recorded ``status`` (at the default tolerance),
+    ``peak_offset`` [m] and ``status_tolerant``: ``lost`` when its tractor got farther than
+    ``tolerance`` from the path, else its status at the widest tolerance (the judgement of a
+    run that stays within the tolerance does not depend on it:
+    :func:`ttwr_mj.core.regime.judge`). A run that stopped on a failure keeps its status."""
+    if not 0.0 < tolerance <= WIDEST_TOLERANCE:
+        raise ParameterError(f"tolerance {tolerance!r} is out of range: must be in "
+                             f"(0, {WIDEST_TOLERANCE:g}] m")
+    if Status(status) not in JUDGED or peak_offset is None or status_tolerant is None:
+        return Status(status)
+    return Status.LOST if peak_offset > tolerance else Status(status_tolerant)
+
+
 #: The tracking metrics of every run [m], [m/s]; a plant with contacts adds the contact ones.
 TRACKING_METRICS = ("tractor_cross_track_max_m", "tractor_cross_track_rms_m",
                     "trailer_cross_track_max_m", "trailer_cross_track_rms_m",
@@ -78,7 +116,9 @@ class MonteCarlo:
 
     ``source`` names the scenario (a preset or a scenario file), ``cases`` is N, ``spreads``
     the sampled intervals, ``sensitivity`` whether Saltelli's design runs too, ``t_end`` the
-    time limit at speed scale 1 (None: the scenario's).
+    time limit at speed scale 1 (None: the scenario's), ``oat`` the parameters spread one
+    at a time (N runs each), ``convergence`` the base samples (each <= N) at which the
+    indices are computed again from the nested design (no more runs).
     """
 
     source: str
@@ -90,6 +130,8 @@ class MonteCarlo:
     sensitivity: bool
     t_end: float | None
     nominal: Scenario
+    oat: tuple[str, ...] = ()
+    convergence: tuple[int, ...] = ()
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -101,13 +143,17 @@ class MonteCarlo:
 
     @property
     def runs(self) -> int:
-        """Runs of the plan: the nominal robot and N, or N (d + 2) with ``sensitivity``."""
-        return 1 + self.cases * (len(self.spreads) + 2 if self.sensitivity else 1)
+        """Runs of the plan: the nominal robot and N, or N (d + 2) with ``sensitivity``,
+        and N per one-at-a-time parameter."""
+        return 1 + self.cases * ((len(self.spreads) + 2 if self.sensitivity else 1)
+                                 + len(self.oat))
 
     def configs(self) -> list[dict[str, Any]]:
         """One JSON-ready configuration per run: the nominal robot, the N rows of A, then
-        (with ``sensitivity``) those of B and of each AB_i. A configuration holds the sampled
-        values and ``setup``, the nominal scenario's full description: the case's identity."""
+        (with ``sensitivity``) those of B and of each AB_i, then the N one-at-a-time runs of
+        each parameter of ``oat`` (design ``OAT``: the nominal values but that parameter's,
+        from its column of A). A configuration holds the sampled values and ``setup``, the
+        nominal scenario's full description: the case's identity."""
         a, b, ab = unit_design(len(self.spreads), self.cases, self.seed)
         setup = json.loads(json.dumps(self.nominal.describe()))
         common = {"study": "monte-carlo", "scenario": self.nominal.name, "source": self.source,
@@ -119,7 +165,7 @@ class MonteCarlo:
             if unit is None:
                 values = {s.name: s.nominal for s in self.spreads}
             else:
-                values = {s.name: s.value(float(u))
+                values = {s.name: s.value(float(u)) if np.isfinite(u) else s.nominal
                           for s, u in zip(self.spreads, unit, strict=True)}
             return {**common, "design": design, "parameter": parameter, "row": row,
                     "values": values}
@@ -130,6 +176,11 @@ class MonteCarlo:
             out += [config("B", j, b[j]) for j in range(self.cases)]
             for i, s in enumerate(self.spreads):
                 out += [config("AB", j, ab[i, j], s.name) for j in range(self.cases)]
+        for name in self.oat:
+            i = self.parameters.index(name)
+            alone = np.full_like(a, np.nan)  # NaN: the nominal value
+            alone[:, i] = a[:, i]
+            out += [config("OAT", j, alone[j], name) for j in range(self.cases)]
         return out
 
 
@@ -160,7 +211,8 @@ def nominal_scenario(source: str, t_end: float | None) -> Scenario:
 def plan_monte_carlo(
     source: str, engine: str, cases: int, seed: int, *,
     spreads: Mapping[str, SpreadValue] | None = None, spread_scale: float = 1.0,
-    sensitivity: bool = True, t_end: float | None = None,
+    sensitivity: bool = True, t_end: float | None = None, oat: Sequence[str] = (),
+    convergence: Sequence[int] = (),
 ) -> MonteCarlo:
     """Validate a Monte Carlo before anything runs.
 
@@ -183,13 +235,20 @@ def plan_monte_carlo(
         Run Saltelli's design too (N (d + 1) runs more) for the Sobol' indices.
     t_end:
         Time limit [s] at speed scale 1; None: the scenario's.
+    oat:
+        Sampled parameters to spread one at a time (N runs each, the rest nominal).
+    convergence:
+        Base samples n, 2 <= n <= ``cases``, at which the Sobol' indices are given too
+        (from the first n rows of the design; needs ``sensitivity``).
 
     Raises
     ------
     ParameterError
         An unknown engine or scenario, ``cases`` not an integer >= 2 or more runs than
         :data:`~ttwr_mj.jobs.cases.MAX_CASES`, ``seed`` not an
-        integer >= 0, a bad ``t_end``, spread or scale, or a case whose parameters no plant
+        integer >= 0, a bad ``t_end``, spread or scale, an ``oat`` parameter that is not
+        sampled (or named twice), a ``convergence`` rung that is not an integer in
+        [2, cases] (or without ``sensitivity``), or a case whose parameters no plant
         can take (on MuJoCo: a tractor centre of mass so far off P that the yaw inertia about
         it is not positive, :func:`ttwr_mj.plants.mujoco.mjcf.tractor_com_yaw_inertia`).
     ConfigError
@@ -204,10 +263,21 @@ def plan_monte_carlo(
         raise ParameterError(f"--seed {seed!r} is out of range: must be an integer >= 0")
     scale = check_scale(spread_scale)
     nominal = nominal_scenario(source, t_end)
-    plan = MonteCarlo(source=source, engine=engine, cases=cases, seed=seed,
-                      spreads=resolve_spreads(nominal, engine, spreads, scale),
+    sampled = resolve_spreads(nominal, engine, spreads, scale)
+    names = [s.name for s in sampled]
+    for name in oat:
+        if name not in names or list(oat).count(name) > 1:
+            raise ParameterError(f"--oat {name!r}: must name each parameter once, one of the "
+                                 f"sampled ones ({', '.join(names)})")
+    for n in convergence:
+        if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= cases \
+                or not sensitivity:
+            raise ParameterError(f"--convergence {n!r} is out of range: must be an integer "
+                                 f"in [2, {cases}] (--cases), with the sensitivity analysis")
+    plan = MonteCarlo(source=source, engine=engine, cases=cases, seed=seed, spreads=sampled,
                       spread_scale=scale, sensitivity=sensitivity, t_end=t_end,
-                      nominal=nominal)
+                      nominal=nominal, oat=tuple(oat),
+                      convergence=tuple(sorted(set(convergence))))
     if plan.runs > MAX_CASES:
         per_case = plan.runs // cases
         raise ParameterError(
@@ -273,8 +343,19 @@ def case_metrics(traj: Trajectory, nominal: Scenario, engine: str) -> dict[str, 
     of P and Q from the target curve (:func:`ttwr_mj.core.metrics.path_metrics`), the RMS
     speed error, and on a plant with contacts the largest lateral and longitudinal wheel slip and
     friction use (:func:`ttwr_mj.core.metrics.contact_metrics`). A run that stopped early gets None
-    for every metric: its shorter record must not read as good tracking."""
-    out: dict[str, Any] = {"t_end_s": float(traj["t"][-1]), "s_end_m": float(traj["s"][-1])}
+    for every metric: its shorter record must not read as good tracking. Every run also
+    records ``peak_offset_m``, the tractor's largest distance to the path (the one
+    :func:`ttwr_mj.core.regime.judge` compares with the path tolerance; None for an empty
+    run), and ``status_tolerant``, its status judged with the path tolerance
+    :data:`WIDEST_TOLERANCE` (:func:`status_at`)."""
+    regime = traj.meta.get("regime", {})
+    tolerant = traj
+    if traj.status in JUDGED:  # judged from scratch, as the runner judges an ended loop
+        tolerant = judge(nominal.path, Trajectory(traj.data, traj.meta, Status.OK, ""),
+                         replace(CRITERIA, path_tolerance=WIDEST_TOLERANCE))
+    out: dict[str, Any] = {"t_end_s": float(traj["t"][-1]), "s_end_m": float(traj["s"][-1]),
+                           "peak_offset_m": regime.get("tractor_off_path_max_m"),
+                           "status_tolerant": str(tolerant.status)}
     names = metrics_of(engine)
     if not finished(traj.status):
         return {**out, **dict.fromkeys(names)}

@@ -9,7 +9,9 @@ finished physically (:func:`~ttwr_mj.studies.mismatch.cases.finished`; a failed 
 metrics): the mean and the 5, 50 and 95 % quantiles (numpy's linear interpolation), and a
 95 % percentile-bootstrap interval of each, from ``RESAMPLES`` resamples of the N cases
 (so that which cases finish varies too). The failure probability is the share of the N cases
-that did not finish physically, with the Wilson score interval (:func:`scipy.stats.binomtest`).
+that did not finish physically, with the Wilson score interval (:func:`scipy.stats.binomtest`),
+and as a curve against the path tolerance (:data:`TOLERANCES`, 0.05 to 0.5 m) from the runs'
+recorded peak offsets, with its Wilson band (:func:`failure_curve`; no run is made again).
 
 Sensitivity
 -----------
@@ -22,16 +24,23 @@ rows where one of the three runs failed are left out (``rows`` counts the rest):
 describe the runs that finish. The intervals are 95 % percentile-bootstrap intervals over the
 N rows of the design. The estimates are not clipped to [0, 1]: an index whose interval holds
 0 is not distinguishable from no effect. An output that does not vary (a spread of 0, or no
-failure) has no indices (None).
+failure) has no indices (None). An index is *unresolved* (``*_resolved`` false) when its
+interval is wider than ``RESOLVED_WIDTH`` or its estimate lies outside ``RESOLVED_RANGE``
+(an index is a share of a variance: an estimate that far outside [0, 1] shows an estimator
+that has not converged at this N); an unresolved index ranks nothing and drives no verdict.
+:func:`index_convergence` gives the indices at smaller base samples from the same runs (the
+first n rows of the nested design).
 
 Verdict
 -------
-A parameter *drives* an output when the lower end of the interval of its total index of that
-output exceeds ``MATTERS``: its error explains a share of the output's spread. It *breaks*
-the controller when it drives the failure indicator (its error decides whether runs finish);
-it *degrades* the tracking when it drives a cross-track error whose spread (q95 - q05) over
-the finished runs exceeds ``TRACKING_TOLERANCE``; otherwise the controller *tolerates* its
-spread.
+A parameter *drives* an output when its total index of that output is resolved and the lower
+end of its interval exceeds ``MATTERS``: its error explains a share of the output's spread.
+It *breaks* the controller when it drives the failure indicator (its error decides whether
+runs finish); it *degrades* the tracking when it drives a cross-track error whose spread
+(q95 - q05) over the finished runs exceeds ``TRACKING_TOLERANCE``; otherwise the controller
+*tolerates* its spread. The outputs where its total index is unresolved are listed
+(``unresolved``): no verdict rests on them. Which parameter *alone* makes runs fail is said
+by the one-at-a-time runs (:func:`one_at_a_time`), not by the indices.
 """
 
 from __future__ import annotations
@@ -41,8 +50,15 @@ from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.studies.ensemble import proportion
-from ttwr_mj.studies.mismatch.cases import FINISHED, MonteCarlo, finished
+from ttwr_mj.studies.mismatch.cases import (
+    FINISHED,
+    WIDEST_TOLERANCE,
+    MonteCarlo,
+    finished,
+    status_at,
+)
 
 CONFIDENCE = 0.95
 RESAMPLES = 2000
@@ -56,6 +72,14 @@ TRACKING_TOLERANCE = 0.01
 CONSTANT = 1e-9
 #: The bootstrap's random stream, besides the seed (the sampler uses the seed alone).
 _BOOTSTRAP_STREAM = 1
+#: An index is resolved when its interval is at most this wide and its estimate in this range.
+RESOLVED_WIDTH = 0.2
+RESOLVED_RANGE = (-0.05, 1.05)
+#: The path tolerances [m] of the failure curve: 0.05 m to the widest one (0.5 m) in steps
+#: of 0.025 m.
+TOLERANCES = tuple(round(float(t), 3) for t in np.arange(0.05, WIDEST_TOLERANCE + 1e-9, 0.025))
+#: How many parameters the one-at-a-time runs spread, ranked by their indices.
+OAT_COUNT = 3
 
 
 def bootstrap_rows(seed: int, n: int, resamples: int = RESAMPLES) -> np.ndarray:
@@ -127,6 +151,29 @@ def failure_probability(failed: int, cases: int) -> dict[str, Any]:
             "method": f"Wilson score interval, {CONFIDENCE:.0%}"}
 
 
+def failure_curve(records: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The failure probability of ``records`` at each path tolerance of :data:`TOLERANCES`
+    (a run fails at a tolerance when its status there, :func:`~ttwr_mj.studies.mismatch.
+    cases.status_at`, is not finished), with Wilson intervals: ``tolerance_m``, ``failed``,
+    ``value``, ``ci`` (lists, one entry per tolerance)."""
+    failed = [sum(not finished(status_at(tol, r["status"], r["metrics"].get("peak_offset_m"),
+                                         r["metrics"].get("status_tolerant")))
+                  for r in records) for tol in TOLERANCES]
+    shares = [proportion(k, len(records), CONFIDENCE) for k in failed]
+    return {"tolerance_m": list(TOLERANCES), "failed": failed, "cases": len(records),
+            "value": [s["p"] for s in shares], "ci": [s["ci"] for s in shares],
+            "default_tolerance_m": CRITERIA.path_tolerance}
+
+
+def resolved(estimate: float | None, ci: Sequence[float] | None) -> bool | None:
+    """Whether an index is resolved: its interval at most :data:`RESOLVED_WIDTH` wide and its
+    estimate within :data:`RESOLVED_RANGE` (None: no index)."""
+    if estimate is None or ci is None:
+        return None
+    low, high = RESOLVED_RANGE
+    return bool(ci[1] - ci[0] <= RESOLVED_WIDTH and low <= estimate <= high)
+
+
 def _sobol(fa: np.ndarray, fb: np.ndarray,
            fab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """First-order and total indices (d, ...) and the rows used, from f_A, f_B (..., n) and
@@ -163,13 +210,13 @@ def sobol_indices(fa: np.ndarray, fb: np.ndarray, fab: np.ndarray,
     out = []
     for i in range(len(fab)):
         defined = np.isfinite(first[i])
-        out.append({
-            "first_order": _float(first[i]),
-            "first_order_ci": _interval(boot_first[i]) if defined else None,
-            "total_order": _float(total[i]),
-            "total_order_ci": _interval(boot_total[i]) if defined else None,
-            "rows": int(used[i]),
-        })
+        entry: dict[str, Any] = {}
+        for key, value, boot in (("first_order", first[i], boot_first[i]),
+                                 ("total_order", total[i], boot_total[i])):
+            entry[key] = _float(value)
+            entry[f"{key}_ci"] = _interval(boot) if defined else None
+            entry[f"{key}_resolved"] = resolved(entry[key], entry[f"{key}_ci"])
+        out.append({**entry, "rows": int(used[i])})
     return out
 
 
@@ -190,6 +237,7 @@ def summarize(plan: MonteCarlo, records: Sequence[Mapping[str, Any]]) -> dict[st
     nominal = by[("nominal", None, 0)]
     a = [by[("A", None, j)] for j in range(n)]
     rows = bootstrap_rows(plan.seed, n)
+    sens = sensitivity(plan, by, n) if plan.sensitivity else None
     statuses: dict[str, int] = {}
     for rec in a:
         statuses[rec["status"]] = statuses.get(rec["status"], 0) + 1
@@ -209,7 +257,11 @@ def summarize(plan: MonteCarlo, records: Sequence[Mapping[str, Any]]) -> dict[st
                     **nominal["metrics"]},
         "metrics": metrics,
         "failure_probability": failure_probability(failed, n),
-        "sensitivity": sensitivity(plan, by, rows) if plan.sensitivity else None,
+        "failure_curve": failure_curve(a),
+        "one_at_a_time": one_at_a_time(plan, by),
+        "sensitivity": sens,
+        "index_convergence": index_convergence(plan, records, plan.convergence)
+        if plan.convergence else None,
         "confidence": CONFIDENCE, "bootstrap_resamples": RESAMPLES,
         "versions": dict(nominal["versions"]),
     }
@@ -218,9 +270,12 @@ def summarize(plan: MonteCarlo, records: Sequence[Mapping[str, Any]]) -> dict[st
 
 
 def sensitivity(plan: MonteCarlo, by: Mapping[tuple, Mapping[str, Any]],
-                rows: np.ndarray) -> dict[str, Any]:
-    """The Sobol' indices of the failure indicator and of every metric, by parameter."""
-    n, params = plan.cases, plan.parameters
+                n: int) -> dict[str, Any]:
+    """The Sobol' indices of the failure indicator and of every metric, by parameter, from
+    the first ``n`` rows of the design (n <= N: the nested design of a smaller base sample),
+    and ``unresolved``, how many of them are."""
+    params = plan.parameters
+    rows = bootstrap_rows(plan.seed, n)
     outputs = ("failed", *plan.metrics)
     indices: dict[str, dict[str, Any]] = {p: {} for p in params}
     for output in outputs:
@@ -230,22 +285,93 @@ def sensitivity(plan: MonteCarlo, by: Mapping[tuple, Mapping[str, Any]],
         for p, entry in zip(params, sobol_indices(np.array(fa), np.array(fb), np.array(fab),
                                                   rows), strict=True):
             indices[p][output] = entry
+    unresolved = sum(e[f"{k}_resolved"] is False for by_output in indices.values()
+                     for e in by_output.values() for k in ("first_order", "total_order"))
     return {"method": "first-order (Saltelli 2010) and total (Jansen 1999) Sobol' indices "
                       f"from Saltelli's design of N (d + 2) = {n * (len(params) + 2)} runs; "
                       f"{CONFIDENCE:.0%} percentile-bootstrap intervals over the N rows",
-            "rows": n, "outputs": list(outputs), "indices": indices}
+            "rows": n, "outputs": list(outputs), "indices": indices,
+            "resolved_width": RESOLVED_WIDTH, "resolved_range": list(RESOLVED_RANGE),
+            "unresolved": unresolved,
+            "reported": sum(e[k] is not None for by_output in indices.values()
+                            for e in by_output.values() for k in ("first_order", "total_order"))}
+
+
+def index_convergence(plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
+                      rungs: Sequence[int]) -> dict[str, Any]:
+    """The Sobol' indices at each base sample n of ``rungs`` (each <= N), from the first n
+    rows of the design the records hold (the design is nested: :mod:`~ttwr_mj.studies.
+    mismatch.cases`), so the ladder costs its largest rung only: per rung ``n``, the
+    ``unresolved`` and ``reported`` counts over every output, and ``indices`` (parameter ->
+    output -> the entry of :func:`sobol_indices`); ``resolved_from``, the smallest rung from
+    which every reported index of every larger rung is resolved (None: not within the
+    ladder)."""
+    by = {(r["config"]["design"], r["config"]["parameter"], r["config"]["row"]): r
+          for r in records}
+    out = []
+    for n in sorted(rungs):
+        sens = sensitivity(plan, by, n)
+        out.append({"n": n, "unresolved": sens["unresolved"], "reported": sens["reported"],
+                    "indices": sens["indices"]})
+    since = None
+    for rung in reversed(out):
+        if rung["unresolved"]:
+            break
+        since = rung["n"]
+    return {"rungs": [r["n"] for r in out], "resolved_from": since, "by_rung": out}
+
+
+def one_at_a_time(plan: MonteCarlo,
+                  by: Mapping[tuple, Mapping[str, Any]]) -> dict[str, Any] | None:
+    """Per parameter of ``plan.oat``: its N runs with that parameter spread alone (the rest
+    nominal), their ``failure_probability`` (Wilson) and ``failure_curve``, and the
+    ``statuses``; None without such runs."""
+    if not plan.oat:
+        return None
+    out = {}
+    for name in plan.oat:
+        recs = [by[("OAT", name, j)] for j in range(plan.cases)]
+        statuses: dict[str, int] = {}
+        for rec in recs:
+            statuses[rec["status"]] = statuses.get(rec["status"], 0) + 1
+        out[name] = {"failure_probability": failure_probability(
+                         sum(not finished(r["status"]) for r in recs), plan.cases),
+                     "failure_curve": failure_curve(recs),
+                     "statuses": dict(sorted(statuses.items()))}
+    return out
+
+
+def rank_for_oat(summary: Mapping[str, Any], count: int = OAT_COUNT) -> list[str]:
+    """The parameters the one-at-a-time runs spread: those whose total index of the failure
+    indicator (of the first metric, where no run fails) is resolved with its interval above
+    ``MATTERS``, largest first, then the largest other estimates, ``count`` in all (more when
+    more are resolved above ``MATTERS``). Empty without a sensitivity analysis."""
+    sens = summary["sensitivity"]
+    if sens is None:
+        return []
+    indices = sens["indices"]
+    output = next((o for o in sens["outputs"]
+                   if any(e[o]["total_order"] is not None for e in indices.values())), None)
+    if output is None:
+        return []
+    entries = {p: e[output] for p, e in indices.items() if e[output]["total_order"] is not None}
+    ranked = sorted(entries, key=lambda p: -entries[p]["total_order"])
+    above = [p for p in ranked if entries[p]["total_order_resolved"]
+             and entries[p]["total_order_ci"][0] > MATTERS]
+    return above + [p for p in ranked if p not in above][:max(0, count - len(above))]
 
 
 def verdicts(summary: Mapping[str, Any]) -> dict[str, dict[str, Any]] | None:
-    """Per parameter its ``verdict`` (``breaks``, ``degrades`` or ``tolerated``) and the
-    outputs it ``drives`` (module notes); None without a sensitivity analysis."""
+    """Per parameter its ``verdict`` (``breaks``, ``degrades`` or ``tolerated``), the
+    outputs it ``drives`` and those where its total index is ``unresolved`` (module notes);
+    None without a sensitivity analysis."""
     sens = summary["sensitivity"]
     if sens is None:
         return None
 
     def matters(entry: Mapping[str, Any]) -> bool:
         ci = entry["total_order_ci"]
-        return ci is not None and ci[0] > MATTERS
+        return bool(entry["total_order_resolved"]) and ci[0] > MATTERS
 
     def wide(metric: str) -> bool:
         table = summary["metrics"][metric]
@@ -257,7 +383,9 @@ def verdicts(summary: Mapping[str, Any]) -> dict[str, dict[str, Any]] | None:
         drives = [o for o, e in by_output.items() if matters(e)]
         verdict = "breaks" if "failed" in drives else \
             "degrades" if any(wide(o) for o in drives if o != "failed") else "tolerated"
-        out[param] = {"verdict": verdict, "drives": drives}
+        out[param] = {"verdict": verdict, "drives": drives,
+                      "unresolved": [o for o, e in by_output.items()
+                                     if e["total_order_resolved"] is False]}
     return out
 
 
@@ -265,7 +393,8 @@ def csv_columns(plan: MonteCarlo) -> list[str]:
     """The columns of ``cases.csv``: the run's place in the design, its status, the sampled
     values, where it ended and its metrics."""
     return ["design", "parameter", "row", "status", "finished", *plan.parameters,
-            "t_end_s", "s_end_m", *plan.metrics, "message", "key"]
+            "t_end_s", "s_end_m", "peak_offset_m", "status_tolerant", *plan.metrics,
+            "message", "key"]
 
 
 def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
