@@ -15,7 +15,7 @@ and runs on its own.
 
 Examples:
   ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
-  ttwr-mj regenerate --long                # the long tier (about 45 min)
+  ttwr-mj regenerate --long                # the long tier (about 70 min)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -26,9 +26,6 @@ import argparse
 import re
 import time
 from pathlib import Path
-
-#: The base samples of the slip-free Monte Carlo's index convergence.
-LADDER = "32,64,128,256,512,1024"
 
 #: The steps, in order: name -> the command (its arguments after ``ttwr-mj``), with the
 #: results folder ``{out}`` to fill in.
@@ -42,17 +39,21 @@ STEPS: dict[str, tuple[str, ...]] = {
     # the presets at 6 multiples of their Coulomb estimates and the ice patch at 3 frictions,
     # on MuJoCo and the tyre plant: 16 members past the onset (a difference of 0.48 detected
     # with power 0.8), 8 at each end of the tyre's stiffness range (docs/cross-validation.md)
-    # the slip-free Monte Carlo with its index convergence up to 1024 base samples (the
-    # ladder costs its largest rung: the design is nested), and the 3 one-at-a-time
-    # parameters (docs/monte-carlo.md)
+    # the slip-free Monte Carlo with its index convergence (the ladder costs its largest
+    # rung: the design is nested) to 1024 base samples on the cycloid (12289 runs and 3072
+    # one-at-a-time ones, 77 ms of CPU a run: about 10 min on 2 cores) and to 256 on the
+    # polynomial (about 2.5 min); docs/monte-carlo.md, "Cost"
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
-                                  "analytic", "--cases", "1024", "--convergence", LADDER,
+                                  "analytic", "--cases", "1024", "--convergence",
+                                  "32,64,128,256,512,1024",
                                   "--out", "{out}/mismatch/cycloid-analytic"),
     "mismatch-polynomial-analytic": ("monte-carlo", "--scenario", "polynomial", "--engine",
-                                     "analytic", "--cases", "1024", "--convergence", LADDER,
+                                     "analytic", "--cases", "256", "--convergence",
+                                     "32,64,128,256",
                                      "--out", "{out}/mismatch/polynomial-analytic"),
-    # MuJoCo at 32 base samples (481 runs and 96 one-at-a-time ones a path): the indices of
-    # `failed` are unresolved there and flagged; the ladder to 256 is in the long tier
+    # MuJoCo at 32 base samples (481 runs and 96 one-at-a-time ones a path, 0.66 s of CPU a
+    # run: about 3 min on 2 cores): the indices of `failed` are unresolved there and
+    # flagged; the ladder to 256 is in the long tier
     "mismatch-cycloid-mujoco": ("monte-carlo", "--scenario", "cycloid", "--cases", "32",
                                 "--out", "{out}/mismatch/cycloid-mujoco"),
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
@@ -77,7 +78,7 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     "cross-validation": ("cross-validate", "--ice-patch", "scenarios/ice-patch.toml",
                          "--out", "{out}/cross-validation"),
     # the MuJoCo index convergence to 256 base samples on the cycloid: 3841 runs and 768
-    # one-at-a-time ones (docs/monte-carlo.md, "Cost")
+    # one-at-a-time ones, about 50 min of CPU (25 min on 2 cores; docs/monte-carlo.md, "Cost")
     "mismatch-cycloid-mujoco-256": ("monte-carlo", "--scenario", "cycloid", "--cases", "256",
                                     "--convergence", "32,64,128,256",
                                     "--out", "{out}/mismatch/cycloid-mujoco-256"),
@@ -120,7 +121,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the results folder (default %(default)s)")
     parser.add_argument("--long", action="store_true",
                         help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
-                             "45 min on 2 cores), then the docs step")
+                             "70 min on 2 cores), then the docs step")
     names = [*STEPS, *LONG_STEPS, DOCS]
     parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
                         help=f"run only these steps ({', '.join(names)})")
