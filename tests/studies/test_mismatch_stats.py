@@ -200,8 +200,15 @@ def test_the_indices_rank_the_one_at_a_time_parameters_and_the_report_flags_the_
         recs.append(_record(c, "lost" if lost else "ok", 0.2 if lost else 0.01,
                             "ok", None if lost else c["values"]["link_length"]))
     summary = summarize(plan, recs)
-    ranked = rank_for_oat(summary)
-    assert ranked[0] == "mu" and len(ranked) == OAT_COUNT
+    # the others have no effect on `failed` (their estimates are 0): only mu is spread alone
+    assert rank_for_oat(summary) == ["mu"]
+    sens = summary["sensitivity"]["indices"]
+    entry = sens["mu"]["failed"]
+    # the top OAT_COUNT by estimate, and any that ties with the last
+    for name, value in (("wheel_mass", 0.3), ("track", 0.2), ("link_length", 0.2)):
+        sens[name]["failed"] = {**entry, "total_order": value, "total_order_resolved": False}
+    assert OAT_COUNT == 3 and rank_for_oat(summary) == ["mu", "wheel_mass", "track",
+                                                        "link_length"]
     entry = summary["sensitivity"]["indices"]["mu"]["failed"]
     assert entry["total_order_resolved"] and entry["total_order"] == pytest.approx(1.0,
                                                                                    abs=0.1)

@@ -45,6 +45,7 @@ by the one-at-a-time runs (:func:`one_at_a_time`), not by the indices.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -345,7 +346,9 @@ def rank_for_oat(summary: Mapping[str, Any], count: int = OAT_COUNT) -> list[str
     """The parameters the one-at-a-time runs spread: those whose total index of the failure
     indicator (of the first metric, where no run fails) is resolved with its interval above
     ``MATTERS``, largest first, then the largest other estimates, ``count`` in all (more when
-    more are resolved above ``MATTERS``). Empty without a sensitivity analysis."""
+    more are resolved above ``MATTERS``, or tie with the last: the estimates of a failure
+    indicator are ratios of counts, and tie), none whose estimate is 0 (no effect seen).
+    Empty without a sensitivity analysis."""
     sens = summary["sensitivity"]
     if sens is None:
         return []
@@ -354,11 +357,17 @@ def rank_for_oat(summary: Mapping[str, Any], count: int = OAT_COUNT) -> list[str
                    if any(e[o]["total_order"] is not None for e in indices.values())), None)
     if output is None:
         return []
-    entries = {p: e[output] for p, e in indices.items() if e[output]["total_order"] is not None}
+    entries = {p: e[output] for p, e in indices.items()
+               if e[output]["total_order"] is not None and e[output]["total_order"] > 0.0}
+    if not entries:
+        return []
     ranked = sorted(entries, key=lambda p: -entries[p]["total_order"])
     above = [p for p in ranked if entries[p]["total_order_resolved"]
              and entries[p]["total_order_ci"][0] > MATTERS]
-    return above + [p for p in ranked if p not in above][:max(0, count - len(above))]
+    chosen = above + [p for p in ranked if p not in above][:max(0, count - len(above))]
+    last = entries[chosen[-1]]["total_order"]
+    return chosen + [p for p in ranked if p not in chosen
+                     and math.isclose(entries[p]["total_order"], last, rel_tol=1e-9)]
 
 
 def verdicts(summary: Mapping[str, Any]) -> dict[str, dict[str, Any]] | None:
