@@ -131,7 +131,8 @@ def test_the_monte_carlo_follows_its_capabilities(toy) -> None:
                for i, (c, o) in enumerate(zip(plan.configs(), outcomes, strict=True))]
     summary = summarize(plan, records)
     assert set(summary["metrics"]) == set(TRACKING_METRICS)
-    assert all(set(o.metrics) == {"t_end_s", "s_end_m", *TRACKING_METRICS} for o in outcomes)
+    assert all(set(o.metrics) == {"t_end_s", "s_end_m", "peak_offset_m", "status_tolerant",
+                                  *TRACKING_METRICS} for o in outcomes)
 
 
 def test_a_plant_with_contacts_but_no_patches_refuses_a_ground_with_patches(toy) -> None:

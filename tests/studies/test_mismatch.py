@@ -59,9 +59,11 @@ def test_the_same_seed_gives_an_identical_summary(tmp_path: Path) -> None:
     # the provenance names the run (its date, its folder), not its outcome
     assert first.pop("provenance")["command"] != again.pop("provenance")["command"]
     assert first == again
-    # what the summary holds: the tables, and N (d + 2) + 1 runs in cases.csv
+    # what the summary holds: the tables, and N (d + 2) + 1 runs in cases.csv, and N
+    # for each parameter spread alone (three by default, ranked by the indices)
     d = len(first["parameters"])
-    assert first["cases"] == 4 and first["runs"] == 4 * (d + 2) + 1
+    assert len(first["one_at_a_time"]) == 3
+    assert first["cases"] == 4 and first["runs"] == 4 * (d + 2) + 1 + 4 * 3
     table = first["metrics"]["tractor_cross_track_max_m"]
     assert {"mean", "q05", "q50", "q95", "mean_ci", "q50_ci", "q95_ci"} <= set(table)
     assert table["q05"] <= table["q50"] <= table["q95"]
@@ -69,7 +71,7 @@ def test_the_same_seed_gives_an_identical_summary(tmp_path: Path) -> None:
     assert set(first["sensitivity"]["indices"]) == set(first["parameters"])
     lines = (tmp_path / "a" / "cases.csv").read_text().splitlines()
     assert len(lines) == 1 + first["runs"]
-    for name in ("summary.md", "histograms.png", "tornado.png"):
+    for name in ("summary.md", "histograms.png", "tornado.png", "failure.png"):
         assert (tmp_path / "a" / name).stat().st_size > 0
     # another seed draws other robots
     other = plan_monte_carlo("cycloid", "analytic", 4, 4).configs()
