@@ -10,12 +10,13 @@ The last step, docs, copies the tables the pages include (<!--include FILE--> bl
 README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
 
-The long tier (--long: the convergence ladder, results/convergence/, the cross-validation
-and the tyre study) does not fit the hour and runs on its own.
+The long tier (--long: the convergence ladder, results/convergence/, the cross-validation,
+the tyre study and the MuJoCo Monte Carlo's index convergence) does not fit the hour and runs
+on its own.
 
 Examples:
   ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
-  ttwr-mj regenerate --long                # the long tier (about an hour)
+  ttwr-mj regenerate --long                # the long tier (about 80 min)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -36,12 +37,21 @@ STEPS: dict[str, tuple[str, ...]] = {
                  "--out", "{out}/friction"),
     "ice-patch": ("sweep", "--config", "scenarios/ice-patch.toml", "--patch-friction",
                   "0.01:1:8", "--speed-scale", "1", "--out", "{out}/ice-patch"),
+    # the slip-free Monte Carlo with its index convergence (the ladder costs its largest
+    # rung: the design is nested) to 1024 base samples on the cycloid (12289 runs and 3072
+    # one-at-a-time ones, 77 ms of CPU a run: about 10 min on 2 cores) and to 256 on the
+    # polynomial (about 2.5 min); docs/monte-carlo.md, "Cost"
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
-                                  "analytic", "--cases", "64",
+                                  "analytic", "--cases", "1024", "--convergence",
+                                  "32,64,128,256,512,1024",
                                   "--out", "{out}/mismatch/cycloid-analytic"),
     "mismatch-polynomial-analytic": ("monte-carlo", "--scenario", "polynomial", "--engine",
-                                     "analytic", "--cases", "64",
+                                     "analytic", "--cases", "256", "--convergence",
+                                     "32,64,128,256",
                                      "--out", "{out}/mismatch/polynomial-analytic"),
+    # MuJoCo at 32 base samples (481 runs and 96 one-at-a-time ones a path, 0.66 s of CPU a
+    # run: about 3 min on 2 cores): the indices of `failed` are unresolved there and
+    # flagged; the ladder to 256 is in the long tier
     "mismatch-cycloid-mujoco": ("monte-carlo", "--scenario", "cycloid", "--cases", "32",
                                 "--out", "{out}/mismatch/cycloid-mujoco"),
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
@@ -77,6 +87,11 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # one core (measured on a 2-core machine shared with other work: 15.6 min at 41 % of a
     # core), more than the few minutes a step of the regular tier takes
     "tyre": ("tyre", "--out", "{out}/tyre"),
+    # the MuJoCo index convergence to 256 base samples on the cycloid: 3841 runs and 768
+    # one-at-a-time ones, about 50 min of CPU (25 min on 2 cores; docs/monte-carlo.md, "Cost")
+    "mismatch-cycloid-mujoco-256": ("monte-carlo", "--scenario", "cycloid", "--cases", "256",
+                                    "--convergence", "32,64,128,256",
+                                    "--out", "{out}/mismatch/cycloid-mujoco-256"),
 }
 #: The step after the commands: the pages' included tables, refreshed from the results.
 DOCS = "docs"
@@ -116,7 +131,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the results folder (default %(default)s)")
     parser.add_argument("--long", action="store_true",
                         help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
-                             "an hour on 2 cores), then the docs step")
+                             "80 min on 2 cores), then the docs step")
     names = [*STEPS, *LONG_STEPS, DOCS]
     parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
                         help=f"run only these steps ({', '.join(names)})")
