@@ -24,6 +24,10 @@ from ttwr_mj.sim.run import make_plant, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.videos import record
 
+#: Frames drawn for each set of features (the first of the recording): the cost of a frame
+#: hardly varies along the circle, and the seven sets at up to 0.5 s a frame add up.
+FEATURE_FRAMES = 30
+
 
 def measure(quick: bool) -> dict[str, float]:
     """Frames rendered (follow camera, every overlay) and encoded per second at 640x480.
@@ -72,7 +76,7 @@ def _features(plant: MujocoPlant, recording: Recording, scenario: Scenario, ghos
         for _ in range(repeat):
             for name, view in views.items():
                 seconds, _ = timed(partial(_draw, view), 1)
-                times[name].append(1e3 * seconds / len(view))
+                times[name].append(1e3 * seconds / min(len(view), FEATURE_FRAMES))
     finally:
         for r in renderers.values():
             r.close()
@@ -81,7 +85,7 @@ def _features(plant: MujocoPlant, recording: Recording, scenario: Scenario, ghos
 
 
 def _draw(view: RunView) -> None:
-    for k in range(len(view)):
+    for k in range(min(len(view), FEATURE_FRAMES)):
         view.frame(k)
 
 
