@@ -37,6 +37,7 @@ from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.topology import Topology
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
+from ttwr_mj.plants.base import FlatState
 
 #: |lambda h| beyond which classical Runge-Kutta diverges on a decaying mode (the stability
 #: region of RK4 meets the negative real axis at -2.785): a numerical failure, not physics.
@@ -57,8 +58,9 @@ def rk4_step(rhs: Callable[[list], list], state: list, h: float) -> list:
             for a, b1, b2, b3, b4 in zip(state, k1, k2, k3, k4, strict=True)]
 
 
-class AnalyticPlant:
-    """Slip-free plant implementing :class:`ttwr_mj.plants.base.Plant`.
+class AnalyticPlant(FlatState):
+    """Slip-free plant implementing :class:`ttwr_mj.plants.base.Plant`; its state is
+    [x, y, theta, phi, v, omega, s].
 
     Parameters
     ----------
@@ -146,17 +148,6 @@ class AnalyticPlant:
                 f"t = {self.t:.4f} s: |beta| = {abs(beta):.4f} rad reached the singularity "
                 f"pi/2 of the slip-free model (cos beta = {math.cos(beta):.2e})",
             )
-
-    def failure(self) -> tuple[Status, str] | None:
-        return self._failure
-
-    def recordable(self) -> bool:
-        """Whether the current state is finite (a failed period is never committed)."""
-        return all(math.isfinite(v) for v in self.state)
-
-    def sample(self) -> list[float]:
-        """[t, x, y, theta, phi, v, omega, s]: the time and the state."""
-        return [self.t, *self.state]
 
     def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
         return _rows(self.model, np.asarray(samples, dtype=float).reshape(len(samples), 8))
@@ -339,11 +330,11 @@ def stiff_message(t: float, stiffness: float) -> str:
             "link a (1 - mu) is short for this speed: use more substeps or a shorter period)")
 
 
-class ChainPlant:
+class ChainPlant(FlatState):
     """The slip-free plant of a tractor and its chain of trailers
     (:class:`~ttwr_mj.core.chain.ChainModel`), integrated as :class:`AnalyticPlant` is: RK4
     with ``substeps`` steps per control period, the torques held, through the drives'
-    envelope with a ``motor``.
+    envelope with a ``motor``. Its state is [x, y, theta, phi_0 .. phi_{N-1}, v, omega, s].
 
     Its methods are those of :class:`~ttwr_mj.plants.base.Plant` with the topology in place
     of the robot: :meth:`reset` takes a hitch angle per trailer, :meth:`measure` returns the
@@ -433,17 +424,6 @@ class ChainPlant:
         stiffness = max(-rate * self._h for rate in self.model.hitch_rates(phis, v, om))
         if stiffness > RK4_STABILITY:
             self._failure = (Status.DIVERGED, stiff_message(self.t, stiffness))
-
-    def failure(self) -> tuple[Status, str] | None:
-        return self._failure
-
-    def recordable(self) -> bool:
-        """Whether the current state is finite."""
-        return all(math.isfinite(c) for c in self.state)
-
-    def sample(self) -> list[float]:
-        """[t, x, y, theta, phi_0 .. phi_{N-1}, v, omega, s]: the time and the state."""
-        return [self.t, *self.state]
 
     def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
         """Rows in the order of :attr:`columns`: the poses from the geometry, beta_k =

@@ -16,6 +16,7 @@ so that recording costs little on the per-step path.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any, Protocol
 
@@ -163,3 +164,25 @@ class BatchPlant(Protocol):
     def meta(self, case: int) -> dict[str, Any]:
         """Everything needed to reproduce case ``case`` on its own."""
         ...
+
+
+class FlatState:
+    """What a plant whose state is a flat list of floats shares (the slip-free plants' and the
+    tyre plant's): :meth:`Plant.failure`, :meth:`Plant.recordable` and :meth:`Plant.sample`
+    over its time ``t`` [s], its ``state`` and its ``_failure`` (None while valid). A sample
+    is ``[t, *state]``, in the order of the plant's state (its class says which)."""
+
+    t: float
+    state: list[float]
+    _failure: tuple[Status, str] | None
+
+    def failure(self) -> tuple[Status, str] | None:
+        return self._failure
+
+    def recordable(self) -> bool:
+        """Whether the current state is finite (a failed period is never committed)."""
+        return all(math.isfinite(v) for v in self.state)
+
+    def sample(self) -> list[float]:
+        """``[t, *state]``: the time and the state."""
+        return [self.t, *self.state]

@@ -31,6 +31,7 @@ from ttwr_mj.core.motor import Envelope
 from ttwr_mj.core.params import GroundPatch, MotorParams, RobotParams, require_friction
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.plants.analytic import RK4_STABILITY, rk4_step
+from ttwr_mj.plants.base import FlatState
 from ttwr_mj.plants.tyre.model import COLUMNS, FLOATS, STATE, Ground, TyreModel, rows
 from ttwr_mj.plants.tyre.params import TyreParams
 
@@ -65,8 +66,9 @@ def relaxation_message(t: float, stiffness: float) -> str:
             "use more substeps or a longer relaxation length)")
 
 
-class TyrePlant:
-    """The TTWR on tyres (implements :class:`ttwr_mj.plants.base.Plant`).
+class TyrePlant(FlatState):
+    """The TTWR on tyres (implements :class:`ttwr_mj.plants.base.Plant`); its state is
+    ``ttwr_mj.plants.tyre.model.STATE``.
 
     Parameters
     ----------
@@ -155,17 +157,6 @@ class TyrePlant:
         stiffness = max(abs(v) for v in vx) * self.model.inv_sigma * self._h
         if not self.model.coulomb and stiffness > RK4_STABILITY:
             self._failure = (Status.DIVERGED, relaxation_message(self.t, stiffness))
-
-    def failure(self) -> tuple[Status, str] | None:
-        return self._failure
-
-    def recordable(self) -> bool:
-        """Whether the current state is finite (a failed period is never committed)."""
-        return all(math.isfinite(v) for v in self.state)
-
-    def sample(self) -> list[float]:
-        """[t, *state] (``ttwr_mj.plants.tyre.model.STATE``)."""
-        return [self.t, *self.state]
 
     def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
         return rows(self.model, self.ground,
