@@ -121,18 +121,9 @@ class AnalyticPlant(FlatState):
                 ) -> Observation | None:
         if self._failure is not None:
             return None
-        h = self.control_period / self.substeps
-        st = self.state
-        try:
-            for _ in range(self.substeps):
-                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, h)
-        except (ArithmeticError, ValueError) as exc:
-            self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
-            return None
-        self.state = st
-        self.t += self.control_period
-        self._check()
-        return None if self._failure is not None else self.measure()
+        return self._integrate(
+            lambda st: rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h),
+            Status.SINGULAR)
 
     def _check(self) -> None:
         phi, v = self.state[3], self.state[4]
@@ -397,17 +388,9 @@ class ChainPlant(FlatState):
         the chain has failed (:meth:`failure`)."""
         if self._failure is not None:
             return None
-        st = self.state
-        try:
-            for _ in range(self.substeps):
-                st = rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h)
-        except (ArithmeticError, ValueError) as exc:
-            self._failure = (Status.SINGULAR, f"t = {self.t:.4f} s: {exc}")
-            return None
-        self.state = st
-        self.t += self.control_period
-        self._check()
-        return None if self._failure is not None else self.measure()
+        return self._integrate(
+            lambda st: rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h),
+            Status.SINGULAR)
 
     def _check(self) -> None:
         n, st = self.model.n, self.state

@@ -17,7 +17,7 @@ so that recording costs little on the per-step path.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 import numpy as np
@@ -174,7 +174,29 @@ class FlatState:
 
     t: float
     state: list[float]
+    control_period: float
+    substeps: int
     _failure: tuple[Status, str] | None
+    _check: Callable[[], None]  # the plant's judgement of a new state: sets _failure
+    measure: Callable[[], Observation]
+
+    def _integrate(self, step: Callable[[list[float]], list[float]], error: Status
+                   ) -> Observation | None:
+        """One control period: ``substeps`` calls of ``step`` (one integration step of the
+        state, the torques held) from the current state; an arithmetic error fails the run
+        with ``error``. Then the time moves on, ``_check`` judges the new state, and the new
+        :meth:`measure` is returned, or None once failed."""
+        st = self.state
+        try:
+            for _ in range(self.substeps):
+                st = step(st)
+        except (ArithmeticError, ValueError) as exc:
+            self._failure = (error, f"t = {self.t:.4f} s: {exc}")
+            return None
+        self.state = st
+        self.t += self.control_period
+        self._check()
+        return None if self._failure is not None else self.measure()
 
     def failure(self) -> tuple[Status, str] | None:
         return self._failure

@@ -135,18 +135,10 @@ class TyrePlant(FlatState):
         if self._failure is not None:
             return None
         model, ground, env, h = self.model, self.ground, self._envelope, self._h
-        st = self.state
-        try:
-            for _ in range(self.substeps):
-                st = rk4_step(lambda z: model.rhs(z, torque_right, torque_left, ground, env,
-                                                  FLOATS), st, h)
-        except (ArithmeticError, ValueError) as exc:
-            self._failure = (Status.DIVERGED, f"t = {self.t:.4f} s: {exc}")
-            return None
-        self.state = st
-        self.t += self.control_period
-        self._check()
-        return None if self._failure is not None else self.measure()
+        return self._integrate(
+            lambda st: rk4_step(lambda z: model.rhs(z, torque_right, torque_left, ground, env,
+                                                    FLOATS), st, h),
+            Status.DIVERGED)
 
     def _check(self) -> None:
         if not all(math.isfinite(v) for v in self.state):
