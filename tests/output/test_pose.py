@@ -113,7 +113,8 @@ def test_the_posed_wheels_spin_as_the_runs(posed: dict) -> None:
             tol = 0.5 * np.sum(np.diff(t) * np.abs(np.diff(traj[f"spin_{w}"])))
         else:
             radius = poser.rolling_radius[w]
-            creep = np.trapezoid(np.abs(traj[f"long_slip_{w}"]), t) / radius
+            slip = np.abs(traj[f"long_slip_{w}"])  # its integral by the trapezoid rule
+            creep = np.sum(np.diff(t) * (slip[1:] + slip[:-1]) / 2.0) / radius
             rest = kinematics(poser.plant.model, poser.rest[None])[f"height_{w}"][0]
             sink = 0.5 * np.abs(heights[f"height_{w}"] - rest).max() / radius
             chords = np.max(np.diff(traj["theta0"]) ** 2) / 24.0
