@@ -16,14 +16,18 @@ keyword handling of the generated ``__new__`` (about half its cost, 0.2 us again
 
 from __future__ import annotations
 
+from collections import namedtuple
+from functools import cache
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.topology import chain_observation_fields
 
 __all__ = [
     "Observation",
     "TorqueController",
     "controller_name",
+    "observation_type",
 ]
 
 
@@ -36,7 +40,8 @@ class Observation(NamedTuple):
     as arrays of shape (N,), one value per case (``t`` is a float: the cases share a clock).
     The fields are those the one-trailer robot's topology generates
     (:meth:`ttwr_mj.core.topology.Topology.observation_fields`; a test holds them equal): the
-    class stays written out, for its types and docs.
+    class stays written out, for its types and docs. A chain of N > 1 trailers has the record
+    of :func:`observation_type`, these fields and every further trailer's pose and hitch.
 
     Attributes
     ----------
@@ -80,6 +85,19 @@ class Observation(NamedTuple):
     y0: Any
     theta0: Any
     path: Curve | None
+
+
+@cache
+def observation_type(trailers: int) -> type:
+    """The observation record of a robot with ``trailers`` trailers: :class:`Observation`
+    for one, else a :func:`~collections.namedtuple` ``ChainObservation`` with the fields of
+    :meth:`ttwr_mj.core.topology.Topology.observation_fields` (``phi_{k}``, ``beta_{k}``
+    of hitch k >= 1, ``x{k}``, ``y{k}``, ``theta{k}`` of trailer k): the first trailer's
+    fields keep their names, so a controller written for one trailer reads a chain's
+    observation unchanged."""
+    if trailers == 1:
+        return Observation
+    return namedtuple("ChainObservation", chain_observation_fields(trailers))
 
 
 @runtime_checkable

@@ -37,7 +37,10 @@ __all__ = [
     "Trailer",
     "Wheel",
     "axle_wheels",
+    "chain_observation_fields",
+    "hitch_names",
     "hitch_suffix",
+    "pose_names",
     "require_size",
     "trailer_body",
 ]
@@ -121,6 +124,25 @@ def require_size(owner: str, name: str, value: float) -> None:
             field=name, value=value, valid=f"in [-{MAX_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]")
 
 
+def chain_observation_fields(trailers: int) -> tuple[str, ...]:
+    """The observation's fields of a robot with ``trailers`` trailers
+    (:meth:`Topology.observation_fields`; the names depend only on the count)."""
+    hitches = [n for k in range(trailers) for n in hitch_names(k)]
+    poses = [n for k in range(trailers) for n in pose_names(k)]
+    return ("t", "s", "v", "omega", *hitches, *TRACTOR_POSE, *poses, "path")
+
+
+def pose_names(k: int) -> tuple[str, str, str]:
+    """The pose names of trailer ``k``: Q_k = (x{k}, y{k}) and its yaw theta{k}."""
+    return (f"x{k}", f"y{k}", f"theta{k}")
+
+
+def hitch_names(k: int) -> tuple[str, str]:
+    """The angles of hitch ``k``: (phi, beta) for the first, (phi_{k}, beta_{k}) after."""
+    suffix = hitch_suffix(k)
+    return (f"phi{suffix}", f"beta{suffix}")
+
+
 def _check_body(owner: str, where: str, body: Tractor | Trailer) -> None:
     """Validate ``body`` (named ``where``: ``tractor`` or ``trailers[k]``) and its axle."""
     if not isinstance(body.wheel, Wheel):
@@ -181,13 +203,12 @@ class Topology:
         return self.tractor if k == 0 else self.trailers[k - 1]
 
     def trailer_pose(self, k: int) -> tuple[str, str, str]:
-        """The pose names of trailer ``k``: Q_k = (x{k}, y{k}) and its yaw theta{k}."""
-        return (f"x{k}", f"y{k}", f"theta{k}")
+        """The pose names of trailer ``k`` (:func:`pose_names`)."""
+        return pose_names(k)
 
     def hitch(self, k: int) -> tuple[str, str]:
-        """The angles of hitch ``k``: (phi, beta) for the first, (phi_{k}, beta_{k}) after."""
-        suffix = hitch_suffix(k)
-        return (f"phi{suffix}", f"beta{suffix}")
+        """The angles of hitch ``k`` (:func:`hitch_names`)."""
+        return hitch_names(k)
 
     def trailer_poses(self) -> tuple[str, ...]:
         """Every trailer's pose names, trailer 0 first."""
@@ -200,8 +221,7 @@ class Topology:
     def observation_fields(self) -> tuple[str, ...]:
         """The fields of the controller's observation: t, s, v, omega, the hitch angles, the
         tractor's pose, the trailers' poses and the path."""
-        return ("t", "s", "v", "omega", *self.hitches(), *TRACTOR_POSE,
-                *self.trailer_poses(), "path")
+        return chain_observation_fields(len(self.trailers))
 
     def base_columns(self) -> tuple[str, ...]:
         """The trajectory's base columns: t, the poses, the hitch angles, v, omega, s and the

@@ -21,15 +21,15 @@ the arithmetic of the scalar plant of case i and their trajectories agree to rou
 from __future__ import annotations
 
 import math
-from collections import namedtuple
 from collections.abc import Callable, Sequence
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
 
 from ttwr_mj import __version__
 from ttwr_mj.core.chain import ChainModel
-from ttwr_mj.core.contract import Observation
+from ttwr_mj.core.contract import Observation, observation_type
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_positive
 from ttwr_mj.core.model import BETA_LIMIT, SingularityError, SlipFreeModel
@@ -144,15 +144,7 @@ class AnalyticPlant(FlatState):
         return _rows(self.model, np.asarray(samples, dtype=float).reshape(len(samples), 8))
 
     def meta(self) -> dict[str, Any]:
-        return {
-            "engine": "analytic",
-            "robot": self.robot.to_dict(),
-            "control_period": self.control_period,
-            "integrator": f"RK4, {self.substeps} step(s) per control period, torques held",
-            "actuator": "ideal" if self.motor is None else "motor",
-            "motor": None if self.motor is None else self.motor.to_dict(),
-            "ttwr_mj": __version__,
-        }
+        return _meta(self, "robot", self.robot.to_dict())
 
 
 class BatchAnalyticPlant:
@@ -328,12 +320,12 @@ class ChainPlant(FlatState):
     envelope with a ``motor``. Its state is [x, y, theta, phi_0 .. phi_{N-1}, v, omega, s].
 
     Its methods are those of :class:`~ttwr_mj.plants.base.Plant` with the topology in place
-    of the robot: :meth:`reset` takes a hitch angle per trailer, :meth:`measure` returns the
-    fields of :meth:`~ttwr_mj.core.topology.Topology.observation_fields` (every trailer's
-    pose and hitch; for one trailer the fields and values of :class:`AnalyticPlant`'s
-    observation) and :attr:`columns` are the topology's base columns. It is not an engine
-    of the registry yet: the runners, the controller contract and the trajectory take one
-    trailer (``docs/model.md``, section 9).
+    of the robot: :meth:`reset` takes the first hitch's angle (the others straight) or one
+    per trailer, :meth:`measure` returns the record of
+    :func:`~ttwr_mj.core.contract.observation_type` (every trailer's pose and hitch; for one
+    trailer the fields and values of :class:`AnalyticPlant`'s observation) and
+    :attr:`columns` are the topology's base columns. The ``analytic`` engine runs a train on
+    it (``docs/model.md``, section 9).
     """
 
     def __init__(self, topology: Topology, control_period: float = 1e-3, substeps: int = 1,
@@ -350,12 +342,14 @@ class ChainPlant(FlatState):
         self._h = self.control_period / substeps
         self.columns = (*(c for c in topology.base_columns() if c not in ("T_r", "T_l")),
                         *SPIN_COLUMNS)
-        self.observation_type = namedtuple("ChainObservation", topology.observation_fields())
+        self.observation_type = observation_type(self.model.n)
         self.path: Curve | None = None
-        self.reset(0.0, 0.0, 0.0, [0.0] * self.model.n)
+        self.reset(0.0, 0.0, 0.0, 0.0)
 
-    def reset(self, x: float, y: float, theta: float, phis: Sequence[float]) -> None:
-        """Place the chain at rest: P at (x, y) [m], tractor yaw theta, hitch angles phis."""
+    def reset(self, x: float, y: float, theta: float, phi: float | Sequence[float]) -> None:
+        """Place the chain at rest: P at (x, y) [m], tractor yaw theta, the first hitch at
+        ``phi`` [rad] and the others straight, or each hitch at its angle of ``phi``."""
+        phis = [phi, *[0.0] * (self.model.n - 1)] if np.ndim(phi) == 0 else list(phi)
         if len(phis) != self.model.n:
             raise ParameterError(f"must hold one hitch angle per trailer ({self.model.n})",
                                  owner="ChainPlant", field="phis", value=tuple(phis),
@@ -419,3 +413,20 @@ class ChainPlant(FlatState):
             rows.append([t, x, y, th, *poses, *hitches, v, om, s,
                          *wheel_spins(v, om, self.model.r, self.model.d)])
         return np.array(rows, dtype=float).reshape(len(rows), len(self.columns))
+
+    def meta(self) -> dict[str, Any]:
+        """What reproduces the plant: the topology, the integration, the drives, versions."""
+        return _meta(self, "topology", asdict(self.topology))
+
+
+def _meta(plant: AnalyticPlant | ChainPlant, key: str, robot: dict[str, Any]) -> dict[str, Any]:
+    """The metadata of a scalar slip-free plant, its robot recorded under ``key``."""
+    return {
+        "engine": "analytic",
+        key: robot,
+        "control_period": plant.control_period,
+        "integrator": f"RK4, {plant.substeps} step(s) per control period, torques held",
+        "actuator": "ideal" if plant.motor is None else "motor",
+        "motor": None if plant.motor is None else plant.motor.to_dict(),
+        "ttwr_mj": __version__,
+    }

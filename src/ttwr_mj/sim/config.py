@@ -1,7 +1,8 @@
 """Scenario files: TOML, read with :mod:`tomllib`, validated whole before anything runs.
 
 A file starts with its format's version, ``schema = 2`` (:data:`SCHEMA`), and has the
-sections ``[robot]``, ``[path]`` (required, with ``kind``), ``[speed]`` (required, with
+sections ``[robot]``, ``[[trailers]]`` (a train: the trailers behind the robot's own),
+``[path]`` (required, with ``kind``), ``[speed]`` (required, with
 ``kind``), ``[static_speed]``, ``[controller]`` (the paper's gains, or
 ``class = "FILE.py:ClassName"`` and that class's keyword arguments), ``[run]``, one section
 per engine with settings (``[mujoco]``: :func:`ttwr_mj.sim.engines.names`), ``[motor]`` and
@@ -19,7 +20,7 @@ from __future__ import annotations
 import difflib
 import tomllib
 import typing
-from dataclasses import fields
+from dataclasses import fields, replace
 from importlib.resources import files
 from pathlib import Path
 from typing import Any
@@ -35,6 +36,7 @@ from ttwr_mj.core.params import (
     RobotParams,
 )
 from ttwr_mj.core.profiles import CycloidNatural, RampCruise, RestToRest, SpeedProfile
+from ttwr_mj.core.topology import Topology, Trailer, Wheel
 from ttwr_mj.sim import engines
 from ttwr_mj.sim.loader import FORMAT as CONTROLLER_FORMAT
 from ttwr_mj.sim.loader import ControllerClass, resolve
@@ -94,8 +96,8 @@ def sections() -> tuple[str, ...]:
     """The top-level keys of a scenario file: ``schema``, ``name``, the sections, and one
     section per registered engine with settings."""
     plants = tuple(n for n in engines.names() if engines.get(n).settings_type is not None)
-    return ("schema", "name", "robot", "path", "speed", "static_speed", "controller", "run",
-            *plants, "motor", "ground")
+    return ("schema", "name", "robot", "trailers", "path", "speed", "static_speed",
+            "controller", "run", *plants, "motor", "ground")
 
 
 def _kind_of(annotation: Any) -> str:
@@ -231,6 +233,33 @@ class _Reader:
                               m=args.pop("gear_ratio"), **args)
         return self.build("[robot]", RobotParams, **args)
 
+    def trailers(self, tables: Any, robot: RobotParams) -> tuple[Trailer, ...]:
+        """The ``[[trailers]]`` tables: the trailers hitched behind the robot's own, trailer
+        k + 1 the k-th table; each key a field of
+        :class:`~ttwr_mj.core.topology.Trailer` (``mu`` or ``gear_ratio``; ``wheel_mass``,
+        ``wheel_radius``, ``wheel_spin_inertia``, ``wheel_yaw_inertia`` for its wheels),
+        and a key not given is the robot's trailer's."""
+        if not (isinstance(tables, list) and all(isinstance(t, dict) for t in tables)):
+            raise self.fail("[[trailers]]", f"expected an array of tables, got {tables!r}")
+        first = robot.topology.trailers[0]
+        wheel_keys = {f"wheel_{f.name}": f.name for f in fields(Wheel)}
+        keys = {**{f.name: NUMBER for f in fields(Trailer) if f.name != "wheel"},
+                **dict.fromkeys(wheel_keys, NUMBER), "gear_ratio": NUMBER}
+        out = []
+        for i, table in enumerate(tables):
+            where = f"[[trailers]][{i}] (trailer {i + 1})"
+            args = dict(self.check(where, table, keys))
+            if "gear_ratio" in args:
+                if "mu" in args:
+                    raise self.fail(where, "give mu or gear_ratio (mu = 1 - m), not both")
+                args["mu"] = 1.0 - args.pop("gear_ratio")
+            wheel = {wheel_keys[k]: args.pop(k) for k in list(args) if k in wheel_keys}
+            trailer = replace(first, wheel=replace(first.wheel, **wheel), **args)
+            self.build(where, Topology, tractor=robot.topology.tractor,  # names index i + 1
+                       trailers=(first, *out, trailer))
+            out.append(trailer)
+        return tuple(out)
+
     def controller(self, table: Any) -> tuple[PaperGains, ControllerClass | None]:
         """The paper's gains and the user's controller of a ``[controller]`` table: with
         ``class = "FILE.py:ClassName"`` (a file relative to the scenario file's folder) or
@@ -323,6 +352,7 @@ def load_scenario(file: str | Path) -> Scenario:
     static = rd.speed("[static_speed]", doc["static_speed"], path) if "static_speed" in doc \
         else None
     robot = rd.robot(doc.get("robot", {}))
+    trailers = rd.trailers(doc.get("trailers", []), robot)
     gains, controller_class = rd.controller(doc.get("controller", {}))
     settings = {}
     for engine in engines.names():
@@ -340,7 +370,7 @@ def load_scenario(file: str | Path) -> Scenario:
         run = {**run, "control_period": periods[0]}
     return rd.build("[run]", Scenario, name=name, path=path, speed=speed, static_speed=static,
                     robot=robot, gains=gains, settings=settings, motor=motor,
-                    ground=ground, controller_class=controller_class, **run)
+                    ground=ground, controller_class=controller_class, trailers=trailers, **run)
 
 
 def scenario_file(name: str) -> Path:

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import WHEELS, MujocoSettings
-from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant
+from ttwr_mj.plants.analytic import AnalyticPlant, BatchAnalyticPlant, ChainPlant
 from ttwr_mj.plants.base import BatchPlant, Plant
 from ttwr_mj.plants.tyre.batch import make_batch_tyre_plant
 from ttwr_mj.plants.tyre.model import TyreModel
@@ -45,12 +45,16 @@ class Capabilities:
     (one with contacts but no patches refuses a ground with patches). ``batched``: it has a
     batched plant (``make_batch``; a batch of any other engine runs case by case).
     ``slip_free``: its plant is the slip-free model (the analytic twin of any other run).
+    ``trains``: it runs a tractor with further trailers (:attr:`Scenario.trailers
+    <ttwr_mj.sim.scenario.Scenario.trailers>`; an engine without refuses them); a train runs
+    case by case (the batched plants carry one trailer).
     """
 
     contacts: bool
     patches: bool
     batched: bool
     slip_free: bool
+    trains: bool = False
 
 
 @dataclass(frozen=True)
@@ -147,6 +151,11 @@ def check_scenario(scenario: Scenario, name: str) -> Scenario:
             f"Scenario({scenario.name!r}).ground.patches: the {name} engine has no ground "
             f"patches ({len(scenario.ground.patches)} given; engines with patches: "
             f"{', '.join(n for n in names() if get(n).capabilities.patches) or 'none'})")
+    if scenario.trailers and not caps.trains:
+        raise ParameterError(
+            f"Scenario({scenario.name!r}).trailers: the {name} engine runs one trailer "
+            f"({len(scenario.trailers)} more given; engines with trains: "
+            f"{', '.join(n for n in names() if get(n).capabilities.trains) or 'none'})")
     if engine.check is not None:
         engine.check(scenario)
     return scenario
@@ -171,6 +180,10 @@ def make_batch(scenarios: Sequence[Scenario], name: str, *, nthread: int = 1,
 
 # ------------------------------------------------------------------------------ analytic
 def _analytic(scenario: Scenario) -> Plant:
+    """The slip-free plant of the scenario's robot, or of its train (:class:`ChainPlant`)."""
+    if scenario.trailers:
+        return ChainPlant(scenario.topology, control_period=scenario.control_period,
+                          motor=scenario.drive)
     return AnalyticPlant(scenario.robot, control_period=scenario.control_period,
                          motor=scenario.drive)
 
@@ -194,14 +207,14 @@ def _check_mujoco(scenario: Scenario) -> None:
             "s differs from the MuJoCo control period timestep * control_substeps = "
             f"{settings.control_period!r} s", owner="Scenario", field="control_period",
             value=scenario.control_period, valid=f"{settings.control_period!r}")
-    check_robot(scenario.robot)
+    check_robot(scenario.topology if scenario.trailers else scenario.robot)
     tractor_com_yaw_inertia(scenario.robot, settings)
 
 
 def _mujoco_loads(scenario: Scenario) -> dict[str, float]:
     from ttwr_mj.plants.mujoco.mjcf import static_loads
 
-    return static_loads(scenario.robot)
+    return static_loads(scenario.topology)
 
 
 def _mujoco_floor(scenario: Scenario) -> float:
@@ -211,10 +224,15 @@ def _mujoco_floor(scenario: Scenario) -> float:
 
 
 def _mujoco(scenario: Scenario) -> Plant:
+    """The MuJoCo plant of the scenario's robot, or of its train (``MujocoChainPlant``)."""
+    from ttwr_mj.plants.mujoco.chain import MujocoChainPlant
     from ttwr_mj.plants.mujoco.plant import MujocoPlant
 
-    return MujocoPlant(scenario.robot, scenario.settings_for(MUJOCO.name),
-                       motor=scenario.drive, ground=scenario.ground)
+    settings = scenario.settings_for(MUJOCO.name)
+    if scenario.trailers:
+        return MujocoChainPlant(scenario.robot, scenario.trailers, settings,
+                                motor=scenario.drive, ground=scenario.ground)
+    return MujocoPlant(scenario.robot, settings, motor=scenario.drive, ground=scenario.ground)
 
 
 def _mujoco_batch(scenarios: Sequence[Scenario], *, nthread: int,
@@ -228,10 +246,12 @@ def _mujoco_batch(scenarios: Sequence[Scenario], *, nthread: int,
 
 
 ANALYTIC = register(Engine(
-    "analytic", Capabilities(contacts=False, patches=False, batched=True, slip_free=True),
+    "analytic", Capabilities(contacts=False, patches=False, batched=True, slip_free=True,
+                             trains=True),
     make=_analytic, make_batch=_analytic_batch))
 MUJOCO = register(Engine(
-    "mujoco", Capabilities(contacts=True, patches=True, batched=True, slip_free=False),
+    "mujoco", Capabilities(contacts=True, patches=True, batched=True, slip_free=False,
+                           trains=True),
     make=_mujoco, make_batch=_mujoco_batch, settings_type=MujocoSettings,
     check=_check_mujoco, per_case=("tractor_com_x", "tractor_com_y"), title="MuJoCo",
     static_loads=_mujoco_loads, slip_floor=_mujoco_floor))

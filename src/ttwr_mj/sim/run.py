@@ -186,7 +186,7 @@ def run_batch(
               **_controller_meta(controller_robot), **(meta(i) if meta else {})}
              for i in range(len(scenarios))]
     seen = _seen(scenarios, controller_robot)
-    if kind.make_batch is None:
+    if kind.make_batch is None or first.trailers:  # the batched plants carry one trailer
         trajs = [_run_alone(sc, engine, pose, seen_sc, more)
                  for sc, pose, seen_sc, more in zip(scenarios, start, seen, extra, strict=True)]
     else:

@@ -25,6 +25,7 @@ from ttwr_mj.core.params import (
     RobotParams,
 )
 from ttwr_mj.core.profiles import SpeedProfile, check_target
+from ttwr_mj.core.topology import Topology, Trailer
 from ttwr_mj.sim import engines
 from ttwr_mj.sim.loader import ControllerClass
 
@@ -47,6 +48,9 @@ class Scenario:
     ignores it); ``settings`` holds the settings of the plants that have any, keyed by engine
     name (:meth:`settings_for`: an engine's own, or the defaults of its settings type, which
     ``settings`` leaves out).
+    ``trailers`` are the trailers hitched behind the robot's own (a train, ``docs/model.md``
+    section 9): trailer k + 1 at the axle midpoint of trailer k, each straight at the start
+    (phi0 is the first hitch's angle); :attr:`topology` is the whole robot.
     ``controller_class`` is a user's controller
     (:class:`~ttwr_mj.sim.loader.ControllerClass`) that drives the run instead of the
     paper's, whose ``gains`` it then holds unused; None: the paper's.
@@ -70,9 +74,15 @@ class Scenario:
     motor: MotorParams = field(default_factory=MotorParams)
     ground: Ground = field(default_factory=Ground)
     controller_class: ControllerClass | None = None
+    trailers: tuple[Trailer, ...] = ()
 
     def __post_init__(self) -> None:
         owner, label = "Scenario", self.name
+        object.__setattr__(self, "trailers", tuple(self.trailers))
+        for k, trailer in enumerate(self.trailers):
+            if not isinstance(trailer, Trailer):
+                raise ParameterError("is not a Trailer", owner=owner, field=f"trailers[{k}]",
+                                     value=trailer, valid="a Trailer", label=label)
         if self.actuator not in ACTUATORS:
             raise ParameterError(f"is not one of {', '.join(ACTUATORS)}", owner=owner,
                                  field="actuator", value=self.actuator,
@@ -95,6 +105,8 @@ class Scenario:
             raise ParameterError("is not a ControllerClass (or None: the paper's controller)",
                                  owner=owner, field="controller_class",
                                  value=self.controller_class, label=label)
+        if self.trailers:
+            self.topology  # noqa: B018 (validates every trailer of the chain)
         check_target(self.target)
         check_disturbance(self.disturbance)
         require_finite(owner, "phi0", self.phi0, label=label)
@@ -125,6 +137,14 @@ class Scenario:
                     f"{self.speed_target(t)} is not finite at t = {t:g} s (dv~/dt grows as "
                     "speed_scale^2)", owner=owner, field="speed_scale",
                     value=self.speed_scale, label=label)
+
+    @property
+    def topology(self) -> Topology:
+        """The robot as a tractor and its trailers: the robot's own, then :attr:`trailers`
+        (validated on construction, errors naming the trailer's index in the chain)."""
+        own = self.robot.topology
+        return Topology(own.tractor, (*own.trailers, *self.trailers)) if self.trailers \
+            else own
 
     @property
     def speed_target(self) -> SpeedProfile:
@@ -164,7 +184,7 @@ class Scenario:
 
     def describe(self) -> dict[str, Any]:
         """JSON-serialisable record of the scenario (with ``controller_class`` only when a
-        user's controller drives it).
+        user's controller drives it, ``trailers`` only for a train).
 
         The record keeps the layout of the results written before the ground moved out of the
         MuJoCo settings (``docs/migrations.md``): each engine's settings under its name (an
@@ -178,6 +198,7 @@ class Scenario:
             "path": self.path.describe(),
             "speed": self.speed_target.describe(),
             "robot": self.robot.to_dict(),
+            **({"trailers": [asdict(t) for t in self.trailers]} if self.trailers else {}),
             "controller": self.gains.to_dict(),  # the record's key (results files) is unchanged
             "target": self.target,
             "disturbance": self.disturbance,

@@ -49,8 +49,8 @@ from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.contacts import CaseConstants, Sampler
-from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant, ground_friction, warning_message
+from ttwr_mj.plants.mujoco.contacts import CaseConstants, Sampler, ground_friction
+from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant, warning_message
 
 _STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)
 _STAGE_ACC = int(mujoco.mjtStage.mjSTAGE_ACC)

@@ -19,20 +19,32 @@ decodes the contact columns of every wheel of the chain, with the meanings of
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.angles import wrap, yaw
+from ttwr_mj.core.angles import wrap, wrap_array, yaw, yaw_array
+from ttwr_mj.core.contract import observation_type
 from ttwr_mj.core.errors import ParameterError
-from ttwr_mj.core.params import Ground, MujocoSettings
-from ttwr_mj.core.topology import TRACTOR_POSE, Topology
+from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
+from ttwr_mj.core.topology import TRACTOR_POSE, Topology, Trailer, hitch_suffix
+from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
 from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.contacts import HEAD, CaseConstants, Sampler, contact_columns
+from ttwr_mj.plants.mujoco.contacts import (
+    HEAD,
+    CaseConstants,
+    Sampler,
+    contact_columns,
+    ground_friction,
+)
 from ttwr_mj.plants.mujoco.index import ModelIndex
-from ttwr_mj.plants.mujoco.plant import ground_friction
+from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant
 
-__all__ = ["ChainReader"]
+__all__ = ["ChainReader", "MujocoChainPlant"]
 
 
 class ChainReader:
@@ -100,15 +112,24 @@ class ChainReader:
         trailer, then phi and beta of each hitch) of ``data``'s sensors; yaws wrapped into
         [-pi, pi]."""
         sd = data.sensordata
-        points = [(float(sd[p]), float(sd[p + 1])) for p in self._pos]
-        yaws = [yaw(*sd[q:q + 4].tolist()) for q in self._quat]
-        poses = [v for k in range(1, len(points)) for v in (*points[k], yaws[k])]
-        hitches = []
-        for k in range(1, len(points)):
-            (xa, ya), (xq, yq) = points[k - 1], points[k]
-            hitches += [wrap(yaws[k - 1] - yaws[k]), wrap(math.atan2(ya - yq, xa - xq) - yaws[k])]
-        values = (*points[0], yaws[0], *poses, *hitches)
-        return dict(zip(self.columns, values, strict=True))
+        p, q = self._pos[0], self._quat[0]
+        tractor = (float(sd[p]), float(sd[p + 1]), yaw(*sd[q:q + 4].tolist()))
+        xs, ys, yaws, phis, betas = self.bodies(np.asarray(sd)[None])
+        poses = [float(v[0, k]) for k in range(len(self._hitch)) for v in (xs, ys, yaws)]
+        hitches = [float(v[0, k]) for k in range(len(self._hitch)) for v in (phis, betas)]
+        return dict(zip(self.columns, (*tractor, *poses, *hitches), strict=True))
+
+    def bodies(self, sd: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Each trailer's axle midpoint Q_k (x, y), yaw (wrapped), hitch angle phi_k and
+        steering angle beta_k from sensor readings ``sd`` (S, nsensordata): five arrays
+        (S, N), trailer k in column k (see the module docstring for the meanings)."""
+        pos = np.array(self._pos)
+        quat = np.array(self._quat)
+        x, y = sd[:, pos], sd[:, pos + 1]
+        yaws = yaw_array(sd[:, quat], sd[:, quat + 1], sd[:, quat + 2], sd[:, quat + 3])
+        phi = wrap_array(yaws[:, :-1] - yaws[:, 1:])
+        beta = wrap_array(np.arctan2(y[:, :-1] - y[:, 1:], x[:, :-1] - x[:, 1:]) - yaws[:, 1:])
+        return x[:, 1:], y[:, 1:], yaws[:, 1:], phi, beta
 
     def gear_residuals(self, data: mujoco.MjData) -> np.ndarray:
         """|beta_k - mu_k phi_k| [rad] of each hitch, from the bodies' world poses."""
@@ -125,3 +146,115 @@ class ChainReader:
                                      data.xpos, data.cvel, data.subtree_com)
         block = self.sampler.contact_block(sample)
         return dict(zip(self.contact_columns, block.tolist(), strict=True))
+
+
+class MujocoChainPlant(MujocoPlant):
+    """The MuJoCo plant of a train (implements :class:`ttwr_mj.plants.base.Plant`): the
+    robot and its further ``trailers`` (trailer k + 1 hitched at Q_k), one model of the
+    whole chain (:func:`~ttwr_mj.plants.mujoco.mjcf.build_model` of its topology).
+
+    It is :class:`~ttwr_mj.plants.mujoco.plant.MujocoPlant` with the chain read on top: the
+    first trailer's values as there, the contact columns of every wheel of the chain, and
+    each further trailer's pose, hitch and gear residual, read by :class:`ChainReader`'s
+    meanings (:attr:`columns` end with ``x{k}, y{k}, theta{k}`` of each further trailer,
+    then ``phi_{k}, beta_{k}`` of each further hitch, then ``gear_residual_{k}``; a yaw
+    theta{k} is continuous: theta{k-1} - phi_k). :meth:`measure` returns the record of
+    :func:`~ttwr_mj.core.contract.observation_type`. A further trailer tipped over or off
+    the ground is ``tipped``, its non-finite reading ``diverged``, as for the first. Its
+    further hitches start straight (:meth:`reset` takes the first hitch's angle).
+    """
+
+    _reader: ChainReader | None = None  # set once the model is built
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        trailers: tuple[Trailer, ...],
+        settings: MujocoSettings = MujocoSettings(),  # noqa: B008 (frozen, never mutated)
+        scene: str | Path | None = None,
+        motor: MotorParams | None = None,
+        ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
+    ) -> None:
+        own = robot.topology
+        topology = Topology(own.tractor, (*own.trailers, *trailers))
+        super().__init__(robot, settings, scene, motor, ground, topology=topology)
+        self._reader = ChainReader(self.model, topology, settings, ground)
+        index = ModelIndex(self.model)
+        count = len(topology.trailers)
+        self._further = [(index.qpos(names.trailer_names(k).hitch),
+                          index.qpos(names.trailer_names(k).hinge)) for k in range(1, count)]
+        self._mus = np.array([t.mu for t in topology.trailers[1:]])
+        self.observation_type = observation_type(count)
+        poses = [c for k in range(1, count) for c in topology.trailer_pose(k)]
+        hitches = [c for k in range(1, count) for c in topology.hitch(k)]
+        gears = [f"gear_residual{hitch_suffix(k)}" for k in range(1, count)]
+        base = [c for c in BASE_COLUMNS if c not in ("T_r", "T_l")]
+        self.columns = (*base, *contact_columns(topology.wheels()), "gear_residual", *poses,
+                        *hitches, *gears)
+        self.reset(0.0, 0.0, 0.0, 0.0)
+
+    def measure(self) -> tuple:
+        """The chain's observation: :meth:`MujocoPlant.measure`'s fields, then each further
+        hitch's (phi_k, beta_k) and trailer's (x{k}, y{k}, theta{k}) in their places."""
+        first = super().measure()
+        hitches, poses = self._tail
+        return self.observation_type(*first[:6], *hitches, *first[6:12], *poses, self.path)
+
+    def advance(self, torque_right: float, torque_left: float, record_next: bool = False
+                ) -> tuple | None:
+        """:meth:`MujocoPlant.advance`, observed as :meth:`measure`."""
+        if super().advance(torque_right, torque_left, record_next) is None:
+            return None
+        return self.measure()
+
+    def decode(self, samples: Sequence[tuple]) -> np.ndarray:
+        """:meth:`MujocoPlant.decode`'s rows and the further trailers' columns."""
+        rows = super().decode(samples)
+        sd = np.array([sample[1] for sample in samples], dtype=float)
+        theta0 = np.array([sample[0][2] for sample in samples], dtype=float)
+        return np.concatenate([rows, self._further_columns(sd, theta0)], axis=1)
+
+    def meta(self) -> dict[str, Any]:
+        """:meth:`MujocoPlant.meta` and the further trailers."""
+        return {**super().meta(), "trailers": [asdict(t) for t in self.topology.trailers[1:]]}
+
+    def _further_columns(self, sd: np.ndarray, theta0: np.ndarray) -> np.ndarray:
+        """Columns (S, 6 (N - 1)) of the further trailers from readings ``sd`` (S, nsd) and
+        trailer 0's continuous yaw ``theta0`` (S,): poses, hitches, gear residuals."""
+        assert self._reader is not None
+        x, y, _, phi, beta = self._reader.bodies(sd)
+        theta = theta0[:, None] - np.cumsum(phi[:, 1:], axis=1)
+        poses = np.stack([x[:, 1:], y[:, 1:], theta], axis=2).reshape(len(sd), -1)
+        hitches = np.stack([phi[:, 1:], beta[:, 1:]], axis=2).reshape(len(sd), -1)
+        gears = np.abs(wrap_array(beta[:, 1:] - self._mus * phi[:, 1:]))
+        return np.concatenate([poses, hitches, gears], axis=1)
+
+    def _place_hinges(self, phi: float) -> None:
+        """The first hitch at phi on the gear, the further ones straight."""
+        super()._place_hinges(phi)
+        for hitch, hinge in getattr(self, "_further", ()):
+            self.data.qpos[hitch] = 0.0
+            self.data.qpos[hinge] = 0.0
+
+    def _update(self) -> None:
+        """:meth:`MujocoPlant._update`, then the further trailers' values and checks."""
+        super()._update()
+        if self._reader is None:
+            return
+        sd = np.asarray(self.data.sensordata)[None]
+        columns = self._further_columns(sd, np.array([self._theta0]))[0].tolist()
+        n = len(self._further)
+        poses, hitches = columns[:3 * n], columns[3 * n:5 * n]
+        self._tail = (hitches, poses)
+        if self._bad:
+            return
+        quat = np.array(self._reader._quat[2:])
+        tilt = sd[0, quat + 1] ** 2 + sd[0, quat + 2] ** 2
+        height = sd[0, np.array(self._reader._pos[2:]) + 2]
+        bad = LIMITS.unphysical_array(tilt, tilt, height, height, np.full(n, self._r))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0]) + 1
+            finite = math.isfinite(sum(columns)) and math.isfinite(float(height[k - 1]))
+            self._bad = (Status.TIPPED if finite else Status.DIVERGED,
+                         f"trailer {k} tipped over or left the ground at t = {self._t:.6g} s"
+                         if finite else f"non-finite sensor values at t = {self._t:.6g} s")

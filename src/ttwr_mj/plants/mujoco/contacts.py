@@ -36,6 +36,7 @@ they are the forces of the current state under the last torques.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -53,6 +54,16 @@ from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses
 #: at one point; a cylinder at two on its rim edges (measured), four allowed. A sensor reports
 #: how many contacts matched, so :meth:`Sampler.decode` detects an overflow.
 CONTACT_SLOTS = {"ellipsoid": 1, "sphere": 1, "cylinder": 4}
+
+
+def ground_friction(model: mujoco.MjModel, patches: Sequence[GroundPatch]) -> np.ndarray:
+    """The sliding friction of the ground as compiled: each patch's, then the floor's, shape
+    (P + 1,) (the ground wins a wheel's contact by priority, so it is the contact's value;
+    :class:`CaseConstants`)."""
+    index = ModelIndex(model)
+    geoms = [names.PATCH_GEOM.format(index=k) for k in range(len(patches))]
+    return np.array([model.geom_friction[index.geom(g), 0]
+                     for g in (*geoms, names.FLOOR_GEOM)])
 
 
 def contact_slots(wheel_shape: str, patches: bool) -> int:

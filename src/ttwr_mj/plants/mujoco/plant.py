@@ -36,10 +36,11 @@ from ttwr_mj.core.angles import wrap, yaw
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, require_finite
-from ttwr_mj.core.params import Ground, GroundPatch, MotorParams, MujocoSettings, RobotParams
+from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
+from ttwr_mj.core.topology import Topology
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status
 from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.contacts import CONTACT_COLUMNS, CaseConstants, Sampler
+from ttwr_mj.plants.mujoco.contacts import CONTACT_COLUMNS, CaseConstants, Sampler, ground_friction
 from ttwr_mj.plants.mujoco.index import ModelIndex, SensorAddresses, StateLimits
 from ttwr_mj.plants.mujoco.mjcf import build_model, find_model_file, settings_record
 
@@ -65,16 +66,6 @@ def warning_message(counts: Sequence[int], t: float) -> str:
             + ", ".join(parts))
 
 
-def ground_friction(model: mujoco.MjModel, patches: Sequence[GroundPatch]) -> np.ndarray:
-    """The sliding friction of the ground as compiled: each patch's, then the floor's, shape
-    (P + 1,) (the ground wins a wheel's contact by priority, so it is the contact's value;
-    :class:`~ttwr_mj.plants.mujoco.contacts.CaseConstants`)."""
-    index = ModelIndex(model)
-    geoms = [names.PATCH_GEOM.format(index=k) for k in range(len(patches))]
-    return np.array([model.geom_friction[index.geom(g), 0]
-                     for g in (*geoms, names.FLOOR_GEOM)])
-
-
 class MujocoPlant:
     """The TTWR in MuJoCo (implements :class:`ttwr_mj.plants.base.Plant`).
 
@@ -91,6 +82,10 @@ class MujocoPlant:
         torque sources (the paper's).
     ground:
         The floor's friction and its patches (:class:`~ttwr_mj.core.params.Ground`).
+    topology:
+        The robot with its further trailers (a train: the model of
+        :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`, which reads them); default
+        ``robot.topology``, the robot and its one trailer.
 
     Notes
     -----
@@ -109,6 +104,7 @@ class MujocoPlant:
         scene: str | Path | None = None,
         motor: MotorParams | None = None,
         ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
+        topology: Topology | None = None,
     ):
         self.robot = robot
         self.settings = settings
@@ -121,12 +117,15 @@ class MujocoPlant:
         self.patches = ground.patches
         self.path: Curve | None = None
         self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
-        self.model = m = build_model(robot, settings, self.model_file, motor, ground)
+        self.topology = robot.topology if topology is None else topology
+        self.model = m = build_model(robot if topology is None else topology, settings,
+                                     self.model_file, motor, ground)
         self.data = mujoco.MjData(m)
         self.index = index = ModelIndex(m)
         self.control_period = settings.control_period
         self.sampler = Sampler(index, settings.wheel_shape, CaseConstants(
-            robot.mu, robot.wheel_radius, self.patches, ground_friction(m, self.patches)))
+            robot.mu, robot.wheel_radius, self.patches, ground_friction(m, self.patches)),
+            self.topology.wheels())
         self._nsub = settings.control_substeps
         self._split = settings.integrator != "RK4"
         self._mu = robot.mu
@@ -165,8 +164,7 @@ class MujocoPlant:
         mujoco.mj_resetData(m, d)
         a = self._root_qpos
         d.qpos[a:a + 7] = (x, y, self._r, math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2))
-        d.qpos[self._hitch_qpos] = (self._mu - 1.0) * phi
-        d.qpos[self._trailer_qpos] = -self._mu * phi
+        self._place_hinges(phi)
         mujoco.mj_step(m, d, nstep=max(1, round(SETTLE_TIME / self.settings.timestep)))
         mujoco.mj_forward(m, d)  # sensors of the settled state (mj_step leaves them stale)
         # Undo the tiny drift of settling (~1e-11 m, ~1e-7 rad): P back to (x, y), the
@@ -179,8 +177,7 @@ class MujocoPlant:
                            np.array([math.cos(dtheta / 2), 0.0, 0.0, math.sin(dtheta / 2)]),
                            quat)
         d.qpos[a:a + 2] = (x, y)
-        d.qpos[self._hitch_qpos] = (self._mu - 1.0) * phi
-        d.qpos[self._trailer_qpos] = -self._mu * phi
+        self._place_hinges(phi)
         d.qvel[:] = 0.0
         d.time = 0.0
         mujoco.mj_forward(m, d)
@@ -326,6 +323,11 @@ class MujocoPlant:
         return self._phi
 
     # ------------------------------------------------------------------ internals
+    def _place_hinges(self, phi: float) -> None:
+        """Set the hitch's two hinges on the gear for the hitch angle phi."""
+        self.data.qpos[self._hitch_qpos] = (self._mu - 1.0) * phi
+        self.data.qpos[self._trailer_qpos] = -self._mu * phi
+
     def _update(self) -> None:
         """Read the pose sensors once and refresh t, v, omega, phi, beta, P, Q, the angles and
         the state check."""
