@@ -18,6 +18,7 @@ from ttwr_mj.bench import (
     analytic,
     batch,
     batch_size,
+    chain,
     closed_loop,
     ensemble,
     grid,
@@ -35,4 +36,5 @@ def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
     return {"analytic": analytic.measure, "mujoco": closed_loop.measure, "grid": grid.measure,
             "batch": batch.measure, "batch-size": batch_size.measure,
             "monte-carlo": monte_carlo.measure, "ensemble": ensemble.measure,
-            "validate": validate.measure, "tyre": tyre.measure, "render": render.measure}
+            "validate": validate.measure, "tyre": tyre.measure, "render": render.measure,
+            "chain": chain.measure}

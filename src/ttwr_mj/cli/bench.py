@@ -4,9 +4,9 @@ benchmark record there (a figure no benchmark measures any more moves into its h
 ttwr_mj.bench.report).
 
 Measures the analytic closed loop, the MuJoCo stepping rate raw and in closed loop, the
-vectorised analytic grid of Fig. 7, batched sweeps, the model-mismatch Monte Carlo and
-rendering. Every ratio in the file is
-formed from numbers measured in the same run.
+vectorised analytic grid of Fig. 7, batched sweeps, the model-mismatch Monte Carlo,
+rendering and the cost of a control period against the number of trailers. Every ratio in
+the file is formed from numbers measured in the same run.
 
 Example: ttwr-mj bench --quick --out /tmp/bench.json
 """
