@@ -7,7 +7,8 @@ extended), driven straight ahead from rest by constant torques, with the cycloid
 control period, drives, MuJoCo settings and ground (every benchmark's model,
 :func:`ttwr_mj.bench.report.settings`). The torques are those of the slip-free torque map
 (:meth:`ttwr_mj.core.chain.ChainModel.torques`) for the same acceleration :data:`ACCEL` at
-every N, so every train makes the same motion (to :data:`ACCEL` x the run's length in speed).
+every N, so every train makes the same motion: from rest to 0.5 m/s over the full run's 2 s,
+the drives not binding (the mass grows with N, and so do the torques).
 """
 
 from __future__ import annotations
