@@ -36,15 +36,17 @@ def test_every_train_makes_the_same_straight_run_on_both_plants() -> None:
     # the 0.03 m travelled. Every hitch stays straight (to rounding, 1e-9 rad).
     steps = 250
     runs = chain.TrainRuns(3, steps)
-    distance = chain.ACCEL * (steps * runs.plant.control_period) ** 2 / 2.0
+    runs.reset()
+    analytic, mujoco = runs.plants["analytic"], runs.plants["mujoco"]
+    distance = chain.ACCEL * (steps * analytic.control_period) ** 2 / 2.0
     runs.analytic()
-    obs = runs.plant.measure()
+    obs = analytic.measure()
     assert obs.x == pytest.approx(distance, abs=1e-12) and abs(obs.y) < 1e-12
     assert max(abs(obs.phi), abs(obs.phi_1), abs(obs.phi_2)) < 1e-9
     runs.mujoco()
-    pose = runs.reader.pose(runs.data)
-    assert pose["x"] == pytest.approx(distance, abs=1e-3) and abs(pose["y"]) < 1e-9
-    assert max(abs(pose[phi]) for phi in ("phi", "phi_1", "phi_2")) < 1e-9
+    obs = mujoco.measure()
+    assert obs.x == pytest.approx(distance, abs=1e-3) and abs(obs.y) < 1e-9
+    assert max(abs(obs.phi), abs(obs.phi_1), abs(obs.phi_2)) < 1e-9
 
 
 def test_the_quick_measure_gives_a_cost_per_trailer_count_and_its_line() -> None:

@@ -17,7 +17,6 @@ import statistics
 from dataclasses import replace
 from typing import Any
 
-import mujoco
 import numpy as np
 from scipy import stats
 
@@ -25,13 +24,8 @@ from ttwr_mj.bench.report import timed
 from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.topology import Topology
-from ttwr_mj.plants.analytic import ChainPlant
-from ttwr_mj.plants.mujoco import names
-from ttwr_mj.plants.mujoco.chain import ChainReader
-from ttwr_mj.plants.mujoco.index import ModelIndex
-from ttwr_mj.plants.mujoco.mjcf import build_model
-from ttwr_mj.plants.mujoco.plant import SETTLE_TIME
 from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.engines import make_plant
 
 __all__ = ["ACCEL", "MU", "TrainRuns", "fit", "measure", "train_topology"]
 
@@ -39,8 +33,6 @@ __all__ = ["ACCEL", "MU", "TrainRuns", "fit", "measure", "train_topology"]
 MU = 0.5
 #: [m/s^2] The acceleration of every train from rest: 0.5 m/s after the full run's 2 s.
 ACCEL = 0.25
-#: The MuJoCo state saved after settling and restored before each run.
-_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def train_topology(n: int) -> Topology:
@@ -69,59 +61,42 @@ def fit(trailers: list[int], costs: list[float]) -> dict[str, Any]:
 
 class TrainRuns:
     """The two timed runs of the train of ``n`` trailers, each ``steps`` control periods from
-    rest: :meth:`analytic` and :meth:`mujoco`."""
+    rest, on the plants the engines build for a train (:func:`ttwr_mj.sim.engines.make_plant`:
+    :class:`~ttwr_mj.plants.analytic.ChainPlant` and
+    :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`): :meth:`reset` (not timed),
+    then :meth:`analytic` and :meth:`mujoco`."""
 
     def __init__(self, n: int, steps: int) -> None:
         sc = preset("cycloid")
         topology = train_topology(n)
+        train = replace(sc, robot=replace(sc.robot, mu=MU), trailers=topology.trailers[1:])
         self.n, self.steps = n, steps
         self.torques = ChainModel(topology).torques([0.0] * n, 0.0, 0.0, ACCEL, 0.0)
-        self.plant = ChainPlant(topology, control_period=sc.control_period, motor=sc.drive)
-        self.model = build_model(topology, sc.mujoco, motor=sc.drive, ground=sc.ground)
-        self.data = mujoco.MjData(self.model)
-        self.reader = ChainReader(self.model, topology, sc.mujoco, sc.ground)
-        self.actuators = ModelIndex(self.model).actuators(names.MOTORS)
-        self.substeps = sc.mujoco.control_substeps
-        # at rest on the contacts, as MujocoPlant.reset leaves its robot
-        self.reader.reset(self.data)
-        mujoco.mj_step(self.model, self.data, nstep=round(SETTLE_TIME / sc.mujoco.timestep))
-        self.start = np.empty(mujoco.mj_stateSize(self.model, _STATE))
-        mujoco.mj_getState(self.model, self.data, self.start, _STATE)
+        self.plants = {engine: make_plant(train, engine) for engine in ("analytic", "mujoco")}
 
-    def analytic(self) -> None:
-        """``steps`` calls of :meth:`ChainPlant.advance` (each returns the new observation)."""
-        plant, (tr, tl) = self.plant, self.torques
-        plant.reset(0.0, 0.0, 0.0, [0.0] * self.n)
+    def reset(self) -> None:
+        """Both plants at rest, straight (MuJoCo settled on its contacts)."""
+        for plant in self.plants.values():
+            plant.reset(0.0, 0.0, 0.0, 0.0)
+
+    def _run(self, engine: str) -> None:
+        plant, (tr, tl) = self.plants[engine], self.torques
+        advance = plant.advance
         for _ in range(self.steps):
-            plant.advance(tr, tl)
+            advance(tr, tl)
         if plant.failure() is not None:
-            raise RuntimeError(f"bench chain: the slip-free train of {self.n} trailers "
+            raise RuntimeError(f"bench chain: the {engine} train of {self.n} trailers "
                                f"failed: {plant.failure()}")
 
+    def analytic(self) -> None:
+        """``steps`` calls of the slip-free train's ``advance`` (each returns the new
+        observation)."""
+        self._run("analytic")
+
     def mujoco(self) -> None:
-        """``steps`` control periods as :meth:`ttwr_mj.plants.mujoco.plant.MujocoPlant.advance`
-        makes them (the torques written, ``mj_step2``, ``mj_step`` for the other substeps,
-        ``mj_step1``; the MuJoCo warning counters checked), each followed by
-        :meth:`ChainReader.pose`: every pose column, the reading the plant makes every
-        period. From the settled state (restoring it and one ``mj_forward`` included: the
-        cost of one physics step in a run of thousands)."""
-        model, data, (act_r, act_l), (tr, tl) = self.model, self.data, self.actuators, \
-            self.torques
-        mujoco.mj_setState(model, data, self.start, _STATE)
-        mujoco.mj_forward(model, data)
-        ctrl, warnings, rest, pose = data.ctrl, data.warning.number, self.substeps - 1, \
-            self.reader.pose
-        for _ in range(self.steps):
-            ctrl[act_r] = tr
-            ctrl[act_l] = tl
-            mujoco.mj_step2(model, data)
-            if rest:
-                mujoco.mj_step(model, data, nstep=rest)
-            mujoco.mj_step1(model, data)
-            pose(data)
-            if any(warnings.tolist()):
-                raise RuntimeError(f"bench chain: the MuJoCo train of {self.n} trailers "
-                                   f"raised a warning at t = {data.time:.4f} s")
+        """``steps`` calls of the MuJoCo train's ``advance``: its physics steps, its reading
+        of every trailer and the observation."""
+        self._run("mujoco")
 
 
 def measure(quick: bool) -> dict[str, Any]:
@@ -141,6 +116,7 @@ def measure(quick: bool) -> dict[str, Any]:
                                            "mujoco": [[] for _ in runs]}
     for _ in range(rounds):
         for i, run in enumerate(runs):
+            run.reset()
             times["analytic"][i].append(timed(run.analytic, 1)[0])
             times["mujoco"][i].append(timed(run.mujoco, 1)[0])
     out: dict[str, Any] = {"chain_trailers": trailers, "chain_steps": steps,
