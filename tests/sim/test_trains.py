@@ -109,7 +109,9 @@ def test_on_the_slip_free_plant_a_train_at_one_half_rides_the_tractors_circle() 
     assert observation_type(3)._fields[6:8] == ("phi_1", "beta_1")
     radius = sc.path.radius
     got, tractor = _radii(traj, 3, radius, slice(2800, None))
-    assert 0.0 < tractor < 0.01  # the controller's model knows one trailer: 3.6 mm
+    # the controller's torque map is the train's (ChainModel): measured 0.6 um (3.6 mm with
+    # the one-trailer map, the further trailers' masses then a disturbance); bound 3 um
+    assert 0.0 < tractor < 3e-6
     assert (got <= 2.0 * tractor).all(), (got, tractor)
     _, expected = circle_radii(sc.topology, radius)
     np.testing.assert_allclose(expected, radius, rtol=1e-12)
@@ -129,7 +131,7 @@ def test_a_mujoco_train_observes_its_recorded_row_and_rides_the_circle() -> None
     # the second lap: each axle creeps outward at the slip floor's angle delta
     # (tests/plants/mujoco/test_mjcf_chain.py: at most a_j delta per trailer ahead, summed),
     # on top of the tractor's error e passed down the chain as on the slip-free plant
-    # (bound (k + 1) e + sum a_j delta; measured 0.78 and 0.87 mm against 1.6 and 2.5)
+    # (bound (k + 1) e + sum a_j delta; measured 0.28 and 0.49 mm against 0.87 and 1.5)
     radius = sc.path.radius
     got, tractor = _radii(traj, 2, radius, slice(1400, None))
     from ttwr_mj.plants.mujoco.mjcf import build_model, slip_floor
@@ -150,3 +152,20 @@ def test_a_batch_of_trains_runs_case_by_case_as_alone() -> None:
         for column in alone.columns:
             np.testing.assert_array_equal(got[column], alone[column])
     assert not math.isclose(batch[0]["phi"][-1], batch[1]["phi"][-1])
+
+
+def test_the_paper_controller_pulls_a_train_with_its_torque_map_until_the_drives_bind() -> None:
+    # On the cycloid, the train's torque map (ChainModel.torques, every hitch angle read from
+    # the observation) keeps three trailers' tractor on the path with ideal actuators; with
+    # the drives, the map asks for more than their torque limit on the way and the
+    # tractor is lost: a regime of the drives, not of the controller's model.
+    sc = preset("cycloid")
+    train = replace(sc, robot=replace(sc.robot, mu=0.5),
+                    trailers=(replace(sc.robot.topology.trailers[0], mu=0.5),) * 2)
+    ideal = run_scenario(replace(train, actuator="ideal"), "analytic")
+    assert ideal.status == "ok", ideal.message
+    driven = run_scenario(train, "analytic")
+    limit = train.motor.torque_limit
+    assert driven.status == "lost", driven.message
+    assert np.abs(ideal["T_r"]).max() > limit  # the map's demand exceeds the drives'
+    assert np.abs(driven["T_r_applied"]).max() == pytest.approx(limit, rel=1e-9)

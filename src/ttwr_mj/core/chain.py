@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from types import ModuleType
 
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import BETA_LIMIT, SingularityError, steady_hitch
@@ -179,9 +180,15 @@ class ChainModel:
         det = m11 * m22 - m12 * m12
         return (m22 * f1 - m12 * f2) / det, (m11 * f2 - m12 * f1) / det, rates
 
-    def torques(self, phis: Sequence[float], v: float, omega: float, h1: float, h2: float
-                ) -> tuple[float, float]:
-        """Torque map (Eq. 28): wheel torques (T_r, T_l) [N m] that give V' = (h1, h2)."""
+    def torques(self, phis: Sequence[float], v: float, omega: float, h1: float, h2: float,
+                lib: ModuleType = math) -> tuple[float, float]:
+        """Torque map (Eq. 28): wheel torques (T_r, T_l) [N m] that give V' = (h1, h2);
+        floats (``lib`` is :mod:`math`: the signature of
+        :meth:`ttwr_mj.core.model.SlipFreeModel.torques`)."""
+        if lib is not math:
+            raise ParameterError("the torque map of a chain takes one case (floats)",
+                                 owner="ChainModel.torques", field="lib", value=lib,
+                                 valid="math")
         m11, m12, m22, c1, c2, _ = self.terms(phis, v, omega)
         f1 = m11 * h1 + m12 * h2 + c1
         f2 = m12 * h1 + m22 * h2 + c2

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
@@ -167,7 +168,9 @@ class PaperController:
     ----------
     model:
         The slip-free model whose torque map (Eq. 28) turns (h1, h2) into torques. For many
-        cases at once, a model built by :meth:`SlipFreeModel.batch`.
+        cases at once, a model built by :meth:`SlipFreeModel.batch`; for a train, its
+        :class:`~ttwr_mj.core.chain.ChainModel` (one case: the map reads every hitch angle
+        of the observation, ``docs/model.md`` section 9).
     path:
         The reference curve: its curvature k(s) and dk/ds.
     speed:
@@ -188,11 +191,13 @@ class PaperController:
     vectorised = True
 
     def __init__(
-        self, model: SlipFreeModel, path: Curve, speed: SpeedProfile, params: PaperGains,
-        *, target: str = "dynamic", disturbance: str = "none", horizon: float = 30.0,
-        motor: MotorParams | None = None,
+        self, model: SlipFreeModel | ChainModel, path: Curve, speed: SpeedProfile,
+        params: PaperGains, *, target: str = "dynamic", disturbance: str = "none",
+        horizon: float = 30.0, motor: MotorParams | None = None,
     ) -> None:
         self.model = model
+        #: the observation's hitch angles a train's torque map reads (none: the first's)
+        self._hitches = model.topology.hitches()[::2] if isinstance(model, ChainModel) else ()
         self.path = path
         self.speed = speed
         self.params = params
@@ -251,7 +256,10 @@ class PaperController:
 
     def __call__(self, obs: Observation) -> tuple[Any, Any]:
         """Wheel torques (T_r, T_l) [N m] for the observation ``obs``: :meth:`torques` of its
-        measured state (t, s, v, omega, phi)."""
+        measured state (t, s, v, omega, phi; for a train's model every hitch angle)."""
+        if self._hitches:
+            return self.torques(obs.t, obs.s, obs.v, obs.omega,
+                                [getattr(obs, name) for name in self._hitches])
         return self.torques(obs.t, obs.s, obs.v, obs.omega, obs.phi)
 
     def torques(self, t: float, s: Any, v: Any, omega: Any, phi: Any) -> tuple[Any, Any]:

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.contract import TorqueController
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.model import SlipFreeModel
@@ -46,12 +47,16 @@ __all__ = [
 def make_controller(scenario: Scenario, model: SlipFreeModel | None = None
                     ) -> TorqueController:
     """The controller of the scenario: a new instance of its ``controller_class``, or the
-    paper's controller computed from the slip-free model of its robot (or from ``model``,
-    e.g. a :meth:`SlipFreeModel.batch` model for many robots at once)."""
+    paper's controller computed from the slip-free model of its robot, or of its train
+    (:class:`~ttwr_mj.core.chain.ChainModel`), or from ``model`` (e.g. a
+    :meth:`SlipFreeModel.batch` model for many robots at once)."""
     if scenario.controller_class is not None:
         return scenario.controller_class.build()
+    if model is None:
+        model = ChainModel(scenario.topology) if scenario.trailers else \
+            SlipFreeModel(scenario.robot)
     return PaperController(
-        model or SlipFreeModel(scenario.robot), scenario.path, scenario.speed_target,
+        model, scenario.path, scenario.speed_target,
         scenario.gains, target=scenario.target, disturbance=scenario.disturbance,
         horizon=scenario.duration, motor=scenario.drive,
     )
