@@ -9,6 +9,7 @@ import pytest
 
 from ttwr_mj.core.angles import yaw_array
 from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS
+from ttwr_mj.core.topology import hitch_names, pose_names
 from ttwr_mj.output.pose import Poser, frame_times
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.sim.config import preset
@@ -139,3 +140,76 @@ def test_the_frames_of_a_posed_run_are_a_recorded_runs(posed: dict) -> None:
     np.testing.assert_array_equal(frame_times(0.5, 30.0, dt), np.arange(16) / 30.0)
     np.testing.assert_array_equal(frame_times(0.5 - 0.4 * dt, 30.0, dt), np.arange(16) / 30.0)
     assert len(frame_times(0.5 - 0.6 * dt, 30.0, dt)) == 15
+
+
+
+def chain_kinematics(poser: Poser, qpos: np.ndarray, count: int) -> dict[str, np.ndarray]:
+    """The pose columns of a chain of ``count`` trailers read off the model's sites and
+    bodies in each pose (N, nq): P and the tractor's yaw, each Q_k and trailer yaw, each
+    hitch's phi_k (the yaw ahead minus the trailer's) and beta_k (its link's yaw minus the
+    trailer's); yaws unwrapped."""
+    model, index = poser.plant.model, poser.plant.index
+    chain = [names.trailer_names(k) for k in range(count)]
+    sites = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, n)
+             for n in (names.TRACTOR_SITE, *(t.site for t in chain))]
+    bodies = [index.body(names.TRACTOR_BODY),
+              *(index.body(n) for t in chain for n in (t.link, t.body))]
+    data = mujoco.MjData(model)
+    rows = []
+    for q in qpos:
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        rows.append([*data.site_xpos[sites, :2].ravel(),
+                     *(yaw_array(*data.xquat[b]) for b in bodies)])
+    columns = np.array(rows).T
+    xy, yaws = columns[:2 * len(sites)], np.unwrap(columns[2 * len(sites):], axis=1)
+    got = {"x": xy[0], "y": xy[1], "theta": yaws[0]}
+    ahead = yaws[0]
+    for k in range(count):
+        (x, y, theta), (phi, beta) = pose_names(k), hitch_names(k)
+        link, yaw = yaws[1 + 2 * k], yaws[2 + 2 * k]
+        got.update({x: xy[2 + 2 * k], y: xy[3 + 2 * k], theta: yaw, phi: ahead - yaw,
+                    beta: link - yaw})
+        ahead = yaw
+    return got
+
+
+def test_posing_a_trains_run_gives_back_each_trailers_planar_pose() -> None:
+    """A three-trailer train's slip-free run on the circle (turning: every hitch bends),
+    posed on the MuJoCo model of the chain: each trailer's Q_k and yaw, its hitch's phi_k and
+    beta_k, read off the model's sites and bodies, against the run's columns.
+
+    The posed state differs from the slip-free one only by the rest pose's tilts (the
+    tractor's, each link's pitch and roll hinges; eps the largest). A hinge axis tilted by
+    eps turns a yaw by at most eps^2 / 2, and a hitch has two (the link's, the trailer's):
+    trailer k's yaw, k + 1 hitches after the tractor's, is off by at most (k + 1) eps^2, its
+    link's by (k + 1/2) eps^2, so phi_k (a difference of two yaws) and beta_k by at most
+    (2k + 2) eps^2. A link tilted by eps is a (1 - cos eps) <= a eps^2 / 2 shorter and turned
+    by its yaw's error: Q_k, k + 1 links behind P, is off by at most
+    sum_{j <= k} a (1/2 + j + 1) eps^2 = a (k + 1)(k + 3) / 2 eps^2; 1e-12 for the rounding
+    of coordinates of order 1 (P is set exactly)."""
+    circle = preset("circle")
+    count = 3
+    train = circle.with_trailer_count(count)
+    traj = run_scenario(train, "analytic", t_end=T_END)
+    poser = Poser(make_plant(train, "mujoco"))
+    qpos = poser.qpos(traj.data)
+    index = poser.plant.index
+    a = index.qpos(names.ROOT_JOINT)
+    hinges = [index.qpos(j) for k in range(count)
+              for j in (names.trailer_names(k).link_pitch, names.trailer_names(k).link_roll)]
+    eps = max(2.0 * np.arcsin(np.hypot(*qpos[0, a + 4:a + 6])), *np.abs(qpos[0, hinges]))
+    assert eps < 1e-2  # a robot on its wheels
+    got = chain_kinematics(poser, qpos, count)
+    for column in ("x", "y"):
+        np.testing.assert_allclose(got[column], traj[column], rtol=0.0, atol=1e-12)
+    link = circle.robot.link_length
+    for k in range(count):
+        (x, y, theta), (phi, beta) = pose_names(k), hitch_names(k)
+        for column, tol in ((x, link * (k + 1) * (k + 3) / 2 * eps**2),
+                            (y, link * (k + 1) * (k + 3) / 2 * eps**2),
+                            (theta, (k + 1) * eps**2), (phi, (2 * k + 2) * eps**2),
+                            (beta, (2 * k + 2) * eps**2)):
+            np.testing.assert_allclose(got[column], np.unwrap(traj[column]), rtol=0.0,
+                                       atol=tol + 1e-12, err_msg=column)
+        assert np.ptp(traj[phi]) > 1e-3 and np.ptp(traj[beta]) > 1e-3  # the hitch bent

@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from ttwr_mj.cli import main
+from ttwr_mj.output import encode
 from ttwr_mj.output import gl as gl_backends
 from ttwr_mj.output import video as render
 from ttwr_mj.sim.config import preset
@@ -200,6 +201,31 @@ def test_two_engines_render_side_by_side_each_in_its_own_panel(
     assert [run["frames"] for run in meta["runs"]] == [7, 7]
 
 
+@pytest.mark.render
+def test_a_train_renders_a_trace_per_trailer_live_and_posed(
+        gl: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--trailers 3 on MuJoCo (live) beside the slip-free plant (the model of the chain posed
+    from its trajectory): as many frames as a MuJoCo run of the same length (t = 0, 1/30,
+    ..., 0.2 s), the record names the two further trailers, and each panel's legend has a
+    swatch of each trailer's colour (the poster is a PNG: its colours are exact)."""
+    monkeypatch.setenv("MUJOCO_GL", GL_ENV["MUJOCO_GL"])
+    out = tmp_path / "train.mp4"
+    assert main(["render", "--scenario", "cycloid", "--trailers", "3", "--engine", "mujoco",
+                 "analytic", "--duration", "0.2", "--width", "320", "--height", "240",
+                 "--out", str(out)]) == 0
+    video, _ = read_video(out, tmp_path / "frames")
+    assert video.shape == (7, 240, 640, 3)  # two 320 x 240 panels side by side
+    meta = json.loads((tmp_path / "train.json").read_text())
+    assert [run["frames"] for run in meta["runs"]] == [7, 7]
+    assert len(meta["scenario"]["trailers"]) == 2  # three in all: the robot's and two more
+    poster = mediapy.read_image(tmp_path / "train.png")
+    for panel in (poster[:, :320], poster[:, 320:]):
+        legend = panel[-2 * 240 // 20:]  # the legend's rows at the bottom
+        for rgba in render.TRAILER_RGBA[:3]:
+            colour = [round(255 * c) for c in rgba[:3]]
+            assert (legend == colour).all(axis=-1).any(), rgba
+
+
 @pytest.mark.parametrize(("args", "message"), [
     (["--engine", "mujoco", "bogus"], r"argument --engine: invalid choice: 'bogus' \(choose "
                                       r"from '?analytic'?, '?mujoco'?, '?tyre'?\)"),
@@ -221,6 +247,10 @@ def test_two_engines_render_side_by_side_each_in_its_own_panel(
                                          r"1e-05"),
     (["--montage-friction", "1,0.1", "--friction", "0.5"],
      r"--friction and --montage-friction exclude each other"),
+    (["--trailers", "0"], r"argument --trailers: 0 is out of range: must be an integer >= 1"),
+    (["--trailers", "two"], r"argument --trailers: 'two' is not an integer"),
+    (["--trailers", "2", "--engine", "tyre"], r"the tyre engine runs one trailer \(1 more "
+                                              r"given; engines with trains: analytic, mujoco\)"),
 ])
 def test_bad_options_exit_with_status_2_naming_option_value_and_range(
         args: list[str], message: str, capsys: pytest.CaptureFixture,
@@ -279,7 +309,7 @@ def test_a_video_ffmpeg_cannot_write_is_an_oserror_naming_it_and_leaves_no_file(
     monkeypatch.setattr(mediapy, "VideoWriter", FullDisk)
     frames = [np.zeros((16, 16, 3), dtype=np.uint8)] * 2
     with pytest.raises(OSError) as failed:
-        render.write_video(tmp_path / "clip.mp4", frames, fps=10.0)
+        encode.write_video(tmp_path / "clip.mp4", frames, fps=10.0)
     assert failed.value.filename == str(tmp_path / "clip.mp4")
     assert failed.value.strerror == ("ffmpeg could not write the video: Error writing "
                                      "'x.mp4': av_interleaved_write_frame(): No space left on "

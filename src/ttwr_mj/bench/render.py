@@ -10,13 +10,13 @@ from pathlib import Path
 
 from ttwr_mj.bench.report import cpu_seconds, timed
 from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.output.encode import write_video
 from ttwr_mj.output.video import (
     FEATURES,
     Recording,
     RunView,
     open_renderer,
     video_frames,
-    write_video,
 )
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.config import preset

@@ -156,8 +156,10 @@ def with_controller(scenario: Scenario, spec: str | None, limit_s: float | None 
     return replace(scenario, controller_class=with_limit(user, limit_s))
 
 
-def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True) -> None:
-    """Options that pick and modify one scenario (shared by simulate.py and render.py)."""
+def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = True,
+                           trailers: bool = False) -> None:
+    """Options that pick and modify one scenario (shared by simulate.py and render.py);
+    ``trailers``: --trailers too (render.py)."""
     if engine:
         parser.add_argument("--engine", choices=names(), default="analytic",
                             help="plant: the slip-free analytic model, MuJoCo or the tyre-force "
@@ -182,7 +184,23 @@ def add_scenario_arguments(parser: argparse.ArgumentParser, *, engine: bool = Tr
                         help="ground friction coefficient of the plants with contacts, >= "
                              f"{MIN_FRICTION:g} (MuJoCo's smallest; default: the scenario's, 1 "
                              "for the paper's three)")
+    if trailers:
+        parser.add_argument("--trailers", type=_parse_count, metavar="N",
+                            help="trailers in all, N >= 1 (1: the robot's own; more: a train, "
+                                 "the scenario's [[trailers]] cut to N - 1 or extended by "
+                                 "copies of the robot's trailer; default: the scenario's)")
     add_actuator_argument(parser)
+
+
+def _parse_count(text: str) -> int:
+    """An option's integer >= 1 (``type=`` of argparse)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is out of range: must be an integer >= 1")
+    return value
 
 
 def add_parameter_arguments(parser: argparse.ArgumentParser, default: str) -> None:
@@ -221,6 +239,8 @@ def scenario_from_args(args: argparse.Namespace, parser: argparse.ArgumentParser
         if args.friction is not None:
             changes["ground"] = replace(sc.ground, friction=args.friction)
         sc = with_actuator(replace(sc, **changes), args)
+        if getattr(args, "trailers", None) is not None:  # only where the command has it
+            sc = sc.with_trailer_count(args.trailers)
         check_scenario(sc, engine)
         return sc
     except BOUNDARY_ERRORS as exc:

@@ -14,6 +14,12 @@ the slip only where the engine has contacts. Two engines or more: one panel per 
 by side, each labelled with its engine (with --montage-friction: every engine at every
 friction, friction by friction).
 
+--trailers N draws a train of N trailers in all (1: the robot and its own trailer): the
+scenario's further trailers (a scenario file's [[trailers]]) cut to N - 1 or extended by
+copies of the robot's own trailer, on the engines that run trains (analytic, mujoco). Each
+trailer's axle midpoint Q_k leaves a trace in a colour of its own, named Q0, Q1, ... in the
+legend, and the text gives every hitch's angles (docs/outputs.md, "Videos of a train").
+
 Writes OUT (default runs/videos/SCENARIO-CAMERA[-montage][-ENGINES].mp4, the engines named
 unless mujoco alone; git-ignored), the poster (the last frame, with the full traces; default
 OUT with .png) and OUT with .json (options, engines, scenario, run statuses, versions).
@@ -28,6 +34,7 @@ Examples:
   ttwr-mj render --scenario circle --montage-friction 1.0,0.05,0.04,0.03 \\
       --width 320 --height 240
   ttwr-mj render --scenario cycloid --engine mujoco tyre --width 320 --height 240
+  ttwr-mj render --scenario cycloid --trailers 3 --engine mujoco analytic
 """
 
 from __future__ import annotations
@@ -45,7 +52,7 @@ from ttwr_mj.cli.args import (
 )
 from ttwr_mj.core.trajectory import FAILURES
 from ttwr_mj.jobs.files import atomic_write_json, check_file
-from ttwr_mj.output import video
+from ttwr_mj.output import encode, video
 from ttwr_mj.sim.engines import MUJOCO, names
 from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.studies.videos import render_runs
@@ -59,7 +66,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         metavar="ENGINE",
                         help=f"the plants to run, one panel each ({', '.join(names())}; "
                              "default mujoco): another engine's run poses the MuJoCo model")
-    add_scenario_arguments(parser, engine=False)
+    add_scenario_arguments(parser, engine=False, trailers=True)
     add_video_arguments(parser)
 
 
@@ -90,7 +97,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     wall = time.perf_counter() - start
     recordings = [r.recording for r in runs]
     try:  # the three files or none: a failed write (a full disk) removes the others
-        video.write_image(poster, last)
+        encode.write_image(poster, last)
         frames = max(len(r) for r in recordings)
         atomic_write_json(record, {
             "video": out.name, "poster": poster.name, "frames": frames, "fps": args.fps,

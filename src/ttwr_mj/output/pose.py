@@ -14,11 +14,13 @@ model of the same robot:
   attitude about the vertical);
 - the hitch hinge psi1 = beta - phi and the trailer hinge psi2 = -beta (the plant's reset), from
   the trajectory's phi and beta (beta = mu phi on the slip-free plant; the gear's residual is
-  drawn on MuJoCo);
+  drawn on MuJoCo); on a train (:class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`) each
+  hitch k's hinges alike from its phi_{k} and beta_{k} (``trailer_names(k).hitch`` and
+  ``.hinge``), so that each trailer's body takes its pose x{k}, y{k}, theta{k};
 - the spin of each wheel about its axle: a driven wheel's angle integrated (trapezoid rule) from
   its recorded spin rate (``spin_tractor_right``, ``spin_tractor_left``: a wheel that spins in
-  slip turns faster than it rolls), a trailer wheel's the distance its centre rolled along the
-  trailer's heading, Q's advance -+ d/2 times the trailer's turn (right, left), over its
+  slip turns faster than it rolls), a trailer wheel's the distance its centre rolled along its
+  trailer's heading, Q_k's advance -+ d/2 times the trailer's turn (right, left), over its
   rolling radius (from its centre to its contact point at rest: r less half its soft
   contact's penetration).
 
@@ -36,24 +38,34 @@ from collections.abc import Mapping
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS
+from ttwr_mj.core.params import DRIVEN_WHEELS
+from ttwr_mj.core.topology import TRACTOR_POSE, Topology, axle_wheels, pose_names, trailer_body
 from ttwr_mj.core.trajectory import Status, Trajectory
 from ttwr_mj.output.video import Recording, recording_of
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 
-__all__ = ["ANGLES", "POSE_COLUMNS", "Poser", "frame_times", "posed_recording"]
+__all__ = ["Poser", "angle_columns", "frame_times", "pose_columns", "posed_recording"]
 
-#: The angle columns of a trajectory: unwrapped before they are interpolated.
-ANGLES = ("theta", "theta0", "phi", "beta")
-#: The columns a pose is made of (besides t).
-POSE_COLUMNS = ("x", "y", "theta", "x0", "y0", "theta0", "phi", "beta",
-                *(f"spin_{w}" for w in DRIVEN_WHEELS))
+
+def angle_columns(topology: Topology) -> tuple[str, ...]:
+    """The angle columns of a trajectory of ``topology``'s robot, unwrapped before they are
+    interpolated: the yaws (theta, theta0, theta1, ...) and every hitch's phi and beta."""
+    yaws = (pose_names(k)[2] for k in range(len(topology.trailers)))
+    return (TRACTOR_POSE[2], *yaws, *topology.hitches())
+
+
+def pose_columns(topology: Topology) -> tuple[str, ...]:
+    """The columns a pose of ``topology``'s robot is made of (besides t): the tractor's and
+    each trailer's pose, each hitch's phi and beta and the driven wheels' spins."""
+    return (*TRACTOR_POSE, *topology.trailer_poses(), *topology.hitches(),
+            *(f"spin_{w}" for w in DRIVEN_WHEELS))
 
 
 class Poser:
     """Poses ``plant``'s model (a :class:`~ttwr_mj.plants.mujoco.plant.MujocoPlant` of the
-    run's robot) from trajectory columns (see the module notes).
+    run's robot, a train's :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`) from
+    trajectory columns (see the module notes).
 
     Making one resets ``plant`` to its rest pose at the origin (its settling run, about 0.1 s
     of simulated time); the plant is not stepped afterwards.
@@ -63,22 +75,27 @@ class Poser:
         plant.reset(0.0, 0.0, 0.0, 0.0)
         self.plant = plant
         self.rest = plant.data.qpos.copy()
+        topology = plant.topology
+        self.angles, self.columns = angle_columns(topology), pose_columns(topology)
         index = plant.index
         self._root = index.qpos(names.ROOT_JOINT)
-        self._hitch = index.qpos(names.HITCH_JOINT)
-        self._trailer = index.qpos(names.TRAILER_JOINT)
-        self._wheels = {w: index.qpos(names.WHEEL_JOINTS[w]) for w in WHEELS}
+        chain = [names.trailer_names(k) for k in range(len(topology.trailers))]
+        self._hinges = [(index.qpos(t.hitch), index.qpos(t.hinge), *topology.hitch(k))
+                        for k, t in enumerate(chain)]
+        self._wheels = {w: index.qpos(names.WHEEL_JOINT.format(w)) for w in topology.wheels()}
+        # each trailer's wheels, right then left, with its pose and its half track d / 2
+        self._axles = [(axle_wheels(trailer_body(k)), pose_names(k), trailer.track / 2.0)
+                       for k, trailer in enumerate(topology.trailers)]
         # a trailer wheel's rolling radius: from its centre to its contact point at rest,
         # which MuJoCo puts midway through the penetration delta (about 4e-5 m): r - delta / 2,
         # the mean of r and the centre's height h = r - delta
         data = mujoco.MjData(plant.model)
         data.qpos[:] = self.rest
         mujoco.mj_kinematics(plant.model, data)
-        r = plant.robot.wheel_radius
         self.rolling_radius = {
-            w: 0.5 * (r + float(data.xpos[index.body(names.WHEEL_BODIES[w]), 2]))
-            for w in WHEELS[len(DRIVEN_WHEELS):]}
-        self._half_track = plant.robot.track / 2.0
+            w: 0.5 * (topology.axle(w).wheel.radius
+                      + float(data.xpos[index.body(names.WHEEL_BODY.format(w)), 2]))
+            for wheels, _, _ in self._axles for w in wheels}
 
     def wheel_angles(self, data: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Each wheel's spin angle [rad] at the rows of ``data`` (a run's columns from its
@@ -89,23 +106,23 @@ class Poser:
         for w in DRIVEN_WHEELS:
             spin = np.asarray(data[f"spin_{w}"], dtype=float)
             angles[w] = _cumulative(0.5 * (spin[1:] + spin[:-1]) * dt)
-        theta0 = np.unwrap(np.asarray(data["theta0"], dtype=float))
-        heading = 0.5 * (theta0[1:] + theta0[:-1])
-        advance = (np.diff(data["x0"]) * np.cos(heading)
-                   + np.diff(data["y0"]) * np.sin(heading))
-        turn = np.diff(theta0)
-        for w, side in zip(WHEELS[len(DRIVEN_WHEELS):], (-1.0, 1.0), strict=True):
-            angles[w] = (_cumulative(advance - side * self._half_track * turn)
-                         / self.rolling_radius[w])
+        for wheels, (xs, ys, ths), half_track in self._axles:
+            yaw = np.unwrap(np.asarray(data[ths], dtype=float))
+            heading = 0.5 * (yaw[1:] + yaw[:-1])
+            advance = np.diff(data[xs]) * np.cos(heading) + np.diff(data[ys]) * np.sin(heading)
+            turn = np.diff(yaw)
+            for w, side in zip(wheels, (-1.0, 1.0), strict=True):
+                angles[w] = _cumulative(advance - side * half_track * turn) / self.rolling_radius[w]
         return angles
 
     def qpos(self, data: Mapping[str, np.ndarray], times: np.ndarray | None = None
              ) -> np.ndarray:
         """(N, nq) poses of the model at ``times`` [s] (None: at the rows of ``data``), from
-        a run's columns ``data`` (at least t, x, y, theta, x0, y0, theta0, phi, beta and the
-        driven wheels' spins, each (M,), from the run's start in time order)."""
-        rows = {c: np.asarray(data[c], dtype=float) for c in ("t", *POSE_COLUMNS)}
-        for c in ANGLES:
+        a run's columns ``data`` (at least t and :attr:`columns`: the poses, the hitches'
+        phi and beta and the driven wheels' spins, each (M,), from the run's start in time
+        order)."""
+        rows = {c: np.asarray(data[c], dtype=float) for c in ("t", *self.columns)}
+        for c in self.angles:
             rows[c] = np.unwrap(rows[c])
         rows.update({f"angle_{w}": a for w, a in self.wheel_angles(rows).items()})
         if times is not None:
@@ -119,8 +136,9 @@ class Poser:
         w, x, y, z = self.rest[a + 3:a + 7]
         qpos[:, a + 3:a + 7] = np.column_stack([c * w - s * z, c * x - s * y, c * y + s * x,
                                                 c * z + s * w])
-        qpos[:, self._hitch] = rows["beta"] - rows["phi"]
-        qpos[:, self._trailer] = -rows["beta"]
+        for hitch, hinge, phi, beta in self._hinges:
+            qpos[:, hitch] = rows[beta] - rows[phi]
+            qpos[:, hinge] = -rows[beta]
         for wheel, adr in self._wheels.items():
             qpos[:, adr] = self.rest[adr] + rows[f"angle_{wheel}"]
         return qpos
@@ -137,7 +155,8 @@ class Poser:
         else:
             times = frame_times(float(data["t"][-1]), fps, self.plant.control_period)
             frames = {c: np.interp(times, data["t"],
-                                   np.unwrap(v) if c in ANGLES else np.asarray(v, dtype=float))
+                                   np.unwrap(v) if c in self.angles
+                                   else np.asarray(v, dtype=float))
                       for c, v in data.items()}
             frames["t"] = times
             qpos = self.qpos(data, times)

@@ -1,5 +1,8 @@
 """Offscreen videos of MuJoCo runs: the robot with its target path, the traces of P and Q, a
-ghost of the slip-free analytic robot, contacts coloured by slip, and a text overlay.
+ghost of the slip-free analytic robot, contacts coloured by slip, and a text overlay. A
+train (a tractor and N trailers) is drawn with a trace of each trailer's axle midpoint Q_k in
+a colour of its own (:data:`TRAILER_RGBA`), its whole chain in the ghost, the contacts of
+every wheel and the angles of every hitch.
 
 This module draws; it runs nothing. A :class:`Recording` (the MuJoCo state ``qpos`` and the
 plant's columns at the frame times) has two sources: a MuJoCo run's live state
@@ -10,7 +13,7 @@ engine, on which :class:`ttwr_mj.output.pose.Poser` poses the MuJoCo model of th
 ``Renderer.update_scene``, the overlays appended to ``scene.geoms`` (``mjv_initGeom`` /
 ``mjv_connector``), ``render``, and the text drawn onto the pixels with Pillow (the Python
 ``Renderer`` has no overlay API). :func:`video_frames` tiles several views (a montage over
-frictions) and :func:`write_video` encodes H.264 through mediapy.
+frictions) and :func:`ttwr_mj.output.encode.write_video` encodes H.264 through mediapy.
 
 Replaying ``qpos`` rather than re-running the loop inside the renderer keeps the run
 identical to ``ttwr-mj simulate`` (one ``run_closed_loop``, no second loop) and lets one
@@ -30,27 +33,23 @@ tinted by their friction (:func:`~ttwr_mj.plants.mujoco.mjcf.patch_rgba`: pale i
 from __future__ import annotations
 
 import copy
-import io
 import itertools
 import math
 import os
-import shutil
 import textwrap
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import imageio_ffmpeg
-import mediapy
 import mujoco
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from ttwr_mj.core.curves import Curve
-from ttwr_mj.core.params import WHEELS, RobotParams
+from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.regime import CRITERIA
+from ttwr_mj.core.topology import TRACTOR_POSE, Topology, hitch_names, pose_names
 from ttwr_mj.core.trajectory import Status, Trajectory
-from ttwr_mj.jobs.files import atomic_write_bytes
 from ttwr_mj.output import gl
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.index import ModelIndex
@@ -73,8 +72,6 @@ FEATURES = ("shadow", "reflection", "skybox", "multisample")
 #: frame time of 1024 on llvmpipe (bench), and a 640x480 frame resolves no finer shadow edge.
 SHADOW_MAP = 1024
 LINE_TOLERANCE = 0.005  # [m] polylines drawn within this distance of the true curves
-CRF = 30  # H.264 constant rate factor: small files, the scene is mostly flat colour
-X264_PRESET = "veryfast"  # a third of the encoding time of the default (medium)
 
 _RGBA = {
     "path": (0.95, 0.95, 0.95, 1.0),
@@ -85,9 +82,12 @@ _RGBA = {
     "slips": (1.0, 0.1, 0.1, 1.0),
     "lifted": (0.5, 0.5, 0.5, 1.0),
 }
-_LEGEND = (("path", "target path"), ("P", "P"), ("Q", "Q"), ("ghost", "slip-free"),
-           ("rolls", "rolls"), ("slips", "slips"), ("lifted", "no contact"))
-_CONTACT_LEGEND = 4  # the legend's entries before the contacts'
+#: The colours of the traces of the trailers' axle midpoints Q_0, Q_1, ... of a train, in
+#: turn (a train of more trailers repeats them): Q's blue first, then violet, yellow, pink,
+#: teal and white-grey, none of them a colour of the path, of P or of the contacts.
+TRAILER_RGBA = (_RGBA["Q"], (0.7, 0.45, 1.0, 1.0), (1.0, 0.9, 0.2, 1.0),
+                (1.0, 0.45, 0.75, 1.0), (0.2, 0.85, 0.75, 1.0), (0.75, 0.75, 0.85, 1.0))
+_CONTACT_LEGEND = (("rolls", "rolls"), ("slips", "slips"), ("lifted", "no contact"))
 _Z_PATH, _Z_TRACE = 0.002, 0.004  # [m] heights of the floor lines above the floor
 _EYE = np.eye(3).ravel()
 _ZERO = np.zeros(3)
@@ -145,7 +145,8 @@ def follow_camera(model: mujoco.MjModel, link_length: float) -> mujoco.MjvCamera
     """MuJoCo's tracking camera on the tractor: it follows the COM of the whole robot (the
     tractor's subtree) from the scene's default azimuth and elevation
     (``<visual><global azimuth elevation>``), at a distance that frames the tractor and the
-    trailer ``link_length`` [m] behind it (``FOLLOW_DISTANCE``).
+    trailer ``link_length`` [m] behind it (``FOLLOW_DISTANCE``; a train: the sum of its
+    link lengths).
 
     The MJCF camera ``track`` keeps the offset from the COM that it has in the model's
     reference pose and is framed for a = 0.2 m: at a = 1 m (the circle) the trailer is out
@@ -205,6 +206,8 @@ class Recording:
         The compiled model the run used, or the one posed (replay ``qpos`` on it).
     robot:
         Its parameters.
+    topology:
+        The robot drawn: the tractor and its trailers (a train's, or ``robot.topology``).
     qpos:
         (N, nq) generalised positions at the frame times.
     data:
@@ -221,6 +224,7 @@ class Recording:
 
     model: mujoco.MjModel
     robot: RobotParams
+    topology: Topology
     qpos: np.ndarray
     data: dict[str, np.ndarray]
     friction: float
@@ -236,7 +240,8 @@ def recording_of(plant: MujocoPlant, qpos: np.ndarray, data: dict[str, np.ndarra
                  status: Status, message: str) -> Recording:
     """The :class:`Recording` of ``plant``'s run: its states ``qpos`` and columns ``data``
     at the frame times, and how it ended."""
-    return Recording(model=plant.model, robot=plant.robot, qpos=qpos, data=data,
+    return Recording(model=plant.model, robot=plant.robot, topology=plant.topology,
+                     qpos=qpos, data=data,
                      friction=plant.ground.friction, status=status, message=message,
                      patch_friction=tuple(p.friction for p in plant.patches))
 
@@ -253,6 +258,10 @@ def _yaw_matrix(theta: float) -> np.ndarray:
 
 class RunView:
     """Draws the frames of one recording: the robot, the overlays and the text.
+
+    A train's trailers are drawn alike: a trace of each Q_k (:data:`TRAILER_RGBA`, labelled
+    Q0, Q1, ... in the legend, which then takes two rows: the lines, then the contacts), the
+    ghost of its chain, the contacts of each wheel, a line of text per further hitch.
 
     Parameters
     ----------
@@ -285,9 +294,10 @@ class RunView:
         self.contacts = contacts
         self.label = label
         m = recording.model
-        robot = recording.robot
-        self.camera = (follow_camera(m, robot.link_length) if camera == "follow"
-                       else names.OVERVIEW_CAMERA)
+        robot, topology = recording.robot, recording.topology
+        chain = len(topology.trailers)
+        self.camera = (follow_camera(m, sum(t.link_length for t in topology.trailers))
+                       if camera == "follow" else names.OVERVIEW_CAMERA)
         self._data = mujoco.MjData(m)
         self.threshold = slip_threshold()
         self._patches = [float(f) for f in recording.patch_friction]
@@ -297,24 +307,34 @@ class RunView:
 
         index = ModelIndex(m)
         gid = index.geom
-        self._wheels = [index.body(names.WHEEL_BODIES[w]) for w in WHEELS]
-        tractor, trailer = gid(names.TRACTOR_CHASSIS_GEOM), gid(names.TRAILER_CHASSIS_GEOM)
-        self._boxes = [(GHOST_SCALE * m.geom_size[g], m.geom_pos[g].copy())
-                       for g in (tractor, trailer)]
+        self._wheel_names = topology.wheels()
+        self._wheels = [index.body(names.WHEEL_BODY.format(w)) for w in self._wheel_names]
+        boxes = (names.TRACTOR_CHASSIS_GEOM,
+                 *(names.trailer_names(k).chassis for k in range(chain)))
+        self._boxes = [(GHOST_SCALE * m.geom_size[gid(g)], m.geom_pos[gid(g)].copy())
+                       for g in boxes]
         self._link_width = GHOST_SCALE * float(m.geom_size[gid(names.LINK_GEOM)][0])
         self._marker = 0.3 * robot.wheel_radius
 
         d = recording.data
         _, points = path.sample(ds=LINE_TOLERANCE)
         self._path = self._lift(points[simplify(points, LINE_TOLERANCE)], _Z_PATH)
+        self._poses = (TRACTOR_POSE, *(pose_names(k) for k in range(chain)))
+        self._hitches = [hitch_names(k) for k in range(chain)]
+        traces = [(_RGBA["P"], "P"), *((TRAILER_RGBA[k % len(TRAILER_RGBA)],
+                                         f"Q{k}" if chain > 1 else "Q") for k in range(chain))]
         self._traces = []
-        for xs, ys in (("x", "y"), ("x0", "y0")):
+        for (xs, ys, _), (colour, _) in zip(self._poses, traces, strict=True):
             xy = np.column_stack([d[xs], d[ys]])
-            self._traces.append((self._lift(xy, _Z_TRACE), simplify(xy, LINE_TOLERANCE)))
+            self._traces.append((self._lift(xy, _Z_TRACE), simplify(xy, LINE_TOLERANCE),
+                                 np.array(colour, dtype=np.float32)))
         self._ghost = {c: np.interp(d["t"], ghost["t"], ghost[c])
-                       for c in ("x", "y", "theta", "x0", "y0", "theta0")}
+                       for pose in self._poses for c in pose}
         self._slip = np.max([np.hypot(d[f"lat_slip_{w}"], d[f"long_slip_{w}"])
-                             for w in WHEELS], axis=0) if contacts else None
+                             for w in self._wheel_names], axis=0) if contacts else None
+        lines = [(_RGBA["path"], "target path"), *traces, (_RGBA["ghost"], "slip-free")]
+        marks = [(_RGBA[key], label) for key, label in _CONTACT_LEGEND] if contacts else []
+        self._legend = [lines, marks] if chain > 1 and marks else [lines + marks]
         self._last: tuple[int, np.ndarray] | None = None
 
     @staticmethod
@@ -334,9 +354,9 @@ class RunView:
         mujoco.mj_forward(m, d)
         self.renderer.update_scene(d, self.camera)
         scene = self.renderer.scene
-        self._polyline(scene, self._path, "path")
-        for (points, kept), key in zip(self._traces, ("P", "Q"), strict=True):
-            self._polyline(scene, points[[*kept[kept < k], k]], key)
+        self._polyline(scene, self._path, _rgba("path"))
+        for points, kept, rgba in self._traces:
+            self._polyline(scene, points[[*kept[kept < k], k]], rgba)
         self._draw_ghost(scene, k)
         if self.contacts:
             self._draw_contacts(scene, k)
@@ -351,8 +371,8 @@ class RunView:
         scene.ngeom += 1
         return geom
 
-    def _polyline(self, scene: mujoco.MjvScene, points: np.ndarray, key: str) -> None:
-        rgba = _rgba(key)
+    def _polyline(self, scene: mujoco.MjvScene, points: np.ndarray, rgba: np.ndarray
+                  ) -> None:
         line = mujoco.mjtGeom.mjGEOM_LINE
         for a, b in itertools.pairwise(points):
             geom = self._new_geom(scene)
@@ -363,8 +383,7 @@ class RunView:
     def _draw_ghost(self, scene: mujoco.MjvScene, k: int) -> None:
         g, z, rgba = self._ghost, self.recording.robot.wheel_radius, _rgba("ghost")
         ends = []
-        for (size, offset), (xs, ys, ths) in zip(
-                self._boxes, (("x", "y", "theta"), ("x0", "y0", "theta0")), strict=True):
+        for (size, offset), (xs, ys, ths) in zip(self._boxes, self._poses, strict=True):
             x, y, theta = g[xs][k], g[ys][k], g[ths][k]
             c, s = math.cos(theta), math.sin(theta)
             pos = np.array([x + c * offset[0] - s * offset[1],
@@ -374,15 +393,16 @@ class RunView:
                                 rgba)
             geom.castshadow = False
             ends.append(np.array([x, y, z]))
-        geom = self._new_geom(scene)
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _ZERO, _ZERO, _EYE, rgba)
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, self._link_width, *ends)
-        geom.castshadow = False
+        for a, b in itertools.pairwise(ends):  # the links: P to Q_0, Q_0 to Q_1, ...
+            geom = self._new_geom(scene)
+            mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, _ZERO, _ZERO, _EYE, rgba)
+            mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, self._link_width, a, b)
+            geom.castshadow = False
 
     def _draw_contacts(self, scene: mujoco.MjvScene, k: int) -> None:
         d = self.recording.data
         size = np.full(3, self._marker)
-        for w, body in zip(WHEELS, self._wheels, strict=True):
+        for w, body in zip(self._wheel_names, self._wheels, strict=True):
             slip = math.hypot(d[f"lat_slip_{w}"][k], d[f"long_slip_{w}"][k])
             key = ("lifted" if d[f"load_{w}"][k] <= 0.0
                    else "slips" if slip > self.threshold else "rolls")
@@ -401,8 +421,8 @@ class RunView:
             *([self.label] if self.label else []),
             ground,
             f"t {d['t'][k]:6.2f} s   v {d['v'][k]:+.2f} m/s",
-            f"phi {math.degrees(d['phi'][k]):+6.1f} deg  beta {math.degrees(d['beta'][k]):+6.1f}"
-            " deg",
+            *(f"{phi} {math.degrees(d[phi][k]):+6.1f} deg  {beta} "
+              f"{math.degrees(d[beta][k]):+6.1f} deg" for phi, beta in self._hitches),
         ]
         if self._slip is not None:
             lines.append(f"max slip {self._slip[k]:.2g} m/s (slips > {self.threshold:.2g})")
@@ -414,19 +434,20 @@ class RunView:
         step = font.size + pad
         width = max(font.getlength(line) for line in lines)
         pixels[:step * len(lines) + pad, :int(width) + 2 * pad] //= 2  # shade under the text
-        pixels[-step - pad:] //= 2
+        pixels[-step * len(self._legend) - pad:] //= 2
         image = Image.fromarray(pixels)
         draw = ImageDraw.Draw(image)
         for i, line in enumerate(lines):
             draw.text((pad, pad + i * step), line, font=font, fill=(255, 255, 255))
-        x, y = pad, image.height - step
-        for key, label in _LEGEND if self.contacts else _LEGEND[:_CONTACT_LEGEND]:
-            colour = tuple(round(255 * c) for c in _RGBA[key][:3])
-            draw.rectangle((x, y + pad, x + font.size - 2 * pad, y + font.size - pad),
-                           fill=colour)
-            x += font.size
-            draw.text((x, y), label, font=font, fill=(255, 255, 255))
-            x += font.getlength(label) + 2 * pad
+        for row, entries in enumerate(self._legend):
+            x, y = pad, image.height - step * (len(self._legend) - row)
+            for rgba, label in entries:
+                colour = tuple(round(255 * c) for c in rgba[:3])
+                draw.rectangle((x, y + pad, x + font.size - 2 * pad, y + font.size - pad),
+                               fill=colour)
+                x += font.size
+                draw.text((x, y), label, font=font, fill=(255, 255, 255))
+                x += font.getlength(label) + 2 * pad
         return np.asarray(image)
 
 
@@ -451,48 +472,3 @@ def video_frames(views: Sequence[RunView]) -> Iterator[np.ndarray]:
             r, c = divmod(i, cols)
             out[r * h:(r + 1) * h, c * w:(c + 1) * w] = panel
         yield out
-
-
-def use_ffmpeg() -> None:
-    """Point mediapy at the system ffmpeg, or at the one imageio-ffmpeg ships."""
-    mediapy.set_ffmpeg(shutil.which("ffmpeg") or imageio_ffmpeg.get_ffmpeg_exe())
-
-
-def write_video(path: str | Path, frames: Iterable[np.ndarray], fps: float) -> np.ndarray:
-    """Encode ``frames`` (all the same size) to an H.264 MP4 at ``fps``; returns the last
-    frame. The file is written whole or not at all (a temporary name, then renamed).
-
-    Raises
-    ------
-    OSError
-        ffmpeg could not write the file (a full disk): ``filename`` is ``path``, the message
-        ffmpeg's last line; no temporary file is left.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    use_ffmpeg()
-    frames = iter(frames)
-    last = next(frames)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    try:
-        with mediapy.VideoWriter(tmp, shape=last.shape[:2], fps=fps, crf=CRF,
-                                 ffmpeg_args=["-preset", X264_PRESET]) as writer:
-            writer.add_image(last)
-            for last in frames:  # the last one is returned
-                writer.add_image(last)
-        os.replace(tmp, path)
-    except (RuntimeError, BrokenPipeError) as exc:  # mediapy's report of a failed ffmpeg
-        lines = [line for line in str(exc).splitlines() if line.strip()]
-        raise OSError(None, f"ffmpeg could not write the video: "
-                            f"{lines[-1] if lines else type(exc).__name__}", str(path)) from exc
-    finally:
-        tmp.unlink(missing_ok=True)
-    return last
-
-
-def write_image(path: str | Path, pixels: np.ndarray) -> None:
-    """Write an RGB image (H, W, 3) as PNG, atomically
-    (:func:`~ttwr_mj.jobs.files.atomic_write_bytes`)."""
-    buf = io.BytesIO()
-    Image.fromarray(pixels).save(buf, format="png")
-    atomic_write_bytes(path, buf.getvalue())

@@ -167,6 +167,25 @@ class Scenario:
         return replace(self, settings={
             **self.settings, engine: replace(self.settings_for(engine), **changes)})
 
+    def with_trailer_count(self, count: int) -> Scenario:
+        """The scenario with ``count`` trailers in all (``count`` >= 1; 1 is the robot and its
+        own trailer): its :attr:`trailers` cut to the first ``count - 1``, or extended by
+        copies of the robot's own trailer (``ttwr-mj render --trailers``, the Gymnasium
+        environment's ``trailers``).
+
+        Raises
+        ------
+        ParameterError
+            ``count`` is not an integer >= 1 (naming it).
+        """
+        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+            raise ParameterError(owner="Scenario", field="trailers", value=count,
+                                 valid="an integer >= 1 (the trailers in all, 1: the "
+                                       "robot's own)", label=self.name)
+        own = self.robot.topology.trailers[0]
+        extra = max(0, count - 1 - len(self.trailers))
+        return replace(self, trailers=(*self.trailers[:count - 1], *(replace(own),) * extra))
+
     @property
     def mujoco(self) -> MujocoSettings:
         """The settings of the MuJoCo plant (:meth:`settings_for`)."""

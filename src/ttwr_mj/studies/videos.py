@@ -25,6 +25,7 @@ import numpy as np
 
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
+from ttwr_mj.output.encode import write_video
 from ttwr_mj.output.pose import posed_recording
 from ttwr_mj.output.video import (
     Recording,
@@ -32,7 +33,6 @@ from ttwr_mj.output.video import (
     open_renderer,
     recording_of,
     video_frames,
-    write_video,
 )
 from ttwr_mj.plants.mujoco.plant import MujocoPlant
 from ttwr_mj.sim.engines import ANALYTIC, MUJOCO, get
