@@ -18,7 +18,11 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from ttwr_mj.core.errors import ParameterError  # noqa: E402
 from ttwr_mj.gym import ENV_ID  # noqa: E402
-from ttwr_mj.gym.env import IDEAL_TORQUE_LIMIT, PathTrackingEnv  # noqa: E402
+from ttwr_mj.gym.env import (  # noqa: E402
+    IDEAL_TORQUE_LIMIT,
+    PathTrackingEnv,
+    observation_names,
+)
 from ttwr_mj.sim.config import preset  # noqa: E402
 from ttwr_mj.sim.run import make_controller, run_scenario  # noqa: E402
 
@@ -113,10 +117,67 @@ def test_a_bad_action_is_refused_naming_it(kwargs, action, match):
     ({"preview": 1.0}, r"PathTrackingEnv\.preview = 1\.0 must be distances"),
     ({"torque_limit": 0.0}, r"torque_limit = 0\.0 is out of range"),
     ({"render_mode": "human"}, r"render_mode = 'human' is not one of None, 'rgb_array'"),
+    ({"trailers": 0}, r"Scenario\('cycloid'\)\.trailers = 0 is out of range: must be an integer "
+                      r">= 1 \(the trailers in all, 1: the robot's own\)"),
+    ({"trailers": 2.0}, r"Scenario\('cycloid'\)\.trailers = 2\.0 is out of range: must be an "
+                        r"integer >= 1"),
 ])
 def test_bad_arguments_are_refused_naming_them(kwargs, match):
     with pytest.raises(ParameterError, match=match):
         PathTrackingEnv(engine="analytic", scenario="cycloid", **kwargs)
+
+
+def test_a_train_on_an_engine_without_trains_is_refused_naming_it():
+    with pytest.raises(ParameterError, match=r"the tyre engine runs one trailer \(1 more "
+                                             r"given; engines with trains: analytic, mujoco\)"):
+        PathTrackingEnv(engine="tyre", scenario="cycloid", trailers=2)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_gymnasiums_checker_passes_on_a_train(engine):
+    env = gym.make(ENV_ID, engine=engine, scenario="cycloid", trailers=2)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert not [str(w.message) for w in caught
+                if not any(e in str(w.message) for e in EXPECTED_WARNINGS)]
+    assert env.observation_space.shape == (len(observation_names(3, 2)),) == (15,)
+    env.close()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_trains_observation_grows_by_three_entries_per_further_trailer(engine):
+    """A train of three: 9 + 3 (preview) + 3 x 2 entries, finite over a rollout; the reward's
+    lateral_q term sums every trailer's squared lateral error. At a reset displaced by delta
+    sideways and turned by psi, the slip-free train stands straight behind P at yaw h + psi:
+    Q_k is (k + 1) a behind P along it, so its nearest point lies on the path's tangent
+    extension before the start, with the lateral error delta - (k + 1) a sin(psi), the
+    heading error psi and phi_k = 0 (exact on the analytic plant, to rounding; MuJoCo's
+    train settles on its wheels at the reset, so there only the layout is checked)."""
+    env = PathTrackingEnv(engine=engine, scenario="cycloid", trailers=3,
+                          start_noise=(0.02, 0.05))
+    assert env.observation_space.shape == (18,)
+    names = observation_names(3, 3)
+    assert names[9:] == ("curvature_0", "curvature_1", "curvature_2", "lateral_q1",
+                         "heading_q1", "phi_1", "lateral_q2", "heading_q2", "phi_2")
+    obs, info = env.reset(seed=4)
+    assert obs.shape == (18,) and np.isfinite(obs).all()
+    if engine == "analytic":
+        delta, psi = obs[0], obs[1]
+        a = preset("cycloid").robot.link_length
+        assert abs(delta) > 1e-3 and abs(psi) > 1e-3  # the seeded start moved it
+        for k, i in ((0, 2), (1, 12), (2, 15)):  # lateral_q, lateral_q1, lateral_q2
+            assert obs[i] == pytest.approx(delta - (k + 1) * a * math.sin(psi), abs=1e-12)
+            assert obs[i + 1] == pytest.approx(psi, abs=1e-12)
+        assert obs[14] == obs[17] == 0.0
+    sigma, dt = 0.1, preset("cycloid").control_period
+    for _ in range(50):
+        obs, reward, terminated, truncated, info = env.step(np.array([0.5, 0.5]))
+        assert np.isfinite(obs).all() and np.isfinite(reward)
+        assert not (terminated or truncated)
+    expected = -dt / sigma**2 * (obs[2] ** 2 + obs[12] ** 2 + obs[15] ** 2)
+    assert info["reward_terms"]["lateral_q"] == pytest.approx(expected, rel=1e-12)
+    assert info["observation"].x2 == env.unwrapped.plant.measure().x2  # the train's own record
 
 
 def test_the_action_space_is_bounded_and_an_action_outside_it_is_clipped():

@@ -7,8 +7,9 @@ One step is one control period of the scenario (2 ms): the action, the two wheel
 controller as the policy (on ``info["observation"]``) gives the runner's trajectory on the
 same plant (``tests/gym/test_env.py``).
 
-Observation (float64, shape (9 + len(preview),)), for P and Q's nearest points on the path
-(extended by its end tangents), with the path's heading h and the point r there:
+Observation (float64, shape (9 + len(preview) + 3 (N - 1),), N the trailers in all: 1 for
+the robot, more for a train), for P and each Q_k's nearest points on the path (extended by
+its end tangents), with the path's heading h and the point r there:
 
 ====  =========================================================================
  0    lateral error of P [m]: (P - r) . n, n the path's left normal (positive left)
@@ -23,6 +24,18 @@ Observation (float64, shape (9 + len(preview),)), for P and Q's nearest points o
  9..  curvature k [1/m] of the path ``preview`` metres ahead of P's nearest point
 ====  =========================================================================
 
+A train (N >= 2 trailers: the scenario's :attr:`~ttwr_mj.sim.scenario.Scenario.trailers`, or
+the keyword ``trailers``) appends three entries per further trailer k = 1 .. N - 1 after the
+preview, at i = 9 + len(preview) + 3 (k - 1) (:func:`observation_names` names them all):
+
+=====  ========================================================================
+ i     lateral error of Q_k [m], as entry 2 for trailer 0 (``lateral_q1`` ...)
+ i+1   heading error of trailer k [rad]: wrap(theta{k} - h(Q_k's nearest point))
+ i+2   phi_k [rad], hitch k's angle (trailer k - 1's yaw minus trailer k's)
+=====  ========================================================================
+
+so that entries 0 .. 8 and the preview keep their places whatever N.
+
 The action is the two torques, a ``Box`` [-T_max, T_max]^2: T_max is ``torque_limit`` [N m],
 by default the drives' torque limit (2.55 N m), or :data:`IDEAL_TORQUE_LIMIT` for ideal
 actuators. An action outside the box is clipped into it; one that is not two finite numbers
@@ -32,8 +45,10 @@ Reward per step, an integral over the control period dt (so that returns do not 
 the control period), with the path tolerance sigma = 0.1 m of the regimes
 (:data:`~ttwr_mj.core.regime.CRITERIA`):
 
-    r = -dt [ (e_P^2 + w_trailer e_Q^2 + w_along lag^2) / sigma^2
+    r = -dt [ (e_P^2 + w_trailer sum_k e_Qk^2 + w_along lag^2) / sigma^2
               + w_torque (T_r^2 + T_l^2) / (2 T_max^2) ]
+
+(the sum over every trailer k = 0 .. N - 1: e_Q0 = e_Q of the one-trailer robot).
 
 ``info["reward_terms"]`` holds its four terms (``lateral_p``, ``lateral_q``, ``along``,
 ``torque``, each with its sign and dt: they sum to the reward).
@@ -53,7 +68,7 @@ reset is the scenario's start).
 
 ``render_mode="rgb_array"``: :meth:`~PathTrackingEnv.render` returns the current state as
 ``ttwr-mj render`` draws it (:class:`ttwr_mj.output.video.RunView`: the MuJoCo scene
-offscreen, the path, the traces of P and Q, the slip-free ghost, the contacts coloured by
+offscreen, the path, the traces of P and each Q_k, the slip-free ghost, the contacts coloured by
 slip where the engine has contacts, the text), ``width`` x ``height`` px. The environment
 keeps the plant's sample of every step (:meth:`~ttwr_mj.plants.base.Plant.sample`, which
 changes no state); on MuJoCo the frame is the plant's live state, on any other engine (the
@@ -75,6 +90,7 @@ from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import Progress
 from ttwr_mj.core.regime import CRITERIA
+from ttwr_mj.core.topology import hitch_names, pose_names
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.output import video
 from ttwr_mj.output.pose import Poser
@@ -90,6 +106,8 @@ PREVIEW = (0.25, 0.5, 1.0)
 #: Names of the observation vector's entries before the curvature preview.
 OBSERVATION_NAMES = ("lateral_p", "heading_p", "lateral_q", "heading_q", "v", "omega", "phi",
                      "along_lag", "v_target")
+#: Names of the entries of each further trailer k of a train, after the preview (k appended).
+TRAILER_NAMES = ("lateral_q", "heading_q", "phi_")
 #: The action bound T_max [N m] for ideal actuators (unlimited torque sources): four times
 #: the default drives' 2.55 N m, above what the paper's controller asks at speed scale 1
 #: (at most 2.08 N m in the rolling cases of results/friction/cases.csv).
@@ -118,6 +136,11 @@ class PathTrackingEnv(gym.Env):
     torque_limit:
         T_max [N m], the bound of the action box; None: the drives' torque limit, or
         :data:`IDEAL_TORQUE_LIMIT` for ideal actuators.
+    trailers:
+        The trailers in all, N >= 1 (:meth:`~ttwr_mj.sim.scenario.Scenario.with_trailer_count`:
+        the scenario's further trailers cut to N - 1, or extended by copies of the robot's
+        own trailer); None: the scenario's (one, or its file's ``[[trailers]]``). The
+        observation grows with N (module notes).
     render_mode:
         None or ``"rgb_array"`` (:meth:`render`).
     width, height:
@@ -127,7 +150,8 @@ class PathTrackingEnv(gym.Env):
     ------
     ParameterError
         An unknown engine or render mode, a ``preview`` that is not finite distances >= 0, a
-        negative or non-finite weight or noise, a ``torque_limit`` not finite and > 0.
+        negative or non-finite weight or noise, a ``torque_limit`` not finite and > 0, a
+        ``trailers`` that is not an integer >= 1, a train on an engine without trains.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
@@ -136,8 +160,8 @@ class PathTrackingEnv(gym.Env):
                  preview: tuple[float, ...] = PREVIEW, w_trailer: float = 1.0,
                  w_along: float = 1.0, w_torque: float = 0.01,
                  start_noise: tuple[float, float] = (0.0, 0.0),
-                 torque_limit: float | None = None, render_mode: str | None = None,
-                 width: int = 640, height: int = 480) -> None:
+                 torque_limit: float | None = None, trailers: int | None = None,
+                 render_mode: str | None = None, width: int = 640, height: int = 480) -> None:
         get(engine)
         if render_mode not in (None, *self.metadata["render_modes"]):
             modes = ", ".join(map(repr, self.metadata["render_modes"]))
@@ -146,6 +170,9 @@ class PathTrackingEnv(gym.Env):
                                  valid=f"one of None, {modes}")
         self.render_mode = render_mode
         self.scenario = scenario if isinstance(scenario, Scenario) else named_scenario(scenario)
+        if trailers is not None:
+            self.scenario = self.scenario.with_trailer_count(trailers)
+        self._chain = len(self.scenario.topology.trailers)
         self.engine = engine
         self.preview = _distances(preview)
         for name, value in (("w_trailer", w_trailer), ("w_along", w_along),
@@ -170,7 +197,7 @@ class PathTrackingEnv(gym.Env):
                                  value=torque_limit, valid="a finite number > 0")
         self._torque_scale = limit
         self.action_space = spaces.Box(-limit, limit, shape=(2,), dtype=np.float64)
-        size = len(OBSERVATION_NAMES) + len(self.preview)
+        size = len(observation_names(len(self.preview), self._chain))
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self._speed = self.scenario.speed_target
         self._steps = math.ceil(self.scenario.duration / self.plant.control_period - 1e-9)
@@ -236,8 +263,9 @@ class PathTrackingEnv(gym.Env):
         vector, lag, foot = self._vector(obs)
         self._progress.update((obs.x, obs.y), foot)
         scale = -dt / CRITERIA.path_tolerance ** 2
+        lateral_q = [vector[2], *vector[len(OBSERVATION_NAMES) + len(self.preview)::3]]
         self._terms = {"lateral_p": scale * float(vector[0]) ** 2,
-                       "lateral_q": scale * w_trailer * float(vector[2]) ** 2,
+                       "lateral_q": scale * w_trailer * sum(float(e) ** 2 for e in lateral_q),
                        "along": scale * w_along * lag ** 2, "torque": torque}
         reward = sum(self._terms.values())
         lost = abs(vector[0]) > CRITERIA.path_tolerance
@@ -299,19 +327,24 @@ class PathTrackingEnv(gym.Env):
         """The observation vector of ``obs``, the along-track lag [m] and the arc length [m]
         of the path point nearest P."""
         path = self.scenario.path
-        points = np.array([[obs.x, obs.y], [obs.x0, obs.y0]])
+        poses = [(obs.x, obs.y, obs.theta), *(
+            tuple(getattr(obs, c) for c in pose_names(k)) for k in range(self._chain))]
+        points = np.array([pose[:2] for pose in poses])
         _, s_near = path.nearest(points)
         foot = path.position(s_near)
         heading = np.asarray(path.heading(s_near))
         offset = points - foot
         lateral = -np.sin(heading) * offset[:, 0] + np.cos(heading) * offset[:, 1]
-        head_err = nearest_branch(np.array([obs.theta, obs.theta0]) - heading)
+        head_err = nearest_branch(np.array([pose[2] for pose in poses]) - heading)
         v_target, _, s_target = self._speed(obs.t)
         lag = s_target - float(s_near[0])
         ahead = np.minimum(s_near[0] + np.array(self.preview), path.length)
         curvature = np.atleast_1d(path.curvature(ahead))
+        train = [(lateral[k + 1], head_err[k + 1], getattr(obs, hitch_names(k)[0]))
+                 for k in range(1, self._chain)]
         vector = np.concatenate([[lateral[0], head_err[0], lateral[1], head_err[1], obs.v,
-                                  obs.omega, obs.phi, lag, v_target], curvature])
+                                  obs.omega, obs.phi, lag, v_target], curvature,
+                                 np.ravel(train)])
         return vector.astype(np.float64), lag, float(s_near[0])
 
     def _info(self, ended: str) -> dict[str, Any]:
@@ -359,6 +392,15 @@ class PathTrackingEnv(gym.Env):
         ghost = run_scenario(self.scenario, ANALYTIC.name)
         self._view = (renderer, plant if live else Poser(plant), ghost)
         return self._view
+
+
+def observation_names(preview: int, trailers: int = 1) -> tuple[str, ...]:
+    """The names of the observation's entries, in order, with ``preview`` curvatures
+    (``curvature_0`` ...) and ``trailers`` trailers in all: :data:`OBSERVATION_NAMES`, the
+    preview, then :data:`TRAILER_NAMES` of each further trailer k (``lateral_q1``,
+    ``heading_q1``, ``phi_1``, ...)."""
+    return (*OBSERVATION_NAMES, *(f"curvature_{i}" for i in range(preview)),
+            *(f"{name}{k}" for k in range(1, trailers) for name in TRAILER_NAMES))
 
 
 def _distances(preview: Any) -> tuple[float, ...]:
