@@ -180,6 +180,25 @@ def test_a_trains_observation_grows_by_three_entries_per_further_trailer(engine)
     assert info["observation"].x2 == env.unwrapped.plant.measure().x2  # the train's own record
 
 
+@pytest.mark.render
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_train_renders_live_or_posed(engine):
+    """A frame of a train of three (MuJoCo's live chain, or the analytic run posed on it): a
+    picture, and the chain moved between two frames."""
+    scenario = replace(preset("cycloid"), t_end=0.4)  # a short ghost: a test of seconds
+    env = gym.make(ENV_ID, engine=engine, scenario=scenario, trailers=3,
+                   render_mode="rgb_array", width=64, height=48)
+    env.reset()
+    first = env.render()
+    for _ in range(100):
+        env.step(np.array([1.0, 1.0]))
+    frame = env.render()
+    env.close()
+    assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10.0  # not blank
+    assert np.abs(frame.astype(float) - first).mean() > 0.1  # it moved, the traces grew
+
+
 def test_the_action_space_is_bounded_and_an_action_outside_it_is_clipped():
     sc = replace(preset("cycloid"), actuator="ideal")
     env = gym.make(ENV_ID, engine="analytic", scenario=sc)
