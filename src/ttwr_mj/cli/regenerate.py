@@ -68,8 +68,8 @@ STEPS: dict[str, tuple[str, ...]] = {
     "video-engines": ("render", "--scenario", "cycloid", "--engine", "mujoco", "tyre",
                       "--out", "{out}/videos/engines-cycloid.mp4"),
     # a train of three trailers in all (--trailers 3: the robot's and two more) on the
-    # cycloid, MuJoCo live, the whole run (601 frames, 640x480): 108 s wall (28 s of CPU) on
-    # 2 busy cores and 0.48 MB, measured once by this command
+    # cycloid, MuJoCo live, the whole run (601 frames, 640x480): 69 to 108 s wall (28 s of
+    # CPU) on 2 busy cores and 0.48 MB, measured twice by this command
     "video-train": ("render", "--scenario", "cycloid", "--trailers", "3",
                     "--out", "{out}/trains/train-cycloid.mp4"),
     "bench": ("bench", "--out", "{out}/bench.json"),
