@@ -69,9 +69,11 @@ STEPS: dict[str, tuple[str, ...]] = {
                       "--out", "{out}/videos/engines-cycloid.mp4"),
     # a train of three trailers in all (--trailers 3: the robot's and two more) on the
     # cycloid, MuJoCo live, the whole run (601 frames, 640x480): 69 to 108 s wall (28 s of
-    # CPU) on 2 busy cores and 0.48 MB, measured twice by this command
-    "video-train": ("render", "--scenario", "cycloid", "--trailers", "3",
-                    "--out", "{out}/trains/train-cycloid.mp4"),
+    # CPU) on 2 busy cores and 0.48 MB, measured twice by this command; ideal actuators:
+    # with the drives the train's torque map asks more than their limit and the tractor is
+    # lost at about 6 s (docs/model.md, section 9)
+    "video-train": ("render", "--scenario", "cycloid", "--trailers", "3", "--actuator",
+                    "ideal", "--out", "{out}/trains/train-cycloid.mp4"),
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 
