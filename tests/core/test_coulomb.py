@@ -1,5 +1,6 @@
 """The Coulomb estimate of the onset: the Newton-Euler axle forces close on the slip-free
-dynamics, and on a steady circle they are each body's centripetal force."""
+dynamics, and on a steady circle they are each body's centripetal force; a train's, carried
+down the chain, is the one-trailer estimate at N = 1 and closes on the chain's dynamics."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ttwr_mj.core.coulomb import axle_forces, coulomb_estimate
+from ttwr_mj.core.coulomb import axle_forces, chain_estimate, chain_forces, coulomb_estimate
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import MotorParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
@@ -89,3 +90,39 @@ def test_with_saturating_motors_the_forces_come_from_the_applied_torques() -> No
     wrong = axle_forces(sc.robot, commanded)["long_tractor_right"]
     right = axle_forces(sc.robot, traj)["long_tractor_right"]
     assert np.abs(wrong - right).max() > 3.0  # [N]: axle_forces reads the applied torques
+
+
+def test_the_chain_estimate_of_one_trailer_is_the_one_trailer_estimate() -> None:
+    # The same Newton-Euler balance; the one-trailer form differentiates c(phi), g(phi) by
+    # central differences of step 1e-6 (truncation ~1e-12 relative, rounding of the quotient
+    # ~1e-16 / 1e-6 = 1e-10), the chain's in closed form: 5e-11 measured on the polynomial.
+    sc = replace(preset("polynomial"), t_end=3.0)
+    twin = run_scenario(replace(sc, record_period=sc.control_period), "analytic")
+    loads = static_loads(sc.topology)
+    one, chain = coulomb_estimate(sc.robot, twin, loads), chain_estimate(sc.topology, twin, loads)
+    assert chain.mu_required == pytest.approx(one.mu_required, rel=1e-9)
+    assert (chain.wheel, chain.time_s) == (one.wheel, one.time_s)
+    assert chain.axles["tractor"] == pytest.approx(one.mu_required, rel=1e-9)
+    old, new = axle_forces(sc.robot, twin), chain_forces(sc.topology, twin)
+    for name in ("tractor_lateral", "trailer_lateral", "long_trailer_right"):
+        np.testing.assert_allclose(new[name], old[name], rtol=0,
+                                   atol=1e-9 * np.abs(old[name]).max())
+    assert set(one.summary()) < set(chain.summary())  # plus mu_required_<body>
+
+
+def test_the_chain_forces_close_the_dynamics_of_a_train_of_three() -> None:
+    # The tractor's two unused equations carry the whole chain's forces and gear torques
+    # (F_0, tau_0 sum every trailer behind): they vanish to rounding only if every step of
+    # the recursion is right (1e-6 of the drive forces, as for one trailer).
+    sc = replace(preset("circle"), t_end=3.0)
+    sc = replace(sc, trailers=(replace(sc.robot.topology.trailers[0], link_length=0.7, mu=0.3),
+                               replace(sc.robot.topology.trailers[0], mass=9.0)))
+    twin = run_scenario(replace(sc, record_period=sc.control_period), "analytic")
+    forces = chain_forces(sc.topology, twin)
+    scale = np.abs(forces["long_tractor_right"]).max()
+    assert scale > 1.0
+    assert np.abs(forces["residual_long_n"]).max() < 1e-6 * scale
+    assert np.abs(forces["residual_yaw_nm"]).max() < 1e-6 * scale
+    assert np.abs(forces["trailer_2_lateral"]).max() > 1e-3  # the last trailer is pulled
+    estimate = chain_estimate(sc.topology, twin, static_loads(sc.topology))
+    assert set(estimate.axles) == {"tractor", "trailer", "trailer_1", "trailer_2"}

@@ -20,7 +20,8 @@ def test_the_current_version_and_the_one_before_are_read(kind: str) -> None:
     current = FORMATS[kind]
     assert check_format(kind, current, "f") == current
     assert check_format(kind, current - 1, "f") == current - 1
-    assert check_format(kind, None, "f") == 1 or current > 2
+    if current <= 2:  # a file without a version is version 1
+        assert check_format(kind, None, "f") == 1
     assert (kind, current) in CHANGES
 
 
@@ -53,9 +54,16 @@ def test_a_trajectory_says_its_formats_and_reads_back(tmp_path: Path) -> None:
                                "statuses": FORMATS["statuses"]}
     back = Trajectory.load(tmp_path)
     assert back.status is Status.TIPPED and back.meta == {"engine": "analytic"}
-    meta.pop("formats")  # a file written before formats: version 1, read as it was
+    meta.pop("formats")  # a file written before formats: statuses version 1, two back
     (tmp_path / "trajectory.json").write_text(json.dumps(meta))
-    assert Trajectory.load(tmp_path).status is Status.TIPPED
+    with pytest.raises(ConfigError, match=r"statuses format 1 .* 'jackknifed'"):
+        Trajectory.load(tmp_path)
+    # the version before reads: its 'singular' (the slip-free plants at |beta| = pi/2) is
+    # the hitch limit, 'jackknifed'
+    meta.update(formats={"trajectory": 2, "statuses": 2}, status="singular")
+    (tmp_path / "trajectory.json").write_text(json.dumps(meta))
+    assert Trajectory.load(tmp_path).status is Status.JACKKNIFED
+    assert Status("singular") is Status.JACKKNIFED
     meta["formats"] = {"trajectory": 7}
     (tmp_path / "trajectory.json").write_text(json.dumps(meta))
     with pytest.raises(ConfigError, match=r"trajectory format 7 .* newer ttwr-mj"):

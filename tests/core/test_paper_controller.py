@@ -133,7 +133,7 @@ def test_beta_reaching_pi_over_2_stops_the_run_with_a_flag_and_no_nans() -> None
     # phi grows until beta = phi / 2 reaches pi/2.
     sc = replace(preset("circle"), path=Circle(radius=0.4, laps=2.0))
     traj = run_scenario(sc)
-    assert traj.status == Status.SINGULAR
+    assert traj.status == Status.JACKKNIFED
     assert "pi/2" in traj.message
     assert len(traj) > 10
     assert all(np.isfinite(traj[c]).all() for c in traj.columns)

@@ -44,7 +44,7 @@ def test_a_batch_case_equals_the_same_case_run_alone_when_one_stops_early() -> N
     for b, a in zip(batch, alone, strict=True):
         assert_same_run(b, a)
     singular, *finished = batch
-    assert singular.status == Status.SINGULAR
+    assert singular.status == Status.JACKKNIFED
     for run in finished:
         assert run.status == Status.OK
         assert run["s"][-1] >= sc.path.length  # stopped at the end of the path ...
@@ -100,13 +100,13 @@ def test_the_batch_plant_reports_the_singularity_per_case() -> None:
     plant.reset(0.0, 0.0, 0.0, 0.2)  # beta = -1.6 rad for mu = -8: past the limit
     np.testing.assert_array_equal(plant.failed(), [True, False])
     status, message = plant.failure(0)
-    assert status == Status.SINGULAR
+    assert status == Status.JACKKNIFED
     assert "pi/2" in message
 
 
 def test_a_runge_kutta_stage_past_the_singularity_raises_singularity_error() -> None:
     # An ArithmeticError, so that the scalar plant's ``except ArithmeticError`` (which turns
-    # any arithmetic failure of a step into Status.SINGULAR) still catches it.
+    # any arithmetic failure of a step into Status.JACKKNIFED, the hitch limit) still catches it.
     assert issubclass(SingularityError, ArithmeticError)
     plant = AnalyticPlant(RobotParams(link_length=0.4, mu=0.5))
     phi = 1.01 * BETA_LIMIT / 0.5

@@ -87,13 +87,14 @@ def test_a_chain_of_three_settles_on_the_recursions_circles() -> None:
     assert plant.decode([plant.sample()]).shape == (1, len(plant.columns))
 
 
-def test_a_chain_reports_the_hitch_that_reached_the_singularity() -> None:
+def test_a_chain_reports_the_hitch_that_reached_the_hitch_limit() -> None:
     top = RobotParams(mu=0.5).topology
     top = replace(top, trailers=(*top.trailers, replace(top.trailers[0], mu=0.9)))
     plant = ChainPlant(top)
     plant.reset(0.0, 0.0, 0.0, [0.0, 1.8])
     status, message = plant.failure()
-    assert status is Status.SINGULAR and "|beta_1| = 1.6200 rad reached the singularity" in message
+    assert status is Status.JACKKNIFED
+    assert "hitch 1 (beta_1) reached the hitch limit: |beta| = 1.6200" in message
     assert plant.advance(0.1, 0.1) is None
     with pytest.raises(ParameterError, match=r"ChainPlant\.phis = \(0\.0,\) must hold one hitch"):
         plant.reset(0.0, 0.0, 0.0, [0.0])

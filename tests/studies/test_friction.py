@@ -297,3 +297,26 @@ def test_a_run_cut_short_while_it_rolled_counts_as_slip_free() -> None:
     assert [r["slip_free"] for r in rows] == [False, True]
     [onset] = onsets(rows)
     assert onset["bracket"] == [0.05, 1.0] and onset["limit"] == "friction"
+
+
+def test_a_sweep_of_a_train_builds_n_copies_of_the_trailer_and_its_own_groups(
+        tmp_path: Path) -> None:
+    configs = friction_configs(["circle"], [0.1, 1.0], [1.0], mu=0.4, trailers=3)
+    sc = scenario_of(configs[0])
+    own = sc.robot.topology.trailers[0]
+    assert own.mu == 0.4 and sc.trailers == (own, own)  # --mu sets every trailer
+    assert len(sc.topology.trailers) == 3 and len(configs[0]["setup"]["trailers"]) == 2
+    assert configs[0]["trailers"] == 3
+    assert group_of(configs[0]) == group_of(configs[1])  # one batch, one onset
+    one = friction_configs(["circle"], [0.1], [1.0], mu=0.4)
+    # a sweep without --trailers keeps today's configurations (their keys and groups)
+    assert "trailers" not in one[0] and group_of(one[0]) != group_of(configs[0])
+    assert group_of(one[0])[-1] == "friction"
+    with pytest.raises(ParameterError, match=r"^sweep\.trailers = 0 .*an integer >= 1"):
+        friction_configs(["circle"], [0.1], [1.0], trailers=0)
+    file = tmp_path / "train.toml"
+    file.write_text('name = "train"\n[path]\nkind = "circle"\nradius = 2.0\n'
+                    '[speed]\nkind = "ramp_cruise"\n[[trailers]]\nlink_length = 0.5\n')
+    assert len(scenario_of(friction_configs([str(file)], [0.1], [1.0])[0]).trailers) == 1
+    with pytest.raises(ParameterError, match=r"sweep\.trailers = 2 .*own \[\[trailers\]\]"):
+        friction_configs([str(file)], [0.1], [1.0], trailers=2)

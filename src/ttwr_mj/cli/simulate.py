@@ -9,7 +9,7 @@ earlier simulate run is replaced whole, one holding other files is refused. A ru
 to last more than 500 000 control periods (until its speed target reaches the end of the
 path, e.g. with a tiny --speed-scale) says so before it starts and shows its progress.
 
-The status is a physical regime (ok, slipped, lost, stalled, incomplete, singular: exit 0)
+The status is a physical regime (ok, slipped, lost, stalled, incomplete, jackknifed, tipped: exit 0)
 or a failure (diverged: exit 1). Metrics of a run that ended short of the path's end are
 marked with the fraction of the path it covered.
 

@@ -20,6 +20,11 @@ each value, the floor keeps the scenario's friction (or --friction), and the ons
 patches'. Runs use the scenarios' drives (motor by default; --actuator ideal for the paper's
 unlimited torques).
 
+--trailers N sweeps a train (N copies of the scenario's trailer; a scenario file's
+[[trailers]] without it): every wheel of the train counts for the slip and every trailer
+against its twin's path for the regime, and the Coulomb estimate uses every wheel's load
+(``mu_required_<body>`` per axle in cases.csv's metrics; docs/model.md, section 12).
+
 Example: ttwr-mj sweep --scenario circle --friction 0.01:1.5:8 --speed-scale 1,2
 """
 
@@ -79,6 +84,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="runs from perturbed starts (1 mm, 1 mrad) of every case past "
                              "the onset: its statuses' probabilities (default %(default)s: a "
                              "difference of 0.3 detected with power 0.8)")
+    parser.add_argument("--trailers", type=int, metavar="N",
+                        help="sweep a train of N trailers: N copies of each scenario's "
+                             "trailer (--mu and --link set every one); a scenario file's "
+                             "[[trailers]] are its train without this option (default: the "
+                             "scenario's own)")
     parser.add_argument("--no-refine", action="store_true",
                         help="skip locating each onset to 2 %% in friction (extra runs "
                              "inside its bracket)")
@@ -95,7 +105,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         configs = friction_configs(args.config or args.scenario, frictions, speeds, mu=args.mu,
                                    link=args.link, t_end=args.t_end, actuator=args.actuator,
                                    patch_frictions=patch, controller=args.controller,
-                                   controller_limit=args.controller_limit)
+                                   controller_limit=args.controller_limit,
+                                   trailers=args.trailers)
         members = check_members(args.members, "--members")
         sweep = replace(FRICTION_SWEEP, batch_size=args.batch)
         folder = output_folder(args.out, RUNS / "friction", friction.FILES)

@@ -131,6 +131,31 @@ class ChainModel:
             out.append(-u * g_p)
         return out
 
+    def body_rates(self, phis: Sequence[float], v: float, omega: float, v_dot: float,
+                   omega_dot: float) -> list[tuple[float, float, float, float]]:
+        """Every trailer's (u_k [m/s], w_k [rad/s], u_k' [m/s^2], w_k' [rad/s^2]), trailer 0
+        first, under the tractor's accelerations (v', omega'): the hitch maps down the chain
+        (module notes), u_k' = c_k' phi_k' u_{k-1} + c_k u_{k-1}' and
+        w_k' = g_k' phi_k' u_{k-1} + g_k u_{k-1}' + h_k w_{k-1}', c_k', g_k' in closed form
+        (as :meth:`terms` has them)."""
+        self._check(phis)
+        out = []
+        u, w, du, dw = v, omega, v_dot, omega_dot
+        for k, phi in enumerate(phis):
+            mu, a, om, h = self.mu[k], self.a[k], self.one_minus_mu[k], self.h[k]
+            beta = mu * phi
+            sb, cb = math.sin(beta), math.cos(beta)
+            sp, cp = math.sin(phi), math.cos(phi)
+            c = (cp * cb + sp * sb) / cb
+            c_p = (mu * sp - (sp * cb - cp * sb) * cb) / (cb * cb)
+            g = sp / (a * om * cb)
+            g_p = (cp * cb + mu * sp * sb) / (a * om * cb * cb)
+            rate = (w - u * sp / (a * cb)) / om
+            u, w, du, dw = (c * u, g * u + h * w, c_p * rate * u + c * du,
+                            g_p * rate * u + g * du + h * dw)
+            out.append((u, w, du, dw))
+        return out
+
     # -- dynamics -----------------------------------------------------------------------------
     def terms(self, phis: Sequence[float], v: float, omega: float) -> tuple:
         """Mass matrix entries and velocity terms of the reduced dynamics.

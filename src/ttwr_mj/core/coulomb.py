@@ -13,15 +13,18 @@ come from the caller.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.ground import FLOOR, region_of
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import WHEELS, GroundPatch, RobotParams
+from ttwr_mj.core.topology import TRACTOR_POSE, Topology, axle_wheels, pose_names, trailer_body
 from ttwr_mj.core.trajectory import Trajectory
 
 
@@ -132,7 +135,10 @@ class CoulombEstimate:
     patches); ``mu_patches``: that of a wheel on a ground patch (None if none is driven
     over): the onset frictions of the floor and of the patches. ``floor`` and ``patches``
     give, for each, the wheel and the time [s] where it is reached and the lateral-only
-    demand on that ground (None for a ground no wheel touches).
+    demand on that ground (None for a ground no wheel touches). ``axles`` (a train's,
+    :func:`chain_estimate`; None for one trailer): the largest demand of each body's two
+    wheels, by body (``tractor``, ``trailer``, ``trailer_1``, ...), in :meth:`summary` as
+    ``mu_required_<body>``.
     """
 
     mu_required: float
@@ -146,6 +152,7 @@ class CoulombEstimate:
     mu_patches: float | None = None
     floor: GroundDemand | None = None
     patches: GroundDemand | None = None
+    axles: Mapping[str, float] | None = None
 
     def summary(self) -> dict[str, Any]:
         out = {"mu_required": self.mu_required, "mu_required_lateral": self.mu_lateral,
@@ -157,6 +164,8 @@ class CoulombEstimate:
             out[f"mu_required_{ground}_wheel"] = demand.wheel if demand else None
             out[f"mu_required_{ground}_t_s"] = demand.time_s if demand else None
             out[f"mu_required_{ground}_lateral"] = demand.mu_lateral if demand else None
+        for body, value in (self.axles or {}).items():  # a train's (chain_estimate)
+            out[f"mu_required_{body}"] = value
         return out
 
 
@@ -210,21 +219,33 @@ def coulomb_estimate(robot: RobotParams, traj: Trajectory, loads: Mapping[str, f
     """The predicted onset friction of a slip-free run: mu_required = max over the run and
     the wheels of |F_wheel| / N_wheel (:func:`wheel_demand`); below it Coulomb friction
     cannot hold the motion of Assumption 1. With ``patches`` the demand is also split by the
-    ground under each wheel (:func:`wheel_points`): ``mu_floor`` and ``mu_patches``."""
+    ground under each wheel (:func:`wheel_points`): ``mu_floor`` and ``mu_patches``. A train's
+    is :func:`chain_estimate`."""
     forces = axle_forces(robot, traj)
     total, lateral = wheel_demand(forces, loads)
-    wheel = max(total, key=lambda w: float(total[w].max()))
-    k = int(np.argmax(total[wheel]))
     turn = np.maximum(np.abs(traj["v"] * traj["omega"]),
                       np.abs(forces["v0"] * forces["omega0"]))
-    points = wheel_points(robot, traj)
-    on_patch = {w: region_of(patches, points[w]) != FLOOR for w in WHEELS}
-    floor = max(float(np.max(total[w][~on_patch[w]], initial=0.0)) for w in WHEELS)
-    patch = [float(total[w][on_patch[w]].max()) for w in WHEELS if on_patch[w].any()]
+    residual = float(max(np.abs(forces["residual_long_n"]).max(),
+                         np.abs(forces["residual_yaw_nm"]).max()))
+    return _estimate(traj, total, lateral, wheel_points(robot, traj), turn, residual, patches)
+
+
+def _estimate(traj: Trajectory, total: Mapping[str, np.ndarray],
+              lateral: Mapping[str, np.ndarray], points: Mapping[str, np.ndarray],
+              turn: np.ndarray, residual: float, patches: Sequence[GroundPatch],
+              axles: Mapping[str, float] | None = None) -> CoulombEstimate:
+    """The :class:`CoulombEstimate` of the wheels' demands ``total`` and ``lateral`` (arrays
+    (N,) by wheel, in the order of the robot's wheels) at the contact ``points``."""
+    wheels = list(total)
+    wheel = max(total, key=lambda w: float(total[w].max()))
+    k = int(np.argmax(total[wheel]))
+    on_patch = {w: region_of(patches, points[w]) != FLOOR for w in wheels}
+    floor = max(float(np.max(total[w][~on_patch[w]], initial=0.0)) for w in wheels)
+    patch = [float(total[w][on_patch[w]].max()) for w in wheels if on_patch[w].any()]
 
     def demand(where: Mapping[str, np.ndarray]) -> GroundDemand | None:
         """The largest demand of the samples ``where[wheel]`` (boolean (N,)) of each wheel."""
-        touched = [w for w in WHEELS if where[w].any()]
+        touched = [w for w in wheels if where[w].any()]
         if not touched:
             return None
         top = max(touched, key=lambda w: float(total[w][where[w]].max()))
@@ -235,10 +256,132 @@ def coulomb_estimate(robot: RobotParams, traj: Trajectory, loads: Mapping[str, f
         mu_required=float(total[wheel][k]),
         mu_lateral=float(max(x.max() for x in lateral.values())),
         wheel=wheel, time_s=float(traj["t"][k]), peak_speed_mps=float(traj["v"].max()),
-        peak_turn_rate=float(turn.max()),
-        residual=float(max(np.abs(forces["residual_long_n"]).max(),
-                           np.abs(forces["residual_yaw_nm"]).max())),
+        peak_turn_rate=float(turn.max()), residual=residual,
         mu_floor=floor, mu_patches=max(patch) if patch else None,
-        floor=demand({w: ~on_patch[w] for w in WHEELS}),
-        patches=demand(on_patch),
+        floor=demand({w: ~on_patch[w] for w in wheels}),
+        patches=demand(on_patch), axles=None if axles is None else dict(axles),
     )
+
+
+def chain_forces(topology: Topology, traj: Trajectory) -> dict[str, np.ndarray]:
+    """Horizontal contact forces [N] a train's slip-free motion ``traj`` needs at each wheel:
+    :func:`axle_forces` carried down a chain of trailers (``docs/model.md``, section 9).
+
+    Trailer k (axle midpoint Q_k, frame t_k, n_k) hangs on link k, which carries the force
+    F_k (on the body ahead at its hitch point, -F_k on trailer k at Q_k) and the gear torque
+    tau_k (on trailer k; h_k tau_k on the body ahead, h_k = -mu_k / (1 - mu_k)), and it
+    pulls link k + 1 at Q_k (F_{k+1}, h_{k+1} tau_{k+1}; zero behind the last). Its
+    accelerations are :meth:`ttwr_mj.core.chain.ChainModel.body_rates` under the forward
+    dynamics of the recorded torques. From the last trailer forward, with F_{k+1} turned into
+    trailer k's frame (theta_{k+1} = theta_k - phi_{k+1}):
+
+    - along t_k: F_k . t_k = F_{k+1} . t_k - m_k u_k' (m_k with the wheels' spin, as m_R);
+    - about Q_k: tau_k = J_k w_k' + h_{k+1} tau_{k+1};
+    - the massless link k about Q_k:
+      F_k . n_k = (sin(beta_k) F_k . t_k - tau_k / (a_k (1 - mu_k))) / cos(beta_k);
+    - along n_k: the axle's lateral force G_k = m'_k u_k w_k + F_k . n_k - F_{k+1} . n_k;
+    - its passive wheels: f_{r,l} = -I_w (u_k' +- d_k/2 w_k') / r_k^2.
+
+    The tractor is :func:`axle_forces`' step 4 with F_0, and its two unused equations are the
+    residuals. For one trailer every line is :func:`axle_forces`' (there c', g' are central
+    differences, here closed forms: they agree to 1e-9 relative,
+    ``tests/core/test_coulomb.py``).
+
+    Returns
+    -------
+    dict of arrays (N,)
+        ``<body>_lateral`` [N] of the tractor and of every trailer (``trailer``,
+        ``trailer_1``, ...; along its n), ``long_<wheel>`` [N] of every wheel, the peak
+        ``turn_rate`` max_b |u_b w_b| [m/s^2] and the two residuals.
+    """
+    model = ChainModel(topology)
+    n = len(topology.trailers)
+    hitches = [topology.hitch(k)[0] for k in range(n)]
+    applied = "T_r_applied" in traj.columns
+    torques = (traj["T_r_applied"], traj["T_l_applied"]) if applied \
+        else (traj["T_r"], traj["T_l"])
+    tractor, bodies = topology.tractor, [trailer_body(k) for k in range(n)]
+    m_tractor = tractor.mass + 2.0 * tractor.wheel.mass
+    j_tractor = tractor.yaw_inertia + 2.0 * tractor.wheel.yaw_inertia \
+        + tractor.wheel.mass * tractor.track ** 2 / 2.0
+    r, d, iw = tractor.wheel.radius, tractor.track, tractor.wheel.spin_inertia
+    rows = []
+    for i in range(len(traj)):
+        phis = [float(traj[h][i]) for h in hitches]
+        v, om = float(traj["v"][i]), float(traj["omega"][i])
+        tr, tl = float(torques[0][i]), float(torques[1][i])
+        v_dot, om_dot, _ = model.accelerations(phis, v, om, tr, tl)
+        rates = model.body_rates(phis, v, om, v_dot, om_dot)
+        ft = fn = tau = 0.0  # link k + 1's force in trailer k + 1's frame, and its torque
+        lateral, longs = [0.0] * n, [0.0] * (2 * n)
+        for k in reversed(range(n)):
+            trailer = topology.trailers[k]
+            u, w, du, dw = rates[k]
+            if k + 1 < n:  # F_{k+1} into trailer k's frame
+                p = phis[k + 1]
+                ahead_t = ft * math.cos(p) + fn * math.sin(p)
+                ahead_n = -ft * math.sin(p) + fn * math.cos(p)
+                tau_behind = model.h[k + 1] * tau
+            else:
+                ahead_t = ahead_n = tau_behind = 0.0
+            beta = trailer.mu * phis[k]
+            ft = ahead_t - model.m_trailers[k] * du
+            tau = model.j_trailers[k] * dw + tau_behind
+            fn = (math.sin(beta) * ft - tau / (trailer.link_length * (1.0 - trailer.mu))) \
+                / math.cos(beta)
+            mass = trailer.mass + 2.0 * trailer.wheel.mass
+            lateral[k] = mass * u * w + fn - ahead_n
+            wr, half = trailer.wheel, 0.5 * trailer.track
+            longs[2 * k] = -wr.spin_inertia * (du + half * dw) / wr.radius ** 2
+            longs[2 * k + 1] = -wr.spin_inertia * (du - half * dw) / wr.radius ** 2
+        p = phis[0]
+        on_t, on_n = ft * math.cos(p) + fn * math.sin(p), -ft * math.sin(p) + fn * math.cos(p)
+        f_r = (tr - iw * (v_dot + 0.5 * d * om_dot) / r) / r
+        f_l = (tl - iw * (v_dot - 0.5 * d * om_dot) / r) / r
+        turn = max(abs(v * om), *(abs(u * w) for u, w, _, _ in rates))
+        rows.append([m_tractor * v * om - on_n, *lateral, f_r, f_l, *longs, turn,
+                     m_tractor * v_dot - (f_r + f_l + on_t),
+                     j_tractor * om_dot - (0.5 * d * (f_r - f_l) - model.h[0] * tau)])
+    names = ["tractor_lateral", *(f"{b}_lateral" for b in bodies),
+             *(f"long_{w}" for w in topology.wheels()), "turn_rate", "residual_long_n",
+             "residual_yaw_nm"]
+    table = np.array(rows, dtype=float).reshape(len(traj), len(names))
+    return {name: table[:, j] for j, name in enumerate(names)}
+
+
+def chain_estimate(topology: Topology, traj: Trajectory, loads: Mapping[str, float],
+                   patches: Sequence[GroundPatch] = ()) -> CoulombEstimate:
+    """:func:`coulomb_estimate` of a train (:func:`chain_forces`): every wheel's demand
+    |F_wheel| / N_wheel, each axle's lateral force shared equally by its two wheels, N the
+    wheel's static load from ``loads`` (every wheel of the train: for the MuJoCo model
+    :func:`ttwr_mj.plants.mujoco.mjcf.static_loads` of its topology). ``axles`` gives the
+    largest demand of each body's wheels (``tractor``, ``trailer``, ``trailer_1``, ...):
+    the onset each trailer predicts."""
+    forces = chain_forces(topology, traj)
+    total, lateral = {}, {}
+    for wheel in topology.wheels():
+        body = wheel.rsplit("_", 1)[0]
+        lat = 0.5 * forces[f"{body}_lateral"]
+        lateral[wheel] = np.abs(lat) / loads[wheel]
+        total[wheel] = np.hypot(lat, forces[f"long_{wheel}"]) / loads[wheel]
+    bodies = dict.fromkeys(w.rsplit("_", 1)[0] for w in topology.wheels())
+    axles = {b: float(max(total[w].max() for w in axle_wheels(b))) for b in bodies}
+    residual = float(max(np.abs(forces["residual_long_n"]).max(),
+                         np.abs(forces["residual_yaw_nm"]).max()))
+    return _estimate(traj, total, lateral, chain_points(topology, traj), forces["turn_rate"],
+                     residual, patches, axles)
+
+
+def chain_points(topology: Topology, traj: Trajectory) -> dict[str, np.ndarray]:
+    """:func:`wheel_points` of every wheel of a train: d_b/2 to either side of each body's
+    axle midpoint (P, Q_k), across its heading."""
+    out = {}
+    bodies = [("tractor", TRACTOR_POSE, topology.tractor.track),
+              *((trailer_body(k), pose_names(k), t.track)
+                for k, t in enumerate(topology.trailers))]
+    for body, (x, y, th), track in bodies:
+        normal = np.column_stack([-np.sin(traj[th]), np.cos(traj[th])])
+        centre = np.column_stack([traj[x], traj[y]])
+        right, left = axle_wheels(body)
+        out[right], out[left] = centre - 0.5 * track * normal, centre + 0.5 * track * normal
+    return out

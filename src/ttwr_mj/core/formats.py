@@ -20,7 +20,7 @@ from ttwr_mj.core.errors import ConfigError
 __all__ = ["CHANGES", "FORMATS", "check_format"]
 
 #: The current version of each format.
-FORMATS: dict[str, int] = {"scenario": 2, "results": 2, "trajectory": 2, "statuses": 2}
+FORMATS: dict[str, int] = {"scenario": 2, "results": 2, "trajectory": 2, "statuses": 3}
 
 #: (format, version) -> what that version changed from the one before.
 CHANGES: dict[tuple[str, int], str] = {
@@ -31,6 +31,9 @@ CHANGES: dict[tuple[str, int], str] = {
                        "in place of patches, and its settings no longer hold the friction",
     ("statuses", 2): "'tipped' (tipped over, reared up or flew: a physical regime) is no "
                      "longer 'diverged'",
+    ("statuses", 3): "'jackknifed' (a hitch reached |beta_k| = pi/2, the end of its steering "
+                     "range, on any engine; the message names the hitch) replaces 'singular' "
+                     "(the same limit, on the slip-free plants only), which reads as it",
 }
 
 

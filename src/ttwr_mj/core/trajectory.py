@@ -56,7 +56,9 @@ class Status(enum.StrEnum):
     LOST = "lost"  # the tractor left the path by more than the path tolerance
     STALLED = "stalled"  # ended at t_end short of the path's end, no longer moving
     INCOMPLETE = "incomplete"  # ended at t_end short of the path's end, still moving
-    SINGULAR = "singular"  # |beta| reached pi/2, the singularity of the slip-free model
+    JACKKNIFED = "jackknifed"  # a hitch reached the end of its steering range, |beta_k| =
+    #                            pi/2: the trailer's axle along its link, the train folded;
+    #                            the message names the hitch (ttwr_mj.core.regime.HITCH_LIMIT)
     TIPPED = "tipped"  # a body tipped over, or the robot reared up or left the ground
     #                    (MuJoCo): physics the planar models do not describe, a result
     DIVERGED = "diverged"  # numerical failure: non-finite state, MuJoCo warning, a body
@@ -64,10 +66,16 @@ class Status(enum.StrEnum):
     ERROR = "error"  # an exception in the run
     TIMEOUT = "timeout"  # the run exceeded its wall-clock budget
 
+    @classmethod
+    def _missing_(cls, value: object) -> Status | None:
+        """Version 2 of the status set (``docs/migrations.md``): its ``singular`` (|beta|
+        reached pi/2 on a slip-free plant) is the hitch limit, ``jackknifed``."""
+        return cls.JACKKNIFED if value == "singular" else None
 
-#: Statuses that are results of the physics (of the slip-free model, for ``singular``).
+
+#: Statuses that are results of the physics.
 REGIMES = frozenset({Status.OK, Status.SLIPPED, Status.LOST, Status.STALLED,
-                     Status.INCOMPLETE, Status.TIPPED, Status.SINGULAR})
+                     Status.INCOMPLETE, Status.TIPPED, Status.JACKKNIFED})
 #: Statuses of a run that failed: its numbers describe no physical regime.
 FAILURES = frozenset({Status.DIVERGED, Status.ERROR, Status.TIMEOUT})
 

@@ -24,7 +24,7 @@ Without ``resume`` every case runs (files are overwritten). With ``resume`` a ca
 valid file is skipped, unless its status is ``error`` or ``timeout`` (a failure of the run's
 execution: an exception, a lost worker, the wall clock) and it has had fewer than
 ``Sweep.max_attempts`` attempts: then it runs again. The physical regimes (``ok``,
-``slipped``, ``lost``, ``stalled``, ``incomplete``, ``singular``) are results, and
+``slipped``, ``lost``, ``stalled``, ``incomplete``, ``jackknifed``) are results, and
 ``diverged`` (a numerical failure or unphysical state) is deterministic: running such a case
 again gives the same record, so neither is retried. Missing and corrupt cases run.
 

@@ -35,6 +35,7 @@ from ttwr_mj.core.errors import ParameterError, require_positive
 from ttwr_mj.core.model import BETA_LIMIT, SingularityError, SlipFreeModel
 from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
+from ttwr_mj.core.regime import jackknifed
 from ttwr_mj.core.topology import Topology
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
 from ttwr_mj.plants.base import FlatState
@@ -123,7 +124,7 @@ class AnalyticPlant(FlatState):
             return None
         return self._integrate(
             lambda st: rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h),
-            Status.SINGULAR)
+            Status.JACKKNIFED)
 
     def _check(self) -> None:
         phi, v = self.state[3], self.state[4]
@@ -132,13 +133,8 @@ class AnalyticPlant(FlatState):
         elif -self.model.hitch_rate(phi, v) * self._h > RK4_STABILITY:
             self._failure = (Status.DIVERGED, stiff_message(
                 self.t, -self.model.hitch_rate(phi, v) * self._h))
-        elif abs(self.model.mu * self.state[3]) >= BETA_LIMIT:
-            beta = self.model.mu * self.state[3]
-            self._failure = (
-                Status.SINGULAR,
-                f"t = {self.t:.4f} s: |beta| = {abs(beta):.4f} rad reached the singularity "
-                f"pi/2 of the slip-free model (cos beta = {math.cos(beta):.2e})",
-            )
+        else:
+            self._failure = jackknifed(self.t, [self.model.mu * self.state[3]])
 
     def decode(self, samples: Sequence[list[float]]) -> np.ndarray:
         return _rows(self.model, np.asarray(samples, dtype=float).reshape(len(samples), 8))
@@ -164,11 +160,12 @@ class BatchAnalyticPlant:
 
     Notes
     -----
-    A case is singular when |beta| = |mu phi| reaches ``BETA_LIMIT`` at any Runge-Kutta stage
-    of a period (that period is then not committed, as in the scalar plant) or after it; it
-    has diverged when its state is not finite. Where the scalar plant gets a math domain
-    error from a non-finite stage and calls it singular, numpy gives NaN and the case is
-    called diverged.
+    A case is ``jackknifed`` when |beta| = |mu phi| reaches ``BETA_LIMIT`` (the hitch limit,
+    :data:`~ttwr_mj.core.regime.HITCH_LIMIT`) at any Runge-Kutta stage of a period (that
+    period is then not committed, as in the scalar plant) or after it; it has diverged when
+    its state is not finite. Where the scalar plant gets a math domain error from a
+    non-finite stage and calls it jackknifed, numpy gives NaN and the case is called
+    diverged.
     """
 
     columns = STATE_COLUMNS
@@ -235,7 +232,7 @@ class BatchAnalyticPlant:
         stage_singular = moving & singular
         commit = moving & ~singular
         for i in np.flatnonzero(stage_singular):
-            self._fail(int(i), Status.SINGULAR,
+            self._fail(int(i), Status.JACKKNIFED,
                        f"t = {self._t[i]:.4f} s: beta reached the singularity pi/2")
         self.state = [np.where(commit, new, old) for new, old in zip(st, self.state, strict=True)]
         self._t = np.where(commit, self._t + self.control_period, self._t)
@@ -258,10 +255,7 @@ class BatchAnalyticPlant:
         for i in np.flatnonzero(cases & finite & (stiffness > RK4_STABILITY)):
             self._fail(int(i), Status.DIVERGED, stiff_message(self._t[i], stiffness[i]))
         for i in np.flatnonzero(cases & singular):
-            b = float(beta[i])
-            self._fail(int(i), Status.SINGULAR,
-                       f"t = {self._t[i]:.4f} s: |beta| = {abs(b):.4f} rad reached the "
-                       f"singularity pi/2 of the slip-free model (cos beta = {math.cos(b):.2e})")
+            self._fail(int(i), *jackknifed(float(self._t[i]), [float(beta[i])]))
 
     def failed(self) -> np.ndarray:
         return self._failed.copy()
@@ -384,7 +378,7 @@ class ChainPlant(FlatState):
             return None
         return self._integrate(
             lambda st: rk4_step(lambda x: self._rhs(x, torque_right, torque_left), st, self._h),
-            Status.SINGULAR)
+            Status.JACKKNIFED)
 
     def _check(self) -> None:
         n, st = self.model.n, self.state
@@ -392,12 +386,10 @@ class ChainPlant(FlatState):
         if not all(math.isfinite(c) for c in st):
             self._failure = (Status.DIVERGED, f"t = {self.t:.4f} s: non-finite state {st}")
             return
-        for k, (mu, phi) in enumerate(zip(self.model.mu, phis, strict=True)):
-            if abs(mu * phi) >= BETA_LIMIT:
-                self._failure = (
-                    Status.SINGULAR, f"t = {self.t:.4f} s: |beta_{k}| = {abs(mu * phi):.4f} "
-                    "rad reached the singularity pi/2 of the slip-free model")
-                return
+        self._failure = jackknifed(self.t, [mu * phi for mu, phi
+                                            in zip(self.model.mu, phis, strict=True)])
+        if self._failure is not None:
+            return
         stiffness = max(-rate * self._h for rate in self.model.hitch_rates(phis, v, om))
         if stiffness > RK4_STABILITY:
             self._failure = (Status.DIVERGED, stiff_message(self.t, stiffness))

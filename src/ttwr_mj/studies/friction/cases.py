@@ -27,11 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from ttwr_mj.core.coulomb import CoulombEstimate, coulomb_estimate
+from ttwr_mj.core.coulomb import CoulombEstimate, chain_estimate, coulomb_estimate
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, cross_track, deviation
-from ttwr_mj.core.params import WHEELS
+from ttwr_mj.core.params import WHEELS, RobotParams
 from ttwr_mj.core.regime import slip_summary
+from ttwr_mj.core.topology import Trailer
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, deadline
 from ttwr_mj.sim.config import named_scenario
@@ -56,9 +57,11 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
                   patch_friction: float | None = None, controller: str | None = None,
                   controller_limit: float | None = None,
                   settings: Mapping[str, Any] | None = None,
-                  engine: str = MUJOCO.name) -> Scenario:
+                  engine: str = MUJOCO.name, trailers: int | None = None) -> Scenario:
     """The preset ``scenario`` (or the scenario file of that path, ``*.toml``) with the
-    friction (None: the scenario's), speed scale and the given overrides; ``patch_friction``
+    friction (None: the scenario's), speed scale and the given overrides; ``trailers`` N
+    makes the robot a train of N copies of its trailer (:func:`train`; None: the scenario's
+    own, a file's ``[[trailers]]`` included); ``patch_friction``
     replaces the friction of every ground patch, ``controller`` (``--controller``,
     :func:`~ttwr_mj.sim.loader.from_spec`) the scenario's controller, and
     ``controller_limit`` (``--controller-limit``) limits each call of a user's controller.
@@ -70,6 +73,7 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
     ParameterError
         Unknown scenario, friction below MuJoCo's smallest, speed scale not > 0, mu >= 1,
         link <= 0, t_end <= 0, an unknown actuator, a patch friction without patches, a
+        train count below 1 or given for a file with its own ``[[trailers]]``, a
         robot the engine cannot run (:func:`~ttwr_mj.sim.engines.check_scenario`), an engine
         without contacts or a setting that is not the engine's.
     ConfigError
@@ -82,6 +86,8 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
     if link is not None:
         robot = replace(robot, link_length=link)
     changes: dict[str, Any] = {"robot": robot, "speed_scale": speed_scale}
+    if trailers is not None:
+        changes["trailers"] = train(sc, robot, trailers)
     plant = get_engine(engine)
     if not plant.capabilities.contacts or plant.settings_type is None:
         raise ParameterError(f"engine = {engine!r} is out of range: a friction sweep runs on "
@@ -110,12 +116,34 @@ def case_scenario(scenario: str, friction: float | None, speed_scale: float, *,
     return check_scenario(replace(sc, **changes), engine)
 
 
+def train(scenario: Scenario, robot: RobotParams, count: int) -> tuple[Trailer, ...]:
+    """The further trailers of a train of ``count`` trailers: ``count`` - 1 copies of
+    ``robot``'s own trailer (``--trailers``).
+
+    Raises
+    ------
+    ParameterError
+        ``count`` not an integer >= 1, or ``scenario`` has trailers of its own (a scenario
+        file's ``[[trailers]]``: its train is the file's).
+    """
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError(owner="sweep", field="trailers", value=count,
+                             valid="an integer >= 1")
+    if scenario.trailers:
+        raise ParameterError(
+            f"is given for scenario {scenario.name!r}, whose file has its own [[trailers]] "
+            f"({len(scenario.trailers) + 1} trailers): give one or the other", owner="sweep",
+            field="trailers", value=count, valid="no --trailers for this scenario")
+    return (robot.topology.trailers[0],) * (count - 1)
+
+
 def friction_configs(
     scenarios: Sequence[str], frictions: Sequence[float] | None, speed_scales: Sequence[float],
     *, mu: float | None = None, link: float | None = None, t_end: float | None = None,
     actuator: str | None = None, patch_frictions: Sequence[float] | None = None,
     controller: str | None = None, controller_limit: float | None = None,
     settings: Mapping[str, Any] | None = None, engine: str | None = None,
+    trailers: int | None = None,
 ) -> list[dict[str, Any]]:
     """One configuration per (scenario, speed scale, friction[, patch friction]),
     scenario-major. ``frictions`` None keeps each scenario's floor friction (a patch-friction
@@ -126,7 +154,8 @@ def friction_configs(
     description of the case's scenario (:meth:`Scenario.describe`): the case's identity for
     the sweep runner; with ``controller`` (:func:`case_scenario`) also ``controller``, its
     resolved source, and with ``controller_limit`` also that; with ``engine`` (default
-    MuJoCo) also ``engine``, and ``settings`` are that engine's.
+    MuJoCo) also ``engine``, and ``settings`` are that engine's; with ``trailers`` (a train
+    of N copies of the scenario's trailer, :func:`train`) also ``trailers``.
 
     Raises
     ------
@@ -156,6 +185,7 @@ def friction_configs(
                                        actuator=actuator, patch_friction=pf,
                                        controller=controller,
                                        controller_limit=controller_limit, settings=settings,
+                                       trailers=trailers,
                                        **({"engine": engine} if engine else {}))
                     user = {} if controller is None else {"controller": (
                         "paper" if sc.controller_class is None
@@ -171,6 +201,7 @@ def friction_configs(
                         "setup": json.loads(json.dumps(sc.describe())), **user,
                         **({"settings": dict(settings)} if settings else {}),
                         **({"engine": engine} if engine else {}),
+                        **({"trailers": trailers} if trailers is not None else {}),
                     })
     return configs
 
@@ -205,7 +236,8 @@ def scenario_of(config: Mapping[str, Any], check: bool = True) -> Scenario:
                        controller=config.get("controller"),
                        controller_limit=config.get("controller_limit"),
                        settings=config.get("settings"),
-                       engine=config.get("engine", MUJOCO.name))
+                       engine=config.get("engine", MUJOCO.name),
+                       trailers=config.get("trailers"))
     if check and json.loads(json.dumps(sc.describe())) != config["setup"]:
         raise ParameterError(f"the {config['scenario']!r} preset differs from the one the "
                              "sweep was planned with: plan the sweep again")
@@ -220,10 +252,10 @@ def swept_value(config: Mapping[str, Any]) -> float:
 def group_of(config: Mapping[str, Any]) -> tuple:
     """Cases that differ only in the swept friction run as one batch (and form one group of
     the onset): :data:`GROUP_FIELDS`, the friction not swept, what is swept and the engine
-    where the configuration names one."""
+    and the train's trailer count where the configuration names them."""
     other = "patch_friction" if config["swept"] == "friction" else "friction"
-    engine = (config["engine"],) if "engine" in config else ()
-    return (*(config.get(k) for k in GROUP_FIELDS), config[other], config["swept"], *engine)
+    named = tuple(config[k] for k in ("engine", "trailers") if k in config)
+    return (*(config.get(k) for k in GROUP_FIELDS), config[other], config["swept"], *named)
 
 
 def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
@@ -239,8 +271,9 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     first = scenarios[0]
     engine = get_engine(configs[0].get("engine", MUJOCO.name))
     twin = run_scenario(replace(first, record_period=first.control_period), ANALYTIC.name)
-    estimate = coulomb_estimate(first.robot, twin, engine.static_loads(first),
-                                first.ground.patches)
+    loads = engine.static_loads(first)
+    estimate = chain_estimate(first.topology, twin, loads, first.ground.patches) \
+        if first.trailers else coulomb_estimate(first.robot, twin, loads, first.ground.patches)
     unit_floor = math.nan if engine.slip_floor is None else engine.slip_floor(first)
     floor = unit_floor * estimate.peak_turn_rate
     offsets = [perturbation(case_identity(c), c["member"], c.get("perturbation_scale", 1.0))

@@ -27,7 +27,7 @@ def _axis_label(rows: Sequence[Mapping[str, Any]]) -> str:
 
 #: Statuses of a run that stopped early, on a failure or at the singularity: its slip and
 #: deviation describe the part before it stopped, not a whole run.
-STOPPED = FAILURES | {Status.SINGULAR, Status.TIPPED}
+STOPPED = FAILURES | {Status.JACKKNIFED, Status.TIPPED}
 
 
 def _by_speed(rows: Sequence[Mapping[str, Any]], scenario: str) -> dict[float, list]:
@@ -85,7 +85,7 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
     ax_slip.legend(fontsize=8, loc="best")
     ax_slip.set_title(f"{scenario}: solid = measured onset, dashed = Coulomb estimate, "
                       f"dotted = {ONSET_SLIP_FACTOR:g} x floor;\nx along the top = stopped "
-                      "early (failed or singular: its slip is not comparable, so not drawn)",
+                      "early (failed or jackknifed: its slip is not comparable, so not drawn)",
                       fontsize=9)
     return fig
 

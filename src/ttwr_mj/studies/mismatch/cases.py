@@ -67,7 +67,7 @@ FINISHED = frozenset({Status.OK, Status.SLIPPED, Status.INCOMPLETE})
 
 def finished(status: str | Status) -> bool:
     """Whether a run with ``status`` finished on the path (:data:`FINISHED`); any other run
-    (lost, stalled, diverged, singular, an error or a timeout) counts as a failure of the
+    (lost, stalled, diverged, jackknifed, an error or a timeout) counts as a failure of the
     controller or of the run."""
     return Status(status) in FINISHED
 

@@ -58,7 +58,7 @@ COLUMNS = {"analytic": ("analytic", "ideal"), "mujoco": ("mujoco", "ideal"),
 ENGINES = tuple(COLUMNS)
 #: Statuses whose runs give no numbers to judge a claim by: the failures, and a stop at the
 #: slip-free model's singularity. The physical regimes (lost, slipped, ...) are results.
-NO_RESULT = frozenset({*FAILURES, Status.SINGULAR})
+NO_RESULT = frozenset({*FAILURES, Status.JACKKNIFED})
 #: mu of the trailer paths of Fig. 5 (a = 0.2 m) and Fig. 6 (a = 0.4 m).
 FIG5_MU = (0.0, 0.8, -4.0, -8.0)
 FIG6_MU = (0.0, 0.8, -4.0, -5.6)
