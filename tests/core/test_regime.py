@@ -1,5 +1,5 @@
 """Stories of the statuses that describe the regime (core/regime.py): a run is judged rolled,
-slipped, lost, stalled or incomplete by the stated criteria, a failure keeps its status, a
+slipped, lost, stalled, incomplete or jackknifed by the stated criteria, a failure keeps its status, a
 run that ended early says how much of the path it covered, and the criteria are recorded."""
 
 from __future__ import annotations
@@ -10,7 +10,16 @@ import pytest
 from ttwr_mj.core.curves import Circle, WaypointSpline
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import WHEELS
-from ttwr_mj.core.regime import CRITERIA, Criteria, covered_path, judge, slip_summary
+from ttwr_mj.core.regime import (
+    CRITERIA,
+    HITCH_LIMIT,
+    Criteria,
+    contact_wheels,
+    covered_path,
+    jackknifed_hitch,
+    judge,
+    slip_summary,
+)
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Status, Trajectory
 
 LINE = WaypointSpline(points=[[0.0, 0.0], [5.0, 0.0], [10.0, 0.0]])
@@ -147,3 +156,35 @@ def test_the_path_tolerance_is_measured_against_the_path_and_its_end_tangents():
 def test_bad_criteria_are_refused(kwargs, message):
     with pytest.raises(ParameterError, match=message):
         Criteria(**kwargs)
+
+
+def test_a_hitch_at_its_limit_is_jackknifed_unless_the_robot_left_the_path_first():
+    x = np.linspace(0.0, 10.0, 101)
+    t = np.linspace(0, 10, 101)
+    beta = np.where(t >= 6.0, HITCH_LIMIT, 0.5)  # the hitch reaches its limit at t = 6 s
+    on = _run(x, np.zeros(101), t)
+    on.data["beta"] = beta
+    tr = judge(LINE, on)
+    assert tr.status is Status.JACKKNIFED and jackknifed_hitch(tr) == 0
+    assert tr.message.startswith("t = 6.0000 s: hitch 0 (beta) reached the hitch limit")
+    assert tr.meta["regime"]["hitch_limit"] == {"hitch": 0, "sample": 60, "t_s": 6.0,
+                                                "left_path_t_s": None}
+    assert not covered_path(tr)
+    # P 0.5 m off the line from t = 3 s: lost first, and lost it stays
+    off = _run(x, np.where(t >= 3.0, 0.5, 0.0), t)
+    off.data["beta"] = beta
+    tr = judge(LINE, off)
+    assert tr.status is Status.LOST and jackknifed_hitch(tr) is None
+    assert tr.meta["regime"]["hitch_limit"]["left_path_t_s"] == 3.0
+    # a run that never reaches it has no record of it (today's summaries, key for key)
+    assert "hitch_limit" not in judge(LINE, _run(x, np.zeros(101), t)).meta["regime"]
+
+
+def test_every_wheel_of_a_train_counts_for_the_slip():
+    x = np.linspace(0.0, 10.0, 101)
+    run = _run(x, np.zeros(101), np.linspace(0, 10, 101), slip=5e-4)
+    for w in ("trailer_1_right", "trailer_1_left"):  # the second trailer's wheels slide
+        run.data.update({f"lat_slip_{w}": np.full(101, 0.05), f"long_slip_{w}": np.zeros(101),
+                         f"load_{w}": np.full(101, 30.0), f"slip_power_{w}": np.zeros(101)})
+    assert contact_wheels(run) == [*WHEELS, "trailer_1_right", "trailer_1_left"]
+    assert judge(LINE, run).status is Status.SLIPPED

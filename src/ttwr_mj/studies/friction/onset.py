@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -202,7 +203,7 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     geometric mean when both exist, else None; ``predicted`` the Coulomb demand of the
     wheels on the swept ground (``mu_required_floor`` or ``mu_required_patches``), with the
     wheel, the time and the lateral-only demand on that ground; ``ratio`` = measured /
-    predicted.
+    predicted; for a train ``predicted_axles``, the estimate of each axle (:func:`_axles`).
     """
     out = []
     for group in _groups(rows).values():
@@ -231,8 +232,18 @@ def onsets(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             "peak_speed_mps": first["peak_speed_mps"], "floor_mps": first["floor_mps"],
             "floor_predicted_mps": first["floor_predicted_mps"],
             "frictions": [swept_value(r) for r in group],
+            **_axles(first),
         })
     return out
+
+
+def _axles(row: Mapping[str, Any]) -> dict[str, Any]:
+    """A train's Coulomb estimate per axle, ``{"predicted_axles": {body: mu}}``
+    (:func:`ttwr_mj.core.coulomb.chain_estimate`: ``mu_required_tractor``,
+    ``mu_required_trailer``, ``mu_required_trailer_1``, ...); empty for one trailer."""
+    axles = {k.removeprefix("mu_required_"): v for k, v in row.items()
+             if re.fullmatch(r"mu_required_(tractor|trailer(_\d+)?)", k)}
+    return {"predicted_axles": axles} if axles else {}
 
 
 def _bracket(group: Sequence[Mapping[str, Any]]) -> tuple[float | None, float | None]:
