@@ -1,6 +1,7 @@
 """Stories of the statuses that describe the regime (core/regime.py): a run is judged rolled,
-slipped, lost, stalled, incomplete or jackknifed by the stated criteria, a failure keeps its status, a
-run that ended early says how much of the path it covered, and the criteria are recorded."""
+slipped, lost, stalled, incomplete or jackknifed by the stated criteria, a failure keeps its
+status, a run that ended early says how much of the path it covered, and the criteria are
+recorded."""
 
 from __future__ import annotations
 
