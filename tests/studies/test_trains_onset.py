@@ -15,7 +15,8 @@ from ttwr_mj.studies.trains.onset import HIGH, LOW, QUICK, measure
 def test_the_quick_run_writes_the_onsets_of_each_train(tmp_path: Path) -> None:
     record = measure(tmp_path, quick=True, workers=1)
     assert json.loads((tmp_path / "onset.json").read_text()) == json.loads(json.dumps(record))
-    assert Image.open(tmp_path / "onset.png").size[0] > 400
+    with Image.open(tmp_path / "onset.png") as image:
+        assert image.size[0] > 400
     cases = record["cases"]
     assert [(c["scenario"], c["trailers"]) for c in cases] == [
         (p, n) for p in QUICK["presets"] for n in QUICK["trains"]]

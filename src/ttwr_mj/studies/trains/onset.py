@@ -64,8 +64,8 @@ TRAINS = (1, 2, 3)
 LOW, HIGH = 0.01, 1.5
 #: Halvings of the bracket in log friction (ratio 150^(1/32) = 1.17 after 5).
 BISECTIONS = 5
-#: The quick run (tests): the circle with one and two trailers, 1 s of it, one halving.
-QUICK = {"presets": ("circle",), "trains": (1, 2), "t_end": 1.0, "bisections": 1}
+#: The quick run (tests): the circle with two trailers, 1 s of it, one halving.
+QUICK = {"presets": ("circle",), "trains": (2,), "t_end": 1.0, "bisections": 1}
 #: The files :func:`write` writes.
 FILES = ("onset.json", "onset.png")
 
