@@ -61,8 +61,8 @@ def test_a_batch_keeps_only_the_samples_it_recorded() -> None:
     trajs = run_batch([sc, replace(sc, robot=replace(sc.robot, mu=0.4))])
     samples = max(len(tr) for tr in trajs)
     assert 1024 < samples < 2000  # past the recorder's first block: it grew
-    store = trajs[0]["t"].base  # the recorder's block the trajectories are views of
-    assert store is not None and store.shape[2] <= 2 * max(samples, 1024)  # not 10^7 a case
+    store = trajs[0]["t"].base  # the recorder's block of the case its trajectory views
+    assert store is not None and store.shape[1] <= 2 * max(samples, 1024)  # not 10^7
 
 
 MEMORY = """

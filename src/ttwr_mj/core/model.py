@@ -77,6 +77,10 @@ class SlipFreeModel:
         self.d = d
         self._derive()
 
+    #: The parameters a :meth:`batch` model holds as arrays over its cases.
+    BATCHED = ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu", "one_minus_mu",
+               "h", "r", "d")
+
     def _derive(self) -> None:
         """Products of the parameters that the per-step formulas use (floats or arrays)."""
         self.a_one_minus_mu = self.a * self.one_minus_mu  # a (1 - mu) [m]
@@ -89,11 +93,19 @@ class SlipFreeModel:
         first of them; :meth:`circle_steady_state`, :meth:`S` and :meth:`F` are scalar-only."""
         models = [cls(r) for r in robots]
         out = cls(robots[0])
-        for name in ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu",
-                     "one_minus_mu", "h", "r", "d"):
+        for name in cls.BATCHED:
             setattr(out, name, np.array([getattr(m, name) for m in models]))
         out._derive()
         return out
+
+    def put(self, case: int, robot: RobotParams) -> None:
+        """Give case ``case`` of this :meth:`batch` model the parameters of ``robot`` (a slot
+        of a batch refilled with another case): the values :meth:`batch` of that robot
+        holds, bit for bit."""
+        one = type(self)(robot)
+        for name in self.BATCHED:
+            getattr(self, name)[case] = getattr(one, name)
+        self._derive()
 
     # -- kinematics ---------------------------------------------------------------------------
     def trailer_pose(

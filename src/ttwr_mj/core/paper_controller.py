@@ -187,6 +187,12 @@ class PaperController:
 
     vectorised = True
 
+    #: The per-case state of a run (reset by :meth:`reset`, per slot by :meth:`restart`):
+    #: e(0), the odometry drift and its rate, the anti-windup's paused time, flags, held
+    #: integral and last omega~.
+    _STATE = ("_e0", "_s_offset", "_d_s", "_paused", "_hold_clock", "_hold_surface", "_held",
+              "_w_prev")
+
     def __init__(
         self, model: SlipFreeModel, path: Curve, speed: SpeedProfile, params: PaperGains,
         *, target: str = "dynamic", disturbance: str = "none", horizon: float = 30.0,
@@ -235,6 +241,50 @@ class PaperController:
         self._hold_surface: Any = False  # the steering channel saturated at the last call
         self._held: Any = 0.0  # omega~' integrated while the steering channel saturated
         self._w_prev: Any = 0.0  # omega~ at the last call
+        self._fresh: Any = True  # the cases not called since they (re)started
+        self._restarts: list[int] = []  # slots to restart at the next call
+        self._references: dict[float, tuple[float, float, float, float]] = {}  # by t
+
+    def restart(self, slot: int, scenario: Any = None) -> None:
+        """Start the case in slot ``slot`` of a batch anew, as :meth:`reset` starts every
+        case, the other slots' runs going on: a batch that refills its slots
+        (:func:`ttwr_mj.sim.loop.run_batch_closed_loop`) calls it as it loads the slot's
+        next case; its observations then carry one time per slot (``t`` an array) and every
+        term of time is evaluated per case. With a :meth:`SlipFreeModel.batch` model the
+        torque map of the slot becomes that of ``scenario.robot``."""
+        self._restarts.append(slot)
+        if isinstance(self.model.mu, np.ndarray):
+            self.model.put(slot, scenario.robot)
+
+    def _start(self, t: np.ndarray) -> None:
+        """Per-case state arrays for the times ``t`` of a batch with a clock per slot, with
+        the pending restarts applied (their cases fresh, their state as :meth:`reset`
+        leaves it)."""
+        if not isinstance(self._fresh, np.ndarray):  # the first call: every case starts
+            for name in self._STATE:
+                setattr(self, name, np.broadcast_to(getattr(self, name), t.shape).copy())
+            self._fresh = np.ones(t.shape, dtype=bool)
+            self._t_prev = t
+        slots = self._restarts
+        self._restarts = []
+        for name in self._STATE:
+            getattr(self, name)[slots] = 0.0
+        self._fresh[slots] = True
+        self._t_prev = np.where(self._fresh, t, self._t_prev)
+
+    def _reference_at(self, t: np.ndarray) -> tuple[Any, Any, Any, Any]:
+        """(v~, dv~/dt, s~, b[1]) at each case's own time ``t``: the scalar
+        :meth:`SpeedProfile.__call__` and :meth:`Preview.at` of each time (every case passes
+        through the same times, so each is evaluated once and kept)."""
+        known = self._references
+        rows = []
+        for x in t.tolist():
+            row = known.get(x)
+            if row is None:
+                row = known[x] = (*self.speed(x), self._preview_at(x))
+            rows.append(row)
+        v, dv, st, b = zip(*rows, strict=True)
+        return np.array(v), np.array(dv), np.array(st), np.array(b)
 
     def _reference(self, tau: Any) -> tuple[Any, Any, Any, Any]:
         """(v~, dv~/dt, s~, b[1]) at the reference time ``tau`` (a float, or one per case)."""
@@ -265,9 +315,14 @@ class PaperController:
             self._vectorised = isinstance(v, np.ndarray)
             self._started = True
             self._t_prev = t
+        clocks = isinstance(t, np.ndarray)  # a batch whose slots have clocks of their own
+        if clocks:
+            self._start(t)
         if self._anti_windup:  # the reference clock stops while the speed channel saturates
             self._paused = self._paused + (t - self._t_prev) * self._hold_clock
             vt, dvt, st, preview = self._reference(t - self._paused)
+        elif clocks:
+            vt, dvt, st, preview = self._reference_at(t)
         else:
             vt, dvt, st = self.speed(t)
             preview = self._preview_at(t)
@@ -284,7 +339,10 @@ class PaperController:
             self._d_s, d_v = 5.0 * ds_err, 10.5 * dv_err
             accel = h1 + d_v
         else:  # d2
-            self._d_s, d_v = 0.2 * math.sin(t), 0.4 * math.cos(t)
+            sin, cos = ((np.array([math.sin(x) for x in t.tolist()]),
+                         np.array([math.cos(x) for x in t.tolist()])) if clocks
+                        else (math.sin(t), math.cos(t)))
+            self._d_s, d_v = 0.2 * sin, 0.4 * cos
             accel = h1 + d_v
         # Yaw-rate target and its derivative (Eq. 17/36 dynamic, Eq. 35 static).
         if self._dynamic:
@@ -296,7 +354,11 @@ class PaperController:
             w_t = k * vt
             dw_t = dk * vt * vt + k * dvt
         e = omega - w_t
-        if first:
+        if clocks:  # the cases that start now (below, as on the first call)
+            fresh, self._fresh = self._fresh, np.zeros(t.shape, dtype=bool)
+            self._e0 = np.where(fresh, e, self._e0)
+            self._w_prev = np.where(fresh, w_t, self._w_prev)
+        elif first:
             self._e0 = e  # S(omega(0)) = 0: the sliding surface starts through the initial state
             self._w_prev = w_t
         # S(omega) of Eq. 26 with omega~(0) := omega(0) is zeta (e - e0); zeta > 0, so its

@@ -37,7 +37,7 @@ from ttwr_mj.core.motor import Envelope, wheel_spins
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.topology import Topology
 from ttwr_mj.core.trajectory import BASE_COLUMNS, SPIN_COLUMNS, Status
-from ttwr_mj.plants.base import FlatState
+from ttwr_mj.plants.base import FlatState, check_slots
 
 #: |lambda h| beyond which classical Runge-Kutta diverges on a decaying mode (the stability
 #: region of RK4 meets the negative real axis at -2.785): a numerical failure, not physics.
@@ -169,6 +169,9 @@ class BatchAnalyticPlant:
         Runge-Kutta steps per control period.
     motor:
         The drives of every case, or None for ideal torque sources.
+    slots:
+        Cases stepped at once (default all): slot i starts with case i, and :meth:`load`
+        puts any case of ``robots`` into a slot.
 
     Notes
     -----
@@ -182,14 +185,16 @@ class BatchAnalyticPlant:
     columns = STATE_COLUMNS
 
     def __init__(self, robots: Sequence[RobotParams], control_period: float = 1e-3,
-                 substeps: int = 1, motor: MotorParams | None = None) -> None:
+                 substeps: int = 1, motor: MotorParams | None = None,
+                 slots: int | None = None) -> None:
         if len(robots) < 1:
             raise ParameterError("BatchAnalyticPlant.robots must hold at least one robot")
         self.motor = motor
         self._envelope = None if motor is None else Envelope(motor)
         self.robots = tuple(robots)
-        self.size = len(self.robots)
-        self.model = SlipFreeModel.batch(list(self.robots))
+        self.size = check_slots("BatchAnalyticPlant", slots, len(self.robots))
+        self.model = SlipFreeModel.batch(list(self.robots[:self.size]))
+        self._case = list(range(self.size))  # the case in each slot
         self.control_period = require_positive("BatchAnalyticPlant", "control_period",
                                                control_period)
         if isinstance(substeps, bool) or not isinstance(substeps, int) or substeps < 1:
@@ -204,18 +209,37 @@ class BatchAnalyticPlant:
         n = self.size
         zero = np.zeros(n)
         self.clock = 0.0
-        self._t = zero.copy()  # per-case time [s]: frozen cases keep theirs
+        self._own_clocks = False  # the slots share the clock until one is loaded
+        self._t = zero.copy()  # per-slot time [s]: frozen cases keep theirs
         self.state = [np.broadcast_to(np.asarray(c, dtype=float), (n,)).copy()
                       for c in (x, y, theta, phi)] + [zero.copy(), zero.copy(), zero.copy()]
         self._failed = np.zeros(n, dtype=bool)
         self._failures: dict[int, tuple[Status, str]] = {}
         self._check(np.ones(n, dtype=bool))
 
+    def load(self, slot: int, case: int, x: float, y: float, theta: float, phi: float
+             ) -> None:
+        """Put case ``case`` (of ``robots``) at rest into slot ``slot``, as :meth:`reset`
+        places it: its clock at 0, its failure cleared; the other slots are untouched."""
+        if self._case[slot] != case:
+            self.model.put(slot, self.robots[case])
+            self._case[slot] = case
+        self._own_clocks = True
+        self._t[slot] = 0.0
+        for column, value in zip(self.state, (x, y, theta, phi, 0.0, 0.0, 0.0), strict=True):
+            column[slot] = value
+        self._failed[slot] = False
+        self._failures.pop(slot, None)
+        one = np.zeros(self.size, dtype=bool)
+        one[slot] = True
+        self._check(one)
+
     def measure(self) -> Observation:
         x, y, th, phi, v, om, s = self.state
         x0, y0, th0 = self.model.trailer_pose(x, y, th, phi, np)
-        return Observation(self.clock, s, v, om, phi, self.model.mu * phi, x, y, th, x0, y0,
-                           th0, self.path)
+        t = self._t.copy() if self._own_clocks else self.clock
+        return Observation(t, s, v, om, phi, self.model.mu * phi, x, y, th, x0, y0, th0,
+                           self.path)
 
     def _rhs(self, st: list[np.ndarray], tr: np.ndarray, tl: np.ndarray,
              singular: np.ndarray) -> list[np.ndarray]:
@@ -289,6 +313,7 @@ class BatchAnalyticPlant:
         return _rows(self.model, samples)
 
     def meta(self, case: int) -> dict[str, Any]:
+        """Everything needed to reproduce case ``case`` (of ``robots``) on its own."""
         return {
             "engine": "analytic",
             "robot": self.robots[case].to_dict(),

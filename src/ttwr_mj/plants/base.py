@@ -24,6 +24,7 @@ import numpy as np
 
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
+from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import MotorParams, RobotParams
 from ttwr_mj.core.trajectory import Status
 
@@ -96,15 +97,19 @@ class Plant(Protocol):
 
 
 class BatchPlant(Protocol):
-    """N simulated TTWRs advanced together, one control period at a time.
+    """Simulated TTWRs advanced together in N slots, one control period at a time.
 
-    All cases share one clock and one control period; a case that has failed (or that the
-    runner has frozen) keeps its state. Arrays are of shape (N,) unless stated.
+    The plant is built for K >= N cases (its ``robots`` and the like); slot i starts with
+    case i, and :meth:`load` puts any case into a slot (slot refill: the runner loads the
+    next case into a slot whose case has ended). The slots share the control period; after
+    :meth:`reset` they share one clock, after a :meth:`load` each has its own. A case that
+    has failed (or that the runner has frozen) keeps its state. Arrays are of shape (N,)
+    unless stated.
 
     Attributes
     ----------
     size:
-        The number of cases N.
+        The number of slots N.
     motor:
         The drives of every case (:attr:`Plant.motor`), or None.
     control_period:
@@ -122,13 +127,22 @@ class BatchPlant(Protocol):
     columns: tuple[str, ...]
 
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
-        """Place every robot at rest: P at (x, y) [m], yaw theta, hitch angle phi [rad]
-        (floats for all cases or arrays (N,))."""
+        """Place the robot of every slot at rest: P at (x, y) [m], yaw theta, hitch angle
+        phi [rad] (floats for all slots or arrays (N,)); the slots share the clock, at 0."""
+        ...
+
+    def load(self, slot: int, case: int, x: float, y: float, theta: float, phi: float
+             ) -> None:
+        """Put case ``case`` (0 .. K - 1) into slot ``slot`` at rest as :meth:`reset` places
+        it, its own clock at 0 and its failure cleared (a case whose start fails, as in
+        :meth:`reset`, starts failed); the other slots keep their state and clocks."""
         ...
 
     def measure(self) -> Observation:
-        """The :class:`~ttwr_mj.core.contract.Observation` of every case: ``t`` [s] of the
-        active cases (a float), the other fields but ``path`` arrays (N,)."""
+        """The :class:`~ttwr_mj.core.contract.Observation` of every slot: ``t`` [s] the
+        shared clock of the active cases (a float) after :meth:`reset`, each slot's own
+        clock (an array (N,), a new one each call) once a case was loaded; the other fields
+        but ``path`` arrays (N,)."""
         ...
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
@@ -139,31 +153,46 @@ class BatchPlant(Protocol):
         ...
 
     def failed(self) -> np.ndarray:
-        """Boolean mask of the cases that have failed (a failed case stays failed)."""
+        """Boolean mask (N,) of the slots whose case has failed (it stays failed until
+        another case is loaded into its slot)."""
         ...
 
     def failure(self, case: int) -> tuple[Status, str] | None:
-        """None while case ``case`` is valid, else its status and a message."""
+        """None while the case in slot ``case`` is valid, else its status and a message."""
         ...
 
     def recordable(self) -> np.ndarray:
-        """Mask (N,) of the cases whose current state is one of their run (finite, not reset
-        by the engine): :meth:`Plant.recordable` per case."""
+        """Mask (N,) of the slots whose current state is one of their case's run (finite,
+        not reset by the engine): :meth:`Plant.recordable` per slot."""
         ...
 
     def sample(self) -> np.ndarray:
-        """The current sample of every case in the plant's raw form, shape (N, K): a new
+        """The current sample of every slot in the plant's raw form, shape (N, M): a new
         array, cheap to take. :meth:`decode` turns it into rows."""
         ...
 
     def decode(self, samples: np.ndarray) -> np.ndarray:
-        """Rows (..., N, len(columns)) from samples (..., N, K) of :meth:`sample`, stacked
-        along any leading axes (the runner decodes many control periods in one call)."""
+        """Rows (..., N, len(columns)) from samples (..., N, M) of :meth:`sample`, stacked
+        along any leading axes (the runner decodes many control periods in one call), with
+        the constants of the cases in the slots now: decode a slot's samples before another
+        case is loaded into it."""
         ...
 
     def meta(self, case: int) -> dict[str, Any]:
-        """Everything needed to reproduce case ``case`` on its own."""
+        """Everything needed to reproduce case ``case`` (0 .. K - 1, once it has been in a
+        slot) on its own."""
         ...
+
+
+def check_slots(owner: str, slots: int | None, cases: int) -> int:
+    """The slots of a batched plant of ``cases`` cases: ``slots`` (an integer in [1,
+    cases]), or all the cases for None; else ParameterError."""
+    if slots is None:
+        return cases
+    if isinstance(slots, bool) or not isinstance(slots, int) or not 1 <= slots <= cases:
+        raise ParameterError("must be an integer in [1, the number of cases]", owner=owner,
+                             field="slots", value=slots, valid=f"1 .. {cases}")
+    return slots
 
 
 class FlatState:

@@ -58,8 +58,9 @@ class Engine:
     """A registered plant (see the module docstring).
 
     ``make(scenario)`` returns a :class:`~ttwr_mj.plants.base.Plant` for a checked scenario,
-    ``make_batch(scenarios, nthread=, deadline=)`` a :class:`~ttwr_mj.plants.base.BatchPlant`
-    with one case per scenario (None: not batched); ``check(scenario)`` raises
+    ``make_batch(scenarios, nthread=, deadline=, slots=)`` a
+    :class:`~ttwr_mj.plants.base.BatchPlant` of the scenarios' cases on ``slots`` slots
+    (None: one per case; None for ``make_batch``: not batched); ``check(scenario)`` raises
     ParameterError for a scenario the engine cannot run (None: it can run any);
     ``per_case`` names the fields of its settings that may differ between the cases of one
     batch (besides the robot, the initial hitch angle and the ground's frictions); ``title``
@@ -158,15 +159,16 @@ def make_plant(scenario: Scenario, name: str) -> Plant:
 
 
 def make_batch(scenarios: Sequence[Scenario], name: str, *, nthread: int = 1,
-               deadline: float | None = None) -> BatchPlant:
-    """The batched plant of the engine ``name``, one case per (checked) scenario; an engine
-    that is not batched raises ParameterError."""
+               deadline: float | None = None, slots: int | None = None) -> BatchPlant:
+    """The batched plant of the engine ``name``, one case per (checked) scenario, on
+    ``slots`` slots (None: one per case); an engine that is not batched raises
+    ParameterError."""
     engine = get(name)
     if engine.make_batch is None:
         raise ParameterError(f"engine = {name!r} has no batched plant")
     for sc in scenarios:
         check_scenario(sc, name)
-    return engine.make_batch(scenarios, nthread=nthread, deadline=deadline)
+    return engine.make_batch(scenarios, nthread=nthread, deadline=deadline, slots=slots)
 
 
 # ------------------------------------------------------------------------------ analytic
@@ -176,12 +178,13 @@ def _analytic(scenario: Scenario) -> Plant:
 
 
 def _analytic_batch(scenarios: Sequence[Scenario], *, nthread: int,
-                    deadline: float | None) -> BatchPlant:
+                    deadline: float | None, slots: int | None) -> BatchPlant:
     """The vectorised slip-free plant (numpy on one thread: ``nthread`` and ``deadline``
     do not apply)."""
     first = scenarios[0]
     return BatchAnalyticPlant([sc.robot for sc in scenarios],
-                              control_period=first.control_period, motor=first.drive)
+                              control_period=first.control_period, motor=first.drive,
+                              slots=slots)
 
 
 # -------------------------------------------------------------------------------- mujoco
@@ -218,13 +221,13 @@ def _mujoco(scenario: Scenario) -> Plant:
 
 
 def _mujoco_batch(scenarios: Sequence[Scenario], *, nthread: int,
-                  deadline: float | None) -> BatchPlant:
+                  deadline: float | None, slots: int | None) -> BatchPlant:
     from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
 
     return BatchMujocoPlant([sc.robot for sc in scenarios],
                             [sc.settings_for(MUJOCO.name) for sc in scenarios],
                             nthread=nthread, deadline=deadline, motor=scenarios[0].drive,
-                            grounds=[sc.ground for sc in scenarios])
+                            grounds=[sc.ground for sc in scenarios], slots=slots)
 
 
 ANALYTIC = register(Engine(
@@ -258,7 +261,7 @@ def _tyre(scenario: Scenario) -> Plant:
 
 
 def _tyre_batch(scenarios: Sequence[Scenario], *, nthread: int,
-                deadline: float | None) -> BatchPlant:
+                deadline: float | None, slots: int | None) -> BatchPlant:
     """The vectorised tyre plant (numpy on one thread: ``nthread`` and ``deadline`` do not
     apply); its Runge-Kutta substeps are the most any case needs (``docs/tyre.md``,
     "Integration")."""
@@ -267,7 +270,8 @@ def _tyre_batch(scenarios: Sequence[Scenario], *, nthread: int,
                                  [sc.settings_for(TYRE.name) for sc in scenarios],
                                  control_period=first.control_period, motor=first.drive,
                                  patches=[sc.ground.patches for sc in scenarios],
-                                 friction=[sc.ground.friction for sc in scenarios])
+                                 friction=[sc.ground.friction for sc in scenarios],
+                                 slots=slots)
 
 
 TYRE = register(Engine(

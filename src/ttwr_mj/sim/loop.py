@@ -21,6 +21,7 @@ motor at the row's wheel spin rates; equal to the commanded ones with ideal actu
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -164,29 +165,36 @@ def run_closed_loop(
 
 
 class _Recorder:
-    """Per-case sample tables in one block (columns, cases, samples) that grows as samples
-    come, up to ``limit`` samples a case, so that memory follows the simulated time, not the
-    time limit.
+    """Each case's sample table (columns, samples), grown as its samples come, up to
+    ``limit`` samples a case, so that memory follows the simulated time, not the time limit.
 
-    Samples are kept raw (:meth:`BatchPlant.sample`) and decoded ``chunk`` control periods at
-    a time, so that the per-period cost of recording is one copy of the raw sample.
+    Samples of the batch's slots are kept raw (:meth:`BatchPlant.sample`) and decoded
+    ``chunk`` control periods at a time, so that the per-period cost of recording is one copy
+    of the raw sample; each slot's rows go to the table of the case in it
+    (:meth:`assign`, which decodes what is pending first: decoding reads the slot's case).
     """
 
-    #: Samples per case of the first block (10 s at the 10 ms record period).
+    #: Samples of a case's first block (10 s at the 10 ms record period).
     FIRST = 1024
 
     def __init__(self, plant: BatchPlant, cases: int, limit: int, chunk: int = 64) -> None:
         self.plant = plant
         self.columns = [*plant.columns, "T_r", "T_l"]
         self.limit = limit
-        self.store = np.empty((len(self.columns), cases, min(self.FIRST, limit)))
-        self.count = np.zeros(cases, dtype=int)
+        self.tables: list[np.ndarray | None] = [None] * cases
+        self.count = [0] * cases
+        self.case_of = list(range(min(plant.size, cases)))  # the case in each slot
         self.chunk = chunk
         self._pending: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
 
+    def assign(self, slot: int, case: int) -> None:
+        """Record slot ``slot``'s samples from now on as case ``case``'s."""
+        self.flush()
+        self.case_of[slot] = case
+
     def add(self, mask: np.ndarray, sample: np.ndarray, tr: np.ndarray,
             tl: np.ndarray) -> None:
-        """Record ``sample`` (N, K) with torques (N,) for the cases where ``mask`` is true."""
+        """Record ``sample`` (N, M) with torques (N,) for the slots where ``mask`` is true."""
         self._pending.append((mask.copy(), sample, np.array(tr, dtype=float),
                               np.array(tl, dtype=float)))
         if len(self._pending) >= self.chunk:
@@ -200,42 +208,48 @@ class _Recorder:
         self._pending = []
         table = np.concatenate([self.plant.decode(samples), tr[..., None], tl[..., None]],
                                axis=-1)  # (periods, N, columns)
-        added = masks.sum(axis=0)
-        need = int((self.count + added).max())
-        if need > self.store.shape[2]:  # double the block (amortised O(1) per sample)
-            size = min(max(need, 2 * self.store.shape[2]), self.limit)
-            grown = np.empty((*self.store.shape[:2], size))
-            grown[:, :, :self.store.shape[2]] = self.store
-            self.store = grown
-        at = self.count + np.cumsum(masks, axis=0) - 1  # slot of each recorded sample
-        period, case = np.nonzero(masks)
-        self.store[:, case, at[period, case]] = table[period, case].T
-        self.count += added
+        for slot in np.flatnonzero(masks.any(axis=0)).tolist():
+            rows = table[masks[:, slot], slot].T  # (columns, samples)
+            case = self.case_of[slot]
+            have, store = self.count[case], self.tables[case]
+            need = have + rows.shape[1]
+            if store is None or need > store.shape[1]:  # double it (amortised O(1) a sample)
+                size = min(max(need, self.FIRST, 2 * (0 if store is None else store.shape[1])),
+                           self.limit)
+                grown = np.empty((len(self.columns), size))
+                if store is not None:
+                    grown[:, :have] = store[:, :have]
+                store = self.tables[case] = grown
+            store[:, have:need] = rows
+            self.count[case] = need
 
     def data(self, case: int) -> dict[str, np.ndarray]:
         self.flush()
-        k = self.count[case]
-        return {name: self.store[c, case, :k] for c, name in enumerate(self.columns)}
+        store, k = self.tables[case], self.count[case]
+        if store is None:
+            store = np.empty((len(self.columns), 0))
+        return {name: store[c, :k] for c, name in enumerate(self.columns)}
 
 
 class _CaseByCase:
-    """Torques of the N cases of a batch: one call of a vectorised controller on the
-    observation of arrays, or one call per active case of its own scalar controller.
+    """Torques of the N slots of a batch: one call of a vectorised controller on the
+    observation of arrays, or one call per active slot of the scalar controller of the case
+    in it.
 
-    ``__call__(obs, active)`` returns (T_r, T_l, failures): arrays (N,) and a dict of the
-    cases whose controller raised or returned anything but two torques (shape (N,) each for
-    a vectorised one), ``{case: message}``; their torques are NaN. A non-finite torque is
+    ``__call__(obs, active, case_of)`` returns (T_r, T_l, failures): arrays (N,) and a dict of
+    the slots whose controller raised or returned anything but two torques (shape (N,) each
+    for a vectorised one), ``{slot: message}``; their torques are NaN. A non-finite torque is
     left in the arrays (the runner flags it as ``diverged``).
     """
 
     def __init__(self, controller: TorqueController | Sequence[TorqueController],
-                 n: int) -> None:
-        self.n = n
-        self.shape = (n,)
+                 cases: int, slots: int) -> None:
+        self.n = slots
+        self.shape = (slots,)
         if isinstance(controller, Sequence):
-            if len(controller) != n:
+            if len(controller) != cases:
                 raise ParameterError(f"run_batch_closed_loop: {len(controller)} controllers "
-                                     f"for {n} cases")
+                                     f"for {cases} cases")
             self.cases: list[TorqueController] | None = list(controller)
         else:
             if not getattr(controller, "vectorised", False):
@@ -245,9 +259,13 @@ class _CaseByCase:
             self.cases = None
         self.controller = controller
 
+    def of(self, case: int) -> Any:
+        """The controller of case ``case`` (the vectorised one for every case)."""
+        return self.controller if self.cases is None else self.cases[case]
+
     def reset(self, scenarios: Sequence[Scenario]) -> dict[int, str]:
-        """Reset each controller for its case's scenario (a vectorised one for the first);
-        the failures, as from :meth:`__call__`."""
+        """Reset each controller for its case's scenario, case i in slot i (a vectorised one
+        for the first); the failures, as from :meth:`__call__`."""
         if self.cases is None:
             failed = _reset(self.controller, scenarios[0])
             return {} if failed is None else dict.fromkeys(range(self.n), failed)
@@ -258,16 +276,29 @@ class _CaseByCase:
                 out[i] = failed
         return out
 
-    def __call__(self, obs: Observation, active: np.ndarray
+    def start(self, slot: int, case: int, scenario: Scenario) -> str | None:
+        """Start case ``case`` in slot ``slot``: its own controller reset for its scenario,
+        or the vectorised one restarted in the slot (``restart(slot, scenario)``); the
+        failure message if it raised, else None."""
+        if self.cases is not None:
+            return _reset(self.cases[case], scenario)
+        try:
+            self.controller.restart(slot, scenario)
+        except Exception as exc:  # a user's controller: the case is flagged, never a traceback
+            return _raised(self.controller, 0.0, exc, f" in restart({slot}, scenario):")
+        return None
+
+    def __call__(self, obs: Observation, active: np.ndarray, case_of: Sequence[int]
                  ) -> tuple[np.ndarray, np.ndarray, dict[int, str]]:
         if self.cases is None:
             return self._vectorised(obs, active)
         right, left = np.zeros(self.n), np.zeros(self.n)
         failures = {}
         rows = list(zip(*(np.asarray(a).tolist() for a in obs[1:12]), strict=True))
-        t, path = float(obs.t), obs.path
+        times = obs.t.tolist() if isinstance(obs.t, np.ndarray) else [float(obs.t)] * self.n
+        path = obs.path
         for i in np.flatnonzero(active).tolist():
-            ctrl = self.cases[i]
+            ctrl, t = self.cases[case_of[i]], times[i]
             try:
                 result = ctrl(tuple.__new__(Observation, (t, *rows[i], path)))
             except Exception as exc:  # a user's controller: flagged, never a traceback
@@ -287,7 +318,7 @@ class _CaseByCase:
         try:
             result = ctrl(obs)
         except Exception as exc:
-            failed = _raised(ctrl, obs.t, exc)
+            failed = functools.partial(_raised, ctrl, exc=exc)
         else:
             try:
                 right, left = result
@@ -296,25 +327,37 @@ class _CaseByCase:
             if getattr(right, "shape", None) == self.shape \
                     and getattr(left, "shape", None) == self.shape:
                 return right, left, {}
-            failed = _malformed(ctrl, obs.t, result)
+            failed = functools.partial(_malformed, ctrl, result=result)
         nan = np.full(self.n, math.nan)
-        return nan, nan.copy(), dict.fromkeys(np.flatnonzero(active).tolist(), failed)
+        times = obs.t.tolist() if isinstance(obs.t, np.ndarray) else [obs.t] * self.n
+        return nan, nan.copy(), {i: failed(t=times[i]) for i in np.flatnonzero(active).tolist()}
 
 
 def run_batch_closed_loop(
     plant: BatchPlant, controller: TorqueController | Sequence[TorqueController],
-    scenarios: Sequence[Scenario], *, t_end: float | None = None,
+    scenarios: Sequence[Scenario], *, starts: Any = None, t_end: float | None = None,
     record_period: float | None = None, meta: Sequence[dict[str, Any]] | None = None,
 ) -> list[Trajectory]:
-    """Drive the N cases of ``plant`` until each reaches t_end [s] or the goal
-    (:func:`at_goal`) or fails; one trajectory per case.
+    """Drive the K cases of ``scenarios`` on the N slots of ``plant`` until each reaches
+    t_end [s] or the goal (:func:`at_goal`) or fails; one trajectory per case.
+
+    Without ``starts`` the plant holds the cases, case i in slot i (K = N), placed by the
+    caller (:meth:`BatchPlant.reset`); they share the clock and the observation's ``t`` is
+    a float. With ``starts`` (K, 4), each case's start (x, y, heading, phi), the runner
+    refills the slots (slot refill): it loads case k into a free slot
+    (:meth:`BatchPlant.load`) from ``starts[k]``, cases in order, so that a slot whose case
+    has ended takes the next one (at the next recorded control period, so that every slot
+    records at the same periods) and the batch never waits for its slowest case; each slot
+    has its own clock and the observation's ``t`` is an array (N,). A case's run does not
+    depend on its slot, its batch or when it was loaded (``tests/sim/test_batch_invariance.py``).
 
     ``controller`` is a vectorised controller (``vectorised = True``: called once per control
-    period on the observation of arrays, reset for ``scenarios[0]``) or a sequence of N
-    controllers, one per case (each reset for its case's scenario and called on its case's
-    scalar observation while the case runs). ``scenarios`` holds the scenario of each case;
-    they share the path (the first's is the plant's), ``t_end`` (default the first's
-    duration) and ``record_period`` (default the first's).
+    period on the observation of arrays, reset for ``scenarios[0]``; to refill it must also
+    have ``restart(slot, scenario)``, called as a case starts in a slot) or a sequence of K
+    controllers, one per case (each reset for its case's scenario as it starts and called
+    on its case's scalar observation while the case runs). The scenarios share the path
+    (the first's is the plant's), ``t_end`` (default the first's duration) and
+    ``record_period`` (default the first's).
 
     Case by case this is :func:`run_closed_loop`: samples every
     ``record_period`` (rounded to whole control periods) and at the last step; a failure, a
@@ -322,12 +365,17 @@ def run_batch_closed_loop(
     last finite sample recorded. A stopped case is frozen while the others go on; the loop
     ends when none is left. ``meta`` holds one metadata dict per case.
     """
-    n = plant.size
+    n, slots = len(scenarios), plant.size
     if meta is not None and len(meta) != n:
         raise ParameterError(f"run_batch_closed_loop: {len(meta)} meta dicts for {n} cases")
-    if len(scenarios) != n:
-        raise ParameterError(f"run_batch_closed_loop: {len(scenarios)} scenarios for {n} "
-                             "cases")
+    refill = starts is not None
+    if refill:
+        starts = np.asarray(starts, dtype=float)
+        if starts.shape != (n, 4):
+            raise ParameterError(f"run_batch_closed_loop: starts of shape {starts.shape} for "
+                                 f"{n} cases: must be ({n}, 4)")
+    elif n != slots:
+        raise ParameterError(f"run_batch_closed_loop: {n} scenarios for {slots} cases")
     first = scenarios[0]
     t_end = first.duration if t_end is None else t_end
     record_period = first.record_period if record_period is None else record_period
@@ -335,45 +383,80 @@ def run_batch_closed_loop(
     goal = first.path.position(s_end)
     n_record = max(1, round(record_period / plant.control_period))
     n_steps = math.ceil(t_end / plant.control_period - 1e-9)
-    command = _CaseByCase(controller, n)
+    command = _CaseByCase(controller, n, slots)
+    if refill and command.cases is None and not callable(getattr(controller, "restart", None)):
+        raise ParameterError(
+            f"run_batch_closed_loop: controller {controller_name(controller)} has no "
+            "restart(slot, scenario): it cannot run a batch that refills its slots")
     plant.path = first.path
     recorder = _Recorder(plant, n, n_steps // n_record + 3)
+    case_of = recorder.case_of
     status = [Status.OK] * n
     message = [""] * n
-    active = np.ones(n, dtype=bool)
+    active = np.zeros(slots, dtype=bool)
+    begun = np.zeros(slots, dtype=int)  # the control period at which each slot's case began
+    waiting = iter(range(n if refill else 0))  # the cases not yet loaded, in order
+    left = n if refill else 0  # how many
     step = 0
 
     def stop(failures: dict[int, str]) -> None:
-        """Stop the cases whose controller failed (raised, or gave no torques) at the current
-        state: their sample recorded with NaN torques, status ``error``."""
+        """Stop the slots whose controller failed (raised, or gave no torques) at the current
+        state: their sample recorded with NaN torques, their case's status ``error``."""
         if not failures:
             return
-        stopped = np.zeros(n, dtype=bool)
+        stopped = np.zeros(slots, dtype=bool)
         stopped[list(failures)] = True
-        nan = np.full(n, math.nan)
+        nan = np.full(slots, math.nan)
         recorder.add(stopped & active, plant.sample(), nan, nan)
         for i, text in failures.items():
-            status[i], message[i] = Status.ERROR, text
+            status[case_of[i]], message[case_of[i]] = Status.ERROR, text
         active[stopped] = False
 
+    def fill(broken: str | None) -> None:
+        """Load the next cases into the free slots and start their controllers (a case
+        whose controller fails to start stops at once and frees its slot again)."""
+        nonlocal left
+        for slot in np.flatnonzero(~active).tolist():
+            while left:
+                case = next(waiting)
+                left -= 1
+                recorder.assign(slot, case)
+                plant.load(slot, case, *starts[case].tolist())
+                begun[slot] = step
+                active[slot] = True
+                failed = broken or command.start(slot, case, scenarios[case])
+                if failed is None:
+                    break
+                stop({slot: failed})
+
     with np.errstate(all="ignore"):  # frozen and failing cases are detected per case below
-        obs = plant.measure()
-        stop(command.reset(scenarios))
-        running = bool(active.any())
-        while running:
-            torque_right, torque_left, failures = command(obs, active)
+        if refill:
+            broken = _reset(controller, first) if command.cases is None else None
+        else:
+            active[:] = True
+            stop(command.reset(scenarios))
+        while True:
+            if left and step % n_record == 0:
+                fill(broken)
+            if not active.any():
+                if not left:
+                    break
+                step += n_record - step % n_record  # to the next refill
+                continue
+            obs = plant.measure()
+            torque_right, torque_left, failures = command(obs, active, case_of)
             if failures:
                 stop(failures)
                 if not active.any():
-                    break
+                    step += 1
+                    continue
             s = obs.s
-            if step >= n_steps:
-                done = active.copy()
-            elif s.max() >= s_end:  # some case may be at the goal (or frozen there)
-                done = active & at_goal(goal, s, obs.x, obs.y, s_end)
+            over = active & (step - begun >= n_steps)
+            if s.max() >= s_end:  # some case may be at the goal (or frozen there)
+                done = over | (active & at_goal(goal, s, obs.x, obs.y, s_end))
             else:
-                done = None
-            ending = done is not None and bool(done.any())
+                done = over
+            ending = bool(done.any())
             if step % n_record == 0:
                 recorder.add(active, plant.sample(), torque_right, torque_left)
             elif ending:
@@ -382,26 +465,22 @@ def run_batch_closed_loop(
                 active &= ~done
             if not math.isfinite((torque_right + torque_left).sum()):  # find the cases
                 bad = active & ~(np.isfinite(torque_right) & np.isfinite(torque_left))
-                for i in np.flatnonzero(bad):
-                    status[i] = Status.DIVERGED
-                    message[i] = _non_finite(command.cases[i] if command.cases else controller,
-                                             obs.t)
+                times = np.broadcast_to(obs.t, (slots,))
+                for i in np.flatnonzero(bad).tolist():
+                    case = case_of[i]
+                    status[case] = Status.DIVERGED
+                    message[case] = _non_finite(command.of(case), times[i])
                 active &= ~bad
-                ending = True
-            if ending and not active.any():
-                break
-            plant.advance(torque_right, torque_left, active,
-                          record_next=(step + 1) % n_record == 0)
-            newly = active & plant.failed()
-            if newly.any():
-                recorder.add(newly & plant.recordable(), plant.sample(), torque_right,
-                             torque_left)
-                for i in np.flatnonzero(newly):
-                    status[i], message[i] = plant.failure(int(i))
-                active &= ~newly
-                if not active.any():
-                    break
-            obs = plant.measure()
+            if active.any():
+                plant.advance(torque_right, torque_left, active,
+                              record_next=(step + 1) % n_record == 0)
+                newly = active & plant.failed()
+                if newly.any():
+                    recorder.add(newly & plant.recordable(), plant.sample(), torque_right,
+                                 torque_left)
+                    for i in np.flatnonzero(newly).tolist():
+                        status[case_of[i]], message[case_of[i]] = plant.failure(i)
+                    active &= ~newly
             step += 1
     metas = meta or [{} for _ in range(n)]
     return [Trajectory(data=with_applied(recorder.data(i), plant.motor), meta=dict(metas[i]),

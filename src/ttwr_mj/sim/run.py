@@ -83,18 +83,21 @@ def run_scenario(
 
 
 def batch_controller(scenario: Scenario, robots: Sequence[RobotParams],
-                     controller_robot: RobotParams | None = None
+                     controller_robot: RobotParams | None = None, slots: int | None = None
                      ) -> TorqueController | list[TorqueController]:
     """The controller of a batch of ``scenario`` with one case per robot: the paper's on
     arrays (the torque map of each case's robot, :meth:`SlipFreeModel.batch`, or of
     ``controller_robot`` for every case; the scenario's path, speed target and gains),
-    one instance of a user's vectorised class, or one instance per case of any other."""
+    one instance of a user's vectorised class, or one instance per case of any other.
+    ``slots``: the slots of a batch that refills them (default one per robot): the
+    paper's torque map then holds the first ``slots`` robots' and takes each case's robot
+    as it starts in a slot (:meth:`PaperController.restart`)."""
     user = scenario.controller_class
     if user is not None:
         return user.build() if user.vectorised else [user.build() for _ in robots]
     if controller_robot is not None:
         return make_controller(scenario, SlipFreeModel(controller_robot))
-    return make_controller(scenario, SlipFreeModel.batch(list(robots)))
+    return make_controller(scenario, SlipFreeModel.batch(list(robots[:slots])))
 
 
 def _seen(scenarios: Sequence[Scenario], controller_robot: RobotParams | None
@@ -128,7 +131,7 @@ def run_batch(
     scenarios: Sequence[Scenario], engine: str = "analytic", *, nthread: int = 1,
     deadline: float | None = None, meta: Callable[[int], dict[str, Any]] | None = None,
     controller_robot: RobotParams | None = None, offsets: Any = None,
-    twin: Trajectory | None = None,
+    twin: Trajectory | None = None, slots: int | None = None,
 ) -> list[Trajectory]:
     """Run the scenarios on the plant of ``engine`` as one batch; one trajectory per scenario.
 
@@ -159,6 +162,12 @@ def run_batch(
     twin:
         The slip-free twin of the runs, which their trailers are judged against
         (:func:`ttwr_mj.core.regime.judge`); default: the trailers are not judged.
+    slots:
+        Most cases stepped at once: with fewer slots than scenarios the batch has ``slots``
+        slots and refills each with the next case as its case ends (slot refill,
+        :func:`ttwr_mj.sim.loop.run_batch_closed_loop`); default (None) one slot per case.
+        The runs do not depend on it. A user's vectorised controller without
+        ``restart(slot, scenario)`` gets one slot per case.
 
     Returns
     -------
@@ -190,13 +199,21 @@ def run_batch(
         trajs = [_run_alone(sc, engine, pose, seen_sc, more)
                  for sc, pose, seen_sc, more in zip(scenarios, start, seen, extra, strict=True)]
     else:
-        plant = engines.make_batch(scenarios, engine, nthread=nthread, deadline=deadline)
+        refill = slots is not None and slots < len(scenarios)
         robots = [sc.robot for sc in scenarios]
-        controller = batch_controller(first, robots, controller_robot)
-        plant.reset(*start.T)
-        metas = [{"engine": engine, "scenario": sc.describe(), "plant": plant.meta(i),
-                  **extra[i]} for i, sc in enumerate(scenarios)]
-        trajs = run_batch_closed_loop(plant, controller, seen, meta=metas)
+        controller = batch_controller(first, robots, controller_robot,
+                                      slots=slots if refill else None)
+        if refill and not isinstance(controller, list) \
+                and not callable(getattr(controller, "restart", None)):
+            refill = False  # a vectorised controller that cannot restart one slot
+        plant = engines.make_batch(scenarios, engine, nthread=nthread, deadline=deadline,
+                                   slots=slots if refill else None)
+        if not refill:
+            plant.reset(*start.T)
+        trajs = run_batch_closed_loop(plant, controller, seen, starts=start if refill else None)
+        for i, (sc, tr) in enumerate(zip(scenarios, trajs, strict=True)):
+            tr.meta.update({"engine": engine, "scenario": sc.describe(), "plant": plant.meta(i),
+                            **extra[i]})
     return [judge(first.path, tr, twin=twin) for tr in trajs]
 
 

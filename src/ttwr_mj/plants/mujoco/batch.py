@@ -48,6 +48,7 @@ from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
 from ttwr_mj.core.trajectory import Status
+from ttwr_mj.plants.base import check_slots
 from ttwr_mj.plants.mujoco import names
 from ttwr_mj.plants.mujoco.contacts import CaseConstants, Sampler
 from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant, ground_friction, warning_message
@@ -63,7 +64,7 @@ class BatchMujocoPlant:
     Parameters
     ----------
     robots, settings:
-        One robot and one settings record per case (equal lengths N >= 1). All settings must
+        One robot and one settings record per case (equal lengths K >= 1). All settings must
         share ``timestep`` and ``control_substeps``.
     scene:
         Model file (a path or a name in ``models/``); default ``models/scene.xml``.
@@ -77,20 +78,25 @@ class BatchMujocoPlant:
     grounds:
         Each case's ground (None: the default floor, no patches); the cases must share their
         patches' geometry (the model structure), their frictions may differ.
+    slots:
+        Simulations of the batch (default one per case): slot i starts with case i, and
+        :meth:`load` puts any case into a slot (its model compiled then, set into the batch
+        with ``Batch.set_models``).
 
     Notes
     -----
     A case fails, and is frozen, on the conditions of :meth:`MujocoPlant.failure` (a MuJoCo
     warning, non-finite sensors, tipping or leaving the ground: ``LIMITS``), and with status
-    ``error`` when MuJoCo raises in its simulation. The clock ``t`` is the time of the most
-    advanced simulation, which every active case shares.
+    ``error`` when MuJoCo raises in its simulation. After :meth:`reset` the clock ``t`` is
+    the time of the most advanced simulation, which every active case shares; after a
+    :meth:`load`, each slot's own.
     """
 
     def __init__(
         self, robots: Sequence[RobotParams], settings: Sequence[MujocoSettings], *,
         scene: str | Path | None = None, nthread: int = 1, deadline: float | None = None,
         motor: MotorParams | None = None,
-        grounds: Sequence[Ground] | None = None,
+        grounds: Sequence[Ground] | None = None, slots: int | None = None,
     ) -> None:
         n = len(robots)
         if n < 1 or len(settings) != n:
@@ -106,23 +112,25 @@ class BatchMujocoPlant:
             raise ParameterError("BatchMujocoPlant: the cases must have one list of ground "
                                  "patches each, of the same geometry (only their frictions "
                                  "may differ)")
-        scene = names.DEFAULT_MODEL if scene is None else scene
-        self.size = n
+        self.scene = names.DEFAULT_MODEL if scene is None else scene
+        self.size = size = check_slots("BatchMujocoPlant", slots, n)
         self.robots = tuple(robots)
         self.settings = tuple(settings)
+        self.grounds = tuple(grounds)
         self.motor = motor
         self._limit = math.inf if motor is None else motor.torque_limit
         self.path: Curve | None = None
-        self.plants = [MujocoPlant(r, s, scene, motor, g)
-                       for r, s, g in zip(robots, settings, grounds, strict=True)]
+        self.plants = [self._plant(i) for i in range(size)]  # the plant of each slot's case
         self.models = [plant.model for plant in self.plants]
+        self._case = list(range(size))  # the case in each slot
+        self._metas = {i: plant.meta() for i, plant in enumerate(self.plants)}  # by case
         first = self.plants[0]
         self.columns = first.columns
         self.control_period = first.control_period
         self.nthread = nthread
         self.deadline = deadline
         self._nsub = settings[0].control_substeps
-        self.batch = mujoco.batch.Batch(first.model, n, nthread, persistent=True)
+        self.batch = mujoco.batch.Batch(first.model, size, nthread, persistent=True)
         self.batch.set_models(self.models)
         b = self.batch
         self._state = b.state
@@ -144,14 +152,17 @@ class BatchMujocoPlant:
                               sen.tractor_angvel + 2, sen.tractor_pos + 2,
                               sen.trailer_pos + 2, sen.tractor_pos, sen.tractor_pos + 1,
                               sen.trailer_pos, sen.trailer_pos + 1])
-        self._mu = np.array([r.mu for r in robots])
-        self._r = np.array([r.wheel_radius for r in robots])
+        self._mu = np.array([p.robot.mu for p in self.plants])
+        self._r = np.array([p.robot.wheel_radius for p in self.plants])
         self.sampler = Sampler(first.index, settings[0].wheel_shape, CaseConstants(
             self._mu, self._r, grounds[0].patches,
-            np.array([ground_friction(mod, g.patches) for mod, g in zip(self.models, grounds,
-                                                                           strict=True)])))
+            np.array([ground_friction(p.model, p.patches) for p in self.plants])))
         self._calls = 0
         self.reset(0.0, 0.0, 0.0, 0.0)
+
+    def _plant(self, case: int) -> MujocoPlant:
+        return MujocoPlant(self.robots[case], self.settings[case], self.scene, self.motor,
+                           self.grounds[case])
 
     # ------------------------------------------------------------------ BatchPlant interface
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
@@ -183,13 +194,51 @@ class BatchMujocoPlant:
         self._yaw = self._raw.copy()  # continuous yaws theta, theta0
         self._update(np.ones(n, dtype=bool))
         self._clock = float(self._time.max())
+        self._clocks: np.ndarray | None = None  # each slot's, once a case was loaded
         self._forces_current = False  # the last step ended with mj_forward (see advance)
+
+    def load(self, slot: int, case: int, x: float, y: float, theta: float, phi: float
+             ) -> None:
+        """Put case ``case`` into slot ``slot`` at rest, as :meth:`reset` places it: its
+        own plant built (its model set into the batch) and reset, its integration state
+        copied into the slot, its clock at 0, its failure cleared (or that of its settling,
+        as :meth:`reset` reports it); the other slots are untouched."""
+        if self._case[slot] != case:
+            plant = self.plants[slot] = self._plant(case)
+            self.models[slot] = plant.model
+            self.batch.set_models(self.models)
+            self._mu[slot] = plant.robot.mu
+            self._r[slot] = plant.robot.wheel_radius
+            self.sampler.constants.friction[slot] = ground_friction(plant.model, plant.patches)
+            self._case[slot] = case
+            self._metas[case] = plant.meta()
+        plant = self.plants[slot]
+        plant.reset(x, y, theta, phi)
+        row = np.empty(self._state.shape[1])
+        mujoco.mj_getState(plant.model, plant.data, row, _STATE)
+        self._state[slot] = row
+        self._failed[slot] = False
+        self._failures.pop(slot, None)
+        failure = plant.failure()
+        if failure is not None:
+            self._fail(slot, *failure)
+        self._warnings[slot] = 0
+        self._warning_count = int(self._warnings.sum())
+        self._forward(np.array([slot]))  # as reset: the contact sensors of the new state
+        self._s[slot] = 0.0
+        self._raw[:, slot] = self._yaw[:, slot] = (theta, theta - phi)
+        one = np.zeros(self.size, dtype=bool)
+        one[slot] = True
+        self._update(one)
+        self._clocks = self._time.copy()
+        self._forces_current = False
 
     def measure(self) -> Observation:
         """The :class:`~ttwr_mj.core.contract.Observation` of every case (those of
         :meth:`MujocoPlant.measure`); arrays (N,), views: do not edit."""
         x, y, x0, y0 = self._pq
-        return Observation(self._clock, self._s, self._v, self._omega, self._phi, self._beta,
+        t = self._clock if self._clocks is None else self._clocks
+        return Observation(t, self._s, self._v, self._omega, self._phi, self._beta,
                            x, y, self._yaw[0], x0, y0, self._yaw[1], self.path)
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
@@ -236,13 +285,16 @@ class BatchMujocoPlant:
             self._warning_count = warnings
             warned = moving & self._warnings.any(axis=1)
             for i in np.flatnonzero(warned & ~self._failed).tolist():
+                before = self._clock if self._clocks is None else float(self._clocks[i])
                 self._fail(i, Status.DIVERGED, warning_message(
-                    self._warnings[i].tolist(), self._clock))  # MuJoCo reset its clock
+                    self._warnings[i].tolist(), before))  # MuJoCo reset its clock
         if len(self._failures) > n_failed:  # their last sample: forces of the failed state
             self._forward(np.array(list(self._failures)[n_failed:]))
             self._clock = float(self._time.max())
         else:  # every case that moved is at the same time
             self._clock = float(self._time[0 if ids is None else ids[0]])
+        if self._clocks is not None:
+            self._clocks = self._time.copy()
 
     def failed(self) -> np.ndarray:
         return self._failed.copy()
@@ -277,8 +329,9 @@ class BatchMujocoPlant:
         return self.sampler.decode(samples)
 
     def meta(self, case: int) -> dict[str, Any]:
-        """The metadata of the case's own plant, and how it was batched."""
-        return {**self.plants[case].meta(),
+        """The metadata of the case's own plant, and how it was batched (``size``: the
+        slots)."""
+        return {**self._metas[case],
                 "batch": {"size": self.size, "case": case, "nthread": self.nthread}}
 
     # ------------------------------------------------------------------ internals

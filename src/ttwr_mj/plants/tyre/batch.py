@@ -25,6 +25,7 @@ from ttwr_mj.core.motor import Envelope
 from ttwr_mj.core.params import GroundPatch, MotorParams, RobotParams, require_friction
 from ttwr_mj.core.trajectory import Status
 from ttwr_mj.plants.analytic import RK4_STABILITY, rk4_step
+from ttwr_mj.plants.base import check_slots
 from ttwr_mj.plants.tyre.model import COLUMNS, STATE, Ground, TyreModel, rows
 from ttwr_mj.plants.tyre.params import TyreParams
 from ttwr_mj.plants.tyre.plant import (
@@ -43,7 +44,7 @@ class BatchTyrePlant:
     Parameters
     ----------
     robots, tyres:
-        One robot and one tyre per case (equal lengths N >= 1; the tyres of one law).
+        One robot and one tyre per case (equal lengths K >= 1; the tyres of one law).
     control_period:
         Time [s] advanced per :meth:`advance`, default 1 ms.
     substeps:
@@ -53,7 +54,11 @@ class BatchTyrePlant:
     patches:
         Each case's ground patches (None: none), of one geometry; their frictions may differ.
     friction:
-        Each case's floor friction (N,), or one for all.
+        Each case's floor friction (K,), or one for all.
+    slots:
+        Cases stepped at once (default all; :class:`~ttwr_mj.plants.base.BatchPlant`):
+        slot i starts with case i, and :meth:`load` puts any case into a slot. The
+        substeps are checked against every case, loaded or not.
     """
 
     columns = COLUMNS
@@ -62,7 +67,7 @@ class BatchTyrePlant:
                  control_period: float = 1e-3, substeps: int = 1,
                  motor: MotorParams | None = None,
                  patches: Sequence[Sequence[GroundPatch]] | None = None,
-                 friction: float | Sequence[float] = 1.0) -> None:
+                 friction: float | Sequence[float] = 1.0, slots: int | None = None) -> None:
         n = len(robots)
         if n < 1 or len(tyres) != n:
             raise ParameterError(f"BatchTyrePlant needs one tyre per robot and at least one "
@@ -76,42 +81,64 @@ class BatchTyrePlant:
         floors = np.broadcast_to(np.asarray(friction, dtype=float), (n,))
         for i, f in enumerate(floors.tolist()):
             require_friction("BatchTyrePlant", f"friction[{i}]", f)
-        self.size = n
+        self.size = check_slots("BatchTyrePlant", slots, n)
         self.robots, self.tyres = tuple(robots), tuple(tyres)
         self.patches = tuple(grounds)
         self.friction = floors.copy()
         self.motor = motor
         self._envelope = None if motor is None else Envelope(motor)
-        self.ground = Ground(grounds[0], np.array(
-            [[*(p.friction for p in g), f] for g, f in zip(grounds, floors, strict=True)]))
-        self.model = TyreModel.batch(self.robots, self.tyres)
+        self._frictions = np.array(  # every case's, (K, P + 1)
+            [[*(p.friction for p in g), f] for g, f in zip(grounds, floors, strict=True)])
+        self.rate = float(np.max(TyreModel.batch(self.robots, self.tyres).tyre_rate(
+            self._frictions.max(axis=1))))  # the stiffest tyre mode of all the cases [1/s]
+        self.ground = Ground(grounds[0], self._frictions[:self.size].copy())
+        self.model = TyreModel.batch(self.robots[:self.size], self.tyres[:self.size])
+        self._case = list(range(self.size))  # the case in each slot
         self.control_period = require_positive("BatchTyrePlant", "control_period",
                                                control_period)
         self.substeps = require_substeps("BatchTyrePlant", substeps)
         self._h = self.control_period / substeps
-        largest = self.ground.table.max(axis=1)
-        require_stable("BatchTyrePlant", float(np.max(self.model.tyre_rate(largest))),
-                       self._h, self.control_period, substeps)
+        require_stable("BatchTyrePlant", self.rate, self._h, self.control_period, substeps)
         self.path: Curve | None = None
         self.reset(0.0, 0.0, 0.0, 0.0)
 
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:
         n = self.size
         self.clock = 0.0
-        self._t = np.zeros(n)  # per-case time [s]: frozen cases keep theirs
+        self._own_clocks = False  # the slots share the clock until one is loaded
+        self._t = np.zeros(n)  # per-slot time [s]: frozen cases keep theirs
         self.state = [np.broadcast_to(np.asarray(c, dtype=float), (n,)).copy()
                       for c in (x, y, theta, phi)] + [np.zeros(n) for _ in STATE[4:]]
         self._failed = np.zeros(n, dtype=bool)
         self._failures: dict[int, tuple[Status, str]] = {}
         self._check(np.ones(n, dtype=bool))
 
+    def load(self, slot: int, case: int, x: float, y: float, theta: float, phi: float
+             ) -> None:
+        """Put case ``case`` at rest into slot ``slot``, as :meth:`reset` places it: its
+        clock at 0, its failure cleared; the other slots are untouched."""
+        if self._case[slot] != case:
+            self.model.put(slot, self.robots[case], self.tyres[case])
+            self.ground.table[slot] = self._frictions[case]
+            self._case[slot] = case
+        self._own_clocks = True
+        self._t[slot] = 0.0
+        for k, column in enumerate(self.state):
+            column[slot] = (x, y, theta, phi)[k] if k < 4 else 0.0
+        self._failed[slot] = False
+        self._failures.pop(slot, None)
+        one = np.zeros(self.size, dtype=bool)
+        one[slot] = True
+        self._check(one)
+
     def measure(self) -> Observation:
         st = self.state
         x, y, th, phi = st[:4]
         x0, y0, th0 = self.model.trailer_pose(x, y, th, phi, np)
         v = st[4] * np.cos(th) + st[5] * np.sin(th)
-        return Observation(self.clock, st[20], v, st[6], phi, self.model.mu * phi, x, y, th,
-                           x0, y0, th0, self.path)
+        t = self._t.copy() if self._own_clocks else self.clock
+        return Observation(t, st[20], v, st[6], phi, self.model.mu * phi, x, y, th, x0, y0,
+                           th0, self.path)
 
     def advance(self, torque_right: np.ndarray, torque_left: np.ndarray,
                 active: np.ndarray, record_next: bool = False) -> None:
@@ -166,6 +193,7 @@ class BatchTyrePlant:
         return rows(self.model, self.ground, samples)
 
     def meta(self, case: int) -> dict[str, Any]:
+        """Everything needed to reproduce case ``case`` on its own."""
         return {
             "engine": "tyre",
             "robot": self.robots[case].to_dict(),
@@ -185,15 +213,15 @@ def make_batch_tyre_plant(robots: Sequence[RobotParams], tyres: Sequence[TyrePar
                           control_period: float, motor: MotorParams | None = None,
                           patches: Sequence[Sequence[GroundPatch]] | None = None,
                           friction: float | Sequence[float] = 1.0,
-                          substeps: int | None = None) -> BatchTyrePlant:
-    """The batched tyre plant of N scenarios. ``substeps`` None: the fewest Runge-Kutta
-    steps that every case's stiffest tyre mode allows
+                          substeps: int | None = None, slots: int | None = None
+                          ) -> BatchTyrePlant:
+    """The batched tyre plant of K scenarios on ``slots`` slots (default K). ``substeps``
+    None: the fewest Runge-Kutta steps that every case's stiffest tyre mode allows
     (:func:`~ttwr_mj.plants.tyre.plant.stable_substeps`)."""
     if substeps is None:
         probe = BatchTyrePlant(robots, tyres, control_period=control_period,
                                substeps=PROBE_SUBSTEPS, motor=motor, patches=patches,
-                               friction=friction)
-        rate = float(np.max(probe.model.tyre_rate(probe.ground.table.max(axis=1))))
-        substeps = stable_substeps(rate, probe.control_period)
+                               friction=friction, slots=1)
+        substeps = stable_substeps(probe.rate, probe.control_period)
     return BatchTyrePlant(robots, tyres, control_period=control_period, substeps=substeps,
-                          motor=motor, patches=patches, friction=friction)
+                          motor=motor, patches=patches, friction=friction, slots=slots)

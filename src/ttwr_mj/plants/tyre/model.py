@@ -151,6 +151,11 @@ class TyreModel:
         self.caster_load = tyre.caster_load
         self._derive()
 
+    #: The parameters a :meth:`batch` model holds as arrays over its cases.
+    BATCHED = ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu", "gamma", "r",
+               "half_track", "spin_inertia", "kx", "ky", "inv_sigma", "zeta", "epsilon",
+               "load_tractor", "load_trailer", "caster_load")
+
     def _derive(self) -> None:
         """Products of the parameters the per-step formulas use (floats or arrays)."""
         mt, mr, jt, jr, a, g = (self.m_tractor, self.m_trailer, self.j_tractor,
@@ -183,12 +188,22 @@ class TyreModel:
                                  f"{sorted(laws)}")
         models = [cls(r, t) for r, t in zip(robots, tyres, strict=True)]
         out = cls(robots[0], tyres[0])
-        for name in ("m_tractor", "m_trailer", "j_tractor", "j_trailer", "a", "mu", "gamma",
-                     "r", "half_track", "spin_inertia", "kx", "ky", "inv_sigma", "zeta",
-                     "epsilon", "load_tractor", "load_trailer", "caster_load"):
+        for name in cls.BATCHED:
             setattr(out, name, np.array([getattr(m, name) for m in models]))
         out._derive()
         return out
+
+    def put(self, case: int, robot: RobotParams, tyre: TyreParams) -> None:
+        """Give case ``case`` of this :meth:`batch` model the parameters of ``robot`` on
+        ``tyre`` (of the batch's law; a slot of a batch refilled with another case): the
+        values :meth:`batch` of them holds, bit for bit."""
+        one = type(self)(robot, tyre)
+        if one.coulomb != self.coulomb:
+            raise ParameterError(f"BatchTyrePlant.tyres: the cases must share the law, got "
+                                 f"{tyre.law!r} in a batch of the other")
+        for name in self.BATCHED:
+            getattr(self, name)[case] = getattr(one, name)
+        self._derive()
 
     # -- stability of the explicit step ----------------------------------------------------
     def tyre_rate(self, largest_friction: Any) -> Any:
