@@ -23,6 +23,7 @@ import pytest
 
 from ttwr_mj.cli import main
 from ttwr_mj.core.trajectory import Status
+from ttwr_mj.jobs import sweep as sweep_module
 from ttwr_mj.jobs.cases import (
     CASES_DIR,
     Outcome,
@@ -31,10 +32,14 @@ from ttwr_mj.jobs.cases import (
     case_key,
     case_versions,
     read_case,
+    write_case,
 )
 from ttwr_mj.jobs.sweep import run_sweep
+from ttwr_mj.output.tables import csv_text
 from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs
 from ttwr_mj.studies.friction.onset import sweep_aggregate
+from ttwr_mj.studies.mismatch.cases import plan_monte_carlo, sweep_of
+from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -77,6 +82,40 @@ def test_each_case_is_one_file_named_by_its_hash_and_the_aggregate_reads_them(
     # the key covers the whole configuration and the versions
     assert case_key({"x": 1}, versions) != case_key({"x": 1, "extra": 0}, versions)
     assert case_key({"x": 1}, versions) != case_key({"x": 1}, {**versions, "mujoco": "0"})
+
+
+def test_a_monte_carlo_interrupted_and_resumed_under_slot_refill_writes_the_same_cases_csv(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # 9 slip-free runs (the nominal and 8 sampled) on 2 slots, calls of at most 2 batches'
+    # worth: 3 calls of 3, each refilling a slot. Ctrl-C (KeyboardInterrupt) after the 4th
+    # case file, in the middle of the second call; the resumed sweep runs the 5 others in
+    # calls of 2 and 3, in other slots and with other neighbours than the first time.
+    plan = plan_monte_carlo("cycloid", "analytic", 8, 0, sensitivity=False, t_end=1.0)
+    sweep = replace(sweep_of("analytic", 2), queue=2)
+    configs = plan.configs()
+
+    ran = []
+
+    def cases_csv(out: Path, **kwargs) -> str:
+        result = run_sweep(sweep, configs, out, workers=1, progress=False, **kwargs)
+        ran.append(result.ran)
+        return csv_text(csv_columns(plan), case_rows(result.records))
+
+    whole = cases_csv(tmp_path / "whole")
+    written = []
+
+    def interrupt_after_four(*args, **kwargs):
+        if len(written) == 4:
+            raise KeyboardInterrupt
+        written.append(write_case(*args, **kwargs))
+
+    with monkeypatch.context() as m:
+        m.setattr(sweep_module, "write_case", interrupt_after_four)
+        with pytest.raises(KeyboardInterrupt):
+            cases_csv(tmp_path / "killed")
+    assert len(_files(tmp_path / "killed")) == 4
+    assert cases_csv(tmp_path / "killed", resume=True) == whole  # byte for byte
+    assert ran == [9, 5]
 
 
 def test_a_group_larger_than_a_batch_is_split_into_calls_of_even_size(tmp_path: Path) -> None:

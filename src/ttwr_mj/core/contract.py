@@ -33,7 +33,9 @@ class Observation(NamedTuple):
     The first five fields are the measurement of the paper's controller; P, Q and the yaws
     are those of ``trajectory.csv`` (the same values its row at this time holds). In a batch
     (:func:`ttwr_mj.sim.loop.run_batch_closed_loop`) a vectorised controller gets the fields
-    as arrays of shape (N,), one value per case (``t`` is a float: the cases share a clock).
+    as arrays of shape (N,), one value per slot; ``t`` is a float when the slots share a
+    clock (their cases started together), an array (N,) of each slot's own time when the
+    batch refills its slots (slot refill: a case starts when a slot frees).
     The fields are those the one-trailer robot's topology generates
     (:meth:`ttwr_mj.core.topology.Topology.observation_fields`; a test holds them equal): the
     class stays written out, for its types and docs.
@@ -92,7 +94,10 @@ class TorqueController(Protocol):
         Optional (default False). True when ``__call__`` accepts an observation whose fields
         are arrays of N cases and returns two arrays (N,): a batched run then calls one
         instance for all its cases. Otherwise a batched run builds one instance per case and
-        calls each on its own case's scalar observation.
+        calls each on its own case's scalar observation. A vectorised controller that also
+        has ``restart(slot, scenario)`` (forget the run of slot ``slot`` only, its next case
+        being ``scenario``'s) can drive a batch that refills its slots
+        (:meth:`ttwr_mj.core.paper_controller.PaperController.restart`).
     """
 
     def reset(self, scenario: Any) -> None:

@@ -68,7 +68,12 @@ class Sweep:
         ``group(config)``: cases with equal values may run in one call (a batch); None runs
         every case alone. Module-level, like ``run``.
     batch_size:
-        Most cases per call.
+        Most cases a call steps at once: the slots of its batch, each refilled with the
+        call's next case as its case ends (slot refill); the case function reads it as
+        :func:`batch_slots`.
+    queue:
+        Batches' worth of cases a call holds: at most ``queue * batch_size`` cases, queued
+        onto its ``batch_size`` slots (1: every case of a call has a slot from the start).
     timeout_s:
         Wall-clock limit per case [s].
     max_attempts:
@@ -79,11 +84,12 @@ class Sweep:
     run: CaseFunction
     group: Callable[[Mapping[str, Any]], Hashable] | None = None
     batch_size: int = 16
+    queue: int = 1
     timeout_s: float = 900.0
     max_attempts: int = 3
 
     def __post_init__(self) -> None:
-        for name in ("batch_size", "max_attempts"):
+        for name in ("batch_size", "queue", "max_attempts"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise SweepError("must be an integer >= 1", owner="Sweep", field=name,
@@ -218,6 +224,12 @@ def deadline() -> float | None:
     return getattr(_here, "deadline", None)
 
 
+def batch_slots() -> int | None:
+    """The most cases the call running in this thread steps at once (its sweep's
+    ``batch_size``: the slots of its batch, :func:`ttwr_mj.sim.run.run_batch`), or None."""
+    return getattr(_here, "slots", None)
+
+
 class CaseTimeout(TimeoutError):
     """A call ran past its wall-clock limit."""
 
@@ -226,9 +238,10 @@ def _on_alarm(signum: int, frame: Any) -> None:
     raise CaseTimeout("SIGALRM")
 
 
-def execute(run: CaseFunction, configs: list[dict[str, Any]],
-            limit_s: float) -> tuple[list[Outcome], float]:
-    """Run ``run(configs)`` within ``limit_s`` seconds; return the outcomes and the wall time.
+def execute(run: CaseFunction, configs: list[dict[str, Any]], limit_s: float,
+            slots: int | None = None) -> tuple[list[Outcome], float]:
+    """Run ``run(configs)`` within ``limit_s`` seconds, on ``slots`` slots (what
+    :func:`batch_slots` reads); return the outcomes and the wall time.
 
     An exception gives every case status ``error`` with ``"Type: message"``; running past
     the limit (``SIGALRM`` on a main thread, or a :class:`TimeoutError` the case function
@@ -236,6 +249,7 @@ def execute(run: CaseFunction, configs: list[dict[str, Any]],
     """
     start = time.monotonic()
     _here.deadline = start + limit_s
+    _here.slots = slots
     alarm = threading.current_thread() is threading.main_thread() and hasattr(signal,
                                                                               "setitimer")
     previous = None
@@ -257,11 +271,12 @@ def execute(run: CaseFunction, configs: list[dict[str, Any]],
         if alarm:
             signal.setitimer(signal.ITIMER_REAL, 0.0)
             signal.signal(signal.SIGALRM, previous)
-        _here.deadline = None
+        _here.deadline = _here.slots = None
     return outcomes, time.monotonic() - start
 
 
-def execute_calls(run: CaseFunction, calls: list[tuple[list[dict[str, Any]], float]]
-                  ) -> list[tuple[list[Outcome], float]]:
-    """One task: :func:`execute` of each call ``(configs, limit_s)`` in turn."""
-    return [execute(run, configs, limit) for configs, limit in calls]
+def execute_calls(run: CaseFunction, calls: list[tuple[list[dict[str, Any]], float]],
+                  slots: int | None = None) -> list[tuple[list[Outcome], float]]:
+    """One task: :func:`execute` of each call ``(configs, limit_s)`` in turn, on ``slots``
+    slots."""
+    return [execute(run, configs, limit, slots) for configs, limit in calls]

@@ -2,8 +2,10 @@
 
 A sweep is a list of case configurations (JSON-ready dicts) and a
 :class:`~ttwr_mj.jobs.cases.Sweep`: the function that runs a list of cases and returns one
-:class:`~ttwr_mj.jobs.cases.Outcome` each, and how cases may be grouped into one call (a
-batch).
+:class:`~ttwr_mj.jobs.cases.Outcome` each, and how cases may be grouped into one call: up to
+``queue`` batches' worth of cases, which the case function steps ``batch_size`` at a time
+(:func:`~ttwr_mj.jobs.cases.batch_slots`), each slot of its batch taking the call's next
+case as its case ends (slot refill, :func:`ttwr_mj.sim.run.run_batch`).
 
 Case files
 ----------
@@ -122,9 +124,10 @@ def _pending(out: Path, cases: Sequence[Case], resume: bool,
 def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep,
            workers: int) -> list[list[tuple[Case, int]]]:
     """The pending cases in calls: by group (in order of first appearance), each group split
-    into calls of at most ``batch_size`` cases and of sizes that differ by at most one (40
-    cases at 32 a call: 20 + 20, not 32 + 8). A sweep of fewer groups than ``workers`` splits
-    them further, so that every worker gets a call (one group of 18 on 2 workers: 9 + 9)."""
+    into calls of at most ``queue * batch_size`` cases and of sizes that differ by at most
+    one (40 cases at 32 a call: 20 + 20, not 32 + 8). A sweep of fewer groups than
+    ``workers`` splits them further, so that every worker gets a call (one group of 18 on 2
+    workers: 9 + 9)."""
     groups: dict[Hashable, list[tuple[Case, int]]] = {}
     for i, item in enumerate(todo):
         groups.setdefault(i if sweep.group is None else sweep.group(item[0].config),
@@ -132,7 +135,8 @@ def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep,
     share = -(-workers // max(len(groups), 1))  # calls per group that occupy every worker
     calls = []
     for members in groups.values():
-        parts = min(len(members), max(-(-len(members) // sweep.batch_size), share))
+        parts = min(len(members),
+                    max(-(-len(members) // (sweep.queue * sweep.batch_size)), share))
         bounds = [len(members) * k // parts for k in range(parts + 1)]
         calls += [members[a:b] for a, b in itertools.pairwise(bounds)]
     return calls
@@ -162,7 +166,8 @@ def _submitted(executor: Executor, sweep: Sweep, tasks: Sequence[list[list[tuple
         room = window - len(running)
         for task in itertools.islice(waiting, room):
             future = executor.submit(execute_calls, sweep.run, [
-                ([c.config for c, _ in call], sweep.timeout_s * len(call)) for call in task])
+                ([c.config for c, _ in call], sweep.timeout_s * len(call)) for call in task],
+                sweep.batch_size)
             running[future] = task
             future.add_done_callback(finished.put)
             room -= 1

@@ -12,7 +12,8 @@ returns a non-finite torque (``diverged``) or whose controller raises or returns
 two torques (``error``, a message naming the controller: never a traceback), with its status
 and message, its state at the failure recorded when it is one of the run
 (:meth:`~ttwr_mj.plants.base.Plant.recordable`: finite, and not the reference pose MuJoCo
-resets to after a warning). In a batch a stopped case is frozen while the others go on.
+resets to after a warning). In a batch a stopped case is frozen while the others go on, or,
+when the batch refills its slots, its slot takes the next queued case.
 Samples are kept raw (:meth:`~ttwr_mj.plants.base.Plant.sample`) and decoded into rows in
 chunks, so recording costs little on the per-step path. Each row holds the commanded torques
 ``T_r``, ``T_l`` and the torques the drives applied (:data:`APPLIED_COLUMNS`, from the plant's

@@ -19,7 +19,9 @@ period (timestep and substeps) and the wheel shape; the controller further needs
 speed target and set of gains (:func:`ttwr_mj.sim.run.run_batch`).
 
 Each case starts from the state its own plant reaches in ``reset`` (placement and settling),
-copied with ``mj_getState(mjSTATE_INTEGRATION)``. A control period is
+copied with ``mj_getState(mjSTATE_INTEGRATION)``. A batch of fewer slots than cases builds
+each case's plant as it loads the case into a slot (:meth:`BatchMujocoPlant.load`: the
+slot's model replaced through ``Batch.set_models``, the other slots running on). A control period is
 ``Batch.step(ids, nstep=control_substeps, stage=mjSTAGE_VEL)``: the same calls as the plant's
 ``mj_step2``/``mj_step1`` sequence, so a case's physics is bit-identical to the plant's under
 the same torques (``tests/plants/mujoco/test_batch.py`` checks it).

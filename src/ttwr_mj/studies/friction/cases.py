@@ -33,7 +33,7 @@ from ttwr_mj.core.metrics import contact_metrics, cross_track, deviation
 from ttwr_mj.core.params import WHEELS
 from ttwr_mj.core.regime import slip_summary
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
-from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, deadline
+from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, batch_slots, deadline
 from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.engines import ANALYTIC, MUJOCO, check_scenario
 from ttwr_mj.sim.engines import get as get_engine
@@ -228,7 +228,7 @@ def group_of(config: Mapping[str, Any]) -> tuple:
 
 def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     """The case function of :data:`FRICTION_SWEEP`: one batch (on the configurations'
-    engine, default MuJoCo) and one analytic twin.
+    engine, default MuJoCo; on the sweep's slots, refilled) and one analytic twin.
 
     All ``configs`` share :func:`group_of`. The twin (recorded every control period) gives
     the deviation reference, the Coulomb estimate (with the engine's static loads) and the
@@ -245,14 +245,17 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
     floor = unit_floor * estimate.peak_turn_rate
     offsets = [perturbation(case_identity(c), c["member"], c.get("perturbation_scale", 1.0))
                for c in configs]
-    trajs = run_batch(scenarios, engine.name, deadline=deadline(), offsets=offsets, twin=twin)
+    trajs = run_batch(scenarios, engine.name, deadline=deadline(), offsets=offsets, twin=twin,
+                      slots=batch_slots())
     return [Outcome(status=tr.status, message=tr.message,
                     metrics=case_metrics(tr, twin, estimate, floor, sc))
             for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
+#: 32 slots a batch (``docs/choices.md``, "Batch size by measurement"), refilled from calls of
+#: up to 4 batches' worth of cases (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, batch_size=32,
-                       timeout_s=600.0)
+                       queue=4, timeout_s=600.0)
 
 
 # ---------------------------------------------------------------------------- metrics

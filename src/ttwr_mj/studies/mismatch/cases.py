@@ -46,7 +46,7 @@ from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, path_metrics
 from ttwr_mj.core.regime import CRITERIA, judge
 from ttwr_mj.core.trajectory import Status, Trajectory
-from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, deadline
+from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, batch_slots, deadline
 from ttwr_mj.sim import engines
 from ttwr_mj.sim.config import named_scenario
 from ttwr_mj.sim.run import run_batch
@@ -309,8 +309,9 @@ def group_of(config: Mapping[str, Any]) -> tuple:
 
 
 def run_mismatch_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
-    """The case function of :data:`MISMATCH_SWEEP`: the configurations' plants as one batch,
-    every case driven by the controller of the nominal robot."""
+    """The case function of :data:`MISMATCH_SWEEP`: the configurations' plants as one batch
+    (on the sweep's slots, refilled), every case driven by the controller of the nominal
+    robot."""
     first = configs[0]
     nominal = nominal_of(first)
     if any(c["setup"] != first["setup"] or group_of(c) != group_of(first) for c in configs):
@@ -318,17 +319,19 @@ def run_mismatch_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
                              "nominal scenario and engine")
     plants = [plant_scenario(nominal, c["values"]) for c in configs]
     trajs = run_batch(plants, first["engine"], deadline=deadline(),
-                      controller_robot=nominal.robot)
+                      controller_robot=nominal.robot, slots=batch_slots())
     return [Outcome(status=tr.status, message=tr.message,
                     metrics=case_metrics(tr, nominal, first["engine"])) for tr in trajs]
 
 
-#: Cases per call: the slip-free batch is cheap per case and costly per control period, so it
+#: Slots a batch: the slip-free batch is cheap per case and costly per control period, so it
 #: takes many; MuJoCo batches as the friction sweep does; any other engine: that default.
 BATCH_SIZES = {"analytic": 1024, "mujoco": 32}
 
+#: Calls of up to 4 batches' worth of cases on their slots, as the friction sweep's.
 MISMATCH_SWEEP = Sweep(name="monte-carlo", run=run_mismatch_cases, group=group_of,
-                       batch_size=BATCH_SIZES["mujoco"], timeout_s=600.0)
+                       batch_size=BATCH_SIZES["mujoco"], queue=4,
+                       timeout_s=600.0)
 
 
 def sweep_of(engine: str, batch: int | None = None) -> Sweep:
