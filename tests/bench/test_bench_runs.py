@@ -59,6 +59,8 @@ def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() ->
     assert timer.steps == 2 * 150 * 2  # cases x control periods x substeps
     timer.raw()
     np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
+    timer.raw(slots=1)  # the cases one after the other, as a refilled slot steps them
+    np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
 
 
 @pytest.mark.slow

@@ -4,6 +4,7 @@ times one batch both ways (the Monte Carlo benchmark's too)."""
 
 from __future__ import annotations
 
+import heapq
 import math
 import os
 import tempfile
@@ -90,10 +91,13 @@ class BatchTimer:
         self.steps = int(self.periods.sum()) * sc.mujoco.control_substeps
         return seconds
 
-    def raw(self) -> float:
+    def raw(self, slots: int | None = None) -> float:
         """Wall time [s] of the last closed loop's torques replayed open loop, each case for
         the periods it ran: ``Batch.step`` alone, no Python controller, no recording; the
-        torques clipped to the drives' limit as the plant clips them."""
+        torques clipped to the drives' limit as the plant clips them. With ``slots`` at most
+        that many cases step at once, each case starting as soon as a slot frees, in order
+        (the slot refill of the sweeps, without its wait for a recorded period): the
+        ceiling of a sweep that steps ``slots`` cases at once over all its workers."""
         plant, nsub = self.plant, self.scenario.mujoco.control_substeps
         lim = math.inf if plant.motor is None else plant.motor.torque_limit
         plant.reset(*self.start.T)
@@ -101,15 +105,32 @@ class BatchTimer:
         act_r, act_l = plant.plants[0].index.actuators(names.MOTORS)
         stage = int(mujoco.mjtStage.mjSTAGE_VEL)
         periods = self.periods
+        begin = _schedule(periods, len(periods) if slots is None else slots)
+        end = begin + periods
+        right, left = (np.clip(np.array(t), -lim, lim) for t in zip(*self.controller.torques,
+                                                                    strict=True))
+        cases = np.arange(len(periods))
         start = time.perf_counter()
-        for k, (right, left) in enumerate(self.controller.torques[:int(periods.max())]):
-            live = periods > k
+        for k in range(int(end.max())):
+            live = (begin <= k) & (k < end)
             ids = None if live.all() else np.flatnonzero(live)
             rows = slice(None) if ids is None else ids
-            ctrl[rows, act_r] = np.clip(right[rows], -lim, lim)
-            ctrl[rows, act_l] = np.clip(left[rows], -lim, lim)
+            local = k - begin[rows]
+            ctrl[rows, act_r] = right[local, cases[rows]]
+            ctrl[rows, act_l] = left[local, cases[rows]]
             plant.batch.step(ids, nstep=nsub, stage=stage)
         return time.perf_counter() - start
+
+
+def _schedule(periods: np.ndarray, slots: int) -> np.ndarray:
+    """The control period at which each case starts when ``slots`` step at once: the first
+    ``slots`` at 0, each next one (in order) when the earliest running one ends."""
+    ends = [0] * min(slots, len(periods))
+    begin = np.zeros(len(periods), dtype=int)
+    for i, n in enumerate(periods.tolist()):
+        begin[i] = heapq.heappop(ends)
+        heapq.heappush(ends, begin[i] + n)
+    return begin
 
 
 #: Seconds a benchmark process waits for the others at a barrier before giving up.

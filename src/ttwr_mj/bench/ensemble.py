@@ -36,8 +36,9 @@ def measure(quick: bool) -> dict[str, Any]:
     MuJoCo batch and its analytic twin, metrics and case files; timed from the start of the
     worker pool to the last case file). ``ensemble_raw_cases_per_min``, the ceiling: the same
     members as one batch on ``cores`` native threads, their closed-loop torques replayed open
-    loop (``Batch.step`` only, each member for the control periods it ran).
-    ``ensemble_ratio`` = ensemble / raw.
+    loop (``Batch.step`` only, each member for the control periods it ran), at most
+    ``cores`` x ``batch_size`` stepping at once (the sweep's slots, refilled:
+    :meth:`~ttwr_mj.bench.batch.BatchTimer.raw`). ``ensemble_ratio`` = ensemble / raw.
     """
     cores = os.cpu_count() or 1
     size, t_end = (4, 1.0) if quick else (FRICTION_SWEEP.batch_size, None)
@@ -50,7 +51,7 @@ def measure(quick: bool) -> dict[str, Any]:
     offsets = [perturbation(case_identity(c), c["member"]) for c in configs]
     timer = BatchTimer([scenario_of(c) for c in configs], nthread=cores, offsets=offsets)
     timer.closed()
-    raw = timer.raw()
+    raw = timer.raw(slots=cores * FRICTION_SWEEP.batch_size)
     cases = len(configs)
     return {"ensemble_cases": cases, "ensemble_friction": FRICTION,
             "ensemble_workers": cores, "ensemble_cases_per_min": 60.0 * cases / seconds,

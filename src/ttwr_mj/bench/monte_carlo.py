@@ -25,7 +25,9 @@ def measure(quick: bool) -> dict[str, Any]:
     from the start of the worker pool to the last case file (setup, metrics and files
     included). ``monte_carlo_raw_cases_per_min``, the ceiling: the same cases as one batch on
     ``cores`` native threads, their closed-loop torques replayed open loop (``Batch.step``
-    only, each case for the control periods it ran: a failed run stops early in both).
+    only, each case for the control periods it ran: a failed run stops early in both), at
+    most ``cores`` x ``batch_size`` cases stepping at once, each starting as a slot frees (the
+    slots of the sweep's workers, refilled as theirs are: :meth:`BatchTimer.raw`).
     ``monte_carlo_ratio`` = Monte Carlo / raw. ``monte_carlo_failed`` counts the cases that
     did not finish physically (the spreads make some slip and stop).
     """
@@ -41,7 +43,7 @@ def measure(quick: bool) -> dict[str, Any]:
     timer = BatchTimer([plant_scenario(plan.nominal, c["values"]) for c in configs],
                        nthread=cores, controller_robot=plan.nominal.robot)
     timer.closed()
-    raw = timer.raw()
+    raw = timer.raw(slots=cores * MISMATCH_SWEEP.batch_size)
     cases = len(configs)
     return {"monte_carlo_cases": cases, "monte_carlo_workers": cores,
             "monte_carlo_failed": sum(not finished(r["status"]) for r in result.records),

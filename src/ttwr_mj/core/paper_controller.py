@@ -243,7 +243,8 @@ class PaperController:
         self._w_prev: Any = 0.0  # omega~ at the last call
         self._fresh: Any = True  # the cases not called since they (re)started
         self._restarts: list[int] = []  # slots to restart at the next call
-        self._references: dict[float, tuple[float, float, float, float]] = {}  # by t
+        self._known: dict[float, int] = {}  # t -> its row of _table
+        self._table = np.empty((1024, 4))  # (v~, dv~/dt, s~, b[1]) at the times of _known
 
     def restart(self, slot: int, scenario: Any = None) -> None:
         """Start the case in slot ``slot`` of a batch anew, as :meth:`reset` starts every
@@ -276,15 +277,18 @@ class PaperController:
         """(v~, dv~/dt, s~, b[1]) at each case's own time ``t``: the scalar
         :meth:`SpeedProfile.__call__` and :meth:`Preview.at` of each time (every case passes
         through the same times, so each is evaluated once and kept)."""
-        known = self._references
+        known = self._known
         rows = []
         for x in t.tolist():
             row = known.get(x)
             if row is None:
-                row = known[x] = (*self.speed(x), self._preview_at(x))
+                row = known[x] = len(known)
+                if row == len(self._table):  # double it
+                    self._table = np.concatenate([self._table, np.empty_like(self._table)])
+                self._table[row] = (*self.speed(x), self._preview_at(x))
             rows.append(row)
-        v, dv, st, b = zip(*rows, strict=True)
-        return np.array(v), np.array(dv), np.array(st), np.array(b)
+        values = self._table[rows]
+        return values[:, 0], values[:, 1], values[:, 2], values[:, 3]
 
     def _reference(self, tau: Any) -> tuple[Any, Any, Any, Any]:
         """(v~, dv~/dt, s~, b[1]) at the reference time ``tau`` (a float, or one per case)."""
