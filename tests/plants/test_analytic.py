@@ -121,6 +121,28 @@ def test_the_runner_wants_one_meta_dict_per_case() -> None:
         run_batch_closed_loop(plant, make_controller(sc), [sc, sc], t_end=1.0, meta=[{}])
 
 
+def test_a_batch_that_refills_its_slots_refuses_what_it_cannot_run() -> None:
+    sc = preset("cycloid")
+    refused = r"BatchAnalyticPlant\.slots = .* must be an integer in \[1, 2\]"
+    for slots in (0, 3, 1.5, True):
+        with pytest.raises(ParameterError, match=refused):
+            BatchAnalyticPlant([sc.robot, sc.robot], slots=slots)
+    plant = BatchAnalyticPlant([sc.robot, sc.robot], slots=1)
+    with pytest.raises(ParameterError, match=r"starts of shape \(2, 3\) for 2 cases"):
+        run_batch_closed_loop(plant, make_controller(sc), [sc, sc], starts=np.zeros((2, 3)))
+
+    class Plain:  # vectorised, but it cannot restart one slot
+        vectorised = True
+
+        def reset(self, scenario) -> None: ...
+
+        def __call__(self, obs):
+            return np.zeros(1), np.zeros(1)
+
+    with pytest.raises(ParameterError, match=r"has no restart\(slot, scenario\)"):
+        run_batch_closed_loop(plant, Plain(), [sc, sc], starts=np.zeros((2, 4)))
+
+
 @pytest.mark.slow
 def test_a_hitch_mode_too_stiff_for_the_step_is_a_numerical_failure_not_a_regime() -> None:
     # The hitch relaxes at v g'(phi) ~ v / (a (1 - mu)); RK4 at h = 2 ms diverges once that

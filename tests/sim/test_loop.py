@@ -114,3 +114,26 @@ def test_every_row_holds_the_commanded_and_the_applied_torques():
         assert column in traj.columns
     # the default drive does not bind on the cycloid: applied = commanded
     assert np.array_equal(traj["T_r_applied"], traj["T_r"])
+
+
+@pytest.mark.usefixtures("in_tmp_dir")
+def test_a_case_refilled_into_the_slot_of_a_mujoco_warning_runs_as_alone():
+    """One slot, two cases: the first is corrupted at ``BREAK_AT`` (MuJoCo warns and resets
+    the slot's data, clock included); the second, loaded into that slot as the first ends,
+    runs bit for bit as it does alone, and the first's message gives the time of its own
+    run."""
+    sc = replace(preset("cycloid"), t_end=0.5)
+    start = np.array([[*sc.path.start_pose(), 0.0]] * 2)
+    plant = BatchMujocoPlant([sc.robot] * 2, [sc.mujoco] * 2, motor=sc.drive, slots=1)
+    controllers = [Corrupting(make_controller(sc), plant.batch.bind("qvel")[:1]),
+                   make_controller(sc)]
+    bad, refilled = run_batch_closed_loop(plant, controllers, [sc] * 2, starts=start)
+    assert bad.status is Status.DIVERGED and "mjWARN_BADQ" in bad.message
+    when = float(re.match(r"MuJoCo warning at t = ([0-9.]+) s", bad.message).group(1))
+    assert BREAK_AT <= when < BREAK_AT + 0.01
+    alone = BatchMujocoPlant([sc.robot], [sc.mujoco], motor=sc.drive)
+    alone.reset(*start[1])
+    calm = run_batch_closed_loop(alone, [make_controller(sc)], [sc])[0]
+    assert refilled.status is calm.status and refilled["t"][0] == 0.0
+    for column in calm.columns:
+        assert np.array_equal(refilled[column], calm[column], equal_nan=True), column

@@ -190,8 +190,8 @@ def check_slots(owner: str, slots: int | None, cases: int) -> int:
     if slots is None:
         return cases
     if isinstance(slots, bool) or not isinstance(slots, int) or not 1 <= slots <= cases:
-        raise ParameterError("must be an integer in [1, the number of cases]", owner=owner,
-                             field="slots", value=slots, valid=f"1 .. {cases}")
+        raise ParameterError(f"must be an integer in [1, {cases}] (the batch's cases)",
+                             owner=owner, field="slots", value=slots, valid=f"1 .. {cases}")
     return slots
 
 
