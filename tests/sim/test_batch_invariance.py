@@ -110,6 +110,6 @@ def test_the_vectorised_controller_restarts_a_slot_on_its_own_clock(changes: dic
     scenarios = [replace(base, robot=replace(base.robot, mu=mu), phi0=phi)
                  for mu, phi in cases]
     refilled = run_batch(scenarios, "analytic", slots=2)
-    assert refilled[0].status == "singular" and len(refilled[0]["t"]) == 2
+    assert refilled[0].status == "jackknifed" and len(refilled[0]["t"]) == 2
     for sc, got in zip(scenarios, refilled, strict=True):
         _same(got, run_batch([sc], "analytic")[0], sc.phi0)
