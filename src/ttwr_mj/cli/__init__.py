@@ -42,6 +42,7 @@ COMMANDS = {
     "render": "render",
     "reproduce": "reproduce",
     "optimal-mu": "optimal_mu",
+    "trains": "trains",
     "bench": "bench",
     "compare": "compare",
     "controllers": "controllers",

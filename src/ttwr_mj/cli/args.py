@@ -48,6 +48,7 @@ OPTIONS = {
     ("Scenario", "speed_scale"): "speed_scale",
     ("Ground", "friction"): "friction",
     ("optimal_mu", "settle"): "settle",
+    ("optimal_gears", "trailers"): "trailers",
 }
 
 

@@ -8,10 +8,19 @@ it also prints the closed-form answer, mu = 1/2 (ttwr_mj.studies.optimal.circle_
 exists for a link shorter than the circle's diameter (a < 2R). An optimum at the first or
 last mu of the scan is flagged: the error may fall further outside the scanned interval.
 
+--trailers N (N >= 2) pulls a train of N copies of the scenario's trailer and finds one gear
+per hitch, the vector (mu_0 .. mu_{N-1}) that minimises the sum (--objective sum) or the
+largest (max) of the trailers' errors: a bounded Nelder-Mead search on the slip-free plant
+from the one-trailer optimum on every hitch (ttwr_mj.studies.optimal.optimal_gears), which
+prints "mu_opt = V0 V1 ...", each trailer's error there, at mu = 0 and at 1/2, its iterations
+and whether its simplex shrank to --xatol (a local optimum: docs/trains.md). --trailers 1 is
+the one-trailer search above, unchanged.
+
 Examples:
   ttwr-mj optimal-mu --scenario cycloid --link 0.4
   ttwr-mj optimal-mu --scenario polynomial --link 1 --metric jr --engine mujoco
   ttwr-mj optimal-mu --scenario circle --link 1 --settle 8.9
+  ttwr-mj optimal-mu --scenario cycloid --trailers 3 --objective max
 """
 
 from __future__ import annotations
@@ -33,13 +42,22 @@ from ttwr_mj.cli.args import (
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset
 from ttwr_mj.sim.engines import check_scenario, get, names
+from ttwr_mj.sim.run import run_scenario
+from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.optimal import (
+    GEARS_XATOL,
     METRICS,
     MU_BOUNDS,
+    OBJECTIVES,
+    TrainErrors,
     check_settle,
+    check_trailers,
     circle_mu,
+    optimal_gears,
     optimal_mu,
+    trailer_error,
     trailer_error_at,
+    with_gears,
 )
 from ttwr_mj.studies.paper.figures import paper_mu
 
@@ -66,6 +84,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scan", type=int, default=23,
                         help=f"number of mu of the coarse scan over {MU_BOUNDS}, 3 to "
                              f"{MAX_SCAN} (default %(default)s)")
+    parser.add_argument("--trailers", type=int, default=1,
+                        help="trailers of the train, each a copy of the scenario's, an integer "
+                             ">= 1 (default 1: the one-trailer search)")
+    parser.add_argument("--objective", choices=OBJECTIVES, default="sum",
+                        help="with --trailers >= 2: the train's error, the sum of the "
+                             "trailers' errors (default) or the largest")
+    parser.add_argument("--xatol", type=float, default=GEARS_XATOL,
+                        help="with --trailers >= 2: tolerance on each mu of the search, > 0 "
+                             "(default %(default)s)")
     add_actuator_argument(parser)
 
 
@@ -78,10 +105,14 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                            else preset(args.scenario), args)
         if args.link is not None:
             sc = replace(sc, robot=replace(sc.robot, link_length=args.link))
-        check_scenario(sc, args.engine)
+        check_trailers(args.trailers)
+        check_scenario(with_gears(sc, [sc.robot.mu] * args.trailers) if args.trailers > 1
+                       else sc, args.engine)
         check_settle(sc, args.settle)
     except BOUNDARY_ERRORS as exc:
         parser.error(name_option(exc, args))
+    if not args.xatol > 0.0:
+        parser.error(f"--xatol {args.xatol!r} is out of range: must be > 0")
     link = sc.robot.link_length
     chord = isinstance(sc.path, Circle) and link < 2.0 * sc.path.radius
     if isinstance(sc.path, Circle) and not chord:
@@ -98,6 +129,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     except ArithmeticError as exc:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 1
+    if args.trailers > 1:
+        return train_report(sc, opt.mu, args, parser)
     unit = UNITS[args.metric]
     print(f"scenario {sc.name}, a = {link:g} m, metric {args.metric}, "
           f"{opt.evaluations} refinement runs after a {len(opt.scan_mu)}-point scan")
@@ -121,4 +154,44 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         print(f"  closed form on a circle (a < 2R): mu = {circle_mu(sc.path.radius, link)}")
     elif isinstance(sc.path, Circle):
         print("  closed form on a circle: none for a >= 2R")
+    return 0
+
+
+def train_report(sc: Scenario, start: float, args: argparse.Namespace,
+                 parser: argparse.ArgumentParser) -> int:
+    """Search the gears of a train of ``args.trailers`` from the one-trailer optimum
+    ``start`` on every hitch, and print them (module notes)."""
+    n, unit = args.trailers, UNITS[args.metric]
+    bar = tqdm(desc="optimal-gears", unit="run", file=sys.stderr, disable=None)
+    with bar:
+        errors = TrainErrors(sc, args.metric, args.settle, progress=bar.update)
+        try:
+            opt = optimal_gears(errors, [start] * n, args.objective, xatol=args.xatol)
+        except ArithmeticError as exc:
+            print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+            return 1
+        fixed = {m: errors([m] * n) for m in (0.0, 0.5)}
+    print(f"scenario {sc.name}, {n} trailers of a = {sc.robot.link_length:g} m, metric "
+          f"{args.metric}, objective {args.objective}: {opt.iterations} Nelder-Mead "
+          f"iterations, {opt.evaluations} runs from mu = {start:.6g} on every hitch")
+    print("mu_opt = " + " ".join(f"{m:.6g}" for m in opt.mu))
+    print(f"  {'converged' if opt.converged else 'NOT converged (its budget of runs ran out)'}"
+          f": the last simplex within {opt.spread:.3g} of mu_opt on every hitch (xatol "
+          f"{opt.xatol:g}); a local optimum near the start")
+    if any(opt.at_bound):
+        print(f"  note: the gears of hitches {[k for k, b in enumerate(opt.at_bound) if b]} "
+              f"are at the bounds {MU_BOUNDS}: the error may fall further outside them")
+    print(f"  analytic {args.objective} error at mu_opt: {opt.error:.6g} {unit}")
+    rows = {"mu_opt": opt.errors, "mu = 0": fixed[0.0], "mu = 1/2": fixed[0.5]}
+    if not get(args.engine).capabilities.slip_free:
+        train = with_gears(sc, opt.mu)
+        traj = run_scenario(train, args.engine)
+        rows[f"{args.engine} at mu_opt"] = tuple(
+            trailer_error(train.path, traj, args.metric, args.settle, k) for k in range(n))
+    for name, values in rows.items():
+        print(f"  trailers' errors at {name}: " + " ".join(f"{e:.6g}" for e in values)
+              + f" {unit}")
+    if isinstance(sc.path, Circle) and sc.robot.link_length < 2.0 * sc.path.radius:
+        print("  closed form on a circle (a < 2R): mu = 1/2 on every hitch (docs/model.md "
+              "section 10)")
     return 0

@@ -21,6 +21,7 @@ import numpy as np
 
 from ttwr_mj.core.formats import FORMATS, check_format
 from ttwr_mj.core.params import RobotParams
+from ttwr_mj.core.topology import pose_names
 
 __all__ = [
     "APPLIED_COLUMNS",
@@ -107,9 +108,11 @@ class Trajectory:
         """Positions of P, shape (N, 2) [m]."""
         return np.column_stack([self.data["x"], self.data["y"]])
 
-    def trailer_xy(self) -> np.ndarray:
-        """Positions of Q, shape (N, 2) [m]."""
-        return np.column_stack([self.data["x0"], self.data["y0"]])
+    def trailer_xy(self, k: int = 0) -> np.ndarray:
+        """Positions of trailer ``k``'s axle midpoint Q_k (columns ``x{k}``, ``y{k}``; Q for
+        k = 0, the first trailer), shape (N, 2) [m]."""
+        x, y, _ = pose_names(k)
+        return np.column_stack([self.data[x], self.data[y]])
 
     def save(self, directory: str | Path, write: Callable[[Path, str], object]) -> None:
         """Write ``trajectory.csv`` and ``trajectory.json`` into ``directory``, each file by

@@ -10,6 +10,13 @@ given mu (:func:`trailer_error_at`), so the optimum found on the analytic plant 
 on MuJoCo.
 
 On a circle the answer is known in closed form (:func:`circle_mu`).
+
+A train of N copies of the trailer (:func:`with_gears`) has one gear per hitch:
+:func:`optimal_gears` finds the vector (mu_0 .. mu_{N-1}) that minimises the sum or the
+largest of the trailers' errors (:data:`OBJECTIVES`; :class:`TrainErrors`, each trailer by
+:func:`trailer_error`) by a bounded Nelder-Mead search from the one-trailer optimum
+(``docs/trains.md``). On a circle every mu_k = 1/2 puts every trailer on the tractor's
+circle (``docs/model.md`` section 10).
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import minimize_scalar
+from scipy.optimize import minimize, minimize_scalar
 
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, PathError
@@ -46,9 +53,11 @@ def check_metric(name: str) -> str:
 
 
 def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
-                  settle: float = 0.0) -> float:
-    """The trailer's error against ``path``: RMS of :func:`~ttwr_mj.core.metrics.cross_track`
-    over the samples [m] (``"rms"``) or :func:`~ttwr_mj.core.metrics.j_r` [m^2] (``"jr"``).
+                  settle: float = 0.0, trailer: int = 0) -> float:
+    """Trailer ``trailer``'s error against ``path`` (k = 0, the first, by default; its axle
+    midpoint Q_k, :meth:`~ttwr_mj.core.trajectory.Trajectory.trailer_xy`): RMS of
+    :func:`~ttwr_mj.core.metrics.cross_track` over the samples [m] (``"rms"``) or
+    :func:`~ttwr_mj.core.metrics.j_r` [m^2] (``"jr"``).
 
     ``settle`` [m]: the samples where the tractor has travelled less than this arc length
     are left out (the transient from the initial hitch angle; one lap on a circle measures
@@ -57,9 +66,13 @@ def trailer_error(path: Curve, traj: Trajectory, metric: str = "rms",
     do a run that ended before ``settle`` and J_r on a trailer path that is not a graph y(x).
     """
     check_metric(metric)
+    if f"x{trailer}" not in traj.columns:
+        trains = sum(1 for c in traj.columns if c.startswith("x") and c[1:].isdigit())
+        raise ParameterError(owner="trailer_error", field="trailer", value=trailer,
+                             valid=f"in [0, {trains - 1}], a trailer of the run's train")
     if not covered_path(traj):
         return math.inf
-    points = traj.trailer_xy()[traj["s"] >= settle]
+    points = traj.trailer_xy(trailer)[traj["s"] >= settle]
     if len(points) == 0:  # the run ended before the tractor reached ``settle``
         return math.inf
     if metric == "rms":
@@ -190,6 +203,170 @@ def optimal_mu(
                      scan_mu=tuple(float(m) for m in mus),
                      scan_error=tuple(float(e) for e in errors), evaluations=int(res.nfev),
                      xatol=float(xatol))
+
+
+#: How a train's offsets combine into the one number its gears minimise: the sum of the
+#: trailers' errors, or the largest.
+OBJECTIVES = ("sum", "max")
+#: Default tolerance on each mu_k of the train's search (the final simplex's size) and the
+#: initial simplex's step from the start along each hitch.
+GEARS_XATOL = 1e-2
+GEARS_STEP = 0.25
+#: Most closed-loop runs one search of a train's gears may ask for (scipy's ``maxfev``).
+GEARS_MAX_RUNS = 200
+
+
+def check_objective(name: str) -> str:
+    """Return ``name`` if it is one of :data:`OBJECTIVES`, else raise ParameterError."""
+    if name not in OBJECTIVES:
+        raise ParameterError(owner="optimal_gears", field="objective", value=name,
+                             valid=f"one of {', '.join(OBJECTIVES)}")
+    return name
+
+
+def check_trailers(count: int) -> int:
+    """Return ``count`` if it is a number of trailers (an integer >= 1), else raise
+    ParameterError."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError(owner="optimal_gears", field="trailers", value=count,
+                             valid="an integer >= 1")
+    return count
+
+
+def with_gears(scenario: Scenario, mus: Sequence[float]) -> Scenario:
+    """``scenario``'s robot pulling ``len(mus)`` copies of its own trailer, hitch k geared
+    ``mus[k]`` (the robot's ``mu`` the first; any trailers of the scenario replaced)."""
+    own = scenario.robot.topology.trailers[0]
+    return replace(with_mu(scenario, mus[0]),
+                   trailers=tuple(replace(own, mu=float(m)) for m in mus[1:]))
+
+
+def combine(errors: Sequence[float], objective: str) -> float:
+    """The train's error: the ``objective`` (:data:`OBJECTIVES`) of its trailers' ``errors``
+    (+inf where any is)."""
+    return float(sum(errors) if check_objective(objective) == "sum" else max(errors))
+
+
+class TrainErrors:
+    """Each trailer's :func:`trailer_error` on ``scenario`` with the gears of a vector
+    (:func:`with_gears`, one closed-loop run of the slip-free plant), remembered: a vector
+    asked again (a search with another objective, a table of fixed gears) costs no run.
+    ``runs`` counts the runs made; ``progress(1)`` is called after each. :meth:`tractor`
+    tells the tractor's own error in the same run (the controller models one trailer, so
+    the trailers behind it move the tractor off its path too)."""
+
+    def __init__(self, scenario: Scenario, metric: str = "rms", settle: float = 0.0,
+                 progress: Callable[[int], None] | None = None) -> None:
+        self.scenario, self.metric = scenario, check_metric(metric)
+        self.settle = check_settle(scenario, settle)
+        self.progress = progress
+        self.runs = 0
+        self._known: dict[tuple[float, ...], tuple[tuple[float, ...], float]] = {}
+
+    def __call__(self, mus: Sequence[float]) -> tuple[float, ...]:
+        """The errors of trailers 0 .. len(mus) - 1 with gears ``mus``."""
+        return self._run(mus)[0]
+
+    def tractor(self, mus: Sequence[float]) -> float:
+        """The tractor's cross-track RMS [m] after ``settle`` with gears ``mus`` (+inf where
+        the run did not cover its path; always RMS, whatever the metric)."""
+        return self._run(mus)[1]
+
+    def _run(self, mus: Sequence[float]) -> tuple[tuple[float, ...], float]:
+        key = tuple(float(m) for m in mus)
+        if key not in self._known:
+            sc = with_gears(self.scenario, key)
+            traj = run_scenario(sc)
+            trailers = tuple(trailer_error(sc.path, traj, self.metric, self.settle, k)
+                             for k in range(len(key)))
+            tractor = math.inf if not covered_path(traj) else float(np.sqrt(np.mean(
+                np.square(cross_track(sc.path, traj.tractor_xy()[traj["s"] >= self.settle])))))
+            self._known[key] = (trailers, tractor)
+            self.runs += 1
+            if self.progress is not None:
+                self.progress(1)
+        return self._known[key]
+
+
+@dataclass(frozen=True)
+class OptimalGears:
+    """Result of :func:`optimal_gears`.
+
+    ``mu`` (hitch 0 first) minimises ``error``, the ``objective`` of the trailers'
+    ``errors`` (in the unit of ``metric``), locally: from ``start``, within
+    :data:`MU_BOUNDS` on every hitch. ``iterations`` and ``evaluations`` are the
+    Nelder-Mead search's; ``converged``: it stopped because its simplex shrank to within
+    ``xatol`` of ``mu`` on every hitch (``spread``, the final simplex's largest distance from
+    ``mu`` along any hitch), not on its budget of runs. ``at_bound`` says, per hitch,
+    whether its gear lies within ``xatol`` of :data:`MU_BOUNDS`: the error may fall further
+    outside them.
+    """
+
+    mu: tuple[float, ...]
+    errors: tuple[float, ...]
+    error: float
+    objective: str
+    metric: str
+    settle: float
+    start: tuple[float, ...]
+    iterations: int
+    evaluations: int
+    converged: bool
+    spread: float
+    xatol: float
+    at_bound: tuple[bool, ...]
+
+
+def optimal_gears(
+    errors: TrainErrors, start: Sequence[float], objective: str = "sum", *,
+    xatol: float = GEARS_XATOL, step: float = GEARS_STEP, max_runs: int = GEARS_MAX_RUNS,
+) -> OptimalGears:
+    """The gears (mu_0 .. mu_{N-1}) of a train of N = ``len(start)`` copies of the
+    scenario's trailer that minimise its ``objective`` (:data:`OBJECTIVES`) of the trailers'
+    errors (``errors``, :class:`TrainErrors`, which holds the scenario, the metric and the
+    settle).
+
+    Nelder-Mead (scipy, bounded by :data:`MU_BOUNDS` on every hitch) from ``start``, its
+    first simplex ``start`` and ``start`` moved by ``step`` along each hitch towards lower
+    gears (away from the open-loop unstable mu > 1/2, ``docs/model.md`` section 8; forward
+    where the lower bound is too near), until its simplex lies within ``xatol`` of its
+    best vertex on every hitch (``fatol`` is not used: a run that fails scores +inf,
+    :func:`trailer_error`, and a vertex there is simply the worst). It is a local search:
+    the gears it returns are the best near ``start`` (a train that fails or leaves the path
+    over a region of gears walls the search in); :func:`optimal_mu` on one trailer, whose
+    scan covers :data:`MU_BOUNDS`, gives the start the study and the command use.
+
+    Raises ParameterError for a bad ``objective`` or ``start`` (a gear outside
+    :data:`MU_BOUNDS`), ArithmeticError where every run of the first simplex failed.
+    """
+    check_objective(objective)
+    x0 = np.asarray(start, dtype=float)
+    lo, hi = MU_BOUNDS
+    if x0.ndim != 1 or len(x0) < 1 or not np.all((x0 >= lo) & (x0 <= hi)):
+        raise ParameterError(owner="optimal_gears", field="start", value=tuple(start),
+                             valid=f"at least one mu, each in [{lo:g}, {hi:g}]")
+    simplex = [x0] + [x0 + np.where(np.arange(len(x0)) == k,
+                                    -step if x0[k] - step >= lo else step, 0.0)
+                      for k in range(len(x0))]
+
+    def train(mus: np.ndarray) -> float:
+        return combine(errors(mus), objective)
+
+    if not any(math.isfinite(train(x)) for x in simplex):
+        raise ArithmeticError(f"optimal_gears: every run of the first simplex about "
+                              f"{tuple(x0)} on {errors.scenario.name!r} failed or left the "
+                              "path")
+    res = minimize(train, x0, method="Nelder-Mead", bounds=[MU_BOUNDS] * len(x0),
+                   options={"initial_simplex": np.array(simplex), "xatol": xatol,
+                            "fatol": math.inf, "maxfev": max_runs})
+    mu = tuple(float(m) for m in res.x)
+    spread = float(np.max(np.abs(res.final_simplex[0] - res.x)))
+    return OptimalGears(mu=mu, errors=errors(mu), error=float(res.fun), objective=objective,
+                        metric=errors.metric, settle=errors.settle,
+                        start=tuple(float(m) for m in x0), iterations=int(res.nit),
+                        evaluations=int(res.nfev), converged=bool(res.success),
+                        spread=spread, xatol=float(xatol),
+                        at_bound=tuple(bool(min(m - lo, hi - m) <= xatol) for m in mu))
 
 
 def check_settle(scenario: Scenario, settle: float) -> float:

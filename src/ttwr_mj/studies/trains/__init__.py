@@ -1,0 +1,6 @@
+"""Trains: the paper's robot pulling N copies of its trailer, each hitch with its own gear
+(``docs/trains.md``; ``ttwr-mj trains``). The slip-free model of a chain is
+``docs/model.md`` sections 9-10; this package holds the studies that carry the paper's
+questions to trains, one module each: :mod:`~ttwr_mj.studies.trains.gears` (the optimal gear
+per hitch and the last trailer's offset against N).
+"""
