@@ -239,7 +239,8 @@ def offsets(results: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def offsets_figure(rows: Sequence[dict[str, Any]]) -> plt.Figure:
-    """The last trailer's offset against N, one panel per preset (log scale)."""
+    """The last trailer's offset against N, one panel per preset (log scale); the N at which
+    no run stayed on the path are named in the panel."""
     names = list(dict.fromkeys(r["scenario"] for r in rows))
     fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
     styles = {"mu_0": ("mu = 0", "o-"), "mu_half": ("mu = 1/2", "s-"),
@@ -250,6 +251,10 @@ def offsets_figure(rows: Sequence[dict[str, Any]]) -> plt.Figure:
             pts = [(r["trailers"], r[key]) for r in mine if r[key] is not None]
             if pts:
                 ax.semilogy(*zip(*pts, strict=True), style, label=label)
+        lost = [r["trailers"] for r in mine if all(r[key] is None for key in styles)]
+        if lost:
+            ax.text(0.5, 0.5, f"N = {', '.join(map(str, lost))}: every run left the path",
+                    transform=ax.transAxes, ha="center", fontsize=8)
         ax.set_title(name)
         ax.set_xlabel("trailers N")
         ax.set_xticks(sorted({r["trailers"] for r in mine}))
