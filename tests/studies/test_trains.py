@@ -130,7 +130,7 @@ def test_the_optimum_of_a_chain_on_a_circle_is_one_half_on_every_hitch() -> None
 
 def record(mu, spread=0.005, xatol=0.02, error=1.0, half=2.0):
     return {"mu": mu, "spread": spread, "xatol": xatol, "error": error,
-            "error_at": {"0.5": half}, "errors": [error] * len(mu)}
+            "error_at": {"half": half}, "errors": [error] * len(mu)}
 
 
 def test_verdicts_call_a_hitch_half_within_the_search_band_and_offsets_pick_the_last() -> None:
@@ -142,10 +142,10 @@ def test_verdicts_call_a_hitch_half_within_the_search_band_and_offsets_pick_the_
     assert v[0]["gain_over_half"] == 0.5
     assert v[1]["half_optimal"] is None
     results = {"one_trailer": {"circle": {"error": 0.1}},
-               "fixed": {("circle", 1): {"0": [0.3], "0.5": [0.1],
-                                         "tractor": {"0": 1e-3, "0.5": 2e-3}},
-                         ("circle", 2): {"0": [0.3, 0.4], "0.5": [0.1, 0.2],
-                                         "tractor": {"0": 1e-3, "0.5": 2e-3}}},
+               "fixed": {("circle", 1): {"zero": [0.3], "half": [0.1],
+                                         "tractor": {"zero": 1e-3, "half": 2e-3}},
+                         ("circle", 2): {"zero": [0.3, 0.4], "half": [0.1, 0.2],
+                                         "tractor": {"zero": 1e-3, "half": 2e-3}}},
                "gears": gears}
     rows = offsets(results)
     assert [(r["trailers"], r["mu_0"], r["mu_half"], r["optimum"]) for r in rows] == \

@@ -54,6 +54,7 @@ from ttwr_mj.studies.optimal import (
 __all__ = [
     "ACTUATOR",
     "FILES",
+    "FIXED",
     "METRIC",
     "OFFSET_TRAINS",
     "SCAN",
@@ -86,8 +87,10 @@ QUICK = {"presets": ("cycloid",), "trains": (2,), "offset_trains": (1, 2), "scan
          "xatol": 0.2, "max_runs": 6}
 #: The files :func:`write` writes.
 FILES = ("gears.json", "offsets.json", "offsets.png")
-#: A gear within this of 1/2 counts as 1/2: the search's tolerance.
+#: The one-trailer answer on a circle (docs/model.md section 10).
 HALF = 0.5
+#: The fixed gears, the same on every hitch, by the names the files give them.
+FIXED = {"zero": 0.0, "half": HALF}
 
 
 def settle_of(scenario: Scenario) -> float:
@@ -108,13 +111,14 @@ def _finite(x: float) -> float | None:
 
 def fixed_offsets(name: str, trailers: int) -> dict[str, Any]:
     """Each trailer's error on the preset ``name`` with ``trailers`` trailers at mu = 0 and
-    at 1/2 on every hitch (two runs): ``{"0": [...], "0.5": [...]}`` [m], None where a run
-    failed or left the path."""
+    at 1/2 on every hitch (two runs, :data:`FIXED`): ``{"zero": [...], "half": [...]}`` [m],
+    None where a run failed or left the path, and the tractor's (``tractor``)."""
     cpu = time.process_time()
     sc = train_scenario(name)
     errors = TrainErrors(sc, METRIC, settle_of(sc))
-    return {**{f"{m:g}": [_finite(e) for e in errors([m] * trailers)] for m in (0.0, HALF)},
-            "tractor": {f"{m:g}": _finite(errors.tractor([m] * trailers)) for m in (0.0, HALF)},
+    return {**{key: [_finite(e) for e in errors([m] * trailers)] for key, m in FIXED.items()},
+            "tractor": {key: _finite(errors.tractor([m] * trailers))
+                        for key, m in FIXED.items()},
             "cpu_s": time.process_time() - cpu}
 
 
@@ -137,7 +141,7 @@ def preset_gears(name: str, trailers: int, one: float, xatol: float = XATOL,
     cpu = time.process_time()
     sc = train_scenario(name)
     errors = TrainErrors(sc, METRIC, settle_of(sc))
-    starts = {"0": 0.0, "0.5": HALF, "one_trailer": one}
+    starts = {**FIXED, "one_trailer": one}
     fixed = {key: [_finite(e) for e in errors([m] * trailers)] for key, m in starts.items()}
     tractor = {key: _finite(errors.tractor([m] * trailers)) for key, m in starts.items()}
     out: dict[str, Any] = {"scenario": name, "trailers": trailers, "at": fixed,
@@ -173,7 +177,7 @@ def verdicts(gears: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
                             "objective": objective, "half_optimal": None})
                 continue
             band = opt["spread"] + opt["xatol"]
-            half = opt["error_at"]["0.5"]
+            half = opt["error_at"]["half"]
             out.append({
                 "scenario": g["scenario"], "trailers": g["trailers"], "objective": objective,
                 "band": band,
@@ -215,8 +219,8 @@ def compute(presets: Sequence[str] = PRESETS, *, trains: Sequence[int] = TRAINS,
     for g in results["gears"]:  # the trains searched have their fixed gears' errors (their
         # runs' time is the search's)
         results["fixed"][(g["scenario"], g["trailers"])] = {
-            **{k: g["at"][k] for k in ("0", "0.5")},
-            "tractor": {k: g["tractor_at"][k] for k in ("0", "0.5")}, "cpu_s": 0.0}
+            **{k: g["at"][k] for k in FIXED},
+            "tractor": {k: g["tractor_at"][k] for k in FIXED}, "cpu_s": 0.0}
     return results
 
 
@@ -225,9 +229,10 @@ def offsets(results: dict[str, Any]) -> list[dict[str, Any]]:
     of the sum (the one-trailer optimum for N = 1)."""
     rows = []
     for (name, n), fixed in sorted(results["fixed"].items()):
-        row = {"scenario": name, "trailers": n, "mu_0": fixed["0"][-1],
-               "mu_half": fixed["0.5"][-1], "optimum": None,
-               "tractor_mu_0": fixed["tractor"]["0"], "tractor_mu_half": fixed["tractor"]["0.5"]}
+        row = {"scenario": name, "trailers": n, "mu_0": fixed["zero"][-1],
+               "mu_half": fixed["half"][-1], "optimum": None,
+               "tractor_mu_0": fixed["tractor"]["zero"],
+               "tractor_mu_half": fixed["tractor"]["half"]}
         if n == 1:
             row["optimum"] = results["one_trailer"][name]["error"]
         for g in results["gears"]:
