@@ -59,8 +59,9 @@ STEPS: dict[str, tuple[str, ...]] = {
     "controllers": ("controllers", "--out", "{out}/controllers"),
     # trains of the presets' trailer on the slip-free plant (docs/trains.md): the one-trailer
     # optima, 12 Nelder-Mead searches of the gears (N = 2, 3, two objectives) and the
-    # offsets at fixed gears to N = 5, about 400 runs: 631 s of CPU, 923 s wall on 2 cores
-    # shared with other work (about 5.5 min on 2 free cores); gears.json records cpu_s
+    # offsets at fixed gears to N = 5, about 400 runs: 648 s of CPU, 581 s wall on 2 cores
+    # shared with other work (923 s on a busier machine; about 5.5 min on 2 free cores);
+    # gears.json records the CPU time of every job (cpu_s)
     "trains": ("trains", "--out", "{out}/trains"),
     "video": ("render", "--scenario", "circle", "--duration", "20",
               "--out", "{out}/videos/circle-follow.mp4"),
