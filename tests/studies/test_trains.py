@@ -152,3 +152,11 @@ def test_verdicts_call_a_hitch_half_within_the_search_band_and_offsets_pick_the_
         [(1, 0.3, 0.1, 0.1), (2, 0.4, 0.2, 1.0)]
     fig = offsets_figure(rows)
     assert len(fig.axes) == 1 and len(fig.axes[0].lines) == 3
+
+
+def test_the_trains_command_refuses_a_bad_worker_count_before_any_run(capsys, tmp_path) -> None:
+    with pytest.raises(SystemExit) as exit_:
+        main(["trains", "--workers", "0", "--out", str(tmp_path / "trains")])
+    assert exit_.value.code == 2
+    assert "--workers = 0 must be an integer >= 1" in capsys.readouterr().err
+    assert not (tmp_path / "trains").exists()
