@@ -49,6 +49,7 @@ OPTIONS = {
     ("Ground", "friction"): "friction",
     ("optimal_mu", "settle"): "settle",
     ("sweep", "trailers"): "trailers",
+    ("optimal_gears", "trailers"): "trailers",
 }
 
 

@@ -57,6 +57,12 @@ STEPS: dict[str, tuple[str, ...]] = {
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
                                    "--out", "{out}/mismatch/polynomial-mujoco"),
     "controllers": ("controllers", "--out", "{out}/controllers"),
+    # trains of the presets' trailer on the slip-free plant (docs/trains.md): the one-trailer
+    # optima, 12 Nelder-Mead searches of the gears (N = 2, 3, two objectives) and the
+    # offsets at fixed gears to N = 5, about 400 runs: 648 s of CPU, 581 s wall on 2 cores
+    # shared with other work (923 s on a busier machine; about 5.5 min on 2 free cores);
+    # gears.json records the CPU time of every job (cpu_s)
+    "trains": ("trains", "--out", "{out}/trains"),
     "video": ("render", "--scenario", "circle", "--duration", "20",
               "--out", "{out}/videos/circle-follow.mp4"),
     "video-montage": ("render", "--scenario", "circle", "--duration", "20",
@@ -73,7 +79,7 @@ STEPS: dict[str, tuple[str, ...]] = {
     # with the drives the train's torque map asks more than their limit and the tractor is
     # lost at about 6 s (docs/model.md, section 9)
     "video-train": ("render", "--scenario", "cycloid", "--trailers", "3", "--actuator",
-                    "ideal", "--out", "{out}/trains/train-cycloid.mp4"),
+                    "ideal", "--out", "{out}/videos/train-cycloid.mp4"),
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 

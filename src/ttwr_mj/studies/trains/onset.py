@@ -13,8 +13,9 @@ Method
 ------
 A train of N trailers is the preset with N - 1 copies of its trailer hitched behind
 (:func:`ttwr_mj.studies.friction.cases.case_scenario` with ``trailers``: the friction
-sweep's cases), driven by the paper's controller of the one-trailer model (the controller
-knows no train). Its slip-free twin (the analytic engine, recorded every control period)
+sweep's cases) with the paper's ideal torque sources (:data:`ACTUATOR`), driven by the
+paper's controller with the train's torque map (``docs/model.md`` section 9). Its slip-free
+twin (the analytic engine, recorded every control period)
 gives the Coulomb estimate of every axle (:func:`ttwr_mj.core.coulomb.chain_estimate`, every
 wheel's static load) and the path every trailer is judged against. A run at ground friction
 f *holds* when its regime (:func:`ttwr_mj.core.regime.judge`, every wheel of the train for
@@ -25,7 +26,7 @@ short while it rolled. The onset is bracketed by bisection in log f between
 bracket of ratio 150 to 150^(1/2^k) (k = 5: 17 %). The *post-onset* regime is the status of
 the run at the bracket's lower end, the largest friction that broke, with the body whose
 wheels slid fastest. A train whose slip-free twin does not hold (it jackknifed, or lost the
-path: the one-trailer controller fails the train) has no friction onset: it is run at
+path) has no friction onset: it is run at
 :data:`HIGH` only, and its entry says ``limit = "slip-free"``.
 """
 
@@ -66,6 +67,10 @@ LOW, HIGH = 0.01, 1.5
 BISECTIONS = 5
 #: The quick run (tests): the circle with two trailers, 1 s of it, one halving.
 QUICK = {"presets": ("circle",), "trains": (2,), "t_end": 1.0, "bisections": 1}
+#: The torque sources: the paper's ideal ones, as the gears' study (the presets' drives cannot
+#: pull two trailers through the cycloid: docs/model.md, section 9), so that what ends a
+#: train is friction, not its drives.
+ACTUATOR = "ideal"
 #: The files :func:`write` writes.
 FILES = ("onset.json", "onset.png")
 
@@ -97,7 +102,8 @@ def train_onset(preset: str, trailers: int, *, t_end: float | None = None,
     made), the bracket [lo, hi] (None where the range does not bracket it), its geometric
     mean ``measured`` and the post-onset run."""
     def scenario(friction: float) -> Scenario:
-        return case_scenario(preset, friction, 1.0, t_end=t_end, trailers=trailers)
+        return replace(case_scenario(preset, friction, 1.0, t_end=t_end, trailers=trailers),
+                       actuator=ACTUATOR)
 
     high = scenario(HIGH)
     twin = run_scenario(replace(high, record_period=high.control_period), ANALYTIC.name)
@@ -219,7 +225,8 @@ def measure(out: str | Path, quick: bool = False, *, workers: int | None = None,
     :data:`QUICK`, seconds) and :func:`write` them into ``out``; return the JSON object."""
     settings = {"presets": PRESET_NAMES, "trains": TRAINS, "t_end": None,
                 "bisections": BISECTIONS, **(QUICK if quick else {}),
-                "frictions": [LOW, HIGH], "speed_scale": 1.0, "engine": MUJOCO.name}
+                "frictions": [LOW, HIGH], "speed_scale": 1.0, "engine": MUJOCO.name,
+                "actuator": ACTUATOR}
     cases = run_study(settings["presets"], settings["trains"], t_end=settings["t_end"],
                       bisections=settings["bisections"], workers=workers)
     return write(out, cases, command, {**settings, "presets": list(settings["presets"]),
