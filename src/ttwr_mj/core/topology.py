@@ -42,6 +42,7 @@ __all__ = [
     "hitch_suffix",
     "pose_names",
     "require_size",
+    "require_trailer_count",
     "trailer_body",
 ]
 
@@ -141,6 +142,17 @@ def hitch_names(k: int) -> tuple[str, str]:
     """The angles of hitch ``k``: (phi, beta) for the first, (phi_{k}, beta_{k}) after."""
     suffix = hitch_suffix(k)
     return (f"phi{suffix}", f"beta{suffix}")
+
+
+def require_trailer_count(owner: str, count: int, label: str | None = None) -> int:
+    """Return ``count`` if it is a number of trailers in all (an integer >= 1: 1 is the robot
+    and its own trailer), else raise :class:`ParameterError` naming ``owner``'s
+    ``trailers``."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError(owner=owner, field="trailers", value=count,
+                             valid="an integer >= 1 (the trailers in all, 1: the robot's own)",
+                             label=label)
+    return count
 
 
 def _check_body(owner: str, where: str, body: Tractor | Trailer) -> None:

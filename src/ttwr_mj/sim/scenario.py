@@ -25,7 +25,7 @@ from ttwr_mj.core.params import (
     RobotParams,
 )
 from ttwr_mj.core.profiles import SpeedProfile, check_target
-from ttwr_mj.core.topology import Topology, Trailer
+from ttwr_mj.core.topology import Topology, Trailer, require_trailer_count
 from ttwr_mj.sim import engines
 from ttwr_mj.sim.loader import ControllerClass
 
@@ -178,10 +178,7 @@ class Scenario:
         ParameterError
             ``count`` is not an integer >= 1 (naming it).
         """
-        if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            raise ParameterError(owner="Scenario", field="trailers", value=count,
-                                 valid="an integer >= 1 (the trailers in all, 1: the "
-                                       "robot's own)", label=self.name)
+        require_trailer_count("Scenario", count, label=self.name)
         own = self.robot.topology.trailers[0]
         extra = max(0, count - 1 - len(self.trailers))
         return replace(self, trailers=(*self.trailers[:count - 1], *(replace(own),) * extra))

@@ -32,6 +32,7 @@ from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError, PathError
 from ttwr_mj.core.metrics import cross_track, j_r
 from ttwr_mj.core.regime import covered_path
+from ttwr_mj.core.topology import require_trailer_count
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
@@ -227,10 +228,7 @@ def check_objective(name: str) -> str:
 def check_trailers(count: int) -> int:
     """Return ``count`` if it is a number of trailers (an integer >= 1), else raise
     ParameterError."""
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ParameterError(owner="optimal_gears", field="trailers", value=count,
-                             valid="an integer >= 1")
-    return count
+    return require_trailer_count("optimal_gears", count)
 
 
 def with_gears(scenario: Scenario, mus: Sequence[float]) -> Scenario:

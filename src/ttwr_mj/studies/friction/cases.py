@@ -32,7 +32,7 @@ from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, cross_track, deviation
 from ttwr_mj.core.params import WHEELS, RobotParams
 from ttwr_mj.core.regime import slip_summary
-from ttwr_mj.core.topology import Trailer
+from ttwr_mj.core.topology import Trailer, require_trailer_count
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, SPIN_COLUMNS, Trajectory
 from ttwr_mj.jobs.cases import MAX_CASES, Outcome, Sweep, batch_slots, deadline
 from ttwr_mj.sim.config import named_scenario
@@ -126,9 +126,7 @@ def train(scenario: Scenario, robot: RobotParams, count: int) -> tuple[Trailer, 
         ``count`` not an integer >= 1, or ``scenario`` has trailers of its own (a scenario
         file's ``[[trailers]]``: its train is the file's).
     """
-    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise ParameterError(owner="sweep", field="trailers", value=count,
-                             valid="an integer >= 1")
+    require_trailer_count("sweep", count)
     if scenario.trailers:
         raise ParameterError(
             f"is given for scenario {scenario.name!r}, whose file has its own [[trailers]] "
