@@ -74,12 +74,14 @@ STEPS: dict[str, tuple[str, ...]] = {
     "video-engines": ("render", "--scenario", "cycloid", "--engine", "mujoco", "tyre",
                       "--out", "{out}/videos/engines-cycloid.mp4"),
     # a train of three trailers in all (--trailers 3: the robot's and two more) on the
-    # cycloid, MuJoCo live, the whole run (601 frames, 640x480): 69 to 108 s wall (28 s of
-    # CPU) on 2 busy cores and 0.48 MB, measured twice by this command; ideal actuators:
-    # with the drives the train's torque map asks more than their limit and the tractor is
-    # lost at about 6 s (docs/model.md, section 9)
-    "video-train": ("render", "--scenario", "cycloid", "--trailers", "3", "--actuator",
-                    "ideal", "--out", "{out}/videos/train-cycloid.mp4"),
+    # cycloid at the gears the trains study finds optimal (1/2 on every hitch,
+    # results/trains/gears.json), MuJoCo live, the whole run (601 frames, 640x480): 69 to
+    # 108 s wall (28 s of CPU) on 2 busy cores. Ideal actuators: with the drives the train's
+    # torque map asks more than their limit (docs/model.md, section 9); friction 1.5: at 1
+    # the train of three is below its onset (results/trains/onset.json) and slides
+    "video-train": ("render", "--scenario", "cycloid", "--trailers", "3", "--mu", "0.5",
+                    "--actuator", "ideal", "--friction", "1.5",
+                    "--out", "{out}/videos/train-cycloid.mp4"),
     "bench": ("bench", "--out", "{out}/bench.json"),
 }
 
