@@ -25,6 +25,8 @@ cores shared with other work, two thirds of it the four Monte Carlo cases and th
   rows of cases.csv;
 - controllers/: both controllers on MuJoCo across the cycloid's ice patch: their runs and
   verdict in runs.json;
+- trains/gears.json: two trailers on the cycloid at the fixed gears 0 and 1/2, each
+  trailer's error and the tractor's;
 - videos/circle-follow: the record (.json), the poster (.png, lossless) against the last
   frame drawn again, and frames 0, 150 and 300 of the .mp4 (decoded by ffmpeg) against the
   same frames drawn again, to the codec's error (mean absolute pixel difference). Needs an
@@ -87,6 +89,7 @@ from ttwr_mj.studies.friction.cases import FRICTION_SWEEP, friction_configs, gro
 from ttwr_mj.studies.friction.onset import CONFIG_FIELDS, sweep_aggregate
 from ttwr_mj.studies.mismatch.cases import plan_monte_carlo, sweep_of
 from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns
+from ttwr_mj.studies.trains import gears
 from ttwr_mj.studies.validation import validate_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -485,6 +488,27 @@ def test_the_controllers_across_the_ice_patch_of_the_cycloid_are_the_committed_o
     fresh = {"runs": rows, "verdicts": controllers.verdicts(rows)}
     assert_current(differences(committed, json.loads(json.dumps(fresh)), tmp_path), name,
                    CONTROLLERS_RTOL)
+
+
+# ---------------------------------------------------------------------------- trains
+def test_the_trains_fixed_gears_on_the_cycloid_are_the_committed_ones(tmp_path):
+    """Two trailers on the cycloid at mu = 0 and 1/2 on every hitch, run as ``ttwr-mj
+    trains`` runs them (``gears.fixed_offsets``, with the settings gears.json records): each
+    trailer's error and the tractor's, as the study's entry holds them. The slip-free chain
+    plant and the paper's controller as validate's slice: its tolerance."""
+    name = "trains/gears.json"
+    record = read_json(name)
+    settings = recorded(record, name, "settings")
+    assert (settings["actuator"], settings["metric"]) == (gears.ACTUATOR, gears.METRIC), (
+        f"{RESULTS / name}: settings {settings}; {regenerate_hint('trains')}")
+    [entry] = [e for e in recorded(record, name, "gears")
+               if e["scenario"] == "cycloid" and e["trailers"] == 2]
+    fresh = gears.fixed_offsets("cycloid", 2)
+    committed = {"at": {k: entry["at"][k] for k in gears.FIXED},
+                 "tractor_at": {k: entry["tractor_at"][k] for k in gears.FIXED}}
+    made = {"at": {k: fresh[k] for k in gears.FIXED},
+            "tractor_at": {k: fresh["tractor"][k] for k in gears.FIXED}}
+    assert_current(differences(committed, json.loads(json.dumps(made)), tmp_path), name)
 
 
 # ---------------------------------------------------------------------------- videos

@@ -24,8 +24,10 @@ from ttwr_mj.bench.report import timed
 from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.topology import Topology
+from ttwr_mj.plants.analytic import ChainPlant
+from ttwr_mj.plants.mujoco.chain import MujocoChainPlant
 from ttwr_mj.sim.config import preset
-from ttwr_mj.sim.engines import make_plant
+from ttwr_mj.sim.engines import check_scenario
 
 __all__ = ["ACCEL", "MU", "TrainRuns", "fit", "measure", "train_topology"]
 
@@ -61,10 +63,12 @@ def fit(trailers: list[int], costs: list[float]) -> dict[str, Any]:
 
 class TrainRuns:
     """The two timed runs of the train of ``n`` trailers, each ``steps`` control periods from
-    rest, on the plants the engines build for a train (:func:`ttwr_mj.sim.engines.make_plant`:
-    :class:`~ttwr_mj.plants.analytic.ChainPlant` and
-    :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`): :meth:`reset` (not timed),
-    then :meth:`analytic` and :meth:`mujoco`."""
+    rest, on the plants the engines build for a train
+    (:class:`~ttwr_mj.plants.analytic.ChainPlant` and
+    :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`), at every n, one included (the
+    engines run one trailer on the one-trailer plants, whose cost the ``analytic`` and
+    ``mujoco`` benchmarks measure): :meth:`reset` (not timed), then :meth:`analytic` and
+    :meth:`mujoco`."""
 
     def __init__(self, n: int, steps: int) -> None:
         sc = preset("cycloid")
@@ -72,7 +76,12 @@ class TrainRuns:
         train = replace(sc, robot=replace(sc.robot, mu=MU), trailers=topology.trailers[1:])
         self.n, self.steps = n, steps
         self.torques = ChainModel(topology).torques([0.0] * n, 0.0, 0.0, ACCEL, 0.0)
-        self.plants = {engine: make_plant(train, engine) for engine in ("analytic", "mujoco")}
+        check_scenario(train, "mujoco")
+        self.plants = {
+            "analytic": ChainPlant(train.topology, control_period=train.control_period,
+                                   motor=train.drive),
+            "mujoco": MujocoChainPlant(train.robot, train.trailers, train.mujoco,
+                                       motor=train.drive, ground=train.ground)}
 
     def reset(self) -> None:
         """Both plants at rest, straight (MuJoCo settled on its contacts)."""

@@ -44,7 +44,18 @@ from ttwr_mj.plants.mujoco.contacts import (
 from ttwr_mj.plants.mujoco.index import ModelIndex
 from ttwr_mj.plants.mujoco.plant import LIMITS, MujocoPlant
 
-__all__ = ["ChainReader", "MujocoChainPlant"]
+__all__ = ["ChainReader", "MujocoChainPlant", "link_angles"]
+
+
+def link_angles(xa: Any, ya: Any, yaw_a: Any, xq: Any, yq: Any, yaw_q: Any) -> tuple:
+    """(phi, beta) of a hitch: the hitch angle wrap(yaw_a - yaw_q) between the body ahead
+    (its hitch point (xa, ya), yaw_a) and the trailer (its axle midpoint Q = (xq, yq), yaw_q),
+    and the direction of the link from Q to the hitch point relative to the trailer's
+    heading; floats, or arrays of one shape (the same values)."""
+    if isinstance(xa, np.ndarray):
+        return (wrap_array(yaw_a - yaw_q),
+                wrap_array(np.arctan2(ya - yq, xa - xq) - yaw_q))
+    return wrap(yaw_a - yaw_q), wrap(math.atan2(ya - yq, xa - xq) - yaw_q)
 
 
 class ChainReader:
@@ -62,10 +73,12 @@ class ChainReader:
         index = ModelIndex(model)
         self.model, self.topology = model, topology
         chain = [names.trailer_names(k) for k in range(len(topology.trailers))]
-        self._pos = [index.sensor(names.TRACTOR_POS_SENSOR),
-                     *(index.sensor(t.sensors[0]) for t in chain)]
-        self._quat = [index.sensor(names.TRACTOR_QUAT_SENSOR),
-                      *(index.sensor(t.sensors[1]) for t in chain)]
+        #: sensordata addresses of the pose sensors: position (x, y, z) and orientation
+        #: (w, x, y, z) of the tractor, then of each trailer
+        self.positions = [index.sensor(names.TRACTOR_POS_SENSOR),
+                          *(index.sensor(t.sensors[0]) for t in chain)]
+        self.orientations = [index.sensor(names.TRACTOR_QUAT_SENSOR),
+                             *(index.sensor(t.sensors[1]) for t in chain)]
         self._hitch = [index.qpos(t.hitch) for t in chain]
         self._hinge = [index.qpos(t.hinge) for t in chain]
         self._root = index.qpos(names.ROOT_JOINT)
@@ -112,7 +125,7 @@ class ChainReader:
         trailer, then phi and beta of each hitch) of ``data``'s sensors; yaws wrapped into
         [-pi, pi]."""
         sd = data.sensordata
-        p, q = self._pos[0], self._quat[0]
+        p, q = self.positions[0], self.orientations[0]
         tractor = (float(sd[p]), float(sd[p + 1]), yaw(*sd[q:q + 4].tolist()))
         xs, ys, yaws, phis, betas = self.bodies(np.asarray(sd)[None])
         poses = [float(v[0, k]) for k in range(len(self._hitch)) for v in (xs, ys, yaws)]
@@ -122,13 +135,14 @@ class ChainReader:
     def bodies(self, sd: np.ndarray) -> tuple[np.ndarray, ...]:
         """Each trailer's axle midpoint Q_k (x, y), yaw (wrapped), hitch angle phi_k and
         steering angle beta_k from sensor readings ``sd`` (S, nsensordata): five arrays
-        (S, N), trailer k in column k (see the module docstring for the meanings)."""
-        pos = np.array(self._pos)
-        quat = np.array(self._quat)
+        (S, N), trailer k in column k (see the module docstring for the meanings;
+        :func:`link_angles`)."""
+        pos = np.array(self.positions)
+        quat = np.array(self.orientations)
         x, y = sd[:, pos], sd[:, pos + 1]
         yaws = yaw_array(sd[:, quat], sd[:, quat + 1], sd[:, quat + 2], sd[:, quat + 3])
-        phi = wrap_array(yaws[:, :-1] - yaws[:, 1:])
-        beta = wrap_array(np.arctan2(y[:, :-1] - y[:, 1:], x[:, :-1] - x[:, 1:]) - yaws[:, 1:])
+        phi, beta = link_angles(x[:, :-1], y[:, :-1], yaws[:, :-1], x[:, 1:], y[:, 1:],
+                                yaws[:, 1:])
         return x[:, 1:], y[:, 1:], yaws[:, 1:], phi, beta
 
     def gear_residuals(self, data: mujoco.MjData) -> np.ndarray:
@@ -178,9 +192,12 @@ class MujocoChainPlant(MujocoPlant):
         own = robot.topology
         topology = Topology(own.tractor, (*own.trailers, *trailers))
         super().__init__(robot, settings, scene, motor, ground, topology=topology)
-        self._reader = ChainReader(self.model, topology, settings, ground)
+        self._reader = reader = ChainReader(self.model, topology, settings, ground)
         index = ModelIndex(self.model)
         count = len(topology.trailers)
+        #: the sensor addresses of each further trailer's position and orientation
+        self._addresses = list(zip(reader.positions[2:], reader.orientations[2:],
+                                   strict=True))
         self._further = [(index.qpos(names.trailer_names(k).hitch),
                           index.qpos(names.trailer_names(k).hinge)) for k in range(1, count)]
         self._mus = np.array([t.mu for t in topology.trailers[1:]])
@@ -223,7 +240,10 @@ class MujocoChainPlant(MujocoPlant):
         trailer 0's continuous yaw ``theta0`` (S,): poses, hitches, gear residuals."""
         assert self._reader is not None
         x, y, _, phi, beta = self._reader.bodies(sd)
-        theta = theta0[:, None] - np.cumsum(phi[:, 1:], axis=1)
+        theta = np.empty_like(phi[:, 1:])
+        ahead = theta0
+        for k in range(theta.shape[1]):  # one subtraction a hitch, as _update makes them
+            theta[:, k] = ahead = ahead - phi[:, k + 1]
         poses = np.stack([x[:, 1:], y[:, 1:], theta], axis=2).reshape(len(sd), -1)
         hitches = np.stack([phi[:, 1:], beta[:, 1:]], axis=2).reshape(len(sd), -1)
         gears = np.abs(wrap_array(beta[:, 1:] - self._mus * phi[:, 1:]))
@@ -237,24 +257,29 @@ class MujocoChainPlant(MujocoPlant):
             self.data.qpos[hinge] = 0.0
 
     def _update(self) -> None:
-        """:meth:`MujocoPlant._update`, then the further trailers' values and checks."""
+        """:meth:`MujocoPlant._update`, then the further trailers' values and checks, in
+        plain floats (a few microseconds a trailer: the hot path)."""
         super()._update()
         if self._reader is None:
             return
-        sd = np.asarray(self.data.sensordata)[None]
-        columns = self._further_columns(sd, np.array([self._theta0]))[0].tolist()
-        n = len(self._further)
-        poses, hitches = columns[:3 * n], columns[3 * n:5 * n]
+        sd = self.data.sensordata
+        hitches: list[float] = []
+        poses: list[float] = []
+        xa, ya, yaw_a, theta = self._x0, self._y0, self._theta0_raw, self._theta0
+        for k, (p, q) in enumerate(self._addresses, start=1):
+            x, y, z = sd[p:p + 3].tolist()
+            qw, qx, qy, qz = sd[q:q + 4].tolist()
+            yaw_q = yaw(qw, qx, qy, qz)
+            phi, beta = link_angles(xa, ya, yaw_a, x, y, yaw_q)
+            theta = theta - phi
+            hitches += (phi, beta)
+            poses += (x, y, theta)
+            tilt = qx * qx + qy * qy
+            if not self._bad and LIMITS.unphysical(tilt, tilt, z, z, self._r):
+                finite = math.isfinite(x + y + z + qw + qx + qy + qz)
+                self._bad = (Status.TIPPED if finite else Status.DIVERGED,
+                             f"trailer {k} tipped over or left the ground at t = "
+                             f"{self._t:.6g} s" if finite else
+                             f"non-finite sensor values at t = {self._t:.6g} s")
+            xa, ya, yaw_a = x, y, yaw_q
         self._tail = (hitches, poses)
-        if self._bad:
-            return
-        quat = np.array(self._reader._quat[2:])
-        tilt = sd[0, quat + 1] ** 2 + sd[0, quat + 2] ** 2
-        height = sd[0, np.array(self._reader._pos[2:]) + 2]
-        bad = LIMITS.unphysical_array(tilt, tilt, height, height, np.full(n, self._r))
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0]) + 1
-            finite = math.isfinite(sum(columns)) and math.isfinite(float(height[k - 1]))
-            self._bad = (Status.TIPPED if finite else Status.DIVERGED,
-                         f"trailer {k} tipped over or left the ground at t = {self._t:.6g} s"
-                         if finite else f"non-finite sensor values at t = {self._t:.6g} s")
