@@ -37,4 +37,13 @@ def test_the_quick_run_writes_the_onsets_of_each_train(tmp_path: Path) -> None:
                 assert not run["holds"]
         if lo is None and hi is not None:  # held down to the bottom of the range
             assert any(r["friction"] == LOW and r["holds"] for r in case["runs"])
+        # the post-onset ensemble at lo: its member 0 is the bisection's unperturbed run
+        ensemble = case["post_onset_ensemble"]
+        if lo is None:
+            assert ensemble is None
+        else:
+            assert ensemble["friction"] == lo and ensemble["members"] == QUICK["members"]
+            assert ensemble["statuses"][0] == case["post_onset"]["status"]
+            assert sum(p["count"] for p in ensemble["probabilities"].values()) == \
+                QUICK["members"]
     assert record["provenance"]["command"] == "ttwr-mj trains"

@@ -10,13 +10,13 @@ The last step, docs, copies the tables the pages include (<!--include FILE--> bl
 README.md, models/ and docs/, from the results folder; tests/test_quotes.py checks them).
 Mutation testing is not part of it (docs/testing.md: python .ci/mutation.py).
 
-The long tier (--long: the convergence ladder, results/convergence/, the cross-validation,
-the tyre study and the MuJoCo Monte Carlo's index convergence) does not fit the hour and runs
-on its own.
+The long tier (--long: the trains study, the convergence ladder, results/convergence/, the
+cross-validation, the tyre study and the MuJoCo Monte Carlo's index convergence) does not fit
+the hour and runs on its own.
 
 Examples:
   ttwr-mj regenerate                       # the regular tier into results/ (under an hour)
-  ttwr-mj regenerate --long                # the long tier (about 80 min)
+  ttwr-mj regenerate --long                # the long tier (about 100 min)
   ttwr-mj regenerate --only validate paper  # those steps only
   ttwr-mj regenerate --skip bench
 """
@@ -57,12 +57,6 @@ STEPS: dict[str, tuple[str, ...]] = {
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
                                    "--out", "{out}/mismatch/polynomial-mujoco"),
     "controllers": ("controllers", "--out", "{out}/controllers"),
-    # trains of the presets' trailer on the slip-free plant (docs/trains.md): the one-trailer
-    # optima, 12 Nelder-Mead searches of the gears (N = 2, 3, two objectives) and the
-    # offsets at fixed gears to N = 5, about 400 runs: 648 s of CPU, 581 s wall on 2 cores
-    # shared with other work (923 s on a busier machine; about 5.5 min on 2 free cores);
-    # gears.json records the CPU time of every job (cpu_s)
-    "trains": ("trains", "--out", "{out}/trains"),
     "video": ("render", "--scenario", "circle", "--duration", "20",
               "--out", "{out}/videos/circle-follow.mp4"),
     "video-montage": ("render", "--scenario", "circle", "--duration", "20",
@@ -88,6 +82,12 @@ STEPS: dict[str, tuple[str, ...]] = {
 #: The long tier (``--long``): the studies that do not fit the hour, run and committed on
 #: their own, each with its provenance.
 LONG_STEPS: dict[str, tuple[str, ...]] = {
+    # trains (docs/trains.md): the gears on the slip-free plant (the one-trailer optima, 12
+    # Nelder-Mead searches, the offsets at fixed gears to N = 5, about 400 runs: about
+    # 5.5 min on 2 free cores; gears.json's cpu_s) and the onset against N on MuJoCo (9
+    # trains, bisections of 5 halvings, a post-onset ensemble of 16 each: about 210 runs);
+    # TRAINS_COST
+    "trains": ("trains", "--out", "{out}/trains"),
     # 24 runs an ensemble: a difference of 0.4 in a status probability detected with power
     # 0.8 (studies.ensemble.members_for(0.4)); the default 44 (0.3) takes about twice as long
     "convergence": ("convergence", "--members", "24", "--out", "{out}/convergence"),
@@ -146,7 +146,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="the results folder (default %(default)s)")
     parser.add_argument("--long", action="store_true",
                         help=f"run the long tier instead ({', '.join(LONG_STEPS)}: about "
-                             "80 min on 2 cores), then the docs step")
+                             "100 min on 2 cores), then the docs step")
     names = [*STEPS, *LONG_STEPS, DOCS]
     parser.add_argument("--only", nargs="+", choices=names, metavar="STEP",
                         help=f"run only these steps ({', '.join(names)})")

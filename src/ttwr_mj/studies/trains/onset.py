@@ -23,11 +23,12 @@ the slip and every trailer against its twin's path) is one of
 :data:`~ttwr_mj.studies.friction.onset.SLIP_FREE_STATUSES`: it rolled, or t_end cut it
 short while it rolled. The onset is bracketed by bisection in log f between
 :data:`LOW` and :data:`HIGH` (the friction sweep's range): ``BISECTIONS`` halvings narrow a
-bracket of ratio 150 to 150^(1/2^k) (k = 5: 17 %). The *post-onset* regime is the status of
-the run at the bracket's lower end, the largest friction that broke, with the body whose
-wheels slid fastest. A train whose slip-free twin does not hold (it jackknifed, or lost the
-path) has no friction onset: it is run at
-:data:`HIGH` only, and its entry says ``limit = "slip-free"``.
+bracket of ratio 150 to 150^(1/2^k) (k = 5: 17 %). The *post-onset* regime is that of the
+bracket's lower end, the largest friction that broke: the run there (with the body whose
+wheels slid fastest) and an ensemble of :data:`MEMBERS` runs from perturbed starts
+(:func:`post_onset`), whose status probabilities carry their Wilson intervals. A train whose
+slip-free twin does not hold (it jackknifed, or lost the path) has no friction onset: it is
+run at :data:`HIGH` only, and its entry says ``limit = "slip-free"``.
 """
 
 from __future__ import annotations
@@ -52,11 +53,12 @@ from ttwr_mj.sim.engines import get as get_engine
 from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
+from ttwr_mj.studies.ensemble import perturbation, status_probabilities
 from ttwr_mj.studies.friction.cases import case_scenario
 from ttwr_mj.studies.friction.onset import SLIP_FREE_STATUSES
 
-__all__ = ["BISECTIONS", "HIGH", "LOW", "PRESET_NAMES", "TRAINS", "holds", "measure",
-           "run_study", "train_onset", "write"]
+__all__ = ["BISECTIONS", "HIGH", "LOW", "MEMBERS", "PRESET_NAMES", "TRAINS", "holds", "measure",
+           "post_onset", "run_study", "train_onset", "write"]
 
 #: The presets and the trains measured.
 PRESET_NAMES = ("cycloid", "polynomial", "circle")
@@ -65,8 +67,13 @@ TRAINS = (1, 2, 3)
 LOW, HIGH = 0.01, 1.5
 #: Halvings of the bracket in log friction (ratio 150^(1/32) = 1.17 after 5).
 BISECTIONS = 5
-#: The quick run (tests): the circle with two trailers, 1 s of it, one halving.
-QUICK = {"presets": ("circle",), "trains": (2,), "t_end": 1.0, "bisections": 1}
+#: Members of the post-onset ensemble of each train (at the bracket's lower end, the largest
+#: friction that broke): a difference of 0.48 in a status probability detected with power
+#: 0.8 (:func:`ttwr_mj.studies.ensemble.members_for`), as the cross-validation's.
+MEMBERS = 16
+#: The quick run (tests): the circle with two trailers, 1 s of it, one halving, 2 members.
+QUICK = {"presets": ("circle",), "trains": (2,), "t_end": 1.0, "bisections": 1,
+         "members": 2}
 #: The torque sources: the paper's ideal ones, as the gears' study (the presets' drives cannot
 #: pull two trailers through the cycloid: docs/model.md, section 9), so that what ends a
 #: train is friction, not its drives.
@@ -95,8 +102,24 @@ def _run(scenario: Scenario, twin: Trajectory) -> dict[str, Any]:
             "path_covered": traj.meta["regime"]["path_covered"]}
 
 
+def post_onset(preset: str, trailers: int, scenario: Scenario, twin: Trajectory,
+               members: int) -> dict[str, Any]:
+    """The ensemble of ``members`` runs of ``scenario`` (a train past its onset) from
+    perturbed starts (:func:`ttwr_mj.studies.ensemble.perturbation`, seeded by the train's
+    identity and the member; member 0 is the unperturbed run), each judged against
+    ``twin``: the probability of each status with its Wilson interval, and each member's
+    status."""
+    identity = {"scenario": preset, "trailers": trailers,
+                "friction": scenario.ground.friction}
+    offsets = [perturbation(identity, k) for k in range(members)]
+    trajs = run_batch([scenario] * members, MUJOCO.name, twin=twin, offsets=offsets)
+    statuses = [str(t.status) for t in trajs]
+    return {"friction": scenario.ground.friction, "members": members,
+            "probabilities": status_probabilities(statuses), "statuses": statuses}
+
+
 def train_onset(preset: str, trailers: int, *, t_end: float | None = None,
-                bisections: int = BISECTIONS) -> dict[str, Any]:
+                bisections: int = BISECTIONS, members: int = MEMBERS) -> dict[str, Any]:
     """The onset of one train: ``preset`` with ``trailers`` trailers (see the module notes),
     JSON-ready: the twin's status, the Coulomb estimate per axle, every run (in the order
     made), the bracket [lo, hi] (None where the range does not bracket it), its geometric
@@ -139,19 +162,22 @@ def train_onset(preset: str, trailers: int, *, t_end: float | None = None,
                       else entry["measured"] / estimate.mu_required)
     below = [r for r in runs if lo is not None and r["friction"] == lo]
     entry["post_onset"] = below[0] if below else None
+    entry["post_onset_ensemble"] = (post_onset(preset, trailers, scenario(lo), twin, members)
+                                    if below else None)
     return entry
 
 
 def run_study(presets: Sequence[str] = PRESET_NAMES, trains: Sequence[int] = TRAINS, *,
               t_end: float | None = None, bisections: int = BISECTIONS,
-              workers: int | None = None) -> list[dict[str, Any]]:
+              members: int = MEMBERS, workers: int | None = None) -> list[dict[str, Any]]:
     """:func:`train_onset` of every (preset, train), preset-major, on ``workers`` processes
     (default all cores; jobs of :mod:`ttwr_mj.jobs.pool`)."""
     jobs = [(p, n) for p in presets for n in trains]
     executor = open_executor(min(check_workers(workers), len(jobs)), None, preload=[__name__])
     finished = False
     try:
-        futures = [executor.submit(_onset_job, p, n, t_end, bisections) for p, n in jobs]
+        futures = [executor.submit(_onset_job, p, n, t_end, bisections, members)
+                   for p, n in jobs]
         out = [f.result() for f in futures]
         finished = True
     finally:
@@ -159,9 +185,18 @@ def run_study(presets: Sequence[str] = PRESET_NAMES, trains: Sequence[int] = TRA
     return out
 
 
-def _onset_job(preset: str, trailers: int, t_end: float | None,
-               bisections: int) -> dict[str, Any]:
-    return train_onset(preset, trailers, t_end=t_end, bisections=bisections)
+def _onset_job(preset: str, trailers: int, t_end: float | None, bisections: int,
+               members: int) -> dict[str, Any]:
+    return train_onset(preset, trailers, t_end=t_end, bisections=bisections, members=members)
+
+
+def _likeliest(ensemble: dict[str, Any] | None) -> str:
+    """The post-onset ensemble's likeliest status with its probability and interval."""
+    if ensemble is None:
+        return "holds"
+    status, prob = max(ensemble["probabilities"].items(), key=lambda kv: kv[1]["p"])
+    low, high = prob["ci"]
+    return f"{status} {prob['p']:.2f} [{low:.2f}, {high:.2f}]"
 
 
 def onset_figure(cases: Sequence[dict[str, Any]]) -> plt.Figure:
@@ -185,7 +220,7 @@ def onset_figure(cases: Sequence[dict[str, Any]]) -> plt.Figure:
                 ax.plot(n, hi, "v", color="C0")
             ax.plot(n + 0.08, c["predicted"], "x", color="C3")
             label = (f"twin {c['twin_status']}" if c["limit"] == "slip-free"
-                     else (c["post_onset"] or {}).get("status", "holds"))
+                     else _likeliest(c["post_onset_ensemble"]))
             y = c["measured"] or lo or hi or c["predicted"]
             ax.annotate(label, (n, y), textcoords="offset points", xytext=(6, 6), fontsize=8)
         ax.set_xticks([c["trailers"] for c in mine])
@@ -198,7 +233,8 @@ def onset_figure(cases: Sequence[dict[str, Any]]) -> plt.Figure:
     axes[0][0].plot([], [], color="C0", lw=4, alpha=0.5, label="measured onset (bracket)")
     axes[0][0].plot([], [], "x", color="C3", label="Coulomb estimate")
     axes[0][0].legend(fontsize=8, loc="lower left")
-    fig.suptitle("Onset of slip on MuJoCo against the train's length (post-onset status)")
+    fig.suptitle("Onset of slip on MuJoCo against the train's length (post-onset ensemble's "
+                 "likeliest status, 95 % interval)")
     fig.tight_layout()
     return fig
 
@@ -224,10 +260,11 @@ def measure(out: str | Path, quick: bool = False, *, workers: int | None = None,
     """Measure the onsets of :data:`TRAINS` on :data:`PRESET_NAMES` (``quick``: those of
     :data:`QUICK`, seconds) and :func:`write` them into ``out``; return the JSON object."""
     settings = {"presets": PRESET_NAMES, "trains": TRAINS, "t_end": None,
-                "bisections": BISECTIONS, **(QUICK if quick else {}),
+                "bisections": BISECTIONS, "members": MEMBERS, **(QUICK if quick else {}),
                 "frictions": [LOW, HIGH], "speed_scale": 1.0, "engine": MUJOCO.name,
                 "actuator": ACTUATOR}
     cases = run_study(settings["presets"], settings["trains"], t_end=settings["t_end"],
-                      bisections=settings["bisections"], workers=workers)
+                      bisections=settings["bisections"], members=settings["members"],
+                      workers=workers)
     return write(out, cases, command, {**settings, "presets": list(settings["presets"]),
                                        "trains": list(settings["trains"])})
