@@ -86,7 +86,7 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # Nelder-Mead searches, the offsets at fixed gears to N = 5, about 400 runs: about
     # 5.5 min on 2 free cores; gears.json's cpu_s) and the onset against N on MuJoCo (9
     # trains, bisections of 5 halvings, a post-onset ensemble of 16 each: about 210 runs);
-    # TRAINS_COST
+    # 1307 s wall on 2 cores shared with a CI run (1302 s of it the command's)
     "trains": ("trains", "--out", "{out}/trains"),
     # 24 runs an ensemble: a difference of 0.4 in a status probability detected with power
     # 0.8 (studies.ensemble.members_for(0.4)); the default 44 (0.3) takes about twice as long

@@ -351,9 +351,10 @@ def optimal_gears(
         return combine(errors(mus), objective)
 
     if not any(math.isfinite(train(x)) for x in simplex):
-        raise ArithmeticError(f"optimal_gears: every run of the first simplex about "
-                              f"{tuple(x0)} on {errors.scenario.name!r} failed or left the "
-                              "path")
+        raise ArithmeticError(f"optimal_gears: every run of the first simplex about mu = "
+                              f"({', '.join(f'{m:.4g}' for m in x0)}) on "
+                              f"{errors.scenario.name!r} failed or left the path (with the "
+                              f"{errors.scenario.actuator} actuators)")
     res = minimize(train, x0, method="Nelder-Mead", bounds=[MU_BOUNDS] * len(x0),
                    options={"initial_simplex": np.array(simplex), "xatol": xatol,
                             "fatol": math.inf, "maxfev": max_runs})
