@@ -179,6 +179,7 @@ class MujocoChainPlant(MujocoPlant):
     """
 
     _reader: ChainReader | None = None  # set once the model is built
+    _further: tuple[tuple[int, int], ...] = ()  # each further hitch's two hinge addresses
 
     def __init__(
         self,
@@ -198,8 +199,9 @@ class MujocoChainPlant(MujocoPlant):
         #: the sensor addresses of each further trailer's position and orientation
         self._addresses = list(zip(reader.positions[2:], reader.orientations[2:],
                                    strict=True))
-        self._further = [(index.qpos(names.trailer_names(k).hitch),
-                          index.qpos(names.trailer_names(k).hinge)) for k in range(1, count)]
+        self._further = tuple((index.qpos(names.trailer_names(k).hitch),
+                               index.qpos(names.trailer_names(k).hinge))
+                              for k in range(1, count))
         self._mus = np.array([t.mu for t in topology.trailers[1:]])
         self.observation_type = observation_type(count)
         poses = [c for k in range(1, count) for c in topology.trailer_pose(k)]
@@ -252,7 +254,7 @@ class MujocoChainPlant(MujocoPlant):
     def _place_hinges(self, phi: float) -> None:
         """The first hitch at phi on the gear, the further ones straight."""
         super()._place_hinges(phi)
-        for hitch, hinge in getattr(self, "_further", ()):
+        for hitch, hinge in self._further:
             self.data.qpos[hitch] = 0.0
             self.data.qpos[hinge] = 0.0
 
