@@ -159,8 +159,8 @@ def measure(quick: bool) -> dict[str, Any]:
     friction-sweep throughput.
 
     The cases: ``cores`` x ``FRICTION_SWEEP.batch_size`` cycloid cases at speed scale 1 with
-    frictions log-spaced from 0.7 to 1.5 (all slip-free), t_end shorter than the path so that
-    all stop together; setup (compiling, settling, the controller's preview) is not timed.
+    frictions log-spaced from 0.7 to 1.5 (all slip-free), 1 s of the path each so that all
+    stop together; setup (compiling, settling, the controller's preview) is not timed.
 
     - ``batch_closed_loop_steps_per_s``: the closed loop as a sweep runs it: one worker
       process per core, each a batch of ``batch_size`` cases on one thread, driven by the
@@ -182,7 +182,7 @@ def measure(quick: bool) -> dict[str, Any]:
     what it measures, as in any sweep.
     """
     cores = os.cpu_count() or 1
-    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 4.0, 7)
+    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 1.0, 5)
     frictions = np.geomspace(0.7, 1.5, cores * size).tolist()
     context = worker_context([__name__])  # the sweep's, so its fork server serves both
     barrier = context.Barrier(cores + 1, timeout=_BARRIER_TIMEOUT_S)

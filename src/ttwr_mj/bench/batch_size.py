@@ -13,8 +13,11 @@ from ttwr_mj.bench.batch import BatchTimer
 
 #: The batch sizes measured.
 SIZES = (8, 16, 32, 64, 128, 256, 512)
-#: A ratio within this fraction of the best one has stopped rising.
-FLAT = 0.02
+#: A size within this fraction of the best closed-loop rate is as fast (the rounds' medians
+#: still move by a few per cent from run to run on these machines).
+FLAT = 0.03
+#: Interleaved timing rounds (each size closed loop then replayed, size after size).
+ROUNDS = 3
 
 
 def _rss_bytes() -> float:
@@ -29,27 +32,40 @@ def _rss_bytes() -> float:
 def measure(quick: bool) -> dict[str, Any]:
     """For each size of :data:`SIZES` (up to 64 with ``quick``): that many cycloid cases with
     frictions log-spaced from 0.7 to 1.5 (all slip-free) as one batch on one thread (as a
-    sweep's worker runs it), 2 s simulated (0.5 s with ``quick``), timed closed loop
+    sweep's worker runs it), 1 s simulated (0.5 s with ``quick``), timed closed loop
     (:meth:`BatchTimer.closed`: the paper's controller on arrays, recording every 10 ms) and
-    as the open-loop replay of its torques (:meth:`BatchTimer.raw`).
+    as the open-loop replay of its torques (:meth:`BatchTimer.raw`), in :data:`ROUNDS`
+    interleaved rounds (1 with ``quick``); each figure the median over the rounds.
 
-    ``batch_size_ratio``: closed / raw by size; ``batch_size_memory_mb_per_case``: the
-    resident memory the batch added when built (its plants, models and data, the batch's),
-    per case [MB]; ``batch_size_default``: the smallest size whose ratio is within
-    :data:`FLAT` of the best, where the ratio stops rising.
+    ``batch_size_ratio``: closed / raw by size; ``batch_size_closed_steps_per_s`` and
+    ``batch_size_raw_steps_per_s``: the physics steps a second of each;
+    ``batch_size_memory_mb_per_case``: the resident memory the batch added when built (its
+    plants, models and data, the batch's), per case [MB]; ``batch_size_default``: the
+    smallest size whose closed-loop rate is within :data:`FLAT` of the fastest. The default
+    is chosen by the closed loop's rate, not by the ratio: past the size at which a batch's
+    data leave the cache raw stepping itself slows, and the ratio rises with no run getting
+    faster (``docs/choices.md``, "Batch size by measurement").
     """
     sizes = SIZES[:4] if quick else SIZES
-    t_end = 0.5 if quick else 2.0
-    ratio, memory = {}, {}
+    t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)
+    timers, memory = {}, {}
     for n in sizes:
         gc.collect()
         before = _rss_bytes()
-        timer = BatchTimer.cycloid(np.geomspace(0.7, 1.5, n).tolist(), t_end, nthread=1)
+        timers[n] = BatchTimer.cycloid(np.geomspace(0.7, 1.5, n).tolist(), t_end, nthread=1)
         memory[str(n)] = (_rss_bytes() - before) / n / 2**20
-        closed = timer.closed()
-        ratio[str(n)] = timer.raw() / closed
-        del timer
-    best = max(ratio.values())
-    default = next(int(n) for n, r in ratio.items() if r >= (1.0 - FLAT) * best)
-    return {"batch_size_sizes": list(sizes), "batch_size_ratio": ratio,
+    closed: dict[int, list[float]] = {n: [] for n in sizes}
+    raw: dict[int, list[float]] = {n: [] for n in sizes}
+    for _ in range(rounds):
+        for n, timer in timers.items():
+            closed[n].append(timer.steps / timer.closed())
+            raw[n].append(timer.steps / timer.raw())
+    rate = {str(n): float(np.median(r)) for n, r in closed.items()}
+    best = max(rate.values())
+    default = next(int(n) for n, r in rate.items() if r >= (1.0 - FLAT) * best)
+    return {"batch_size_sizes": list(sizes), "batch_size_rounds": rounds,
+            "batch_size_ratio": {str(n): float(np.median(np.divide(closed[n], raw[n])))
+                                 for n in sizes},
+            "batch_size_closed_steps_per_s": rate,
+            "batch_size_raw_steps_per_s": {str(n): float(np.median(r)) for n, r in raw.items()},
             "batch_size_memory_mb_per_case": memory, "batch_size_default": default}

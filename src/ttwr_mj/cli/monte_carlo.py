@@ -43,9 +43,9 @@ from ttwr_mj.cli.args import (
 from ttwr_mj.jobs.cases import case_path
 from ttwr_mj.jobs.sweep import run_sweep
 from ttwr_mj.sim.config import PRESETS
-from ttwr_mj.sim.engines import names
+from ttwr_mj.sim.engines import ANALYTIC, MUJOCO, names
 from ttwr_mj.studies import mismatch
-from ttwr_mj.studies.mismatch.cases import BATCH_SIZES, MonteCarlo, plan_monte_carlo, sweep_of
+from ttwr_mj.studies.mismatch.cases import MonteCarlo, plan_monte_carlo, sweep_of
 from ttwr_mj.studies.mismatch.report import metric_table
 from ttwr_mj.studies.mismatch.spreads import read_spread_file
 from ttwr_mj.studies.mismatch.stats import OAT_COUNT, rank_for_oat, summarize
@@ -92,9 +92,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "list")
     parser.add_argument("--out", type=Path,
                         help=f"output folder (default {RUNS}/mismatch/SCENARIO-ENGINE)")
-    add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default "
-                         f"{BATCH_SIZES['mujoco']} on MuJoCo, {BATCH_SIZES['analytic']} "
-                         "analytic)")
+    add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default: the "
+                         f"engine's, {MUJOCO.batch_size} on MuJoCo, "
+                         f"{ANALYTIC.batch_size} analytic)")
 
 
 def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:

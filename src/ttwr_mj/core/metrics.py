@@ -91,20 +91,37 @@ class Progress:
     def update(self, pt: Sequence[float], foot: float) -> float:
         """The progress after P reached ``pt`` (x, y) [m], whose nearest point on the curve
         has the arc length ``foot`` [m] (see :func:`progress`)."""
-        reach = math.hypot(pt[0] - self._pt[0], pt[1] - self._pt[1]) + PROGRESS_REACH
-        if abs(foot - self.s) > reach:  # the nearest point is elsewhere: search the window
-            last, ds = len(self._seg) - 1, self._ds
-            i0 = min(int(self.s / ds), last)
-            i1 = min(int((self.s + reach) / ds) + 1, last) + 1
-            seg = self._seg[i0:i1]
-            rel = np.asarray(pt, dtype=float) - self._xy[i0:i1]
-            u = np.clip(np.einsum("ij,ij->i", rel, seg) / self._seg_len2[i0:i1], 0.0, 1.0)
-            off = rel - u[:, None] * seg
-            j = int(np.argmin(np.einsum("ij,ij->i", off, off)))
-            foot = float(self._grid[i0 + j] + u[j] * ds)
-        self.s = min(max(self.s, foot), self.path.length)
-        self._pt = [float(pt[0]), float(pt[1])]
-        return self.s
+        return self.extend([pt], [foot])[-1]
+
+    def extend(self, points: Sequence[Sequence[float]], feet: Sequence[float]) -> list[float]:
+        """:meth:`update` with each point (x, y) [m] and its foot [m] in turn; the progress
+        after each. One loop over plain floats (a run's thousands of samples)."""
+        hypot, length = math.hypot, self.path.length
+        s, (x0, y0) = self.s, self._pt
+        out = []
+        for (x, y), foot in zip(points, feet, strict=True):
+            x, y = float(x), float(y)
+            reach = hypot(x - x0, y - y0) + PROGRESS_REACH
+            if abs(foot - s) > reach:  # the nearest point is elsewhere: search the window
+                foot = self._search(s, (x, y), reach)
+            s = min(max(s, foot), length)
+            x0, y0 = x, y
+            out.append(s)
+        self.s, self._pt = s, [x0, y0]
+        return out
+
+    def _search(self, s: float, pt: tuple[float, float], reach: float) -> float:
+        """The foot [m] of ``pt``'s projection onto the polyline between ``s`` and
+        ``s + reach``."""
+        last, ds = len(self._seg) - 1, self._ds
+        i0 = min(int(s / ds), last)
+        i1 = min(int((s + reach) / ds) + 1, last) + 1
+        seg = self._seg[i0:i1]
+        rel = np.asarray(pt, dtype=float) - self._xy[i0:i1]
+        u = np.clip(np.einsum("ij,ij->i", rel, seg) / self._seg_len2[i0:i1], 0.0, 1.0)
+        off = rel - u[:, None] * seg
+        j = int(np.argmin(np.einsum("ij,ij->i", off, off)))
+        return float(self._grid[i0 + j] + u[j] * ds)
 
 
 def progress(path: Curve, points: np.ndarray,
@@ -127,9 +144,7 @@ def progress(path: Curve, points: np.ndarray,
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     _, foot = path.nearest(points) if near is None else near
-    tracker = Progress(path)
-    return np.array([tracker.update(pt, s) for pt, s in zip(points.tolist(), foot.tolist(),
-                                                              strict=True)])
+    return np.array(Progress(path).extend(points.tolist(), foot.tolist()))
 
 
 def _rms(x: np.ndarray) -> float:

@@ -18,6 +18,7 @@ expected; unknown keys get a "did you mean" suggestion.
 from __future__ import annotations
 
 import difflib
+import functools
 import tomllib
 import typing
 from dataclasses import fields, replace
@@ -379,9 +380,16 @@ def scenario_file(name: str) -> Path:
 
 
 def preset(name: str) -> Scenario:
-    """The paper's scenario ``name`` (cycloid, polynomial or circle), read from its file."""
+    """The paper's scenario ``name`` (cycloid, polynomial or circle), read from its file
+    once a process (a scenario is immutable; the studies ask for it case by case, and its
+    path's tables take tens of milliseconds to build)."""
     if name not in PRESETS:
         raise ParameterError(f"scenario = {name!r} is not one of {', '.join(PRESETS)}")
+    return _shipped(name)
+
+
+@functools.cache
+def _shipped(name: str) -> Scenario:
     return load_scenario(scenario_file(name))
 
 

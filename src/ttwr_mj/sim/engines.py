@@ -77,7 +77,9 @@ class Engine:
     Coulomb estimate of a run on it uses (None: it has no contacts); ``slip_floor(scenario)``:
     its documented steady lateral slip [m/s] per unit speed x yaw rate of a rolling axle
     (MuJoCo's soft contacts; None: none documented, and a friction sweep takes its high-friction
-    plateau as measured).
+    plateau as measured). ``batch_size``: the slots a batch of its cases takes unless a study
+    is told otherwise (``--batch``); MuJoCo's is measured (``docs/choices.md``, "Batch size
+    by measurement").
     """
 
     name: str
@@ -91,6 +93,7 @@ class Engine:
     record_defaults: bool = True
     static_loads: Callable[[Scenario], dict[str, float]] | None = None
     slip_floor: Callable[[Scenario], float] | None = None
+    batch_size: int = 32
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "title", self.title or self.name)
@@ -251,13 +254,13 @@ def _mujoco_batch(scenarios: Sequence[Scenario], *, nthread: int,
 ANALYTIC = register(Engine(
     "analytic", Capabilities(contacts=False, patches=False, batched=True, slip_free=True,
                              trains=True),
-    make=_analytic, make_batch=_analytic_batch))
+    make=_analytic, make_batch=_analytic_batch, batch_size=1024))
 MUJOCO = register(Engine(
     "mujoco", Capabilities(contacts=True, patches=True, batched=True, slip_free=False,
                            trains=True),
     make=_mujoco, make_batch=_mujoco_batch, settings_type=MujocoSettings,
     check=_check_mujoco, per_case=("tractor_com_x", "tractor_com_y"), title="MuJoCo",
-    static_loads=_mujoco_loads, slip_floor=_mujoco_floor))
+    static_loads=_mujoco_loads, slip_floor=_mujoco_floor, batch_size=64))
 
 
 

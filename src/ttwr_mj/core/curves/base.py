@@ -18,6 +18,8 @@ from ttwr_mj.core.angles import nearest_branch
 from ttwr_mj.core.errors import PathError, require_finite, require_positive
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)  # 8-point Gauss-Legendre on [-1, 1]
+#: The queries of :meth:`Curve.nearest` a curve keeps the answers to.
+NEAREST_MEMO = 4
 
 
 def _finite(owner: str, name: str, value: Any) -> float:
@@ -126,6 +128,8 @@ class Curve(abc.ABC):
         self._check_regular()
         self._build_table()
         self._tree: cKDTree | None = None
+        self._nearest: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._samples: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._is_graph: bool | None = None
 
     def _panel_speeds(self, edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -339,10 +343,13 @@ class Curve(abc.ABC):
 
     def sample(self, ds: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
         """Uniform s grid (N,) with spacing at most ``ds`` [m], both ends included, and the
-        points (N, 2) there."""
+        points (N, 2) there (copies of the samples the curve keeps for each ``ds``)."""
         ds = _positive(f"{type(self).__name__}.sample", "ds", ds)
-        s = np.linspace(0.0, self._length, max(2, math.ceil(self._length / ds) + 1))
-        return s, self.position(s)
+        if ds not in self._samples:
+            s = np.linspace(0.0, self._length, max(2, math.ceil(self._length / ds) + 1))
+            self._samples[ds] = (s, self.position(s))
+        s, xy = self._samples[ds]
+        return s.copy(), xy.copy()
 
     def nearest(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Distance [m] from each point to the curve and the arc length s [m] of the foot.
@@ -351,6 +358,9 @@ class Curve(abc.ABC):
         The table point nearest to each query (k-d tree) seeds a projection on the adjacent
         chords, refined by Newton's method on (r(t) - p).r'(t) = 0 within the two adjacent
         table intervals: accurate to ~1e-10 m. This is the cross-track error metric.
+
+        The answers to the last :data:`NEAREST_MEMO` queries are kept: judging a run and its
+        metrics ask for the same points several times (the arrays returned are copies).
         """
         p = np.asarray(points, dtype=float)
         if p.ndim == 0 or p.shape[-1] != 2 or not np.all(np.isfinite(p)):
@@ -358,9 +368,19 @@ class Curve(abc.ABC):
                 f"{type(self).__name__}.nearest: points must be finite with shape (N, 2), "
                 f"got shape {p.shape}"
             )
-        flat = p.reshape(-1, 2)
-        if self._tree is None:
-            self._tree = cKDTree(self._xy_tab)
+        key = (p.shape, p.tobytes())
+        known = self._nearest.get(key)
+        if known is None:
+            known = self._nearest[key] = self._nearest_of(p.reshape(-1, 2))
+            while len(self._nearest) > NEAREST_MEMO:
+                del self._nearest[next(iter(self._nearest))]
+        return known[0].reshape(p.shape[:-1]).copy(), known[1].reshape(p.shape[:-1]).copy()
+
+    def _nearest_of(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`nearest` of the points (N, 2), computed: distances (N,) and feet (N,)."""
+        if self._tree is None:  # unbalanced, uncompacted: a table along a curve is queried
+            self._tree = cKDTree(self._xy_tab, leafsize=32, compact_nodes=False,  # ~4x faster
+                                 balanced_tree=False)
         _, idx = self._tree.query(flat)
         xy, tt, n = self._xy_tab, self._t_tab, len(self._t_tab)
         best_t, best_d = np.empty(len(flat)), np.full(len(flat), np.inf)
@@ -383,7 +403,7 @@ class Curve(abc.ABC):
         d_seed = np.linalg.norm(self._r(best_t) - flat, axis=1)
         t = np.where(d_ref <= d_seed, t_ref, best_t)
         dist = np.minimum(d_ref, d_seed)
-        return dist.reshape(p.shape[:-1]), self._s_of_t(t).reshape(p.shape[:-1])
+        return dist, self._s_of_t(t)
 
     def graph(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Dense samples (x, y), each (N,), if x(s) is strictly increasing along the whole

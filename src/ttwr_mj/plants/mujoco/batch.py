@@ -164,7 +164,7 @@ class BatchMujocoPlant:
 
     def _plant(self, case: int) -> MujocoPlant:
         return MujocoPlant(self.robots[case], self.settings[case], self.scene, self.motor,
-                           self.grounds[case])
+                           self.grounds[case], textures=False)  # never drawn
 
     # ------------------------------------------------------------------ BatchPlant interface
     def reset(self, x: Any, y: Any, theta: Any, phi: Any) -> None:

@@ -86,6 +86,10 @@ class MujocoPlant:
         The robot with its further trailers (a train: the model of
         :class:`~ttwr_mj.plants.mujoco.chain.MujocoChainPlant`, which reads them); default
         ``robot.topology``, the robot and its one trailer.
+    textures:
+        False leaves the scene's textures out of the model (a plant that is never drawn: a
+        slot of a batch; the same physics, 26 ms less to compile:
+        :func:`~ttwr_mj.plants.mujoco.mjcf.spec.drop_textures`).
 
     Notes
     -----
@@ -105,6 +109,7 @@ class MujocoPlant:
         motor: MotorParams | None = None,
         ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
         topology: Topology | None = None,
+        textures: bool = True,
     ):
         self.robot = robot
         self.settings = settings
@@ -119,7 +124,7 @@ class MujocoPlant:
         self.model_file = find_model_file(names.DEFAULT_MODEL if scene is None else scene)
         self.topology = robot.topology if topology is None else topology
         self.model = m = build_model(robot if topology is None else topology, settings,
-                                     self.model_file, motor, ground)
+                                     self.model_file, motor, ground, textures)
         self.data = mujoco.MjData(m)
         self.index = index = ModelIndex(m)
         self.control_period = settings.control_period

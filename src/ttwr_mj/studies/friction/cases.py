@@ -283,10 +283,11 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
             for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
-#: 32 slots a batch (``docs/choices.md``, "Batch size by measurement"), refilled from calls of
-#: up to 4 batches' worth of cases (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
-FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of, batch_size=32,
-                       queue=4, timeout_s=600.0)
+#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Batch size by
+#: measurement"), refilled from calls of up to 4 batches' worth of cases
+#: (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
+FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of,
+                       batch_size=MUJOCO.batch_size, queue=4, timeout_s=600.0)
 
 
 # ---------------------------------------------------------------------------- metrics

@@ -324,19 +324,16 @@ def run_mismatch_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
                     metrics=case_metrics(tr, nominal, first["engine"])) for tr in trajs]
 
 
-#: Slots a batch: the slip-free batch is cheap per case and costly per control period, so it
-#: takes many; MuJoCo batches as the friction sweep does; any other engine: that default.
-BATCH_SIZES = {"analytic": 1024, "mujoco": 32}
-
-#: Calls of up to 4 batches' worth of cases on their slots, as the friction sweep's.
+#: Calls of up to 4 batches' worth of cases on their slots, as the friction sweep's; the
+#: batch size is the engine's (:func:`sweep_of`), MuJoCo's here.
 MISMATCH_SWEEP = Sweep(name="monte-carlo", run=run_mismatch_cases, group=group_of,
-                       batch_size=BATCH_SIZES["mujoco"], queue=4,
-                       timeout_s=600.0)
+                       batch_size=engines.MUJOCO.batch_size, queue=4, timeout_s=600.0)
 
 
 def sweep_of(engine: str, batch: int | None = None) -> Sweep:
-    """:data:`MISMATCH_SWEEP` with the batch size of ``engine`` (or ``batch``)."""
-    size = BATCH_SIZES.get(engine, MISMATCH_SWEEP.batch_size) if batch is None else batch
+    """:data:`MISMATCH_SWEEP` with the batch size of ``engine`` (its
+    :attr:`~ttwr_mj.sim.engines.Engine.batch_size`) or ``batch``."""
+    size = engines.get(engine).batch_size if batch is None else batch
     return replace(MISMATCH_SWEEP, batch_size=size)
 
 

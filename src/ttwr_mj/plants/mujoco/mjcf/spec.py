@@ -113,6 +113,7 @@ def build_spec(
     scene: str | Path = names.DEFAULT_MODEL,
     motor: MotorParams | None = None,
     ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
+    textures: bool = True,
 ) -> mujoco.MjSpec:
     """Load ``scene`` and write every parameter into its named elements (not compiled); the
     contact sensors of the contact columns and the driven wheels' spin-rate sensors are
@@ -129,7 +130,8 @@ def build_spec(
     on the ground
     (:mod:`~ttwr_mj.plants.mujoco.mjcf.ground`). ``motor`` makes the actuators DC-motor drives
     (:func:`set_drives`; None: ideal torque sources); ``ground`` gives the floor's friction
-    and adds its patches (:func:`add_patches`).
+    and adds its patches (:func:`add_patches`). ``textures=False`` leaves the scene's
+    textures out (:func:`drop_textures`), for a model that is never drawn.
 
     Raises
     ------
@@ -191,7 +193,23 @@ def build_spec(
     #    model's own sensors)
     add_contact_sensors(spec, settings.wheel_shape, topology.wheels(), bool(patches))
     add_spin_sensors(spec)
+    if not textures:
+        drop_textures(spec)
     return spec
+
+
+def drop_textures(spec: mujoco.MjSpec) -> None:
+    """Delete the textures of ``spec`` and every material's reference to them.
+
+    Compiling the scene's textures (a 512 x 3072 gradient skybox, a 300 x 300 checker) is
+    about 97 % of the time a model takes to compile (26 ms of 27 on these machines); they
+    are pixels only, so the physics is the same without them (the batched plants', bit for
+    bit as a plant's alone: ``tests/sim/test_batch_invariance.py``).
+    """
+    for texture in list(spec.textures):
+        spec.delete(texture)
+    for material in spec.materials:
+        material.textures = [""] * len(material.textures)
 
 
 def build_model(
@@ -200,17 +218,18 @@ def build_model(
     scene: str | Path = names.DEFAULT_MODEL,
     motor: MotorParams | None = None,
     ground: Ground = Ground(),  # noqa: B008 (frozen, never mutated)
+    textures: bool = True,
 ) -> mujoco.MjModel:
     """Compile the TTWR model of ``robot`` (a robot, or the topology of a chain) with
-    ``settings``, the drives of ``motor`` (None: ideal torque sources) and the ``ground``
-    (see :func:`build_spec`).
+    ``settings``, the drives of ``motor`` (None: ideal torque sources), the ``ground`` and
+    the scene's ``textures`` or none (see :func:`build_spec`).
 
     Returns
     -------
     mujoco.MjModel
         The compiled model; never modified afterwards.
     """
-    spec = build_spec(robot, settings, scene, motor, ground)
+    spec = build_spec(robot, settings, scene, motor, ground, textures)
     try:
         model = spec.compile()
     except ValueError as exc:
