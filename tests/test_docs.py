@@ -1,12 +1,10 @@
-"""Every command in the docs runs, so the docs cannot rot.
+"""Every command in the README runs, so the docs cannot rot.
 
-Fenced ``bash`` blocks of README.md and docs/*.md are run line by line (``pip install``
-steps are left out: the test environment is installed already, and ``pytest`` is left out:
-this is it). The README's commands, a new user's first ones, run with their true default
-outputs (``--out`` left out) in a git repository holding a copy of the checkout's
-``results/``, and leave ``git status`` clean: a quick run never writes into the committed
-results. The other pages' commands run from the repository root with their outputs
-redirected to a temporary folder through ``TTWR_RUNS``. ``python`` blocks of a page are
+Fenced ``bash`` blocks are run line by line (``tests/doc_pages.py``; the other pages'
+commands are ``tests/test_docs_pages.py``'s). The README's commands, a new user's first ones,
+run with their true default outputs (``--out`` left out) in a git repository holding a copy
+of the checkout's ``results/``, and leave ``git status`` clean: a quick run never writes into
+the committed results. ``python`` blocks of a page are
 executed in order in one namespace (a block that imports a library not installed, one the
 package does not depend on, or whose first line says what it needs, ``# needs SLURM``, is
 left out), and ``toml`` blocks are loaded as scenario files (a
@@ -21,36 +19,12 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from doc_pages import PAGES, ROOT, blocks, commands, run_command
 
 from ttwr_mj.sim.config import load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-FENCE = re.compile(r"^```(\w+)\n(.*?)^```", re.S | re.M)
-
-
-def blocks(page: Path, language: str) -> list[str]:
-    return [body for lang, body in FENCE.findall(page.read_text()) if lang == language]
-
-
-def commands() -> list[tuple[str, str]]:
-    out = []
-    for page in PAGES:
-        for body in blocks(page, "bash"):
-            for line in body.splitlines():
-                line = line.split(" #")[0].strip()
-                if not line or line.startswith("#"):
-                    continue
-                steps = [s.strip() for s in line.split("&&")]
-                steps = [s for s in steps if not s.startswith(("pip install", "pytest"))]
-                if steps:
-                    out.append((page.name, " && ".join(steps)))
-    return out
-
 
 #: What the README's commands may need of the checkout, copied into the test repository.
 CHECKOUT = (".gitignore", "scripts", "scenarios", "results")
@@ -85,25 +59,15 @@ def with_default_outputs(command: str) -> str:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("page", "command"), commands())
-def test_a_documented_command_runs(page: str, command: str, tmp_path: Path,
-                                   checkout: Path) -> None:
-    bin_dir = str(Path(sys.executable).parent)  # the environment's console scripts (dask)
-    env = {k: v for k, v in os.environ.items() if k != "TTWR_RUNS"}
-    env.update({"MUJOCO_GL": "egl", "PATH": bin_dir + os.pathsep + os.environ.get("PATH", "")})
-    if page == "README.md":  # true defaults, in the copy of the checkout
-        command, cwd = with_default_outputs(command), checkout
-    else:
-        env["TTWR_RUNS"] = str(tmp_path / "runs")
-        command, cwd = command.replace("/tmp/ttwr-doc", str(tmp_path / "doc")), ROOT
-    command = re.sub(r"(^|; )python ", rf"\1{sys.executable} ", command)
-    proc = subprocess.run(command, shell=True, cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=600)
-    assert proc.returncode == 0, f"{page}: `{command}` failed:\n{proc.stdout}\n{proc.stderr}"
-    if page == "README.md":
-        changed = git("status", "--porcelain", "--untracked-files=all", cwd=checkout)
-        assert changed == "", f"`{command}` left in the checkout (results/ or not ignored):\n" \
-                              f"{changed}"
+@pytest.mark.parametrize("command", [c for page, c in commands() if page == "README.md"])
+def test_a_readme_command_runs(command: str, checkout: Path) -> None:
+    env = {k: v for k, v in os.environ.items() if k != "TTWR_RUNS"}  # true defaults
+    command = with_default_outputs(command)
+    proc = run_command(command, checkout, env)
+    assert proc.returncode == 0, f"README.md: `{command}` failed:\n{proc.stdout}\n{proc.stderr}"
+    changed = git("status", "--porcelain", "--untracked-files=all", cwd=checkout)
+    assert changed == "", f"`{command}` left in the checkout (results/ or not ignored):\n" \
+                          f"{changed}"
 
 
 IMPORT = re.compile(r"^(?:from|import)\s+(\w+)", re.M)

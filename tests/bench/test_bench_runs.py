@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from ttwr_mj.bench import batch, ensemble, grid, monte_carlo, report, tyre, validate
+from ttwr_mj.bench import batch, batch_size, ensemble, grid, monte_carlo, report, tyre, validate
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -66,11 +66,14 @@ def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() ->
 @pytest.mark.slow
 def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
     out = batch.measure(quick=True)
-    assert (out["batch_size"], out["batch_rounds"], out["sweep_cases"]) == (4, 1, 8)
+    assert (out["batch_size"], out["batch_rounds"], out["sweep_cases"],
+            out["sweep_repeats"]) == (4, 1, 8, 1)
     for key in ("batch_raw_processes_steps_per_s", "batch_raw_threads_steps_per_s",
                 "batch_closed_loop_steps_per_s", "batch_closed_loop_threads_steps_per_s",
                 "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
+    assert out["sweep_speedup"] == pytest.approx(  # one repeat: the ratio of the two rates
+        out["sweep_cases_per_min_all_cores"] / out["sweep_cases_per_min_1_worker"], rel=1e-12)
 
 
 def test_the_batch_timer_starts_each_case_from_its_offset() -> None:
@@ -95,3 +98,18 @@ def test_the_ensemble_and_validate_benchmarks_time_what_they_count() -> None:
     assert out["validate_runs"] == 2  # quick: the circle on both engines
     assert out["validate_speedup"] == pytest.approx(
         out["validate_one_by_one_s"] / out["validate_s"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_the_batch_size_default_is_the_smallest_size_as_fast_as_the_fastest() -> None:
+    out = batch_size.measure(quick=True)
+    rate, ratio = out["batch_size_closed_steps_per_s"], out["batch_size_ratio"]
+    assert list(rate) == list(ratio) == [str(n) for n in out["batch_size_sizes"]]
+    assert out["batch_size_rounds"] == 1
+    for n in rate:  # one round: the ratio is that of the size's two rates
+        assert ratio[n] > 0.0
+        assert ratio[n] == pytest.approx(rate[n] / out["batch_size_raw_steps_per_s"][n],
+                                         rel=1e-12)
+    best = max(rate.values())
+    fast = [int(n) for n, r in rate.items() if r >= (1.0 - batch_size.FLAT) * best]
+    assert out["batch_size_default"] == min(fast)

@@ -36,6 +36,7 @@ from ttwr_mj.studies.mismatch.stats import (
     resolved,
     sobol_indices,
     summarize,
+    verdicts,
 )
 
 Z = 1.959963984540054  # the 97.5 % point of the normal distribution
@@ -228,3 +229,37 @@ def test_every_run_records_its_peak_offset_and_its_status_at_the_widest_toleranc
         # distance to the same path), and it stays finished at a wider tolerance
         assert m["peak_offset_m"] == pytest.approx(m["tractor_cross_track_max_m"], rel=1e-9)
         assert m["status_tolerant"] == str(outcome.status)
+
+
+def _index(value: float, ci: tuple[float, float]) -> dict:
+    return {"total_order": value, "total_order_ci": list(ci),
+            "total_order_resolved": resolved(value, ci)}
+
+
+def test_a_parameter_whose_failure_index_is_unresolved_gets_no_verdict_of_tolerance() -> None:
+    # the MuJoCo cycloid at 256 base samples: the forward offset's total index of failed is
+    # 0.82 [0.66, 1.01], too wide to resolve, while it alone fails 57 % of its runs: it must
+    # not read "tolerated"; an unresolved index of a cross-track error spread under 1 cm
+    # could change no verdict, and one of a wider error could
+    summary = {
+        "metrics": {"tractor_cross_track_max_m": {"q05": 0.010, "q95": 0.091},
+                    "trailer_cross_track_max_m": {"q05": 0.0083, "q95": 0.0106}},
+        "sensitivity": {"indices": {
+            "tractor_com_x": {"failed": _index(0.82, (0.66, 1.01)),
+                              "tractor_cross_track_max_m": _index(0.0, (0.0, 0.0)),
+                              "trailer_cross_track_max_m": _index(0.0, (0.0, 0.0))},
+            "link_length": {"failed": _index(0.0, (0.0, 0.0)),
+                            "tractor_cross_track_max_m": _index(0.0, (0.0, 0.01)),
+                            "trailer_cross_track_max_m": _index(0.5, (0.2, 0.8))},
+            "track": {"failed": _index(0.0, (0.0, 0.0)),
+                      "tractor_cross_track_max_m": _index(0.3, (0.0, 0.7)),
+                      "trailer_cross_track_max_m": _index(0.0, (0.0, 0.0))},
+            "mu": {"failed": _index(0.6, (0.5, 0.65)),
+                   "tractor_cross_track_max_m": _index(0.3, (0.0, 0.7)),
+                   "trailer_cross_track_max_m": _index(0.0, (0.0, 0.0))}}}}
+    out = verdicts(summary)
+    assert out["tractor_com_x"]["verdict"] == "unresolved"
+    assert out["tractor_com_x"]["unresolved"] == ["failed"]
+    assert out["link_length"]["verdict"] == "tolerated"  # its trailer error spans 2.3 mm
+    assert out["track"]["verdict"] == "unresolved"  # the tractor's error spans 8 cm
+    assert out["mu"]["verdict"] == "breaks"  # a resolved driver of failed decides

@@ -133,6 +133,8 @@ def _schedule(periods: np.ndarray, slots: int) -> np.ndarray:
     return begin
 
 
+#: Interleaved repeats of the small friction sweep on one worker and on every core.
+SWEEP_REPEATS = 3
 #: Seconds a benchmark process waits for the others at a barrier before giving up.
 _BARRIER_TIMEOUT_S = 600.0
 
@@ -178,8 +180,10 @@ def measure(quick: bool) -> dict[str, Any]:
     ``rounds`` interleaved rounds and its median taken. Then a small friction sweep (circle,
     4 frictions x 4 speed scales, 2 with ``quick``: one call of 4 cases per speed scale; a
     case is a MuJoCo run and its analytic twin, setup included) with 1 worker process and
-    with one per core: ``sweep_cases_per_min_*``. The start of the worker pool is part of
-    what it measures, as in any sweep.
+    with one per core, :data:`SWEEP_REPEATS` times interleaved (once with ``quick``):
+    ``sweep_cases_per_min_*``, the medians, and ``sweep_speedup``, the median of the
+    repeats' ratios (all cores / one worker). The start of the worker pool is part of what
+    it measures, as in any sweep.
     """
     cores = os.cpu_count() or 1
     size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, 1.0, 5)
@@ -228,11 +232,15 @@ def measure(quick: bool) -> dict[str, Any]:
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
                                [1.0, 2.0] if quick else [0.5, 1.0, 2.0, 3.0],
                                t_end=4.0 if quick else 20.0)
-    for label, n in (("1_worker", 1), ("all_cores", cores)):
-        with tempfile.TemporaryDirectory() as tmp:
-            start = time.perf_counter()
-            run_sweep(FRICTION_SWEEP, configs, tmp, workers=n, progress=False)
-            out[f"sweep_cases_per_min_{label}"] = 60.0 * len(configs) \
-                / (time.perf_counter() - start)
-    out["sweep_cases"] = len(configs)
+    rates: dict[str, list[float]] = {"1_worker": [], "all_cores": []}
+    for _ in range(1 if quick else SWEEP_REPEATS):  # interleaved: one worker, then all cores
+        for label, n in (("1_worker", 1), ("all_cores", cores)):
+            with tempfile.TemporaryDirectory() as tmp:
+                start = time.perf_counter()
+                run_sweep(FRICTION_SWEEP, configs, tmp, workers=n, progress=False)
+                rates[label].append(60.0 * len(configs) / (time.perf_counter() - start))
+    for label, values in rates.items():
+        out[f"sweep_cases_per_min_{label}"] = float(np.median(values))
+    out["sweep_speedup"] = float(np.median(np.divide(rates["all_cores"], rates["1_worker"])))
+    out["sweep_cases"], out["sweep_repeats"] = len(configs), len(rates["1_worker"])
     return out

@@ -44,7 +44,7 @@ def measure(quick: bool) -> dict[str, Any]:
     smallest size whose closed-loop rate is within :data:`FLAT` of the fastest. The default
     is chosen by the closed loop's rate, not by the ratio: past the size at which a batch's
     data leave the cache raw stepping itself slows, and the ratio rises with no run getting
-    faster (``docs/choices.md``, "Batch size by measurement").
+    faster (``docs/choices.md``, "Why 64 cases a batch").
     """
     sizes = SIZES[:4] if quick else SIZES
     t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)
@@ -58,7 +58,8 @@ def measure(quick: bool) -> dict[str, Any]:
     raw: dict[int, list[float]] = {n: [] for n in sizes}
     for _ in range(rounds):
         for n, timer in timers.items():
-            closed[n].append(timer.steps / timer.closed())
+            seconds = timer.closed()  # sets timer.steps
+            closed[n].append(timer.steps / seconds)
             raw[n].append(timer.steps / timer.raw())
     rate = {str(n): float(np.median(r)) for n, r in closed.items()}
     best = max(rate.values())

@@ -78,8 +78,8 @@ class Engine:
     its documented steady lateral slip [m/s] per unit speed x yaw rate of a rolling axle
     (MuJoCo's soft contacts; None: none documented, and a friction sweep takes its high-friction
     plateau as measured). ``batch_size``: the slots a batch of its cases takes unless a study
-    is told otherwise (``--batch``); MuJoCo's is measured (``docs/choices.md``, "Batch size
-    by measurement").
+    is told otherwise (``--batch``); MuJoCo's is measured (``docs/choices.md``, "Why 64 cases
+    a batch").
     """
 
     name: str

@@ -283,8 +283,8 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
             for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
-#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Batch size by
-#: measurement"), refilled from calls of up to 4 batches' worth of cases
+#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 64 cases a
+#: batch"), refilled from calls of up to 4 batches' worth of cases
 #: (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of,
                        batch_size=MUJOCO.batch_size, queue=4, timeout_s=600.0)

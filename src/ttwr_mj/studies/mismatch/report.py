@@ -154,9 +154,12 @@ def observations(summary: Mapping[str, Any]) -> list[str]:
             out.append(f"- Errors that {text}: " + "; ".join(
                 f"{p} ({_driver(sens[p], output or _widest(summary, v['drives']))})"
                 for p, v in ((p, verdicts[p]) for p in names)) + ".")
-    tolerated = [p for p, v in verdicts.items() if v["verdict"] == "tolerated"]
-    if tolerated:
-        out.append("- Tolerated: " + ", ".join(tolerated) + ".")
+    for kind, text in (("unresolved", "Unresolved (an index that could make it break or "
+                                      "degrade is unresolved: the runs cannot tell at this N)"),
+                       ("tolerated", "Tolerated")):
+        names = [p for p, v in verdicts.items() if v["verdict"] == kind]
+        if names:
+            out.append(f"- {text}: " + ", ".join(names) + ".")
     for name, m in summary["metrics"].items():
         drivers = sorted((p for p, v in verdicts.items() if name in v["drives"]),
                          key=lambda p: -sens[p][name]["total_order"])
@@ -224,7 +227,8 @@ def summary_markdown(summary: Mapping[str, Any], command: str) -> str:
                   f"a parameter *drives* an output when its total index is resolved and above "
                   f"{MATTERS:g} with 95 % confidence; it *breaks* the controller when it drives "
                   "`failed`, *degrades* it when it drives a cross-track error whose q95 - q05 "
-                  f"exceeds {TRACKING_TOLERANCE * 100:g} cm, else its spread is *tolerated*.",
+                  f"exceeds {TRACKING_TOLERANCE * 100:g} cm, else its spread is *tolerated*, "
+                  "or *unresolved* when its index of `failed` or of such an error is.",
                   "", "First-order indices [95 % CI]:", "",
                   sensitivity_table(summary, "first_order"),
                   "Total indices [95 % CI]:", "", sensitivity_table(summary, "total_order")]

@@ -38,9 +38,12 @@ end of its interval exceeds ``MATTERS``: its error explains a share of the outpu
 It *breaks* the controller when it drives the failure indicator (its error decides whether
 runs finish); it *degrades* the tracking when it drives a cross-track error whose spread
 (q95 - q05) over the finished runs exceeds ``TRACKING_TOLERANCE``; otherwise the controller
-*tolerates* its spread. The outputs where its total index is unresolved are listed
-(``unresolved``): no verdict rests on them. Which parameter *alone* makes runs fail is said
-by the one-at-a-time runs (:func:`one_at_a_time`), not by the indices.
+*tolerates* its spread, unless its total index of an output that could change the verdict
+(the failure indicator, or a cross-track error spread that wide) is unresolved: then the
+verdict is *unresolved* (at this N the runs cannot tell). The outputs where its total index
+is unresolved are listed (``unresolved``): no verdict rests on them. Which parameter *alone*
+makes runs fail is said by the one-at-a-time runs (:func:`one_at_a_time`), not by the
+indices.
 """
 
 from __future__ import annotations
@@ -371,9 +374,9 @@ def rank_for_oat(summary: Mapping[str, Any], count: int = OAT_COUNT) -> list[str
 
 
 def verdicts(summary: Mapping[str, Any]) -> dict[str, dict[str, Any]] | None:
-    """Per parameter its ``verdict`` (``breaks``, ``degrades`` or ``tolerated``), the
-    outputs it ``drives`` and those where its total index is ``unresolved`` (module notes);
-    None without a sensitivity analysis."""
+    """Per parameter its ``verdict`` (``breaks``, ``degrades``, ``tolerated`` or
+    ``unresolved``), the outputs it ``drives`` and those where its total index is
+    ``unresolved`` (module notes); None without a sensitivity analysis."""
     sens = summary["sensitivity"]
     if sens is None:
         return None
@@ -390,11 +393,16 @@ def verdicts(summary: Mapping[str, Any]) -> dict[str, dict[str, Any]] | None:
     out = {}
     for param, by_output in sens["indices"].items():
         drives = [o for o, e in by_output.items() if matters(e)]
-        verdict = "breaks" if "failed" in drives else \
-            "degrades" if any(wide(o) for o in drives if o != "failed") else "tolerated"
-        out[param] = {"verdict": verdict, "drives": drives,
-                      "unresolved": [o for o, e in by_output.items()
-                                     if e["total_order_resolved"] is False]}
+        unresolved = [o for o, e in by_output.items() if e["total_order_resolved"] is False]
+        if "failed" in drives:
+            verdict = "breaks"
+        elif any(wide(o) for o in drives if o != "failed"):
+            verdict = "degrades"
+        elif any(o == "failed" or wide(o) for o in unresolved):  # it might break or degrade
+            verdict = "unresolved"
+        else:
+            verdict = "tolerated"
+        out[param] = {"verdict": verdict, "drives": drives, "unresolved": unresolved}
     return out
 
 
