@@ -39,8 +39,8 @@ STEPS: dict[str, tuple[str, ...]] = {
                   "0.01:1:8", "--speed-scale", "1", "--out", "{out}/ice-patch"),
     # the slip-free Monte Carlo with its index convergence (the ladder costs its largest
     # rung: the design is nested) to 1024 base samples on the cycloid (12289 runs and 3072
-    # one-at-a-time ones, 77 ms of CPU a run: about 10 min on 2 cores) and to 256 on the
-    # polynomial (about 2.5 min); docs/monte-carlo.md, "Cost"
+    # one-at-a-time ones: 477 s on 2 cores) and to 256 on the polynomial (235 s, 2 cores
+    # partly shared); docs/monte-carlo.md, "Cost"
     "mismatch-cycloid-analytic": ("monte-carlo", "--scenario", "cycloid", "--engine",
                                   "analytic", "--cases", "1024", "--convergence",
                                   "32,64,128,256,512,1024",
@@ -49,8 +49,8 @@ STEPS: dict[str, tuple[str, ...]] = {
                                      "analytic", "--cases", "256", "--convergence",
                                      "32,64,128,256",
                                      "--out", "{out}/mismatch/polynomial-analytic"),
-    # MuJoCo at 32 base samples (481 runs and 96 one-at-a-time ones a path, 0.66 s of CPU a
-    # run: about 3 min on 2 cores): the indices of `failed` are unresolved there and
+    # MuJoCo at 32 base samples (481 runs and 96 or 128 one-at-a-time ones a path: 184 s on
+    # 2 cores for the cycloid's 609): the indices of `failed` are unresolved there and
     # flagged; the ladder to 256 is in the long tier
     "mismatch-cycloid-mujoco": ("monte-carlo", "--scenario", "cycloid", "--cases", "32",
                                 "--out", "{out}/mismatch/cycloid-mujoco"),
@@ -103,7 +103,8 @@ LONG_STEPS: dict[str, tuple[str, ...]] = {
     # core), more than the few minutes a step of the regular tier takes
     "tyre": ("tyre", "--out", "{out}/tyre"),
     # the MuJoCo index convergence to 256 base samples on the cycloid: 3841 runs and 768
-    # one-at-a-time ones, about 50 min of CPU (25 min on 2 cores; docs/monte-carlo.md, "Cost")
+    # one-at-a-time ones, 1277 s on 2 cores partly shared with other work (0.55 s of CPU a
+    # run in batches of 64; docs/monte-carlo.md, "Cost")
     "mismatch-cycloid-mujoco-256": ("monte-carlo", "--scenario", "cycloid", "--cases", "256",
                                     "--convergence", "32,64,128,256",
                                     "--out", "{out}/mismatch/cycloid-mujoco-256"),
