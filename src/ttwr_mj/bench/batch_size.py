@@ -35,32 +35,37 @@ def measure(quick: bool) -> dict[str, Any]:
     sweep's worker runs it), 1 s simulated (0.5 s with ``quick``), timed closed loop
     (:meth:`BatchTimer.closed`: the paper's controller on arrays, recording every 10 ms) and
     as the open-loop replay of its torques (:meth:`BatchTimer.raw`), in :data:`ROUNDS`
-    interleaved rounds (1 with ``quick``); each figure the median over the rounds.
+    interleaved rounds (1 with ``quick``), each batch built anew each round; each figure the
+    median over the rounds. (Batches built once and timed round after round gave one size
+    raw rates a factor 1.8 apart in two processes, 40k and 72k steps/s at 64 cases, which no
+    code path explains; where the batch's data land in memory is the likely cause, and a
+    batch built anew each round averages over it.)
 
     ``batch_size_ratio``: closed / raw by size; ``batch_size_closed_steps_per_s`` and
     ``batch_size_raw_steps_per_s``: the physics steps a second of each;
-    ``batch_size_memory_mb_per_case``: the resident memory the batch added when built (its
-    plants, models and data, the batch's), per case [MB]; ``batch_size_default``: the
-    smallest size whose closed-loop rate is within :data:`FLAT` of the fastest. The default
-    is chosen by the closed loop's rate, not by the ratio: past the size at which a batch's
-    data leave the cache raw stepping itself slows, and the ratio rises with no run getting
-    faster (``docs/choices.md``, "Why 64 cases a batch").
+    ``batch_size_memory_mb_per_case``: the resident memory the batch added when built in the
+    first round (its plants, models and data, the batch's), per case [MB];
+    ``batch_size_default``: the smallest size whose closed-loop rate is within :data:`FLAT` of
+    the fastest. The default is chosen by the closed loop's rate, not by the ratio: past the
+    size at which a batch's data leave the cache raw stepping itself slows, and the ratio
+    rises with no run getting faster (``docs/choices.md``, "Why 64 cases a batch").
     """
     sizes = SIZES[:4] if quick else SIZES
     t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)
-    timers, memory = {}, {}
-    for n in sizes:
-        gc.collect()
-        before = _rss_bytes()
-        timers[n] = BatchTimer.cycloid(np.geomspace(0.7, 1.5, n).tolist(), t_end, nthread=1)
-        memory[str(n)] = (_rss_bytes() - before) / n / 2**20
+    memory: dict[str, float] = {}
     closed: dict[int, list[float]] = {n: [] for n in sizes}
     raw: dict[int, list[float]] = {n: [] for n in sizes}
-    for _ in range(rounds):
-        for n, timer in timers.items():
+    for r in range(rounds):
+        for n in sizes:  # built anew each round: where its data land in memory varies
+            gc.collect()
+            before = _rss_bytes()
+            timer = BatchTimer.cycloid(np.geomspace(0.7, 1.5, n).tolist(), t_end, nthread=1)
+            if r == 0:
+                memory[str(n)] = (_rss_bytes() - before) / n / 2**20
             seconds = timer.closed()  # sets timer.steps
             closed[n].append(timer.steps / seconds)
             raw[n].append(timer.steps / timer.raw())
+            del timer
     rate = {str(n): float(np.median(r)) for n, r in closed.items()}
     best = max(rate.values())
     default = next(int(n) for n, r in rate.items() if r >= (1.0 - FLAT) * best)
