@@ -48,7 +48,7 @@ def measure(quick: bool) -> dict[str, Any]:
     ``batch_size_default``: the smallest size whose closed-loop rate is within :data:`FLAT` of
     the fastest. The default is chosen by the closed loop's rate, not by the ratio: past the
     size at which a batch's data leave the cache raw stepping itself slows, and the ratio
-    rises with no run getting faster (``docs/choices.md``, "Why 64 cases a batch").
+    rises with no run getting faster (``docs/choices.md``, "Why 32 cases a batch").
     """
     sizes = SIZES[:4] if quick else SIZES
     t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)

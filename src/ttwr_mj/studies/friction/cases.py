@@ -283,7 +283,7 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
             for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
-#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 64 cases a
+#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 32 cases a
 #: batch"), refilled from calls of up to 4 batches' worth of cases
 #: (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of,
