@@ -191,14 +191,16 @@ def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = Non
     """The metrics every run reports (keys of ``results/*/summary.json``); ``path_covered``
     is the tractor's :func:`progress` at the end over the path's length: the metrics of a
     run that ended early describe that part only."""
-    tractor = cross_track(path, traj.tractor_xy())
+    xy = traj.tractor_xy()
+    near = path.nearest(xy)  # once, for the cross-track error and the progress
+    tractor = cross_track(path, xy, near)
     trailer = cross_track(path, traj.trailer_xy())
     out: dict[str, Any] = {
         "status": str(traj.status),
         "t_end_s": float(traj["t"][-1]),
         "s_end_m": float(traj["s"][-1]),
         "path_length_m": path.length,
-        "path_covered": float(progress(path, traj.tractor_xy())[-1]) / path.length,
+        "path_covered": float(progress(path, xy, near)[-1]) / path.length,
         "tractor": {"cross_track_rms_m": _rms(tractor), "cross_track_max_m": float(tractor.max())},
         "trailer": {"cross_track_rms_m": _rms(trailer), "cross_track_max_m": float(trailer.max())},
     }

@@ -18,8 +18,6 @@ from ttwr_mj.core.angles import nearest_branch
 from ttwr_mj.core.errors import PathError, require_finite, require_positive
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)  # 8-point Gauss-Legendre on [-1, 1]
-#: The queries of :meth:`Curve.nearest` a curve keeps the answers to.
-NEAREST_MEMO = 4
 
 
 def _finite(owner: str, name: str, value: Any) -> float:
@@ -128,7 +126,6 @@ class Curve(abc.ABC):
         self._check_regular()
         self._build_table()
         self._tree: cKDTree | None = None
-        self._nearest: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._samples: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._is_graph: bool | None = None
 
@@ -358,9 +355,6 @@ class Curve(abc.ABC):
         The table point nearest to each query (k-d tree) seeds a projection on the adjacent
         chords, refined by Newton's method on (r(t) - p).r'(t) = 0 within the two adjacent
         table intervals: accurate to ~1e-10 m. This is the cross-track error metric.
-
-        The answers to the last :data:`NEAREST_MEMO` queries are kept: judging a run and its
-        metrics ask for the same points several times (the arrays returned are copies).
         """
         p = np.asarray(points, dtype=float)
         if p.ndim == 0 or p.shape[-1] != 2 or not np.all(np.isfinite(p)):
@@ -368,16 +362,7 @@ class Curve(abc.ABC):
                 f"{type(self).__name__}.nearest: points must be finite with shape (N, 2), "
                 f"got shape {p.shape}"
             )
-        key = (p.shape, p.tobytes())
-        known = self._nearest.get(key)
-        if known is None:
-            known = self._nearest[key] = self._nearest_of(p.reshape(-1, 2))
-            while len(self._nearest) > NEAREST_MEMO:
-                del self._nearest[next(iter(self._nearest))]
-        return known[0].reshape(p.shape[:-1]).copy(), known[1].reshape(p.shape[:-1]).copy()
-
-    def _nearest_of(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`nearest` of the points (N, 2), computed: distances (N,) and feet (N,)."""
+        flat = p.reshape(-1, 2)
         if self._tree is None:  # unbalanced, uncompacted: a table along a curve is queried
             self._tree = cKDTree(self._xy_tab, leafsize=32, compact_nodes=False,  # ~4x faster
                                  balanced_tree=False)
@@ -403,7 +388,7 @@ class Curve(abc.ABC):
         d_seed = np.linalg.norm(self._r(best_t) - flat, axis=1)
         t = np.where(d_ref <= d_seed, t_ref, best_t)
         dist = np.minimum(d_ref, d_seed)
-        return dist, self._s_of_t(t)
+        return dist.reshape(p.shape[:-1]), self._s_of_t(t).reshape(p.shape[:-1])
 
     def graph(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Dense samples (x, y), each (N,), if x(s) is strictly increasing along the whole
