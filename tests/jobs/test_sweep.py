@@ -58,6 +58,16 @@ def toy_cases(configs: list[dict]) -> list[Outcome]:
 TOY = Sweep(name="toy", run=toy_cases)
 
 
+def toy_cases_with_cube(configs: list[dict]) -> list[Outcome]:
+    """The toy case function of a later version of the code: it records x cubed too."""
+    return [Outcome(o.status, {**o.metrics, "cube": c["x"] ** 3})
+            for o, c in zip(toy_cases(configs), configs, strict=True)]
+
+
+def toy_metric_names(config: dict) -> tuple[str, ...]:
+    return ("y", "cube")
+
+
 def batch_sizes(configs: list[dict]) -> list[Outcome]:
     """Each case reports how many cases shared its call."""
     return [Outcome(Status.OK, {"batch": len(configs)}) for _ in configs]
@@ -170,6 +180,23 @@ def test_a_corrupt_or_half_written_case_file_is_detected_and_rerun(tmp_path: Pat
     resumed = run_sweep(TOY, configs, tmp_path, workers=1, resume=True)
     assert (resumed.ran, resumed.skipped, resumed.corrupt) == (3, 1, 2)
     assert [r["metrics"] for r in resumed.records] == [r["metrics"] for r in clean]
+
+
+def test_a_case_file_of_an_earlier_case_function_is_stale_and_runs_again(
+        tmp_path: Path) -> None:
+    # the case files of TOY (y only) under the same package version, so the same keys; the
+    # case function now also records the cube and says so: resume runs the two files that
+    # lack it again and keeps the one the new function wrote
+    configs = [{"x": x} for x in range(3)]
+    run_sweep(TOY, configs, tmp_path, workers=1)
+    newer = Sweep(name="toy", run=toy_cases_with_cube, metrics=toy_metric_names)
+    run_sweep(newer, configs[:1], tmp_path, workers=1)
+    resumed = run_sweep(newer, configs, tmp_path, workers=1, resume=True)
+    assert (resumed.ran, resumed.skipped, resumed.corrupt, resumed.stale) == (2, 1, 0, 2)
+    assert [r["metrics"] for r in resumed.records] == [{"y": x * x, "cube": x ** 3}
+                                                      for x in range(3)]
+    again = run_sweep(newer, configs, tmp_path, workers=1, resume=True)
+    assert (again.ran, again.skipped, again.stale) == (0, 3, 0)
 
 
 def test_a_case_past_its_wall_clock_limit_times_out_and_the_others_finish(

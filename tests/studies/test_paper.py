@@ -21,6 +21,7 @@ from ttwr_mj.core.errors import ParameterError, PathError
 from ttwr_mj.core.model import SlipFreeModel
 from ttwr_mj.core.params import RobotParams
 from ttwr_mj.core.trajectory import BASE_COLUMNS, Trajectory
+from ttwr_mj.sim import engines
 from ttwr_mj.sim.config import preset
 from ttwr_mj.studies import optimal
 from ttwr_mj.studies.optimal import check_settle, circle_mu, optimal_mu, scan_errors
@@ -117,12 +118,18 @@ def test_an_optimum_at_either_end_of_the_scan_is_flagged(mu: float, edge: bool) 
     assert opt.at_edge is edge
 
 
-def test_the_optimiser_reports_its_progress_run_by_run() -> None:
+def test_the_optimiser_reports_its_progress_batch_by_batch(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     sc = replace(preset("circle"), t_end=1.0)
     done: list[int] = []
     errors = scan_errors(sc, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], progress=done.append)
-    assert sum(done) == 6 and len(done) == 2  # batches of SCAN_BATCH = 4
-    assert errors.tolist() == scan_errors(sc, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]).tolist()
+    assert done == [6]  # one batch: the slip-free engine's batch_size is 1024
+    monkeypatch.setitem(engines._REGISTRY, "analytic",
+                        replace(engines.get("analytic"), batch_size=4))  # batches of 4 and 2
+    done.clear()
+    assert scan_errors(sc, [0.0, 0.1, 0.2, 0.3, 0.4, 0.5], progress=done.append
+                       ).tolist() == errors.tolist()  # the same runs, whatever the batch
+    assert done == [4, 2]
 
 
 def test_the_command_flags_an_edge_optimum_and_a_link_longer_than_the_diameter(

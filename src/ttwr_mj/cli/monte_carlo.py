@@ -135,7 +135,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
     for done in (*phases, result):
         print(f"{len(done.records)} runs: {done.ran} run, {done.skipped} already finished, "
-              f"{done.corrupt} corrupt case files rerun")
+              f"{done.corrupt} corrupt and {done.stale} stale case files rerun")
     fp = summary["failure_probability"]
     print(f"failure probability {fp['value']:.3g} [{fp['ci'][0]:.3g}, {fp['ci'][1]:.3g}] "
           f"({fp['failed']} of {fp['cases']} cases)")

@@ -6,8 +6,9 @@ Each case is identified by :func:`case_key`, a hash of its full configuration an
 package and MuJoCo versions. Its record is written atomically (:mod:`ttwr_mj.jobs.files`) to
 ``OUT/cases/<key>.json`` and sealed with a SHA-256 checksum (:func:`write_case`); a file that
 does not parse, lacks the schema, names another key or fails its checksum is *corrupt*
-(:func:`read_case` returns None). The runner that schedules the calls is
-:mod:`ttwr_mj.jobs.sweep`.
+(:func:`read_case` returns None); a valid one whose metrics lack a name the sweep says its
+cases record (:attr:`Sweep.metrics`) is *stale* (:func:`stale`). The runner that schedules
+the calls is :mod:`ttwr_mj.jobs.sweep`.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import math
 import signal
 import threading
 import time
-from collections.abc import Callable, Hashable, Mapping, Sequence
+from collections.abc import Callable, Collection, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -78,6 +79,12 @@ class Sweep:
         Wall-clock limit per case [s].
     max_attempts:
         Runs of an ``error`` or ``timeout`` case, the first included, before resume leaves it.
+    metrics:
+        ``metrics(config)``: the metric names every run of that configuration records (the
+        case function's; module-level). A case's key names the package's version, not its
+        code, so a case file written by an earlier case function of the same version may
+        lack some: such a record is stale (:func:`stale`) and resume runs it again. None:
+        any record is taken.
     """
 
     name: str
@@ -87,6 +94,7 @@ class Sweep:
     queue: int = 1
     timeout_s: float = 900.0
     max_attempts: int = 3
+    metrics: Callable[[Mapping[str, Any]], Collection[str]] | None = None
 
     def __post_init__(self) -> None:
         for name in ("batch_size", "queue", "max_attempts"):
@@ -111,12 +119,14 @@ class Case:
 @dataclass(frozen=True)
 class SweepResult:
     """The records of every case of a sweep (in the order of the configurations) and what
-    this call did: cases run, skipped as finished, and found corrupt (and so rerun)."""
+    this call did: cases run, skipped as finished, and found corrupt or stale (and so
+    rerun)."""
 
     records: list[dict[str, Any]]
     ran: int
     skipped: int
     corrupt: int
+    stale: int = 0
 
 
 def _canonical(obj: Any) -> bytes:
@@ -203,6 +213,15 @@ def read_case(out: Path, key: str) -> dict[str, Any] | None:
     except (KeyError, ValueError, TypeError):
         return None
     return record
+
+
+def stale(record: Mapping[str, Any], sweep: Sweep) -> list[str]:
+    """The metric names of ``sweep`` (:attr:`Sweep.metrics`) that the valid ``record`` lacks,
+    sorted; empty when it has them all, when the sweep names none, and for a run whose
+    execution failed (``error``, ``timeout``: it records no metrics)."""
+    if sweep.metrics is None or Status(record["status"]) in RETRY_STATUSES:
+        return []
+    return sorted(set(sweep.metrics(record["config"])) - set(record["metrics"]))
 
 
 def collect(out: Path, cases: Sequence[Case]) -> list[dict[str, Any]]:

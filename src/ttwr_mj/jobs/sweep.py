@@ -28,7 +28,10 @@ execution: an exception, a lost worker, the wall clock) and it has had fewer tha
 ``Sweep.max_attempts`` attempts: then it runs again. The physical regimes (``ok``,
 ``slipped``, ``lost``, ``stalled``, ``incomplete``, ``jackknifed``) are results, and
 ``diverged`` (a numerical failure or unphysical state) is deterministic: running such a case
-again gives the same record, so neither is retried. Missing and corrupt cases run.
+again gives the same record, so neither is retried. Missing and corrupt cases run, and so do
+stale ones: a valid file whose metrics lack a name the sweep's cases record
+(:attr:`~ttwr_mj.jobs.cases.Sweep.metrics`), written by an earlier case function under the
+same package version (the key names the version, not the code).
 
 Execution
 ---------
@@ -81,6 +84,7 @@ from ttwr_mj.jobs.cases import (
     execute_calls,
     plan,
     read_case,
+    stale,
     write_case,
 )
 from ttwr_mj.jobs.pool import Executor, check_workers, open_executor
@@ -103,9 +107,10 @@ MIN_IN_FLIGHT = 1024
 
 # ---------------------------------------------------------------------------- coordinator
 def _pending(out: Path, cases: Sequence[Case], resume: bool,
-             max_attempts: int) -> tuple[list[tuple[Case, int]], int, int]:
-    """(case, attempt number) of the cases to run, and the counts skipped and corrupt."""
-    todo, skipped, corrupt = [], 0, 0
+             sweep: Sweep) -> tuple[list[tuple[Case, int]], int, int, int]:
+    """(case, attempt number) of the cases to run, and the counts skipped, corrupt and
+    stale."""
+    todo, skipped, corrupt, old = [], 0, 0, 0
     for case in cases:
         if not resume:
             todo.append((case, 1))
@@ -114,11 +119,15 @@ def _pending(out: Path, cases: Sequence[Case], resume: bool,
         if record is None:
             corrupt += case_path(out, case.key).exists()
             todo.append((case, 1))
-        elif Status(record["status"]) in RETRY_STATUSES and record["attempts"] < max_attempts:
+        elif stale(record, sweep):
+            old += 1
+            todo.append((case, 1))
+        elif Status(record["status"]) in RETRY_STATUSES \
+                and record["attempts"] < sweep.max_attempts:
             todo.append((case, record["attempts"] + 1))
         else:
             skipped += 1
-    return todo, skipped, corrupt
+    return todo, skipped, corrupt, old
 
 
 def _calls(todo: Sequence[tuple[Case, int]], sweep: Sweep,
@@ -222,7 +231,7 @@ def run_sweep(
     executor = open_executor(workers, scheduler, preload=[sweep.run.__module__])
     finished = False
     try:
-        todo, skipped, corrupt = _pending(out, cases, resume, sweep.max_attempts)
+        todo, skipped, corrupt, old = _pending(out, cases, resume, sweep)
         (out / CASES_DIR).mkdir(parents=True, exist_ok=True)
         with tqdm(total=len(todo), desc=sweep.name, unit="case", file=sys.stderr,
                   disable=None if progress is None else not progress, smoothing=0.1) as bar:
@@ -242,4 +251,4 @@ def run_sweep(
     finally:
         executor.close(abort=not finished)
     return SweepResult(records=collect(out, cases), ran=len(todo), skipped=skipped,
-                       corrupt=corrupt)
+                       corrupt=corrupt, stale=old)

@@ -34,6 +34,7 @@ from ttwr_mj.core.metrics import cross_track, j_r
 from ttwr_mj.core.regime import covered_path
 from ttwr_mj.core.topology import require_trailer_count
 from ttwr_mj.core.trajectory import Trajectory
+from ttwr_mj.sim import engines
 from ttwr_mj.sim.run import run_batch, run_scenario
 from ttwr_mj.sim.scenario import Scenario
 
@@ -41,9 +42,6 @@ from ttwr_mj.sim.scenario import Scenario
 METRICS = ("rms", "jr")
 #: Default search interval of mu: Fig. 7's lower end, and below the stiff limit mu -> 1.
 MU_BOUNDS = (-8.0, 0.9)
-#: Most mu of one vectorised batch of the scan: a progress report after each (the slip-free
-#: batch costs per case about what a scalar run does, and gives the same runs bit for bit).
-SCAN_BATCH = 4
 
 
 def check_metric(name: str) -> str:
@@ -129,17 +127,22 @@ class OptimalMu:
 def scan_errors(scenario: Scenario, mus: np.ndarray | Sequence[float], metric: str = "rms",
                 settle: float = 0.0, progress: Callable[[int], None] | None = None
                 ) -> np.ndarray:
-    """:func:`trailer_error` for each mu of ``mus`` (N,), in vectorised batches of at most
-    :data:`SCAN_BATCH` on the slip-free plant; shape (N,). ``progress(k)`` is called after
-    each batch of k runs."""
+    """:func:`trailer_error` for each mu of ``mus`` (N,), in vectorised batches of the
+    slip-free engine's ``batch_size`` (1024: one batch for any scan of the command line);
+    shape (N,). ``progress(k)`` is called after each batch of k runs.
+
+    A period of the slip-free batch costs about the same for 4 cases as for 23 (numpy's
+    cost is per call, not per case), and a case's run does not depend on its batch, so the
+    scan is one batch."""
     check_metric(metric)
     if metric == "jr" and scenario.path.graph() is None:
         raise PathError(f"metric 'jr' (Eq. 38) needs a path that is a graph y(x); "
                         f"{scenario.name!r} is not: use 'rms'")
     robots = [replace(scenario.robot, mu=float(m)) for m in mus]
     errors = []
-    for start in range(0, len(robots), SCAN_BATCH):
-        trajs = run_batch([replace(scenario, robot=r) for r in robots[start:start + SCAN_BATCH]])
+    size = engines.get("analytic").batch_size
+    for start in range(0, len(robots), size):
+        trajs = run_batch([replace(scenario, robot=r) for r in robots[start:start + size]])
         errors += [trailer_error(scenario.path, tr, metric, settle) for tr in trajs]
         if progress is not None:
             progress(len(trajs))

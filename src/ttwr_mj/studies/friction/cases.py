@@ -283,11 +283,28 @@ def run_friction_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
             for tr, sc in zip(trajs, scenarios, strict=True)]
 
 
+#: The metrics :func:`case_metrics` writes itself into every case's record (those of the
+#: contact metrics, the Coulomb estimate and the slip summary aside): resume runs a case file
+#: lacking one again (:attr:`ttwr_mj.jobs.cases.Sweep.metrics`).
+METRIC_NAMES = (*(f"rms_lat_slip_{wheel}" for wheel in WHEELS),
+                "tractor_deviation_max_m", "trailer_deviation_max_m", "t_end_s", "s_end_m",
+                "floor_predicted_mps", "twin_status", "tractor_off_path_max_m",
+                "trailer_off_path_max_m", "speed_lag_max_mps", "arc_lag_max_m",
+                "path_covered", "goal_distance_m", "trailer_off_twin_max_m", "left_path",
+                "spin_max_rps", "torque_commanded_max_nm", "torque_applied_max_nm")
+
+
+def metric_names(config: Mapping[str, Any]) -> tuple[str, ...]:
+    """:data:`METRIC_NAMES`, whatever the configuration."""
+    return METRIC_NAMES
+
+
 #: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 32 cases a
 #: batch"), refilled from calls of up to 4 batches' worth of cases
 #: (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of,
-                       batch_size=MUJOCO.batch_size, queue=4, timeout_s=600.0)
+                       batch_size=MUJOCO.batch_size, queue=4, timeout_s=600.0,
+                       metrics=metric_names)
 
 
 # ---------------------------------------------------------------------------- metrics

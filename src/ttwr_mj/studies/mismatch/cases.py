@@ -324,10 +324,18 @@ def run_mismatch_cases(configs: list[dict[str, Any]]) -> list[Outcome]:
                     metrics=case_metrics(tr, nominal, first["engine"])) for tr in trajs]
 
 
+def metric_names(config: Mapping[str, Any]) -> tuple[str, ...]:
+    """The metrics every run of ``config`` records (:func:`case_metrics`): resume runs a
+    case file lacking one again (:attr:`ttwr_mj.jobs.cases.Sweep.metrics`)."""
+    return ("t_end_s", "s_end_m", "peak_offset_m", "status_tolerant",
+            *metrics_of(config["engine"]))
+
+
 #: Calls of up to 4 batches' worth of cases on their slots, as the friction sweep's; the
 #: batch size is the engine's (:func:`sweep_of`), MuJoCo's here.
 MISMATCH_SWEEP = Sweep(name="monte-carlo", run=run_mismatch_cases, group=group_of,
-                       batch_size=engines.MUJOCO.batch_size, queue=4, timeout_s=600.0)
+                       batch_size=engines.MUJOCO.batch_size, queue=4, timeout_s=600.0,
+                       metrics=metric_names)
 
 
 def sweep_of(engine: str, batch: int | None = None) -> Sweep:
