@@ -71,7 +71,8 @@ def test_a_file_that_is_not_a_benchmark_record_is_refused_before_any_run(
 def test_every_benchmark_has_a_name() -> None:
     assert list(ttwr_mj.bench.registry()) == ["analytic", "mujoco", "grid", "batch",
                                               "batch-size", "monte-carlo", "ensemble",
-                                              "validate", "tyre", "render", "chain"]
+                                              "validate", "tyre", "render", "chain",
+                                              "coordinator"]
 
 
 def private_uses(source: str) -> list[str]:

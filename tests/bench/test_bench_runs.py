@@ -11,7 +11,17 @@ import math
 import numpy as np
 import pytest
 
-from ttwr_mj.bench import batch, batch_size, ensemble, grid, monte_carlo, report, tyre, validate
+from ttwr_mj.bench import (
+    batch,
+    batch_size,
+    coordinator,
+    ensemble,
+    grid,
+    monte_carlo,
+    report,
+    tyre,
+    validate,
+)
 
 
 def test_the_grid_benchmark_times_the_grid_it_names_and_says_when_it_extrapolates() -> None:
@@ -48,6 +58,28 @@ def test_the_monte_carlo_benchmark_times_the_command_beside_raw_stepping_of_its_
         out["monte_carlo_cases_per_min"] / out["monte_carlo_raw_cases_per_min"], rel=1e-12)
     assert out["monte_carlo_ratio"] > 0.0
     assert 0 <= out["monte_carlo_failed"] <= out["monte_carlo_cases"]
+
+
+def test_the_coordinator_benchmark_runs_the_sweeps_it_divides(monkeypatch) -> None:
+    calls = []
+
+    def counted(sweep, configs, out, **kwargs):
+        calls.append((sweep.name, sweep.group is None, len(configs), kwargs["workers"]))
+        return coordinator_run_sweep(sweep, configs, out, **kwargs)
+
+    coordinator_run_sweep = coordinator.run_sweep
+    monkeypatch.setattr(coordinator, "run_sweep", counted)
+    out = coordinator.measure(quick=True)
+    # an untimed start of the pool; the no-work sweep at 16 then 64 cases, in calls of 128
+    # then one a call; then the Monte Carlo's 4 cases, all on one worker
+    assert calls == [("coordinator", True, 2, 1),
+                     ("coordinator", False, 16, 1), ("coordinator", False, 64, 1),
+                     ("coordinator", True, 16, 1), ("coordinator", True, 64, 1),
+                     ("monte-carlo", False, 4, 1)]
+    assert out["coordinator_cases"] == [16, 64] and out["coordinator_monte_carlo_cases"] == 4
+    assert out["coordinator_workers_bound"] == pytest.approx(
+        out["coordinator_case_s"] / out["coordinator_s_per_case"], rel=1e-12)
+    assert coordinator.no_work([{"x": 2}])[0].metrics == {"x": 2}
 
 
 def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() -> None:

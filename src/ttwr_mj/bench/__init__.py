@@ -20,6 +20,7 @@ from ttwr_mj.bench import (
     batch_size,
     chain,
     closed_loop,
+    coordinator,
     ensemble,
     grid,
     monte_carlo,
@@ -37,4 +38,4 @@ def registry() -> dict[str, Callable[[bool], dict[str, Any]]]:
             "batch": batch.measure, "batch-size": batch_size.measure,
             "monte-carlo": monte_carlo.measure, "ensemble": ensemble.measure,
             "validate": validate.measure, "tyre": tyre.measure, "render": render.measure,
-            "chain": chain.measure}
+            "chain": chain.measure, "coordinator": coordinator.measure}
