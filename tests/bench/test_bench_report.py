@@ -43,11 +43,16 @@ def test_the_committed_record_keeps_the_fused_loops_figures_in_its_history() -> 
 def test_a_run_writes_its_figures_over_an_earlier_record_and_keeps_its_history(
         tmp_path: Path) -> None:
     out = tmp_path / "bench.json"
+    grid = {"date": PROVENANCE["date"], "commit": "6c313a0", "command": "ttwr-mj bench"}
     out.write_text(json.dumps({"closed_loop_fused_ratio": 0.71, "grid_speedup": 19.0,
-                               "provenance": PROVENANCE}))
+                               "provenance": PROVENANCE, "measured": {"grid": grid}}))
     assert main(["bench", "--quick", "--only", "analytic", "--out", str(out)]) == 0
     record = json.loads(out.read_text())
     assert record["grid_speedup"] == 19.0  # another benchmark's figure stays
+    source = record["provenance"]
+    assert record["measured"] == {"grid": grid, "analytic": {  # each names its own run
+        "date": source["date"], "commit": source["source"]["commit"],
+        "command": source["command"]}}
     assert record["analytic_steps_per_s"] > 0.0 and record["quick"] is True
     assert [h["name"] for h in record["history"]] == ["closed_loop_fused_ratio"]
     assert record["history"][0]["commit"] == "6c313a0"  # the earlier record's, not this run's

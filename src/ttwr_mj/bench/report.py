@@ -2,8 +2,9 @@
 were measured, and the benchmark record (``bench.json``) they are written to.
 
 A record holds each benchmark's named measurements at its top level, beside ``quick``,
-``machine``, ``settings`` and ``provenance``; :func:`write` merges a run into an earlier record
-(a run of ``--only`` some benchmarks keeps the others' figures). A figure no benchmark
+``machine``, ``settings``, ``provenance`` (the last run's) and ``measured`` (the run of each
+benchmark); :func:`write` merges a run into an earlier record (a run of ``--only`` some
+benchmarks keeps the others' figures). A figure no benchmark
 measures any more (:data:`RETIRED`) leaves the top level for the record's ``history``: a list
 of ``{name, value, date, commit, mujoco, why}``, the date, commit and MuJoCo version being
 those of the record it was measured in. History is never dropped.
@@ -159,12 +160,20 @@ def retire(record: dict[str, Any]) -> dict[str, Any]:
 
 
 def write(path: Path, what: str, head: dict[str, Any],
-          measurements: Iterable[dict[str, Any]]) -> None:
+          measurements: Iterable[tuple[str, dict[str, Any]]]) -> None:
     """Write the record at ``path``: the earlier one (:func:`read`, checked before the first
     measurement is taken), updated with ``head`` (:func:`header`) and then with each of
-    ``measurements`` as it comes."""
+    ``measurements``, (benchmark name, figures), as it comes.
+
+    ``measured`` maps each benchmark's name to where its figures were measured (the date,
+    commit and command of ``head``'s provenance), so that a record merged from runs of
+    ``--only`` some benchmarks names the run of every figure, not only the last run's."""
     record = read(path, what)
     record.update(head)
-    for measured in measurements:
-        record.update(measured)
+    source = head.get("provenance", {})
+    made = {"date": source.get("date"), "commit": source.get("source", {}).get("commit"),
+            "command": source.get("command")}
+    for name, figures in measurements:
+        record.update(figures)
+        record["measured"] = {**record.get("measured", {}), name: made}
     atomic_write_json(path, record)

@@ -35,14 +35,14 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     benches = bench.registry()
     out = check_file(args.out, f"--out {args.out}", ".json")
 
-    def measured() -> Iterator[dict[str, Any]]:
+    def measured() -> Iterator[tuple[str, dict[str, Any]]]:
         for name in args.only or benches:
             print(f"[bench] {name} ...", flush=True)
             figures = benches[name](args.quick)
             for key, value in figures.items():
                 print(f"  {key} = {value:.4g}" if isinstance(value, float)
                       else f"  {key} = {value}")
-            yield figures
+            yield name, figures
 
     report.write(out, f"--out {out}", report.header(args.quick, args.command_line), measured())
     print(f"wrote {out}")
