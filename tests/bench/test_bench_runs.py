@@ -93,6 +93,8 @@ def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() ->
     np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
     timer.raw(slots=1)  # the cases one after the other, as a refilled slot steps them
     np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
+    timer.replayed()  # the runner with the torques replayed: the same motion bit for bit
+    np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
 
 
 @pytest.mark.slow
@@ -102,8 +104,9 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
             out["sweep_repeats"]) == (4, 1, 8, 1)
     for key in ("batch_raw_processes_steps_per_s", "batch_raw_threads_steps_per_s",
                 "batch_closed_loop_steps_per_s", "batch_closed_loop_threads_steps_per_s",
-                "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
+                "batch_replayed_loop_steps_per_s", "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
+    assert np.isfinite(out["batch_controller_share"])
     assert out["sweep_speedup"] == pytest.approx(  # one repeat: the ratio of the two rates
         out["sweep_cases_per_min_all_cores"] / out["sweep_cases_per_min_1_worker"], rel=1e-12)
 

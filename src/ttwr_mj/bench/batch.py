@@ -49,6 +49,24 @@ class _TorqueLog:
         return right, left
 
 
+class _Replay:
+    """A vectorised controller that returns the torques a :class:`_TorqueLog` kept, in order:
+    the closed loop's runner and plant without the controller's work."""
+
+    vectorised = True
+
+    def __init__(self, torques: Sequence[tuple[np.ndarray, np.ndarray]]) -> None:
+        self.torques = torques
+        self.calls = 0
+
+    def reset(self, scenario: Scenario) -> None:
+        self.calls = 0
+
+    def __call__(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        self.calls += 1
+        return self.torques[self.calls - 1]
+
+
 class BatchTimer:
     """One batch of the benchmark: the MuJoCo ``scenarios`` (one per simulation, differing in
     robot, friction and tractor COM; with the drives of the first, as
@@ -89,6 +107,21 @@ class BatchTimer:
         # a case stopped by a failure ran fewer periods; its clock says how many
         self.periods = np.rint(plant.batch.bind("time") / sc.control_period).astype(int)
         self.steps = int(self.periods.sum()) * sc.mujoco.control_substeps
+        return seconds
+
+    def replayed(self) -> float:
+        """Wall time [s] of the last closed loop run again by the same runner, recording as
+        it did, with its torques replayed instead of the controller's call: what the runner
+        and the plant cost beside the physics, without the controller."""
+        plant = self.plant
+        plant.reset(*self.start.T)
+        replay = _Replay(self.controller.torques)
+        start = time.perf_counter()
+        run_batch_closed_loop(plant, replay, self.scenarios)
+        seconds = time.perf_counter() - start
+        if replay.calls != len(self.controller.torques):
+            raise RuntimeError(f"benchmark: the replay took {replay.calls} control periods, "
+                               f"the closed loop {len(self.controller.torques)}")
         return seconds
 
     def raw(self, slots: int | None = None) -> float:
@@ -142,17 +175,20 @@ _BARRIER_TIMEOUT_S = 600.0
 def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: Any,
                   results: Any) -> None:
     """A worker process of :func:`measure`: its shard as one batch on one thread, timed
-    closed loop then open loop in step with the other workers (three barriers a round: the
-    third lets the parent time its own batch while the workers wait)."""
+    closed loop, closed loop with its torques replayed, then open loop, in step with the
+    other workers (four barriers a round: the fourth lets the parent time its own batch
+    while the workers wait)."""
     timer = BatchTimer.cycloid(frictions, t_end, nthread=1)
     times = []
     for _ in range(rounds):
         barrier.wait()
         closed = timer.closed()
         barrier.wait()
+        replayed = timer.replayed()
+        barrier.wait()
         raw = timer.raw()
         barrier.wait()
-        times.append((closed, raw, timer.steps))
+        times.append((closed, raw, timer.steps, replayed))
     results.put(times)
 
 
@@ -173,6 +209,12 @@ def measure(quick: bool) -> dict[str, Any]:
       processes (``batch_raw_processes_steps_per_s``) and one batch of all the cases on
       ``cores`` native threads (``batch_raw_threads_steps_per_s``).
     - ``batch_ratio`` = closed / raw.
+    - ``batch_replayed_loop_steps_per_s``: the workers' closed loop run again by the same
+      runner with its torques replayed instead of the controller's call
+      (:meth:`BatchTimer.replayed`), and ``batch_controller_share``, the controller's share of
+      the time per step that separates the closed loop from the ceiling,
+      (1/closed - 1/replayed) / (1/closed - 1/raw); the rest is the runner's and the plant's
+      (state update, checks, recording).
     - ``batch_closed_loop_threads_steps_per_s``: for comparison, the closed loop of the one
       batch on ``cores`` threads (:meth:`BatchTimer.closed` with ``nthread = cores``).
 
@@ -200,7 +242,7 @@ def measure(quick: bool) -> dict[str, Any]:
         whole = BatchTimer.cycloid(frictions, t_end, nthread=cores)
         one: list[tuple[float, float]] = []
         for _ in range(rounds):
-            for _ in range(3):  # the workers' closed loop, open loop, then this batch
+            for _ in range(4):  # the workers' closed loop, replay, open loop, this batch
                 barrier.wait()
             one.append((whole.closed(), whole.raw()))
         shards = [results.get(timeout=_BARRIER_TIMEOUT_S) for _ in workers]
@@ -218,6 +260,7 @@ def measure(quick: bool) -> dict[str, Any]:
         return steps / float(np.median(times))
 
     closed = rate([max(shard[r][0] for shard in shards) for r in range(rounds)])
+    replayed = rate([max(shard[r][3] for shard in shards) for r in range(rounds)])
     raw_processes = rate([max(shard[r][1] for shard in shards) for r in range(rounds)])
     raw_threads = rate([c[1] for c in one])
     raw = max(raw_processes, raw_threads)
@@ -227,6 +270,8 @@ def measure(quick: bool) -> dict[str, Any]:
         "batch_raw_processes_steps_per_s": raw_processes,
         "batch_raw_threads_steps_per_s": raw_threads,
         "batch_closed_loop_steps_per_s": closed, "batch_ratio": closed / raw,
+        "batch_replayed_loop_steps_per_s": replayed,
+        "batch_controller_share": (1.0 / closed - 1.0 / replayed) / (1.0 / closed - 1.0 / raw),
         "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
     }
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
