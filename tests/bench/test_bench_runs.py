@@ -104,7 +104,8 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
             out["sweep_repeats"]) == (4, 1, 8, 1)
     for key in ("batch_raw_processes_steps_per_s", "batch_raw_threads_steps_per_s",
                 "batch_closed_loop_steps_per_s", "batch_closed_loop_threads_steps_per_s",
-                "batch_replayed_loop_steps_per_s", "sweep_cases_per_min_1_worker", "sweep_cases_per_min_all_cores"):
+                "batch_replayed_loop_steps_per_s", "sweep_cases_per_min_1_worker",
+                "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
     assert np.isfinite(out["batch_controller_share"])
     assert out["sweep_speedup"] == pytest.approx(  # one repeat: the ratio of the two rates
