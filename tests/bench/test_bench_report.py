@@ -59,6 +59,23 @@ def test_a_run_writes_its_figures_over_an_earlier_record_and_keeps_its_history(
     assert record["provenance"]["command"].startswith("ttwr-mj bench")
 
 
+def test_every_measurement_of_a_trend_figure_is_kept(tmp_path: Path) -> None:
+    out = tmp_path / "bench.json"
+    earlier = {"value": 21.9, "date": "2026-12-22", "commit": "ae54f51",
+               "mj_step_raw_steps_per_s": 9.0e4}
+    out.write_text(json.dumps({"grid_vectorised_s": 21.9, "provenance": PROVENANCE,
+                               "trend": {"grid_vectorised_s": [earlier]}}))
+    head = {"provenance": {"date": "d1", "source": {"commit": "c1"}, "command": "x"}}
+    report.write(out, "x", head, iter([("mujoco", {"mj_step_raw_steps_per_s": 5.0e4}),
+                                       ("grid", {"grid_vectorised_s": 30.0})]))
+    report.write(out, "x", head, iter([("analytic", {"analytic_steps_per_s": 1.0})]))
+    head["provenance"] = {"date": "d2", "source": {"commit": "c2"}, "command": "x"}
+    report.write(out, "x", head, iter([("grid", {"grid_vectorised_s": 28.0})]))
+    assert json.loads(out.read_text())["trend"] == {"grid_vectorised_s": [
+        earlier, {"value": 30.0, "date": "d1", "commit": "c1", "mj_step_raw_steps_per_s": 5.0e4},
+        {"value": 28.0, "date": "d2", "commit": "c2", "mj_step_raw_steps_per_s": None}]}
+
+
 @pytest.mark.parametrize(("text", "match"), [
     ("not json", "holds something other than a benchmark record"),
     ("[1, 2]", "holds JSON that is not a benchmark record"),

@@ -31,6 +31,11 @@ from ttwr_mj.sim.provenance import provenance, results_format
 from ttwr_mj.sim.run import run_batch
 from ttwr_mj.sim.scenario import Scenario
 
+#: Figures whose every measurement is kept in the record's ``trend`` (name -> list of
+#: {value, date, commit, mj_step_raw_steps_per_s}), with the raw stepping rate of the same
+#: run (None if the run did not measure it): the machine's speed then, since a trend across
+#: runs mixes the code's speed and the machine's.
+TRENDS = ("grid_vectorised_s",)
 #: [s] The runs of :func:`batch_steps` are cut here.
 BATCH_T_END = 5.0
 #: Figures the benchmarks no longer measure, each with why; an earlier record's value moves
@@ -167,13 +172,23 @@ def write(path: Path, what: str, head: dict[str, Any],
 
     ``measured`` maps each benchmark's name to where its figures were measured (the date,
     commit and command of ``head``'s provenance), so that a record merged from runs of
-    ``--only`` some benchmarks names the run of every figure, not only the last run's."""
+    ``--only`` some benchmarks names the run of every figure, not only the last run's; each
+    measurement of a :data:`TRENDS` figure is appended to its ``trend``, never dropped."""
     record = read(path, what)
     record.update(head)
     source = head.get("provenance", {})
     made = {"date": source.get("date"), "commit": source.get("source", {}).get("commit"),
             "command": source.get("command")}
+    this_run: dict[str, Any] = {}
     for name, figures in measurements:
         record.update(figures)
+        this_run.update(figures)
         record["measured"] = {**record.get("measured", {}), name: made}
+        trend = record.get("trend", {})
+        for figure in TRENDS:
+            if figure in figures:
+                point = {"value": figures[figure], "date": made["date"],
+                         "commit": made["commit"],
+                         "mj_step_raw_steps_per_s": this_run.get("mj_step_raw_steps_per_s")}
+                record["trend"] = trend = {**trend, figure: [*trend.get(figure, []), point]}
     atomic_write_json(path, record)
