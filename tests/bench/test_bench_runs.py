@@ -108,6 +108,8 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
                 "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
     assert np.isfinite(out["batch_controller_share"])
+    assert len(out["batch_ratio_rounds"]) == len(out["batch_controller_share_rounds"]) == 1
+    assert out["batch_ratio"] == out["batch_ratio_rounds"][0]  # the median of one round
     assert out["sweep_speedup"] == pytest.approx(  # one repeat: the ratio of the two rates
         out["sweep_cases_per_min_all_cores"] / out["sweep_cases_per_min_1_worker"], rel=1e-12)
 

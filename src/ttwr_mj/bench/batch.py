@@ -208,13 +208,15 @@ def measure(quick: bool) -> dict[str, Any]:
       torques the closed loop applied (``Batch.step`` only), the faster of the same worker
       processes (``batch_raw_processes_steps_per_s``) and one batch of all the cases on
       ``cores`` native threads (``batch_raw_threads_steps_per_s``).
-    - ``batch_ratio`` = closed / raw.
+    - ``batch_ratio``: raw / closed wall time of each round (the faster ceiling of the
+      round), the median over the rounds, each round's in ``batch_ratio_rounds``: paired
+      within a round, so that the machine's drift between rounds cancels.
     - ``batch_replayed_loop_steps_per_s``: the workers' closed loop run again by the same
       runner with its torques replayed instead of the controller's call
       (:meth:`BatchTimer.replayed`), and ``batch_controller_share``, the controller's share of
-      the time per step that separates the closed loop from the ceiling,
-      (1/closed - 1/replayed) / (1/closed - 1/raw); the rest is the runner's and the plant's
-      (state update, checks, recording).
+      the wall time that separates the closed loop from the ceiling, (closed - replayed) /
+      (closed - raw) in each round, the median (``batch_controller_share_rounds``); the rest
+      is the runner's and the plant's (state update, checks, recording).
     - ``batch_closed_loop_threads_steps_per_s``: for comparison, the closed loop of the one
       batch on ``cores`` threads (:meth:`BatchTimer.closed` with ``nthread = cores``).
 
@@ -256,22 +258,27 @@ def measure(quick: bool) -> dict[str, Any]:
                            f"{whole.steps}")
     del whole  # its batch's threads, before the sweeps below use the cores
 
-    def rate(times: Sequence[float]) -> float:
+    def rate(times: np.ndarray | Sequence[float]) -> float:
         return steps / float(np.median(times))
 
-    closed = rate([max(shard[r][0] for shard in shards) for r in range(rounds)])
-    replayed = rate([max(shard[r][3] for shard in shards) for r in range(rounds)])
-    raw_processes = rate([max(shard[r][1] for shard in shards) for r in range(rounds)])
-    raw_threads = rate([c[1] for c in one])
-    raw = max(raw_processes, raw_threads)
+    # each round's wall times: the slowest worker's, and the faster ceiling
+    closed_s = np.array([max(shard[r][0] for shard in shards) for r in range(rounds)])
+    replayed_s = np.array([max(shard[r][3] for shard in shards) for r in range(rounds)])
+    raw_processes_s = np.array([max(shard[r][1] for shard in shards) for r in range(rounds)])
+    raw_threads_s = np.array([c[1] for c in one])
+    raw_s = np.minimum(raw_processes_s, raw_threads_s)
+    ratios = raw_s / closed_s  # paired within each round: the machine's drift cancels
+    shares = (closed_s - replayed_s) / (closed_s - raw_s)
     out: dict[str, Any] = {
         "batch_sims": cores * size, "batch_workers": cores, "batch_size": size,
-        "batch_rounds": rounds, "batch_raw_steps_per_s": raw,
-        "batch_raw_processes_steps_per_s": raw_processes,
-        "batch_raw_threads_steps_per_s": raw_threads,
-        "batch_closed_loop_steps_per_s": closed, "batch_ratio": closed / raw,
-        "batch_replayed_loop_steps_per_s": replayed,
-        "batch_controller_share": (1.0 / closed - 1.0 / replayed) / (1.0 / closed - 1.0 / raw),
+        "batch_rounds": rounds, "batch_raw_steps_per_s": rate(raw_s),
+        "batch_raw_processes_steps_per_s": rate(raw_processes_s),
+        "batch_raw_threads_steps_per_s": rate(raw_threads_s),
+        "batch_closed_loop_steps_per_s": rate(closed_s),
+        "batch_ratio": float(np.median(ratios)), "batch_ratio_rounds": ratios.tolist(),
+        "batch_replayed_loop_steps_per_s": rate(replayed_s),
+        "batch_controller_share": float(np.median(shares)),
+        "batch_controller_share_rounds": shares.tolist(),
         "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
     }
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
