@@ -14,6 +14,7 @@ from ttwr_mj.core.curves import Circle, Polynomial
 from ttwr_mj.core.errors import PathError
 from ttwr_mj.core.metrics import (
     KE_MIN_SPEED,
+    Progress,
     circle_steady_state,
     contact_metrics,
     cross_track,
@@ -295,6 +296,33 @@ def test_progress_is_the_nearest_path_point_followed_lap_by_lap_and_never_back()
     got = progress(circle, back)
     assert np.all(np.diff(got) >= 0.0)
     np.testing.assert_allclose(got[200:], s[199], atol=1e-4)
+
+
+@pytest.mark.parametrize("case", ["tracking", "laps and reversal", "jumps"])
+def test_progress_of_a_whole_run_is_its_points_taken_one_by_one_bit_for_bit(case: str) -> None:
+    # Progress.extend runs the feet's running maximum at once while every foot is within
+    # reach; it must give what update, one point at a time, gives: on a run that tracks, on
+    # two laps with a reversal (the other lap's feet out of reach), and on points that jump
+    # off the path and back (the window searched)
+    rng = np.random.default_rng(7)
+    circle = Circle(radius=1.0, laps=2.0 if case == "laps and reversal" else 1.0)
+    s = np.linspace(0.0, circle.length, 3000)
+    centre = np.asarray(circle.center)
+    points = centre + (1.0 + 0.02 * rng.standard_normal((len(s), 1))) * (
+        circle.position(s) - centre)
+    if case == "laps and reversal":
+        points = np.concatenate([points[:2000], points[1999:1200:-1], points[1200:]])
+    elif case == "jumps":
+        far = rng.choice(len(points), 40, replace=False)
+        points[far] += rng.uniform(-1.5, 1.5, (40, 2))
+    feet = circle.nearest(points)[1]
+    one_by_one = Progress(circle)
+    expected = [one_by_one.update(p, f) for p, f in zip(points.tolist(), feet.tolist(),
+                                                         strict=True)]
+    whole = Progress(circle)
+    assert whole.extend(points[:1000], feet[:1000]) + whole.extend(points[1000:], feet[1000:]) \
+        == expected  # in two calls, as the Gymnasium environment's state carries over
+    assert progress(circle, points).tolist() == expected
 
 
 def test_j_r_outside_the_targets_x_range_is_refused_with_the_whole_message() -> None:

@@ -91,11 +91,41 @@ class Progress:
     def update(self, pt: Sequence[float], foot: float) -> float:
         """The progress after P reached ``pt`` (x, y) [m], whose nearest point on the curve
         has the arc length ``foot`` [m] (see :func:`progress`)."""
-        return self.extend([pt], [foot])[-1]
+        return self._walk([[float(pt[0]), float(pt[1])]], [float(foot)])[-1]
 
-    def extend(self, points: Sequence[Sequence[float]], feet: Sequence[float]) -> list[float]:
+    def extend(self, points: Sequence[Sequence[float]] | np.ndarray,
+               feet: Sequence[float] | np.ndarray) -> list[float]:
         """:meth:`update` with each point (x, y) [m] and its foot [m] in turn; the progress
-        after each. One loop over plain floats (a run's thousands of samples)."""
+        after each.
+
+        While every foot is within reach of the progress before it, the progress is the
+        running maximum of the feet (capped at the path's length): computed at once, up to
+        the first point whose foot may be out of reach (checked with a margin of 1e-9 of the
+        reach, so that a reach rounded differently by numpy never hides one); from there one
+        loop over plain floats, as :meth:`update` takes each point, so the result is that
+        loop's bit for bit."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        feet = np.asarray(feet, dtype=float).reshape(-1)
+        if len(pts) != len(feet):
+            raise ValueError(f"Progress.extend: {len(pts)} points and {len(feet)} feet")
+        if not len(feet):
+            return []
+        length = self.path.length
+        run = np.minimum(np.maximum.accumulate(np.maximum(feet, self.s)), length)
+        before = np.concatenate([[self.s], run[:-1]])
+        moved = np.diff(np.vstack([self._pt, pts]), axis=0)
+        reach = np.hypot(moved[:, 0], moved[:, 1]) + PROGRESS_REACH
+        doubt = np.flatnonzero(np.abs(feet - before) > reach * (1.0 - 1e-9))
+        k = len(feet) if not len(doubt) else int(doubt[0])
+        out = run[:k].tolist()
+        if k:
+            self.s, self._pt = out[-1], pts[k - 1].tolist()
+        if k < len(feet):
+            out += self._walk(pts[k:].tolist(), feet[k:].tolist())
+        return out
+
+    def _walk(self, points: list[list[float]], feet: list[float]) -> list[float]:
+        """:meth:`extend` point by point: one loop over plain floats."""
         hypot, length = math.hypot, self.path.length
         s, (x0, y0) = self.s, self._pt
         out = []
@@ -144,7 +174,7 @@ def progress(path: Curve, points: np.ndarray,
     """
     points = np.asarray(points, dtype=float).reshape(-1, 2)
     _, foot = path.nearest(points) if near is None else near
-    return np.array(Progress(path).extend(points.tolist(), foot.tolist()))
+    return np.array(Progress(path).extend(points, foot))
 
 
 def _rms(x: np.ndarray) -> float:
