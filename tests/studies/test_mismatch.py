@@ -79,6 +79,44 @@ def test_the_same_seed_gives_an_identical_summary(tmp_path: Path) -> None:
         "values"]
 
 
+def test_a_reference_of_the_same_cases_is_compared_run_by_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    # the reference: the same 6 cases with two statuses changed by hand, one finished run
+    # now lost and one lost (or finished) run the other way round, and one peak offset
+    # doubled: the summary counts exactly those
+    import csv
+
+    first = _monte_carlo(tmp_path / "a", "--cases", "6", "--no-sensitivity")
+    with open(tmp_path / "a" / "cases.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    a = [r for r in rows if r["design"] == "A"]
+    a[0]["status"], a[0]["finished"] = ("lost", "False") if a[0]["finished"] == "True" \
+        else ("ok", "True")
+    a[1]["status"] = "incomplete" if a[1]["status"] != "incomplete" else "ok"
+    a[2]["peak_offset_m"] = str(2.0 * float(a[2]["peak_offset_m"]))
+    (tmp_path / "ref").mkdir()
+    with open(tmp_path / "ref" / "cases.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    ref = _monte_carlo(tmp_path / "b", "--cases", "6", "--no-sensitivity", "--reference",
+                       str(tmp_path / "ref"))["reference"]
+    assert "reference" not in first  # only where one is named
+    assert (ref["runs"], ref["status_agree"]) == (6, 4)
+    flipped = a[0]["finished"] == "False"  # the finished run the reference calls lost
+    assert (ref["failed_there_only"], ref["failed_here_only"]) == ((1, 0) if flipped
+                                                                    else (0, 1))
+    assert ref["failed_agree"] == 5  # the second run's status differs, not its finished
+    assert ref["peak_offset_rel_diff_max"] == pytest.approx(0.5, rel=1e-12)
+    # a reference of other cases (another seed) is refused before any run
+    with pytest.raises(SystemExit):
+        main(["monte-carlo", "--engine", "analytic", "--t-end", "1", "--cases", "6",
+              "--seed", "5", "--no-sensitivity", "--reference", str(tmp_path / "ref"),
+              "--out", str(tmp_path / "c")])
+    assert "not the same cases" in capsys.readouterr().err
+    assert not (tmp_path / "c").exists()
+
+
 @pytest.mark.parametrize(("args", "match"), [
     (["--cases", "0"], "--cases 0 is out of range: must be an integer >= 2"),
     (["--cases", "1"], "--cases 1 is out of range"),

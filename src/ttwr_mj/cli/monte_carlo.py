@@ -48,7 +48,7 @@ from ttwr_mj.studies import mismatch
 from ttwr_mj.studies.mismatch.cases import MonteCarlo, plan_monte_carlo, sweep_of
 from ttwr_mj.studies.mismatch.report import metric_table
 from ttwr_mj.studies.mismatch.spreads import read_spread_file
-from ttwr_mj.studies.mismatch.stats import OAT_COUNT, rank_for_oat, summarize
+from ttwr_mj.studies.mismatch.stats import OAT_COUNT, rank_for_oat, reference_rows, summarize
 
 #: ``--oat`` values besides a list of parameters.
 OAT_AUTO, OAT_NONE = "auto", "none"
@@ -90,6 +90,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              f"nominal: {OAT_AUTO!r} (default: the {OAT_COUNT} the indices "
                              f"rank first, run after them), {OAT_NONE!r} or a comma-separated "
                              "list")
+    parser.add_argument("--reference", type=Path, metavar="DIR",
+                        help="the folder of a Monte Carlo of the same cases (seed, spreads, "
+                             "scenario) on other settings, such as half the time step: the "
+                             "summary says how the statuses of its runs of design A agree")
     parser.add_argument("--out", type=Path,
                         help=f"output folder (default {RUNS}/mismatch/SCENARIO-ENGINE)")
     add_runner_arguments(parser, batch=None, batch_help="most cases per batch (default: the "
@@ -110,6 +114,8 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         spreads = read_spread_file(args.spread) if args.spread else None
         plan = planned(named)
+        if args.reference is not None:  # the same cases, checked before any run
+            reference_rows(plan, mismatch.read_reference(args.reference))
         folder = output_folder(args.out, RUNS / "mismatch" / f"{plan.nominal.name}-{args.engine}",
                                mismatch.FILES)
     except BOUNDARY_ERRORS as exc:
@@ -131,7 +137,7 @@ def run(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         parser.error(name_option(exc, args))
     except KeyboardInterrupt:
         return interrupted(parser, args, folder)
-    summary = mismatch.write(out, plan, result.records, args.command_line)
+    summary = mismatch.write(out, plan, result.records, args.command_line, args.reference)
     folder.finish(keep=[case_path(out, r["key"]) for r in result.records])
     for done in (*phases, result):
         print(f"{len(done.records)} runs: {done.ran} run, {done.skipped} already finished, "

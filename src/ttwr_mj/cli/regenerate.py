@@ -56,6 +56,16 @@ STEPS: dict[str, tuple[str, ...]] = {
                                 "--out", "{out}/mismatch/cycloid-mujoco"),
     "mismatch-polynomial-mujoco": ("monte-carlo", "--scenario", "polynomial", "--cases", "32",
                                    "--out", "{out}/mismatch/polynomial-mujoco"),
+    # the cycloid's 64 first cases on MuJoCo at the preset's time step and at half of it
+    # (docs/examples/cycloid-half-step.toml), compared run by run (--reference): do the
+    # statuses past the onset survive the solver? 65 runs each, about 1 and 2 min on 2 cores
+    "mismatch-cycloid-mujoco-64": ("monte-carlo", "--scenario", "cycloid", "--cases", "64",
+                                   "--no-sensitivity",
+                                   "--out", "{out}/mismatch/cycloid-mujoco-64"),
+    "mismatch-cycloid-mujoco-half-step": (
+        "monte-carlo", "--scenario", "docs/examples/cycloid-half-step.toml", "--cases", "64",
+        "--no-sensitivity", "--reference", "{out}/mismatch/cycloid-mujoco-64",
+        "--out", "{out}/mismatch/cycloid-mujoco-half-step"),
     "controllers": ("controllers", "--out", "{out}/controllers"),
     "video": ("render", "--scenario", "circle", "--duration", "20",
               "--out", "{out}/videos/circle-follow.mp4"),

@@ -11,10 +11,12 @@ verdicts: :mod:`~ttwr_mj.studies.mismatch.stats` -> figures and markdown:
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.jobs.cases import CASES_DIR
 from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
 from ttwr_mj.output.figures import save_figure
@@ -29,7 +31,12 @@ from ttwr_mj.studies.mismatch.plots import (
     tornado_figure,
 )
 from ttwr_mj.studies.mismatch.report import summary_markdown
-from ttwr_mj.studies.mismatch.stats import case_rows, csv_columns, summarize
+from ttwr_mj.studies.mismatch.stats import (
+    case_rows,
+    csv_columns,
+    reference_agreement,
+    summarize,
+)
 
 #: The files of a Monte Carlo's folder (patterns): the case files of the sweep runner and
 #: what :func:`write` writes.
@@ -45,14 +52,37 @@ FILES = (f"{CASES_DIR}/*.json", "cases.csv", "cases.meta.json", "summary.json", 
          "histograms.png", "tornado.png", "failure.png", "convergence.png")
 
 
+def read_reference(folder: str | Path) -> list[dict[str, str]]:
+    """The rows of the ``cases.csv`` of another Monte Carlo's folder (``--reference``);
+    raises ParameterError naming the folder where it holds none, or one without the columns
+    a Monte Carlo writes."""
+    path = Path(folder) / "cases.csv"
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ParameterError(f"--reference {folder}: no Monte Carlo's cases.csv there "
+                             f"({type(exc).__name__}: {exc})") from None
+    needed = {"design", "parameter", "row", "status", "finished", "peak_offset_m"}
+    if not rows or not needed <= set(rows[0]):
+        raise ParameterError(f"--reference {folder}: {path} is not a Monte Carlo's cases.csv "
+                             f"(it needs the columns {', '.join(sorted(needed))} and a row)")
+    return rows
+
+
 def write(out: str | Path, plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
-          command: str) -> dict[str, Any]:
+          command: str, reference: str | Path | None = None) -> dict[str, Any]:
     """Write a Monte Carlo's ``summary.json``, ``cases.csv`` (with ``cases.meta.json``),
     ``histograms.png``, ``failure.png``, ``tornado.png`` (with a sensitivity analysis),
     ``convergence.png`` (with an index convergence) and ``summary.md`` from its case
-    records; return the summary."""
+    records; return the summary. With ``reference`` (the folder of a Monte Carlo of the same
+    cases on other settings) the summary's ``reference`` says how the runs agree
+    (:func:`~ttwr_mj.studies.mismatch.stats.reference_agreement`)."""
     out = Path(out)
     summary = summarize(plan, records)
+    if reference is not None:
+        summary["reference"] = {"folder": str(reference), **reference_agreement(
+            plan, records, read_reference(reference))}
     rows = case_rows(records)
     atomic_write_json(out / "summary.json", {**summary, "convergence": CONVERGED,
                                              "provenance": provenance(command)})

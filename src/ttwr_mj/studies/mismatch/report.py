@@ -213,6 +213,18 @@ def summary_markdown(summary: Mapping[str, Any], command: str) -> str:
               "statuses). The same runs judged at other tolerances, from their recorded peak "
               "offsets (no run made again); failure probability [95 % Wilson interval]:", "",
               failure_table(summary)]
+    ref = summary.get("reference")
+    if ref is not None:
+        fp, other = ref["failure_probability"], ref["failure_probability_reference"]
+        lines += ["## Against the same cases on other settings", "",
+                  f"`{ref['folder']}` ({ref['method']}): {ref['runs']} runs; the same status "
+                  f"in {ref['status_agree']} ({ref['status_agree_share']:.2f} "
+                  f"[{ref['status_agree_ci'][0]:.2f}, {ref['status_agree_ci'][1]:.2f}]), "
+                  f"failed or not alike in {ref['failed_agree']}; failed here only "
+                  f"{ref['failed_here_only']}, there only {ref['failed_there_only']}; failure "
+                  f"probability {fp['value']:.2f} [{fp['ci'][0]:.2f}, {fp['ci'][1]:.2f}] "
+                  f"here, {other['value']:.2f} [{other['ci'][0]:.2f}, {other['ci'][1]:.2f}] "
+                  "there.", ""]
     if summary["one_at_a_time"] is not None:
         lines += ["## One parameter at a time", "",
                   f"{summary['cases']} runs per parameter with that parameter drawn as in the "

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.regime import CRITERIA
 from ttwr_mj.studies.ensemble import proportion
 from ttwr_mj.studies.mismatch.cases import (
@@ -424,3 +425,71 @@ def case_rows(records: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
                      "finished": finished(rec["status"]), **cfg["values"], **rec["metrics"],
                      "message": rec["message"], "key": rec["key"]})
     return rows
+
+
+def reference_rows(plan: MonteCarlo, reference: Sequence[Mapping[str, str]]
+                   ) -> dict[int, Mapping[str, str]]:
+    """The rows of another Monte Carlo's ``cases.csv`` (``reference``) that hold the runs of
+    design A of ``plan``, by row number.
+
+    Raises
+    ------
+    ParameterError
+        ``reference`` holds none of the runs of A, or one of them with other sampled values
+        (another seed, spreads or scenario: not the same cases).
+    """
+    theirs = {(r.get("design"), r.get("parameter") or "", r.get("row")): r for r in reference}
+    out = {}
+    for cfg in plan.configs():
+        other = theirs.get(("A", "", str(cfg["row"]))) if cfg["design"] == "A" else None
+        if other is None:
+            continue
+        for name in plan.parameters:
+            mine, text = cfg["values"][name], other.get(name)
+            if text is None or float(text) != float(mine):
+                raise ParameterError(
+                    f"--reference: run A {cfg['row']} has {name} = {text} there and {mine} "
+                    "here: not the same cases (the same seed, spreads and scenario, on other "
+                    "settings)")
+        out[cfg["row"]] = other
+    if not out:
+        raise ParameterError("--reference holds none of this Monte Carlo's runs of design A")
+    return out
+
+
+def reference_agreement(plan: MonteCarlo, records: Sequence[Mapping[str, Any]],
+                        reference: Sequence[Mapping[str, str]]) -> dict[str, Any]:
+    """How the runs of design A agree with the same runs of another Monte Carlo of the same
+    cases on other settings (``reference``: the rows of its ``cases.csv``,
+    :func:`reference_rows`; a ladder check, such as the same cases at half the time step):
+    the runs both hold, the statuses that agree and whether each run finished (with Wilson
+    intervals), the runs that failed on one side only, both failure probabilities on those
+    runs, and the median and largest relative difference of the runs' peak offsets."""
+    theirs = reference_rows(plan, reference)
+    pairs = [(rec, theirs[rec["config"]["row"]]) for rec in records
+             if rec["config"]["design"] == "A" and rec["config"]["row"] in theirs]
+    n = len(pairs)
+    same_status = sum(rec["status"] == other["status"] for rec, other in pairs)
+    here = [not finished(rec["status"]) for rec, _ in pairs]
+    there = [other["finished"] != "True" for _, other in pairs]
+    same_failed = sum(a == b for a, b in zip(here, there, strict=True))
+    rel = []
+    for rec, other in pairs:
+        a, b = rec["metrics"].get("peak_offset_m"), other.get("peak_offset_m")
+        if a is not None and b not in (None, ""):
+            rel.append(abs(a - float(b)) / max(abs(a), abs(float(b)), 1e-12))
+    agree = proportion(same_status, n, CONFIDENCE)
+    agree_failed = proportion(same_failed, n, CONFIDENCE)
+    return {
+        "runs": n, "status_agree": same_status, "status_agree_share": agree["p"],
+        "status_agree_ci": agree["ci"], "failed_agree": same_failed,
+        "failed_agree_share": agree_failed["p"], "failed_agree_ci": agree_failed["ci"],
+        "failed_here_only": sum(a and not b for a, b in zip(here, there, strict=True)),
+        "failed_there_only": sum(b and not a for a, b in zip(here, there, strict=True)),
+        "failure_probability": failure_probability(sum(here), n),
+        "failure_probability_reference": failure_probability(sum(there), n),
+        "peak_offset_rel_diff_median": float(np.median(rel)) if rel else None,
+        "peak_offset_rel_diff_max": float(np.max(rel)) if rel else None,
+        "method": f"the runs of design A both Monte Carlos hold, matched by row; Wilson score "
+                  f"intervals, {CONFIDENCE:.0%}",
+    }
