@@ -16,12 +16,14 @@ T_END = 0.3
 
 def test_validate_on_two_workers_writes_the_files_of_the_runs_made_one_by_one(
         tmp_path: Path) -> None:
-    scenarios = [replace(preset("circle"), t_end=T_END)]
+    # two scenarios: one's figures may be drawn on the pool while the other's runs are made
+    scenarios = [replace(preset(name), t_end=T_END) for name in ("circle", "cycloid")]
     engines = ["analytic", "mujoco"]
     one, two = tmp_path / "one", tmp_path / "two"
     alone = validate(scenarios, engines, one, progress=False, workers=1)
     pooled = validate(scenarios, engines, two, progress=False, workers=2)
     assert json.dumps(pooled) == json.dumps(alone)  # every number, bit for bit, in order
+    assert list(pooled) == ["circle", "cycloid"]
     files = sorted(p.name for p in one.iterdir())
     assert files == sorted(p.name for p in two.iterdir())
     for name in files:

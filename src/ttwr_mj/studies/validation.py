@@ -7,18 +7,19 @@ compute (:func:`validate_scenario`: both runs, their metrics and their deviation
 :func:`validate` makes its runs (one per scenario and engine) on every core (by default):
 in this process and on a pool of worker processes for the others
 (:class:`ttwr_mj.jobs.pool.LocalExecutor`), the longest first (the engines with contacts),
-and draws each scenario's figures while the pool runs the others. A run is
-:func:`ttwr_mj.sim.run.run_scenario` wherever it runs, so the files are those of the runs made
-one by one, bit for bit (``tests/studies/test_validation.py``). The runs cannot share a
-batch: the three scenarios differ in their path, and one scenario's two runs in their engine.
+and draws each scenario's figures, on whichever process is free, as soon as its runs are in.
+A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a figure
+:func:`scenario_figures`, so the files are those of the runs made one by one, bit for bit
+(``tests/studies/test_validation.py``). The runs cannot share a batch: the three scenarios
+differ in their path, and one scenario's two runs in their engine.
 """
 
 from __future__ import annotations
 
+import threading
 from collections import deque
-from collections.abc import Iterator, Sequence
-from concurrent.futures import Future
-from contextlib import closing
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
 from typing import Any
 
@@ -77,41 +78,89 @@ def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str,
     return entry
 
 
-def _runs(jobs: Sequence[tuple[Scenario, str]], workers: int | None
-          ) -> Iterator[Trajectory]:
-    """:func:`run_scenario` of each (scenario, engine) of ``jobs``, yielded in their order,
-    made by ``workers`` processes (at most one per job): this one and a pool of the others.
-    The longest jobs (on an engine with contacts) go first: to an idle worker of the pool,
-    else to this process whenever the next result is not ready (the pool's start and its
-    first imports overlap this process's first run). One worker: one by one, here."""
+def _draw(scenario: Scenario, runs: dict[str, Trajectory], out: Path) -> None:
+    """Write the figures of one scenario's runs into ``out`` (:func:`scenario_figures`)."""
+    for name, figure in scenario_figures(scenario, runs).items():
+        save_figure(figure, out / name)
+
+
+def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
+          workers: int | None, done: Callable[[Scenario, dict[str, Trajectory]], None]
+          ) -> None:
+    """Make every run of ``scenarios`` on ``engines`` (:func:`run_scenario`) and draw each
+    scenario's figures into ``out`` (:func:`_draw`) once its runs are in, on ``workers``
+    processes (at most one per run): this one and a pool of the others. ``done(scenario,
+    runs)`` is called here as each scenario's runs are in, in any order.
+
+    The tasks wait in one queue: the runs, the longest first (on an engine with contacts),
+    and each scenario's figures ahead of them as soon as they can be drawn. A worker of the
+    pool takes the next task the moment it finishes one (its future's callback submits it),
+    and this process takes the next task whenever it is free, so no core waits while a task
+    is left. The pool's fork server imports nothing beforehand: its workers import what
+    they call while this process makes its first run, instead of this process waiting for
+    the server's imports at its first submit. One worker: all here, one by one."""
+    jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
     workers = min(check_workers(workers), len(jobs))
-    if workers == 1:
-        yield from (run_scenario(*job) for job in jobs)
-        return
-    # the fork server imports only the runner, not the figures' matplotlib: it starts sooner
-    executor = LocalExecutor(workers - 1, preload=[run_scenario.__module__])
+    made: dict[int, Trajectory] = {}  # job -> its trajectory
+    queue: deque[tuple[str, int]] = deque(
+        ("run", j) for j in sorted(range(len(jobs)),
+                                   key=lambda j: not get(jobs[j][1]).capabilities.contacts))
+    lock = threading.Lock()  # the queue and the pool's tasks: the pool's callbacks take them
+    running: dict[Future, tuple[str, int]] = {}
+    executor = LocalExecutor(workers - 1) if workers > 1 else None
+
+    def call(task: tuple[str, int]) -> tuple[Callable[..., Any], tuple[Any, ...]]:
+        kind, i = task
+        if kind == "run":
+            return run_scenario, jobs[i]
+        return _draw, (scenarios[i], {e: made[i * len(engines) + k]
+                                      for k, e in enumerate(engines)}, out)
+
+    def finish(task: tuple[str, int], value: Any) -> None:
+        kind, i = task
+        if kind != "run":
+            return
+        made[i] = value
+        s = i // len(engines)
+        runs = {e: made.get(s * len(engines) + k) for k, e in enumerate(engines)}
+        if None not in runs.values():
+            done(scenarios[s], runs)
+            with lock:
+                queue.appendleft(("draw", s))
+        feed()
+
+    def feed(_: Future | None = None) -> None:
+        """Give the pool's idle workers the next tasks (here, or in a future's callback)."""
+        with lock:
+            while executor is not None and queue \
+                    and sum(not f.done() for f in running) < workers - 1:
+                task = queue.popleft()
+                fn, args = call(task)
+                future = executor.submit(fn, *args)
+                running[future] = task
+                future.add_done_callback(feed)
+
     try:
-        waiting = deque(sorted(range(len(jobs)),
-                               key=lambda i: not get(jobs[i][1]).capabilities.contacts))
-        made: dict[int, Any] = {}  # job -> its trajectory, or the pool's future of it
-
-        def feed() -> None:
-            busy = sum(isinstance(v, Future) and not v.done() for v in made.values())
-            for _ in range(min(workers - 1 - busy, len(waiting))):
-                job = waiting.popleft()
-                made[job] = executor.submit(run_scenario, *jobs[job])
-
-        for i in range(len(jobs)):
-            feed()
-            while waiting and (i not in made
-                               or (isinstance(made[i], Future) and not made[i].done())):
-                job = waiting.popleft()
-                made[job] = run_scenario(*jobs[job])
-                feed()
-            value = made.pop(i)
-            yield value.result() if isinstance(value, Future) else value
+        feed()
+        while True:
+            with lock:
+                ended = [(f, running.pop(f)) for f in [f for f in running if f.done()]]
+                task = queue.popleft() if queue and not ended else None
+                pending = list(running)
+            for future, ended_task in ended:
+                finish(ended_task, future.result())
+            if task is not None:
+                fn, args = call(task)
+                finish(task, fn(*args))
+            elif not ended:
+                if not pending:
+                    return
+                wait(pending, return_when=FIRST_COMPLETED)
     finally:
-        executor.close(abort=True)
+        if executor is not None:
+            with lock:
+                queue.clear()  # no callback submits once the pool is closing
+            executor.close(abort=True)
 
 
 def _slip_free(runs: dict[str, Any]) -> str | None:
@@ -197,17 +246,16 @@ def validate(
     The runs go to ``workers`` processes (default: all cores, at most one per run; see the
     module notes); ``workers = 1`` makes them one by one in this process."""
     out = Path(out)
-    summary: dict[str, dict] = {}
-    bar = tqdm(scenarios, desc="validate", unit="scenario",
-               disable=None if progress is None else not progress)
-    jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
-    with closing(_runs(jobs, workers)) as runs:
-        for scenario in bar:
+    entries: dict[str, dict] = {}
+    with tqdm(total=len(scenarios), desc="validate", unit="scenario",
+              disable=None if progress is None else not progress) as bar:
+        def done(scenario: Scenario, runs: dict[str, Trajectory]) -> None:
+            entries[scenario.name] = scenario_entry(scenario, runs)
             bar.set_postfix_str(scenario.name)
-            trajs = {engine: next(runs) for engine in engines}
-            summary[scenario.name] = scenario_entry(scenario, trajs)
-            for name, figure in scenario_figures(scenario, trajs).items():
-                save_figure(figure, out / name)
+            bar.update()
+
+        _make(scenarios, engines, out, workers, done)
+    summary = {scenario.name: entries[scenario.name] for scenario in scenarios}
     atomic_write_json(out / "summary.json", {**summary, "convergence": CONVERGED,
                                              "provenance": provenance(command)})
     atomic_write_text(out / "summary.md", summary_markdown(summary))
