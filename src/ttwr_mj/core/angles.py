@@ -1,7 +1,14 @@
-"""Angles: the one wrap and the one yaw-from-quaternion of the package, each with a float form
-(plain :mod:`math`, for per-step code) and a numpy form (elementwise, for batches) that give
-bit-identical results; and :func:`nearest_branch`, the floor form of the wrap that the curves'
-headings and the Gymnasium observation are computed with.
+"""Angles: the one wrap, the one atan2 and the one yaw-from-quaternion of the package, each with
+a float form (plain :mod:`math`, for per-step code) and a numpy form (elementwise, for batches)
+that give bit-identical results on every machine; and :func:`nearest_branch`, the floor form
+of the wrap that the curves' headings and the Gymnasium observation are computed with.
+
+numpy's own ``np.arctan2`` is not the float form's ``math.atan2`` everywhere: on a CPU with
+AVX-512 it takes a vectorised path whose results differ from the C library's by 1 ulp for
+about 1 in 14 random arguments with numpy 2.4 (1 in 3, up to 2 ulp, with numpy 1.26; seen on
+an AMD EPYC with AVX-512, where a single element took the C library's path). So
+:func:`atan2_array` calls ``math.atan2`` for every element: an observation is then its
+recorded row bit for bit on any CPU.
 """
 
 from __future__ import annotations
@@ -43,6 +50,15 @@ def nearest_branch(angle: np.ndarray, reference: np.ndarray | float = 0.0) -> np
     return reference + (np.remainder(angle - reference + math.pi, TWO_PI) - math.pi)
 
 
+_ATAN2 = np.frompyfunc(math.atan2, 2, 1)
+
+
+def atan2_array(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """``math.atan2`` elementwise (arrays that broadcast; a float array of their shape):
+    bit-identical to the float form on every CPU, unlike ``np.arctan2`` (module notes)."""
+    return np.asarray(_ATAN2(y, x), dtype=float)
+
+
 def yaw(qw: float, qx: float, qy: float, qz: float) -> float:
     """Heading [rad] of a body's x axis projected on the floor, from its unit quaternion
     (w, x, y, z)."""
@@ -51,4 +67,4 @@ def yaw(qw: float, qx: float, qy: float, qz: float) -> float:
 
 def yaw_array(qw: np.ndarray, qx: np.ndarray, qy: np.ndarray, qz: np.ndarray) -> np.ndarray:
     """:func:`yaw` elementwise (arrays of one shape)."""
-    return np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+    return atan2_array(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))

@@ -44,7 +44,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from ttwr_mj.core.angles import wrap_array, yaw_array
+from ttwr_mj.core.angles import atan2_array, wrap_array, yaw_array
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.curves import Curve
 from ttwr_mj.core.errors import ParameterError
@@ -356,7 +356,7 @@ class BatchMujocoPlant:
         self._yaw = self._yaw + turn[1:]
         self._raw = yaw
         self._pq = px, py, qx0, qy0 = vals[13:17]
-        self._beta = wrap_array(np.arctan2(py - qy0, px - qx0) - yaw[1])
+        self._beta = wrap_array(atan2_array(py - qy0, px - qx0) - yaw[1])
         tilt = qx * qx + qy * qy
         bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
         if bad.any() or not math.isfinite(vals.sum()):  # the rare path: find the cases

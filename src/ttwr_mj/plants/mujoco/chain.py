@@ -27,7 +27,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.angles import wrap, wrap_array, yaw, yaw_array
+from ttwr_mj.core.angles import atan2_array, wrap, wrap_array, yaw, yaw_array
 from ttwr_mj.core.contract import observation_type
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.params import Ground, MotorParams, MujocoSettings, RobotParams
@@ -54,7 +54,7 @@ def link_angles(xa: Any, ya: Any, yaw_a: Any, xq: Any, yq: Any, yaw_q: Any) -> t
     heading; floats, or arrays of one shape (the same values)."""
     if isinstance(xa, np.ndarray):
         return (wrap_array(yaw_a - yaw_q),
-                wrap_array(np.arctan2(ya - yq, xa - xq) - yaw_q))
+                wrap_array(atan2_array(ya - yq, xa - xq) - yaw_q))
     return wrap(yaw_a - yaw_q), wrap(math.atan2(ya - yq, xa - xq) - yaw_q)
 
 

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ttwr_mj.core.angles import wrap_array
+from ttwr_mj.core.angles import atan2_array, wrap_array
 from ttwr_mj.core.errors import ModelError
 from ttwr_mj.core.ground import region_of
 from ttwr_mj.core.params import DRIVEN_WHEELS, WHEELS, GroundPatch
@@ -248,7 +248,7 @@ class Sampler:
         """
         t, th, th0, raw0, phi, v, om, s = np.moveaxis(samples[..., :len(HEAD)], -1, 0)
         px, py, qx, qy = np.moveaxis(samples[..., self.layout["pq"]], -1, 0)
-        beta = wrap_array(np.arctan2(py - qy, px - qx) - raw0)
+        beta = wrap_array(atan2_array(py - qy, px - qx) - raw0)
         gear = np.abs(wrap_array(beta - self.constants.mu * phi))
         return np.concatenate([
             np.stack([t, px, py, th, qx, qy, th0, phi, beta, v, om, s], axis=-1),
