@@ -65,9 +65,9 @@ TARGETS: dict[str, Target] = {
     # the controller.
     "model": Target("src/ttwr_mj/core/model.py",
                     ("tests/core/test_model.py", "tests/core/test_coulomb.py"), 0.9),
-    "controller": Target("src/ttwr_mj/core/paper_controller.py", ("tests/core/test_paper_controller.py",
-                                                            "tests/core/test_saturation.py"),
-                         0.9),
+    "controller": Target("src/ttwr_mj/core/paper_controller.py",
+                         ("tests/core/test_paper_controller.py",
+                          "tests/core/test_saturation.py"), 0.9),
     "curves": Target("src/ttwr_mj/core/curves/*.py", ("tests/core/test_curves.py",), 0.8),
     "metrics": Target("src/ttwr_mj/core/metrics.py", ("tests/core/test_metrics.py",), 0.8),
     "target": Target("src/ttwr_mj/core/profiles.py", ("tests/core/test_profiles.py",), 0.8),
