@@ -66,3 +66,31 @@ def test_the_package_data_is_the_checkouts_top_level_folder(folder: str) -> None
     for source in (ROOT / folder).glob("*.*"):
         if source.suffix in (".xml", ".md", ".toml", ".csv"):
             assert (shipped / source.name).read_bytes() == source.read_bytes(), source.name
+
+
+WORKER = """
+import sys
+from dataclasses import replace
+
+import ttwr_mj.studies.friction.cases
+import ttwr_mj.studies.mismatch.cases
+from ttwr_mj.sim.config import preset
+from ttwr_mj.sim.run import run_batch, run_scenario
+
+circle = replace(preset("circle"), t_end=0.2)
+for engine in ("analytic", "mujoco", "tyre"):
+    run_scenario(circle, engine)
+run_batch([circle, replace(circle, ground=replace(circle.ground, friction=0.5))], "mujoco")
+heavy = ("matplotlib", "control", "scipy.stats", "scipy.signal", "mediapy", "PIL")
+print(" ".join(sorted(m for m in sys.modules if m in heavy)))
+"""
+
+
+def test_a_sweep_worker_imports_no_plotting_statistics_or_python_control() -> None:
+    # what a worker process imports before its first case is part of every sweep's start
+    # (docs/choices.md, "What a process imports"): the case modules and a run on each plant
+    # import none of the libraries that only figures, statistics and the tests need
+    done = subprocess.run([sys.executable, "-c", WORKER], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == ""

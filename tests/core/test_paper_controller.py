@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from dataclasses import replace
 
@@ -45,6 +46,23 @@ def test_lqr_gain_solves_the_riccati_equation_of_the_double_integrator() -> None
     a, b = np.array([[0, 1], [0, 0.0]]), np.array([[0], [1.0]])
     residual = -ric @ a - a.T @ ric + ric @ b @ b.T @ ric / p.w_c - np.diag([p.q_s, p.q_v])
     assert np.abs(residual).max() < 5e-14
+
+
+def test_lqr_gain_is_python_controls_lqr() -> None:
+    # the gain solves the Riccati equation by the two calls python-control's lqr makes without
+    # slycot, so the two agree bit for bit (measured on 203 weightings, the presets' and random
+    # ones); with slycot installed python-control takes another solver, and the closed-form
+    # test above holds the gain to rounding instead
+    control = pytest.importorskip("control")
+    if importlib.util.find_spec("slycot") is not None:
+        pytest.skip("python-control solves the Riccati equation with slycot here")
+    rng = np.random.default_rng(3)
+    for q_s, q_v, w_c in [(1.0, 1.0, 1.0), *rng.uniform(0.01, 100.0, (20, 3)).tolist()]:
+        k, ric = lqr_gain(PaperGains(q_s=q_s, q_v=q_v, w_c=w_c))
+        k_ref, ric_ref, _ = control.lqr(np.array([[0.0, 1.0], [0.0, 0.0]]),
+                                        np.array([[0.0], [1.0]]), np.diag([q_s, q_v]),
+                                        np.array([[w_c]]))
+        assert np.array_equal(k, k_ref) and np.array_equal(ric, ric_ref)
 
 
 def test_cycloid_dynamic_target_keeps_the_tractor_on_the_path() -> None:

@@ -42,6 +42,7 @@ from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.linalg import solve_continuous_are
 
 from ttwr_mj.core.chain import ChainModel
 from ttwr_mj.core.contract import Observation
@@ -71,18 +72,22 @@ def check_disturbance(name: str) -> str:
 
 
 def lqr_gain(params: PaperGains) -> tuple[np.ndarray, np.ndarray]:
-    """LQR of the tangential subsystem (Eq. 20, 23-24) through python-control.
+    """LQR of the tangential subsystem (Eq. 20, 23-24).
 
-    Returns the gain K = B^T P / w_c, shape (1, 2), and the Riccati solution P, shape (2, 2),
-    of -PA - A^T P + P B B^T P / w_c - Q = 0 for A = [[0, 1], [0, 0]], B = [0, 1]^T.
+    Returns the gain K = B^T P / w_c, shape (1, 2), and the stabilising Riccati solution P,
+    shape (2, 2), of -PA - A^T P + P B B^T P / w_c - Q = 0 for A = [[0, 1], [0, 0]],
+    B = [0, 1]^T: P by ``scipy.linalg.solve_continuous_are`` and K by ``numpy.linalg.solve``,
+    the two calls python-control's ``lqr`` makes without slycot (the tests hold this to
+    ``control.lqr`` and to the closed form; python-control itself is not imported, since it
+    imports matplotlib and scipy.signal, part of every worker's start:
+    ``docs/choices.md``, "What a process imports").
     """
-    import control  # imported here: python-control imports matplotlib, which the core may lack
-
     a = np.array([[0.0, 1.0], [0.0, 0.0]])
     b = np.array([[0.0], [1.0]])
     q = np.diag([params.q_s, params.q_v])
-    k, p, _ = control.lqr(a, b, q, np.array([[params.w_c]]))
-    return np.asarray(k), np.asarray(p)
+    r = np.array([[params.w_c]])
+    p = solve_continuous_are(a, b, q, r)
+    return np.linalg.solve(r, b.T @ p), p
 
 
 class Preview:

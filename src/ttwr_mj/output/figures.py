@@ -1,15 +1,18 @@
-"""Figures of the results (matplotlib with the Agg backend; no window needed)."""
+"""Figures of the results (matplotlib with the Agg backend; no window needed).
+
+matplotlib is imported at the first figure (:func:`pyplot`), not with this module: a process
+that runs simulations and makes no figure, such as a sweep's worker, never pays for it
+(``docs/choices.md``, "What a process imports").
+"""
 
 from __future__ import annotations
 
 import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from types import ModuleType
+from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ttwr_mj.core.curves import Curve
@@ -18,14 +21,28 @@ from ttwr_mj.jobs.files import atomic_write_bytes
 from ttwr_mj.sim.engines import get
 from ttwr_mj.sim.scenario import Scenario
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 ENGINE_STYLE = {"analytic": "-", "mujoco": "--", "mujoco_motor": ":"}
 
 
-def save_figure(fig: plt.Figure, file: str | Path) -> None:
+def pyplot() -> ModuleType:
+    """``matplotlib.pyplot`` on the Agg backend (no window needed), imported at the first
+    call: every figure of the package is made through it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot
+
+    return matplotlib.pyplot
+
+
+def save_figure(fig: Figure, file: str | Path) -> None:
     """Write a figure as PNG atomically and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    pyplot().close(fig)
     atomic_write_bytes(file, buf.getvalue())
 
 
@@ -41,9 +58,9 @@ def scenario_title(scenario: Scenario, engines: Sequence[str]) -> str:
             f"{scenario.disturbance}{speed}{friction}")
 
 
-def path_figure(path: Curve, runs: Mapping[str, Trajectory], title: str = "") -> plt.Figure:
+def path_figure(path: Curve, runs: Mapping[str, Trajectory], title: str = "") -> Figure:
     """Target curve and the tractor (P) and trailer (Q) paths of each run, equal axes."""
-    fig, ax = plt.subplots(figsize=(7, 5))
+    fig, ax = pyplot().subplots(figsize=(7, 5))
     _, xy = path.sample(ds=max(path.length / 4000, 1e-3))
     ax.plot(xy[:, 0], xy[:, 1], color="0.6", lw=4, alpha=0.5, label="target")
     for label, traj in runs.items():
@@ -62,10 +79,10 @@ def path_figure(path: Curve, runs: Mapping[str, Trajectory], title: str = "") ->
 def time_series_figure(
     traj: Trajectory, columns: Sequence[Sequence[str]], ylabels: Sequence[str], title: str = "",
     log: Sequence[bool] | None = None,
-) -> plt.Figure:
+) -> Figure:
     """One panel per group of columns against time."""
-    fig, axes = plt.subplots(len(columns), 1, figsize=(7, 2.2 * len(columns)), sharex=True,
-                             squeeze=False)
+    fig, axes = pyplot().subplots(len(columns), 1, figsize=(7, 2.2 * len(columns)), sharex=True,
+                                  squeeze=False)
     for i, (group, ylabel) in enumerate(zip(columns, ylabels, strict=True)):
         ax = axes[i, 0]
         for col in group:

@@ -27,13 +27,12 @@ from ttwr_mj.core.formats import FORMATS, check_format
 from ttwr_mj.jobs.files import atomic_write_json
 
 #: The libraries whose versions a result depends on (distribution names).
-LIBRARIES = ("mujoco", "numpy", "scipy", "control", "matplotlib", "mediapy", "imageio-ffmpeg",
+LIBRARIES = ("mujoco", "numpy", "scipy", "matplotlib", "mediapy", "imageio-ffmpeg",
              "pillow", "dask", "distributed")
 
 
 def versions() -> dict[str, str]:
     """Versions of the package, Python and the numerical libraries, for results metadata."""
-    import control
     import mujoco
     import scipy
 
@@ -42,7 +41,6 @@ def versions() -> dict[str, str]:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
-        "control": control.__version__,
         "mujoco": mujoco.__version__,
     }
 

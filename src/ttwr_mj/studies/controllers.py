@@ -34,7 +34,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from ttwr_mj.core.params import GroundPatch
 from ttwr_mj.core.regime import slip_summary, slipping
 from ttwr_mj.core.trajectory import APPLIED_COLUMNS, FAILURES, Trajectory
 from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
-from ttwr_mj.output.figures import plt, save_figure
+from ttwr_mj.output.figures import pyplot, save_figure
 from ttwr_mj.output.tables import csv_text, markdown_table
 from ttwr_mj.sim import engines
 from ttwr_mj.sim.config import PRESETS, load_scenario, preset, scenario_file
@@ -61,6 +61,9 @@ from ttwr_mj.studies.verdicts import (
     TIE_WORD,
     closest,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 #: The controllers compared: the paper's (None) and the baseline.
 CONTROLLERS = {"paper": None, "baseline": NAMED["baseline"]}
@@ -222,10 +225,10 @@ def verdicts(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def error_figure(paths: Sequence[str], runs: dict[tuple, Trajectory]) -> plt.Figure:
+def error_figure(paths: Sequence[str], runs: dict[tuple, Trajectory]) -> Figure:
     """The tractor's cross-track error over time on the ice patch (MuJoCo), one panel per
     path, every controller of ``runs``, the return tolerance dashed."""
-    fig, axes = plt.subplots(len(paths), 1, figsize=(8, 2.6 * len(paths)), squeeze=False)
+    fig, axes = pyplot().subplots(len(paths), 1, figsize=(8, 2.6 * len(paths)), squeeze=False)
     for ax, path in zip(axes[:, 0], paths, strict=True):
         curve = preset(path).path
         for controller in dict.fromkeys(k[3] for k in runs if k[0] == path):

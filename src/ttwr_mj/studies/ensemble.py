@@ -29,10 +29,10 @@ import json
 import math
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
-from scipy.stats import binomtest, fisher_exact, norm
 
 from ttwr_mj.core.errors import ParameterError
 
@@ -55,7 +55,8 @@ def members_for(difference: float = DETECT, power: float = POWER,
     (p1, p2) = (1/2 - difference/2, 1/2 + difference/2): the normal approximation
     n = (z_a sqrt(2 p q) + z_b sqrt(p1 q1 + p2 q2))^2 / difference^2, p = 1/2."""
     p1, p2 = 0.5 - difference / 2.0, 0.5 + difference / 2.0
-    z_a, z_b = norm.ppf(1.0 - (1.0 - confidence) / 2.0), norm.ppf(power)
+    normal = NormalDist()  # the standard library's: scipy.stats costs a worker 0.2 s to import
+    z_a, z_b = normal.inv_cdf(1.0 - (1.0 - confidence) / 2.0), normal.inv_cdf(power)
     root = z_a * math.sqrt(0.5) + z_b * math.sqrt(p1 * (1 - p1) + p2 * (1 - p2))
     return math.ceil(root * root / (difference * difference))
 
@@ -92,6 +93,8 @@ def perturbation(identity: Mapping[str, Any], member: int, scale: float = 1.0
 
 def proportion(count: int, runs: int, confidence: float = CONFIDENCE) -> dict[str, Any]:
     """``count`` of ``runs`` as a probability with its Wilson score interval."""
+    from scipy.stats import binomtest
+
     ci = binomtest(count, runs).proportion_ci(confidence_level=confidence, method="wilson")
     return {"p": count / runs, "ci": [float(ci.low), float(ci.high)], "count": count,
             "runs": runs}
@@ -138,6 +141,8 @@ def compare(a: Sequence[str], b: Sequence[str], confidence: float = CONFIDENCE
     na, nb = sum(ca.values()), sum(cb.values())
     if not na or not nb:
         raise ParameterError("compare needs two non-empty ensembles")
+    from scipy.stats import fisher_exact
+
     statuses = sorted(set(ca) | set(cb))
     raw = [float(fisher_exact([[ca[s], na - ca[s]], [cb[s], nb - cb[s]]])[1])
            for s in statuses]

@@ -7,8 +7,8 @@ compute (:func:`validate_scenario`: both runs, their metrics and their deviation
 :func:`validate` makes its runs (one per scenario and engine) on every core (by default):
 in this process and on a pool of worker processes for the others
 (:class:`ttwr_mj.jobs.pool.LocalExecutor`), the longest first (the engines with contacts),
-and draws each scenario's figures, on whichever process is free, as soon as its runs are in.
-A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a figure
+and draws each scenario's figures in this process as soon as its runs are in (a worker that
+drew would import matplotlib). A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a figure
 :func:`scenario_figures`, so the files are those of the runs made one by one, bit for bit
 (``tests/studies/test_validation.py``). The runs cannot share a batch: the three scenarios
 differ in their path, and one scenario's two runs in their engine.
@@ -21,7 +21,7 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
 
@@ -31,7 +31,6 @@ from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
 from ttwr_mj.jobs.pool import LocalExecutor, check_workers
 from ttwr_mj.output.figures import (
     path_figure,
-    plt,
     save_figure,
     scenario_title,
     time_series_figure,
@@ -42,6 +41,9 @@ from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.run import run_scenario
 from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.ensemble import convergence_note
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def default_engines() -> list[str]:
@@ -94,11 +96,13 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
 
     The tasks wait in one queue: the runs, the longest first (on an engine with contacts),
     and each scenario's figures ahead of them as soon as they can be drawn. A worker of the
-    pool takes the next task the moment it finishes one (its future's callback submits it),
-    and this process takes the next task whenever it is free, so no core waits while a task
-    is left. The pool's fork server imports nothing beforehand: its workers import what
-    they call while this process makes its first run, instead of this process waiting for
-    the server's imports at its first submit. One worker: all here, one by one."""
+    pool takes the next run the moment it finishes one (its future's callback submits it),
+    and this process takes the next task, figures first, whenever it is free: figures are
+    drawn here only, so that no worker spends its time importing matplotlib
+    (``docs/choices.md``). The pool's fork server imports nothing beforehand: its workers
+    import what they call while this process makes its first run, instead of this process
+    waiting for the server's imports at its first submit. One worker: all here, one by
+    one."""
     jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
     workers = min(check_workers(workers), len(jobs))
     made: dict[int, Trajectory] = {}  # job -> its trajectory
@@ -132,9 +136,11 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     def feed(_: Future | None = None) -> None:
         """Give the pool's idle workers the next tasks (here, or in a future's callback)."""
         with lock:
-            while executor is not None and queue \
-                    and sum(not f.done() for f in running) < workers - 1:
-                task = queue.popleft()
+            while executor is not None and sum(not f.done() for f in running) < workers - 1:
+                task = next((t for t in queue if t[0] == "run"), None)
+                if task is None:
+                    return
+                queue.remove(task)
                 fn, args = call(task)
                 future = executor.submit(fn, *args)
                 running[future] = task
@@ -173,7 +179,7 @@ def _with_contacts(runs: dict[str, Any]) -> str | None:
     return next((e for e in runs if get(e).capabilities.contacts), None)
 
 
-def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, plt.Figure]:
+def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, Figure]:
     """``<scenario>_paths.png`` (target and each plant's paths) and, with a run of a plant
     with contacts, ``<scenario>_slip.png`` (lateral slip and, where the plant has one, the
     gear residual over time: the tyre plant's gear is exact)."""

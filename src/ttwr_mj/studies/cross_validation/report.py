@@ -9,10 +9,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.colors import ListedColormap
 
 from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
-from ttwr_mj.output.figures import plt, save_figure
+from ttwr_mj.output.figures import pyplot, save_figure
 from ttwr_mj.output.tables import csv_text, markdown_table
 from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.studies.cross_validation.verdicts import VERDICTS, cell_test, detectable, verdicts
@@ -192,7 +191,9 @@ def agreement_figure(res: Mapping[str, Any]) -> Any:
     per = {n: [c for c in res["cells"] if c["scenario"] == n] for n in names}
     width = max(len(v) for v in per.values())
     grid = np.full((len(names), width), np.nan)
-    fig, ax = plt.subplots(figsize=(3.0 + 1.6 * width, 1.5 + 1.1 * len(names)))
+    from matplotlib.colors import ListedColormap
+
+    fig, ax = pyplot().subplots(figsize=(3.0 + 1.6 * width, 1.5 + 1.1 * len(names)))
     for i, name in enumerate(names):
         for j, cell in enumerate(per[name]):
             grid[i, j] = VERDICTS.index(cell["verdict"]["verdict"])
@@ -205,7 +206,7 @@ def agreement_figure(res: Mapping[str, Any]) -> Any:
     ax.set_yticks(range(len(names)), names)
     ax.set_xticks(range(width), [str(j + 1) for j in range(width)])
     ax.set_xlabel("friction (floor, or the ice patch's), in increasing order")
-    handles = [plt.Rectangle((0, 0), 1, 1, color=COLOURS[v]) for v in VERDICTS]
+    handles = [pyplot().Rectangle((0, 0), 1, 1, color=COLOURS[v]) for v in VERDICTS]
     ax.legend(handles, VERDICTS, loc="center left", bbox_to_anchor=(1.01, 0.5))
     ax.set_title(f"{a} against {b}: do the status probabilities agree?")
     fig.tight_layout()

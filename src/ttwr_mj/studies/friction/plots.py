@@ -11,10 +11,9 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from matplotlib.transforms import blended_transform_factory
 
 from ttwr_mj.core.trajectory import FAILURES, Status
-from ttwr_mj.output.figures import plt
+from ttwr_mj.output.figures import pyplot
 from ttwr_mj.studies.friction.cases import swept_value
 from ttwr_mj.studies.friction.onset import ONSET_SLIP_FACTOR
 
@@ -46,7 +45,9 @@ def slip_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str, 
     comparable with the others' (a run that failed within milliseconds has almost none):
     they are left out of the curves and drawn as crosses along the top of each panel, one
     row per speed scale."""
-    fig, (ax_slip, ax_dev) = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    from matplotlib.transforms import blended_transform_factory
+
+    fig, (ax_slip, ax_dev) = pyplot().subplots(2, 1, figsize=(7, 7), sharex=True)
     top = [blended_transform_factory(ax.transData, ax.transAxes) for ax in (ax_slip, ax_dev)]
     for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
         color = f"C{i}"
@@ -108,8 +109,8 @@ def regime_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[str
     (dashed); markers by status (o ok, s slipped, ^ lost, v stalled or incomplete, x a
     failure)."""
     marks = {"ok": "o", "slipped": "s", "lost": "^", "stalled": "v", "incomplete": "v"}
-    fig, axes = plt.subplots(len(REGIME_PANELS), 1, figsize=(7, 2.0 * len(REGIME_PANELS)),
-                             sharex=True)
+    fig, axes = pyplot().subplots(len(REGIME_PANELS), 1, figsize=(7, 2.0 * len(REGIME_PANELS)),
+                                  sharex=True)
     for i, (kappa, group) in enumerate(sorted(_by_speed(rows, scenario).items())):
         color = f"C{i}"
         f = np.array([swept_value(r) for r in group])
@@ -148,8 +149,8 @@ def heatmap_figure(rows: Sequence[Mapping[str, Any]], found: Sequence[Mapping[st
     :data:`VERDICT_MARKS`);
     the measured boundary (white, solid, squares) and the Coulomb prediction (red, dashed,
     triangles)."""
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.8),
-                             squeeze=False, sharey=True)
+    fig, axes = pyplot().subplots(1, len(scenarios), figsize=(4.2 * len(scenarios), 3.8),
+                                  squeeze=False, sharey=True)
     image = None
     grid = [r for r in rows if r.get("stage", "grid") == "grid"]
     for ax, scenario in zip(axes[0], scenarios, strict=True):

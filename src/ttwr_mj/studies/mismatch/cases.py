@@ -40,7 +40,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy.stats import qmc
 
 from ttwr_mj.core.errors import ParameterError
 from ttwr_mj.core.metrics import contact_metrics, path_metrics
@@ -193,6 +192,8 @@ def unit_design(d: int, n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.n
     A, B : ndarray (n, d)
     AB : ndarray (d, n, d)
     """
+    from scipy.stats import qmc
+
     sobol = qmc.Sobol(2 * d, scramble=True, seed=np.random.default_rng(seed))
     points = sobol.random_base2(max(0, math.ceil(math.log2(n))))[:n]  # no unbalanced draw
     a, b = points[:, :d], points[:, d:]

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ttwr_mj.output.figures import plt
+from ttwr_mj.output.figures import pyplot
 
 #: The outputs the tornado chart shows, where the summary has them.
 TORNADO_OUTPUTS = ("failed", "tractor_cross_track_max_m", "trailer_cross_track_rms_m",
@@ -24,7 +24,7 @@ def histogram_figure(rows: Sequence[Mapping[str, Any]], summary: Mapping[str, An
     names = list(summary["metrics"])
     cols = 2 if len(names) <= 6 else 3
     nrows = math.ceil(len(names) / cols)
-    fig, axes = plt.subplots(nrows, cols, figsize=(4.2 * cols, 2.8 * nrows), squeeze=False)
+    fig, axes = pyplot().subplots(nrows, cols, figsize=(4.2 * cols, 2.8 * nrows), squeeze=False)
     cases = [r for r in rows if r["design"] == "A"]
     for ax, name in zip(axes.ravel(), names, strict=False):
         table = summary["metrics"][name]
@@ -62,7 +62,7 @@ def tornado_figure(summary: Mapping[str, Any]) -> Any:
     sens = summary["sensitivity"]
     outputs = [o for o in TORNADO_OUTPUTS if o in sens["outputs"]]
     params = list(sens["indices"])
-    fig, axes = plt.subplots(1, len(outputs), figsize=(3.6 * len(outputs), 0.32 * len(params)
+    fig, axes = pyplot().subplots(1, len(outputs), figsize=(3.6 * len(outputs), 0.32 * len(params)
                                                         + 1.6), squeeze=False, sharey=False)
     for ax, output in zip(axes[0], outputs, strict=True):
         entries = [sens["indices"][p][output] for p in params]
@@ -113,7 +113,7 @@ def failure_figure(summary: Mapping[str, Any]) -> Any:
     """The failure probability against the path tolerance with its Wilson band: every
     parameter spread (black) and, where the summary has them, each one-at-a-time parameter
     alone; the default tolerance dotted."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.0))
+    fig, ax = pyplot().subplots(figsize=(6.4, 4.0))
     curves = [("all spread", summary["failure_curve"], "k")]
     curves += [(f"{name} alone", entry["failure_curve"], f"C{k}")
                for k, (name, entry) in enumerate((summary["one_at_a_time"] or {}).items())]
@@ -143,8 +143,8 @@ def convergence_figure(summary: Mapping[str, Any]) -> Any:
     sens = summary["sensitivity"]
     outputs = [o for o in TORNADO_OUTPUTS if o in sens["outputs"]]
     params = list(sens["indices"])
-    fig, axes = plt.subplots(1, len(outputs), figsize=(4.0 * len(outputs), 3.8),
-                             squeeze=False)
+    fig, axes = pyplot().subplots(1, len(outputs), figsize=(4.0 * len(outputs), 3.8),
+                                  squeeze=False)
     n = np.array([r["n"] for r in rungs], dtype=float)
     for ax, output in zip(axes[0], outputs, strict=True):
         ax.axhspan(-0.05, 1.05, color="0.93", zorder=0)

@@ -4,18 +4,22 @@ of :mod:`ttwr_mj.studies.paper.figures`; MuJoCo runs dashed."""
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ttwr_mj.output.figures import ENGINE_STYLE, plt
+from ttwr_mj.output.figures import ENGINE_STYLE, pyplot
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 
-def _target(ax: plt.Axes, xy: Mapping[str, list[float]]) -> None:
+def _target(ax: Axes, xy: Mapping[str, list[float]]) -> None:
     ax.plot(xy["x"], xy["y"], color="0.6", lw=4, alpha=0.5, label="target")
 
 
-def _finish(ax: plt.Axes, title: str) -> None:
+def _finish(ax: Axes, title: str) -> None:
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -33,10 +37,10 @@ def stop_reason(run: Mapping[str, Any]) -> str | None:
     return f"{run['status']} at t = {run['t'][-1]:.2f} s" + (f": {cause}" if cause else "")
 
 
-def draw_tracking(data: Mapping[str, Any], number: int) -> plt.Figure:
+def draw_tracking(data: Mapping[str, Any], number: int) -> Figure:
     """Fig. 3/4: yaw-rate and speed errors over time and the tractor paths; a run that
     stopped early ends in a cross, and the panels say why."""
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    fig, axes = pyplot().subplots(1, 3, figsize=(15, 4.2))
     colors = {"dynamic": "C3", "static": "C0"}
     _target(axes[2], data["path"])
     stopped = []
@@ -73,8 +77,8 @@ def draw_tracking(data: Mapping[str, Any], number: int) -> plt.Figure:
     return fig
 
 
-def draw_trailer_paths(data: Mapping[str, Any], number: int) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(8, 5))
+def draw_trailer_paths(data: Mapping[str, Any], number: int) -> Figure:
+    fig, ax = pyplot().subplots(figsize=(8, 5))
     _target(ax, data["path"])
     for engine, runs in data["runs"].items():
         for k, (mu, run) in enumerate(runs.items()):
@@ -85,8 +89,8 @@ def draw_trailer_paths(data: Mapping[str, Any], number: int) -> plt.Figure:
     return fig
 
 
-def draw_jr_grid(data: Mapping[str, Any]) -> plt.Figure:
-    fig, ax = plt.subplots(figsize=(8, 5.5))
+def draw_jr_grid(data: Mapping[str, Any]) -> Figure:
+    fig, ax = pyplot().subplots(figsize=(8, 5.5))
     mus, links = np.array(data["mus"]), np.array(data["links_m"])
     jr = np.array([[np.nan if v is None else v for v in row] for row in data["jr_m2"]])
     levels = np.arange(np.floor(np.nanmin(np.log10(jr))), np.ceil(np.nanmax(np.log10(jr))) + 0.01,
@@ -107,8 +111,8 @@ def draw_jr_grid(data: Mapping[str, Any]) -> plt.Figure:
     return fig
 
 
-def draw_polynomial(data: Mapping[str, Any]) -> plt.Figure:
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.5))
+def draw_polynomial(data: Mapping[str, Any]) -> Figure:
+    fig, axes = pyplot().subplots(1, 3, figsize=(16, 4.5))
     scan = data["scan"]
     for key, label in (("jr_m2", "J_r, our window"), ("jr_paper_window_m2", "J_r, paper's window")):
         axes[0].semilogy(scan["mus"], [np.nan if v is None else v for v in scan[key]], ".-",
@@ -138,8 +142,8 @@ def draw_polynomial(data: Mapping[str, Any]) -> plt.Figure:
     return fig
 
 
-def draw_circle(data: Mapping[str, Any]) -> plt.Figure:
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+def draw_circle(data: Mapping[str, Any]) -> Figure:
+    fig, axes = pyplot().subplots(1, 2, figsize=(11, 5))
     for ax, (mu, panel) in zip(axes, (("0", "(a)"), ("0.5", "(b)")), strict=True):
         _target(ax, data["path"])
         for engine, runs in data["runs"].items():
@@ -156,7 +160,7 @@ def draw_circle(data: Mapping[str, Any]) -> plt.Figure:
     return fig
 
 
-def draw(name: str, data: Mapping[str, Any]) -> plt.Figure | None:
+def draw(name: str, data: Mapping[str, Any]) -> Figure | None:
     """The figure of ``name`` from its data (None for data without a figure)."""
     if name in ("fig3", "fig4"):
         return draw_tracking(data, int(name[-1]))

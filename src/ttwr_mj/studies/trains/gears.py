@@ -31,14 +31,14 @@ from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.jobs.files import atomic_write_json
 from ttwr_mj.jobs.pool import LocalExecutor
-from ttwr_mj.output.figures import plt, save_figure
+from ttwr_mj.output.figures import pyplot, save_figure
 from ttwr_mj.sim.config import PRESETS, preset
 from ttwr_mj.sim.provenance import provenance
 from ttwr_mj.sim.scenario import Scenario
@@ -50,6 +50,9 @@ from ttwr_mj.studies.optimal import (
     optimal_gears,
     optimal_mu,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = [
     "ACTUATOR",
@@ -243,11 +246,11 @@ def offsets(results: dict[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def offsets_figure(rows: Sequence[dict[str, Any]]) -> plt.Figure:
+def offsets_figure(rows: Sequence[dict[str, Any]]) -> Figure:
     """The last trailer's offset against N, one panel per preset (log scale); the N at which
     no run stayed on the path are named in the panel."""
     names = list(dict.fromkeys(r["scenario"] for r in rows))
-    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
+    fig, axes = pyplot().subplots(1, len(names), figsize=(4.2 * len(names), 3.6), squeeze=False)
     styles = {"mu_0": ("mu = 0", "o-"), "mu_half": ("mu = 1/2", "s-"),
               "optimum": ("optimum (sum)", "^--")}
     for ax, name in zip(axes[0], names, strict=True):

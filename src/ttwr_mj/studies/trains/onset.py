@@ -37,9 +37,8 @@ import math
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ttwr_mj.core.coulomb import chain_estimate
@@ -47,7 +46,7 @@ from ttwr_mj.core.regime import contact_wheels, jackknifed_hitch, slip_speeds
 from ttwr_mj.core.trajectory import Trajectory
 from ttwr_mj.jobs.files import atomic_write_json
 from ttwr_mj.jobs.pool import check_workers, open_executor
-from ttwr_mj.output.figures import save_figure
+from ttwr_mj.output.figures import pyplot, save_figure
 from ttwr_mj.sim.engines import ANALYTIC, MUJOCO
 from ttwr_mj.sim.engines import get as get_engine
 from ttwr_mj.sim.provenance import provenance
@@ -56,6 +55,9 @@ from ttwr_mj.sim.scenario import Scenario
 from ttwr_mj.studies.ensemble import perturbation, status_probabilities
 from ttwr_mj.studies.friction.cases import case_scenario
 from ttwr_mj.studies.friction.onset import SLIP_FREE_STATUSES
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["BISECTIONS", "HIGH", "LOW", "MEMBERS", "PRESET_NAMES", "TRAINS", "holds", "measure",
            "post_onset", "run_study", "train_onset", "write"]
@@ -199,13 +201,13 @@ def _likeliest(ensemble: dict[str, Any] | None) -> str:
     return f"{status} {prob['p']:.2f} [{low:.2f}, {high:.2f}]"
 
 
-def onset_figure(cases: Sequence[dict[str, Any]]) -> plt.Figure:
+def onset_figure(cases: Sequence[dict[str, Any]]) -> Figure:
     """Per preset, the measured onset bracket against the train's length N (bars, their
     geometric mean marked) beside the Coulomb estimate (crosses), each point labelled with
     the post-onset status (or the slip-free twin's, where it does not hold)."""
     presets = list(dict.fromkeys(c["scenario"] for c in cases))
-    fig, axes = plt.subplots(1, len(presets), figsize=(4.2 * len(presets), 3.8), squeeze=False,
-                             sharey=True)
+    fig, axes = pyplot().subplots(1, len(presets), figsize=(4.2 * len(presets), 3.8), squeeze=False,
+                                  sharey=True)
     for ax, name in zip(axes[0], presets, strict=True):
         mine = [c for c in cases if c["scenario"] == name]
         for c in mine:

@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import stats
 
 from ttwr_mj.core.curves import Circle
 from ttwr_mj.core.errors import ParameterError
@@ -125,6 +124,8 @@ def fit_slope(stiffness: Sequence[float], deviation_m: Sequence[float],
         raise ParameterError(f"fit_slope: {len(c)} stiffnesses and {len(dev)} deviations: "
                              "three or more of each, every value finite and > 0")
     x, y = np.log(c), np.log(dev)
+    from scipy import stats
+
     fit = stats.linregress(x, y)
     half = float(stats.t.ppf(0.5 + confidence / 2.0, len(x) - 2) * fit.stderr)
     return {"slope": float(fit.slope), "low": float(fit.slope - half),

@@ -7,13 +7,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ttwr_mj.jobs.files import atomic_write_json, atomic_write_text
-from ttwr_mj.output.figures import plt, save_figure
+from ttwr_mj.output.figures import pyplot, save_figure
 from ttwr_mj.output.tables import markdown_table
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 MM = 1e3  # m -> mm
 
@@ -93,10 +96,10 @@ def summary_markdown(summary: Mapping[str, Any]) -> str:
     return text
 
 
-def convergence_figure(summary: Mapping[str, Any]) -> plt.Figure:
+def convergence_figure(summary: Mapping[str, Any]) -> Figure:
     """Log-log: each preset's tractor deviation [mm] on the ladder against C_alpha, its
     fitted slope drawn from its first rung, and a slope -1 guide above the first preset."""
-    fig, ax = plt.subplots(figsize=(6.0, 4.5))
+    fig, ax = pyplot().subplots(figsize=(6.0, 4.5))
     fits = {s["scenario"]: s for s in summary["slopes"]}
     for name, fit in fits.items():
         mine = [r for r in summary["ladder"] if r["scenario"] == name]
