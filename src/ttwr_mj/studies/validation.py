@@ -7,9 +7,9 @@ compute (:func:`validate_scenario`: both runs, their metrics and their deviation
 :func:`validate` makes its runs (one per scenario and engine) on every core (by default):
 in this process and on a pool of worker processes for the others
 (:class:`ttwr_mj.jobs.pool.LocalExecutor`), the longest first (the engines with contacts),
-and draws each scenario's figures in this process as soon as its runs are in (a worker that
-drew would import matplotlib). A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a figure
-:func:`scenario_figures`, so the files are those of the runs made one by one, bit for bit
+and draws each scenario's figures, one task a figure on whichever process is free, as soon
+as its runs are in. A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a
+figure :func:`scenario_figures`, so the files are those of the runs made one by one, bit for bit
 (``tests/studies/test_validation.py``). The runs cannot share a batch: the three scenarios
 differ in their path, and one scenario's two runs in their engine.
 """
@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import threading
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -80,85 +80,101 @@ def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str,
     return entry
 
 
-def _draw(scenario: Scenario, runs: dict[str, Trajectory], out: Path) -> None:
-    """Write the figures of one scenario's runs into ``out`` (:func:`scenario_figures`)."""
-    for name, figure in scenario_figures(scenario, runs).items():
-        save_figure(figure, out / name)
+def _draw(scenario: Scenario, runs: dict[str, Trajectory], out: Path, name: str) -> None:
+    """Write the figure ``name`` of one scenario's runs into ``out`` (:func:`scenario_figures`)."""
+    for file, figure in scenario_figures(scenario, runs, [name]).items():
+        save_figure(figure, out / file)
 
 
 def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
           workers: int | None, done: Callable[[Scenario, dict[str, Trajectory]], None]
           ) -> None:
     """Make every run of ``scenarios`` on ``engines`` (:func:`run_scenario`) and draw each
-    scenario's figures into ``out`` (:func:`_draw`) once its runs are in, on ``workers``
-    processes (at most one per run): this one and a pool of the others. ``done(scenario,
-    runs)`` is called here as each scenario's runs are in, in any order.
+    scenario's figures into ``out`` (:func:`_draw`, a task per figure) once its runs are in,
+    on ``workers`` processes (at most one per run): this one and a pool of the others.
+    ``done(scenario, runs)`` is called here as each scenario's runs are in, in any order.
 
     The tasks wait in one queue: the runs, the longest first (on an engine with contacts),
-    and each scenario's figures ahead of them as soon as they can be drawn. A worker of the
-    pool takes the next run the moment it finishes one (its future's callback submits it),
-    and this process takes the next task, figures first, whenever it is free: figures are
-    drawn here only, so that no worker spends its time importing matplotlib
-    (``docs/choices.md``). The pool's fork server imports nothing beforehand: its workers
-    import what they call while this process makes its first run, instead of this process
-    waiting for the server's imports at its first submit. One worker: all here, one by
-    one."""
+    and each scenario's figures ahead of them as soon as its runs are in. A worker of the
+    pool takes the next task the moment it finishes one: its future's callback keeps the
+    result, queues the figures a finished scenario now allows and submits the next task, so
+    no worker waits for this process to look. This process takes the next task whenever it
+    is free. One worker: all here, one by one."""
     jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
     workers = min(check_workers(workers), len(jobs))
     made: dict[int, Trajectory] = {}  # job -> its trajectory
-    queue: deque[tuple[str, int]] = deque(
-        ("run", j) for j in sorted(range(len(jobs)),
-                                   key=lambda j: not get(jobs[j][1]).capabilities.contacts))
-    lock = threading.Lock()  # the queue and the pool's tasks: the pool's callbacks take them
-    running: dict[Future, tuple[str, int]] = {}
+    queue: deque[tuple[str, int, str]] = deque(
+        ("run", j, "") for j in sorted(range(len(jobs)),
+                                       key=lambda j: not get(jobs[j][1]).capabilities.contacts))
+    lock = threading.RLock()  # the queue, the results, the pool's tasks (callbacks take them)
+    running: dict[Future, tuple[str, int, str]] = {}
+    complete: list[int] = []  # scenarios whose runs are in, not yet passed to ``done``
+    failed: list[Future] = []  # pool tasks that raised: raised here
     executor = LocalExecutor(workers - 1) if workers > 1 else None
 
-    def call(task: tuple[str, int]) -> tuple[Callable[..., Any], tuple[Any, ...]]:
-        kind, i = task
+    def runs_of(s: int) -> dict[str, Trajectory]:
+        return {e: made[s * len(engines) + k] for k, e in enumerate(engines)}
+
+    def call(task: tuple[str, int, str]) -> tuple[Callable[..., Any], tuple[Any, ...]]:
+        kind, i, name = task
         if kind == "run":
             return run_scenario, jobs[i]
-        return _draw, (scenarios[i], {e: made[i * len(engines) + k]
-                                      for k, e in enumerate(engines)}, out)
+        return _draw, (scenarios[i], runs_of(i), out, name)
 
-    def finish(task: tuple[str, int], value: Any) -> None:
-        kind, i = task
+    def keep(task: tuple[str, int, str], value: Any) -> None:
+        """Keep a task's result and queue the figures of a scenario whose runs are now all
+        in (under ``lock``)."""
+        kind, i, _ = task
         if kind != "run":
             return
         made[i] = value
         s = i // len(engines)
-        runs = {e: made.get(s * len(engines) + k) for k, e in enumerate(engines)}
-        if None not in runs.values():
-            done(scenarios[s], runs)
-            with lock:
-                queue.appendleft(("draw", s))
+        if all(s * len(engines) + k in made for k in range(len(engines))):
+            complete.append(s)
+            queue.extendleft(("draw", s, name) for name in
+                             reversed(figure_names(scenarios[s], engines)))
+
+    def landed(future: Future) -> None:
+        """A pool task ended (its future's callback): keep its result, hand out the next."""
+        with lock:
+            task = running.pop(future, None)
+            if task is None:  # the pool is closing
+                return
+            if future.cancelled() or future.exception() is not None:
+                failed.append(future)
+            else:
+                keep(task, future.result())
         feed()
 
-    def feed(_: Future | None = None) -> None:
-        """Give the pool's idle workers the next tasks (here, or in a future's callback)."""
+    def feed() -> None:
+        """Give the pool's idle workers the next tasks."""
         with lock:
-            while executor is not None and sum(not f.done() for f in running) < workers - 1:
-                task = next((t for t in queue if t[0] == "run"), None)
-                if task is None:
-                    return
-                queue.remove(task)
+            while executor is not None and queue and not failed \
+                    and sum(not f.done() for f in running) < workers - 1:
+                task = queue.popleft()
                 fn, args = call(task)
                 future = executor.submit(fn, *args)
                 running[future] = task
-                future.add_done_callback(feed)
+                future.add_done_callback(landed)
 
     try:
         feed()
         while True:
             with lock:
-                ended = [(f, running.pop(f)) for f in [f for f in running if f.done()]]
-                task = queue.popleft() if queue and not ended else None
+                if failed:
+                    failed[0].result()  # raises the task's error here
+                ready, complete[:] = complete[:], []
+                task = queue.popleft() if queue and not ready else None
                 pending = list(running)
-            for future, ended_task in ended:
-                finish(ended_task, future.result())
+            for s in ready:
+                done(scenarios[s], runs_of(s))
             if task is not None:
                 fn, args = call(task)
-                finish(task, fn(*args))
-            elif not ended:
+                value = fn(*args)
+                with lock:
+                    keep(task, value)
+                feed()
+            elif not ready:
                 if not pending:
                     return
                 wait(pending, return_when=FIRST_COMPLETED)
@@ -166,27 +182,41 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
         if executor is not None:
             with lock:
                 queue.clear()  # no callback submits once the pool is closing
+                running.clear()
             executor.close(abort=True)
 
 
-def _slip_free(runs: dict[str, Any]) -> str | None:
-    """The first engine of ``runs`` whose plant is the slip-free model, or None."""
+def _slip_free(runs: Iterable[str]) -> str | None:
+    """The first engine of ``runs`` (engine names, or runs by engine) whose plant is the
+    slip-free model, or None."""
     return next((e for e in runs if get(e).capabilities.slip_free), None)
 
 
-def _with_contacts(runs: dict[str, Any]) -> str | None:
-    """The first engine of ``runs`` whose plant has contacts, or None."""
+def _with_contacts(runs: Iterable[str]) -> str | None:
+    """The first engine of ``runs`` (engine names, or runs by engine) whose plant has
+    contacts, or None."""
     return next((e for e in runs if get(e).capabilities.contacts), None)
 
 
-def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, Figure]:
+def figure_names(scenario: Scenario, engines: Sequence[str]) -> list[str]:
+    """The files of :func:`scenario_figures` of ``scenario``'s runs on ``engines``."""
+    slip = [f"{scenario.name}_slip.png"] if _with_contacts(engines) is not None else []
+    return [f"{scenario.name}_paths.png", *slip]
+
+
+def scenario_figures(scenario: Scenario, runs: dict[str, Trajectory],
+                     names: Sequence[str] | None = None) -> dict[str, Figure]:
     """``<scenario>_paths.png`` (target and each plant's paths) and, with a run of a plant
     with contacts, ``<scenario>_slip.png`` (lateral slip and, where the plant has one, the
-    gear residual over time: the tyre plant's gear is exact)."""
-    title = scenario_title(scenario, list(runs))
-    out = {f"{scenario.name}_paths.png": path_figure(scenario.path, runs, title)}
+    gear residual over time: the tyre plant's gear is exact); only those of ``names``
+    (:func:`figure_names`) when given."""
+    wanted = figure_names(scenario, list(runs)) if names is None else names
+    out = {}
+    if f"{scenario.name}_paths.png" in wanted:
+        title = scenario_title(scenario, list(runs))
+        out[f"{scenario.name}_paths.png"] = path_figure(scenario.path, runs, title)
     engine = _with_contacts(runs)
-    if engine is not None:
+    if engine is not None and f"{scenario.name}_slip.png" in wanted:
         traj = runs[engine]
         slip = [c for c in traj.columns if c.startswith("lat_slip_")]
         panels = [(slip, "|lateral slip| [m/s]"), (["gear_residual"], "|beta - mu phi| [rad]")]
