@@ -55,7 +55,7 @@ def members_for(difference: float = DETECT, power: float = POWER,
     (p1, p2) = (1/2 - difference/2, 1/2 + difference/2): the normal approximation
     n = (z_a sqrt(2 p q) + z_b sqrt(p1 q1 + p2 q2))^2 / difference^2, p = 1/2."""
     p1, p2 = 0.5 - difference / 2.0, 0.5 + difference / 2.0
-    normal = NormalDist()  # the standard library's: scipy.stats costs a worker 0.2 s to import
+    normal = NormalDist()  # not scipy.stats: this module must import light (docs/choices.md)
     z_a, z_b = normal.inv_cdf(1.0 - (1.0 - confidence) / 2.0), normal.inv_cdf(power)
     root = z_a * math.sqrt(0.5) + z_b * math.sqrt(p1 * (1 - p1) + p2 * (1 - p2))
     return math.ceil(root * root / (difference * difference))
