@@ -3,8 +3,9 @@ from, and it matches that file to the digits it shows.
 
 A quote is written right after the number, as an HTML comment (invisible on a rendered page):
 ``0.13<!--q mismatch/cycloid-mujoco/summary.json tractor.median--> m``. The file is relative
-to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``), or
-picks the one record of a list whose fields have the values given
+to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``), takes
+the smallest or largest number of a list (``batch_ratio_rounds.min``, ``.max``: a range that
+stays the range when a later run's list comes in another order), or picks the one record of a list whose fields have the values given
 (``onsets[scenario=circle,speed_scale=1.0].ratio``); a CSV table is the list ``rows`` of its
 records (``rows[scenario=cycloid,friction=1.5].status``). The quoted number must equal the value
 rounded to the digits shown (``0.13`` stands for [0.125, 0.135]); a comment ending in
@@ -37,7 +38,8 @@ RECORD = re.compile(r"^(\w+)\[([^\]]+)\]$")
 
 
 def lookup(data: Any, key: str) -> Any:
-    """The value at ``key`` (dotted names, indices and ``list[field=value]`` records)."""
+    """The value at ``key`` (dotted names, indices, ``min`` and ``max`` of a list and
+    ``list[field=value]`` records)."""
     for part in re.split(r"\.(?![^\[]*\])", key):  # dots outside brackets
         record = RECORD.match(part)
         if record:
@@ -48,6 +50,8 @@ def lookup(data: Any, key: str) -> Any:
             if len(found) != 1:
                 raise KeyError(f"{part}: {len(found)} records of {name} have {conditions}")
             data = found[0]
+        elif isinstance(data, list) and part in ("min", "max"):
+            data = min(data) if part == "min" else max(data)
         elif isinstance(data, list):
             data = data[int(part)]
         else:
@@ -117,6 +121,8 @@ def test_the_lookup_walks_names_indices_and_records():
             "onsets": [{"mu": 0.25}]}
     assert lookup(data, "rows[scenario=cycloid].x") == 2
     assert lookup(data, "onsets.0.mu") == 0.25
+    assert lookup({"r": [0.3, 0.1, 0.2]}, "r.min") == 0.1
+    assert lookup({"r": [0.3, 0.1, 0.2]}, "r.max") == 0.3
     with pytest.raises(KeyError, match="0 records of rows have scenario=ice"):
         lookup(data, "rows[scenario=ice].x")
     assert lookup(data, "rows[scenario=circle,x=1.5].x") == 1.5
