@@ -3,9 +3,10 @@ from, and it matches that file to the digits it shows.
 
 A quote is written right after the number, as an HTML comment (invisible on a rendered page):
 ``0.13<!--q mismatch/cycloid-mujoco/summary.json tractor.median--> m``. The file is relative
-to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``), takes
-the smallest or largest number of a list (``batch_ratio_rounds.min``, ``.max``: a range that
-stays the range when a later run's list comes in another order), or picks the one record of a list whose fields have the values given
+to ``results/``; the key walks JSON objects by name and lists by index (``onsets.0.mu``),
+takes the smallest or largest number of a list (``batch_ratio_rounds.min``, ``.max``: a range
+that stays the range when a later run's list comes in another order), or picks the one record
+of a list whose fields have the values given
 (``onsets[scenario=circle,speed_scale=1.0].ratio``); a CSV table is the list ``rows`` of its
 records (``rows[scenario=cycloid,friction=1.5].status``). The quoted number must equal the value
 rounded to the digits shown (``0.13`` stands for [0.125, 0.135]); a comment ending in
