@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 from collections.abc import Mapping, Sequence
+from functools import cache
 from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING
@@ -27,9 +28,10 @@ if TYPE_CHECKING:
 ENGINE_STYLE = {"analytic": "-", "mujoco": "--", "mujoco_motor": ":"}
 
 
+@cache
 def pyplot() -> ModuleType:
-    """``matplotlib.pyplot`` on the Agg backend (no window needed), imported at the first
-    call: every figure of the package is made through it."""
+    """``matplotlib.pyplot`` on the Agg backend (no window needed), imported and set up at
+    the first call: every figure of the package is made through it."""
     import matplotlib
 
     matplotlib.use("Agg")
