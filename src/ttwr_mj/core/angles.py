@@ -50,13 +50,19 @@ def nearest_branch(angle: np.ndarray, reference: np.ndarray | float = 0.0) -> np
     return reference + (np.remainder(angle - reference + math.pi, TWO_PI) - math.pi)
 
 
-_ATAN2 = np.frompyfunc(math.atan2, 2, 1)
-
-
 def atan2_array(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     """``math.atan2`` elementwise (arrays that broadcast; a float array of their shape):
-    bit-identical to the float form on every CPU, unlike ``np.arctan2`` (module notes)."""
-    return np.asarray(_ATAN2(y, x), dtype=float)
+    bit-identical to the float form on every CPU, unlike ``np.arctan2`` (module notes).
+
+    The elements go through ``math.atan2`` as Python floats (``map`` over the arrays'
+    ``tolist``, read back by ``np.fromiter``): a fifth faster than ``np.frompyfunc``, whose
+    object array is converted back to floats, on the arrays of a batch (64 elements).
+    """
+    y, x = np.asarray(y, dtype=float), np.asarray(x, dtype=float)
+    if y.shape != x.shape:
+        y, x = np.broadcast_arrays(y, x)
+    return np.fromiter(map(math.atan2, y.ravel().tolist(), x.ravel().tolist()), float,
+                       count=y.size).reshape(y.shape)
 
 
 def yaw(qw: float, qx: float, qy: float, qz: float) -> float:

@@ -276,6 +276,8 @@ class PaperController:
                 setattr(self, name, np.broadcast_to(getattr(self, name), t.shape).copy())
             self._fresh = np.ones(t.shape, dtype=bool)
             self._t_prev = t
+        elif not self._restarts:  # no case starts: nothing to reset
+            return
         slots = self._restarts
         self._restarts = []
         for name in self._STATE:
@@ -288,15 +290,19 @@ class PaperController:
         :meth:`SpeedProfile.__call__` and :meth:`Preview.at` of each time (every case passes
         through the same times, so each is evaluated once and kept)."""
         known = self._known
-        rows = []
-        for x in t.tolist():
-            row = known.get(x)
-            if row is None:
-                row = known[x] = len(known)
-                if row == len(self._table):  # double it
-                    self._table = np.concatenate([self._table, np.empty_like(self._table)])
-                self._table[row] = (*self.speed(x), self._preview_at(x))
-            rows.append(row)
+        times = t.tolist()
+        rows = list(map(known.get, times))
+        if None in rows:  # times not met before
+            for i, x in enumerate(times):
+                if rows[i] is None:
+                    row = known.get(x)
+                    if row is None:
+                        row = known[x] = len(known)
+                        if row == len(self._table):  # double it
+                            self._table = np.concatenate([self._table,
+                                                          np.empty_like(self._table)])
+                        self._table[row] = (*self.speed(x), self._preview_at(x))
+                    rows[i] = row
         values = self._table[rows]
         return values[:, 0], values[:, 1], values[:, 2], values[:, 3]
 
@@ -343,8 +349,10 @@ class PaperController:
         else:
             vt, dvt, st = self.speed(t)
             preview = self._preview_at(t)
-        # Arc-length state of the LQR: drifts by the integral of d_s (Eq. 37, first row).
-        self._s_offset = self._s_offset + self._d_s * (t - self._t_prev)
+        # Arc-length state of the LQR: drifts by the integral of d_s (Eq. 37, first row;
+        # without a disturbance d_s and the drift stay 0)
+        if self.disturbance != "none":
+            self._s_offset = self._s_offset + self._d_s * (t - self._t_prev)
         self._t_prev = t
         ds_err = s - (st - self._s_offset)
         dv_err = v - vt

@@ -399,6 +399,7 @@ def run_batch_closed_loop(
     waiting = iter(range(n if refill else 0))  # the cases not yet loaded, in order
     left = n if refill else 0  # how many
     step = 0
+    earliest = 0  # the earliest of begun
 
     def stop(failures: dict[int, str]) -> None:
         """Stop the slots whose controller failed (raised, or gave no torques) at the current
@@ -416,7 +417,7 @@ def run_batch_closed_loop(
     def fill(broken: str | None) -> None:
         """Load the next cases into the free slots and start their controllers (a case
         whose controller fails to start stops at once and frees its slot again)."""
-        nonlocal left
+        nonlocal left, earliest
         for slot in np.flatnonzero(~active).tolist():
             while left:
                 case = next(waiting)
@@ -429,6 +430,7 @@ def run_batch_closed_loop(
                 if failed is None:
                     break
                 stop({slot: failed})
+        earliest = int(begun.min())
 
     with np.errstate(all="ignore"):  # frozen and failing cases are detected per case below
         if refill:
@@ -452,12 +454,15 @@ def run_batch_closed_loop(
                     step += 1
                     continue
             s = obs.s
-            over = active & (step - begun >= n_steps)
+            # no slot reaches its time limit before the earliest began plus n_steps
+            over = active & (step - begun >= n_steps) if step - earliest >= n_steps else None
             if s.max() >= s_end:  # some case may be at the goal (or frozen there)
-                done = over | (active & at_goal(goal, s, obs.x, obs.y, s_end))
+                done = active & at_goal(goal, s, obs.x, obs.y, s_end)
+                if over is not None:
+                    done |= over
             else:
                 done = over
-            ending = bool(done.any())
+            ending = done is not None and bool(done.any())
             if step % n_record == 0:
                 recorder.add(active, plant.sample(), torque_right, torque_left)
             elif ending:

@@ -1,9 +1,11 @@
 """Stories of the batched MuJoCo plant: each case is the plant run alone, a wheel with more
 contacts than its sensors hold is an error, and a reset forgets the last run's warnings (the
-batch benchmark's ceiling: tests/bench/test_bench_runs.py)."""
+batch benchmark's ceiling: tests/bench/test_bench_runs.py); a state that breaks a limit
+fails its case and only it."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 
 import numpy as np
@@ -12,6 +14,7 @@ import pytest
 from ttwr_mj.core.errors import ModelError
 from ttwr_mj.plants.mujoco import contacts
 from ttwr_mj.plants.mujoco.batch import BatchMujocoPlant
+from ttwr_mj.plants.mujoco.plant import LIMITS
 from ttwr_mj.sim.config import preset
 from ttwr_mj.sim.run import run_batch, run_scenario
 
@@ -65,3 +68,35 @@ def test_a_reset_batch_forgets_the_warnings_of_its_last_run() -> None:
     plant.advance(torque, torque, np.ones(2, dtype=bool))
     assert plant.failed().tolist() == [False, True]
     assert plant.failure(1)[1].startswith("MuJoCo warning at t = ")
+
+
+@pytest.mark.parametrize("what", ["tractor tilt", "trailer tilt", "P high", "Q low",
+                                  "P sunk", "NaN"])
+def test_the_batch_fails_the_one_case_whose_state_breaks_a_limit(what: str) -> None:
+    # The batch checks its states in a few reductions over every case and only then looks
+    # for the cases (LIMITS.unphysical_array, LIMITS.verdict). Whichever limit one case's
+    # sensors break, that case, and only it, must fail with the verdict of its reading.
+    sc = preset("cycloid")
+    plant = BatchMujocoPlant([sc.robot] * 3, [sc.mujoco] * 3)
+    plant.reset(*sc.path.start_pose(), 0.0)
+    sen, r = plant.sensors, sc.robot.wheel_radius
+    sd = plant._sd = plant._sd.copy()  # the reading the check reads, made writable
+    tilt = 0.5 * (LIMITS.max_tilt + math.pi / 2)  # past the limit, not upside down
+    change = {
+        "tractor tilt": {sen.tractor_quat: math.cos(tilt / 2), sen.tractor_quat + 1:
+                         math.sin(tilt / 2), sen.tractor_quat + 2: 0.0,
+                         sen.tractor_quat + 3: 0.0},
+        "trailer tilt": {sen.trailer_quat: math.cos(tilt / 2), sen.trailer_quat + 1: 0.0,
+                         sen.trailer_quat + 2: math.sin(tilt / 2), sen.trailer_quat + 3: 0.0},
+        "P high": {sen.tractor_pos + 2: r * (1.0 + 1.01 * LIMITS.max_height_error)},
+        "Q low": {sen.trailer_pos + 2: r * (1.0 - 1.01 * LIMITS.max_height_error)},
+        "P sunk": {sen.tractor_pos + 2: -r},
+        "NaN": {sen.tractor_linvel: math.nan},
+    }[what]
+    for column, value in change.items():
+        sd[1, column] = value
+    expected = LIMITS.verdict(sd[1].tolist(), float(plant.batch.bind("time")[1]), sen, r)
+    plant._update(np.ones(3, dtype=bool))  # the check after a step, on the edited reading
+    assert plant.failed().tolist() == [False, True, False]
+    assert plant.failure(1) == expected
+    assert plant.failure(0) is None and plant.failure(2) is None

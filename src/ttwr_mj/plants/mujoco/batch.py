@@ -144,7 +144,8 @@ class BatchMujocoPlant:
         self._xpos = b.bind("xpos")
         self._xmat = b.bind("xmat")
         self._warnings = b.warning[:, :, 1]  # mjWarningStat (lastinfo, number): the counters
-        self._act_r, self._act_l = first.index.actuators(names.MOTORS)
+        act_r, act_l = first.index.actuators(names.MOTORS)
+        self._ctrl_r, self._ctrl_l = self._ctrl[:, act_r], self._ctrl[:, act_l]  # views
         self.sensors = sen = first.sensors
         # the sensors read every control period: quaternions, the velocity of P, the yaw
         # rate, the heights of P and Q, the positions of P and Q
@@ -156,6 +157,8 @@ class BatchMujocoPlant:
                               sen.trailer_pos, sen.trailer_pos + 1])
         self._mu = np.array([p.robot.mu for p in self.plants])
         self._r = np.array([p.robot.wheel_radius for p in self.plants])
+        self._tilt_bound = LIMITS.tilt_bound
+        self._height_tol = LIMITS.max_height_error * self._r  # as LIMITS.unphysical_array
         self.sampler = Sampler(first.index, settings[0].wheel_shape, CaseConstants(
             self._mu, self._r, grounds[0].patches,
             np.array([ground_friction(p.model, p.patches) for p in self.plants])))
@@ -211,6 +214,7 @@ class BatchMujocoPlant:
             self.batch.set_models(self.models)
             self._mu[slot] = plant.robot.mu
             self._r[slot] = plant.robot.wheel_radius
+            self._height_tol[slot] = LIMITS.max_height_error * self._r[slot]
             self.sampler.constants.friction[slot] = ground_friction(plant.model, plant.patches)
             self._case[slot] = case
             self._metas[case] = plant.meta()
@@ -262,16 +266,19 @@ class BatchMujocoPlant:
         n_failed = len(self._failures)
         everyone = not n_failed and bool(active.all())
         if everyone:
-            moving, ids, rows = self._everyone, None, slice(None)
+            moving, ids = self._everyone, None
         else:
             moving = active & ~self._failed
             if not moving.any():
                 return
             ids = np.flatnonzero(moving)
-            rows = ids
         lim = self._limit  # clipped to the drives' limit, as MujocoPlant.advance does
-        self._ctrl[rows, self._act_r] = np.clip(torque_right[rows], -lim, lim)
-        self._ctrl[rows, self._act_l] = np.clip(torque_left[rows], -lim, lim)
+        if ids is None:  # np.clip's ufunc, min(max(T, -lim), lim), written into the batch
+            for torque, ctrl in ((torque_right, self._ctrl_r), (torque_left, self._ctrl_l)):
+                np.minimum(np.maximum(torque, -lim), lim, out=ctrl)
+        else:
+            self._ctrl_r[ids] = np.clip(torque_right[ids], -lim, lim)
+            self._ctrl_l[ids] = np.clip(torque_left[ids], -lim, lim)
         self._forces_current = record_next and everyone
         try:
             self.batch.step(ids, nstep=self._nsub,
@@ -351,15 +358,23 @@ class BatchMujocoPlant:
         theta = yaw[0]
         self._v = vals[8] * np.cos(theta) + vals[9] * np.sin(theta)
         self._omega = vals[10]  # a row of the new array vals
-        turn = wrap_array(np.concatenate([yaw[:1] - yaw[1:], yaw - self._raw]))
-        self._phi = turn[0]
-        self._yaw = self._yaw + turn[1:]
-        self._raw = yaw
         self._pq = px, py, qx0, qy0 = vals[13:17]
-        self._beta = wrap_array(atan2_array(py - qy0, px - qx0) - yaw[1])
-        tilt = qx * qx + qy * qy
-        bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
-        if bad.any() or not math.isfinite(vals.sum()):  # the rare path: find the cases
+        axle = atan2_array(py - qy0, px - qx0)  # heading of Q -> P
+        # one wrap for the hitch angle phi, the yaws' turns and beta: rows (4, N)
+        turn = wrap_array(np.concatenate([yaw[:1] - yaw[1:], yaw - self._raw,
+                                          (axle - yaw[1])[None]]))
+        self._phi = turn[0]
+        self._yaw = self._yaw + turn[1:3]
+        self._raw = yaw
+        self._beta = turn[3]
+        tilt = qx * qx + qy * qy  # (2, N)
+        # LIMITS.unphysical_array in a few reductions: any tilt past the bound, any height
+        # error past the tolerance (|h - r| - tol <= 0 exactly when |h - r| <= tol, and NaN
+        # fails it), or a non-finite value sends every case to the full check
+        if tilt.max() > self._tilt_bound \
+                or not (np.abs(vals[11:13] - self._r) - self._height_tol).max() <= 0.0 \
+                or not math.isfinite(vals.sum()):  # the rare path: find the cases
+            bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
             bad |= ~np.isfinite(vals).all(axis=0)
             for i in np.flatnonzero(bad & cases & ~self._failed).tolist():
                 self._fail(i, *LIMITS.verdict(
