@@ -89,6 +89,9 @@ def test_the_batch_benchmarks_ceiling_replays_the_motion_of_its_closed_loop() ->
     timer.closed()
     closed = timer.plant.batch.bind("qpos").copy()
     assert timer.steps == 2 * 150 * 2  # cases x control periods x substeps
+    assert timer.calls == 150  # its Batch.step calls, timed: a part of its wall time
+    assert 0.0 < timer.physics_s
+    assert "step" not in vars(timer.plant.batch)  # the batch's own step again
     timer.raw()
     np.testing.assert_array_equal(timer.plant.batch.bind("qpos"), closed)
     timer.raw(slots=1)  # the cases one after the other, as a refilled slot steps them
@@ -108,6 +111,9 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
                 "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
     assert np.isfinite(out["batch_controller_share"])
+    assert out["batch_python_us_per_period"] > 0.0
+    # the physics alone is faster than the whole closed loop
+    assert out["batch_physics_ratio"] > out["batch_ratio"]
     assert len(out["batch_ratio_rounds"]) == len(out["batch_controller_share_rounds"]) == 1
     assert out["batch_ratio"] == out["batch_ratio_rounds"][0]  # the median of one round
     assert out["sweep_speedup"] == pytest.approx(  # one repeat: the ratio of the two rates

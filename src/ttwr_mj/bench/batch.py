@@ -89,6 +89,8 @@ class BatchTimer:
         self.controller = _TorqueLog(batch_controller(sc, robots, controller_robot))
         self.periods = np.zeros(len(scenarios), dtype=int)  # control periods each case ran
         self.steps = 0  # physics steps of one closed loop, summed over the simulations
+        self.physics_s = 0.0  # wall time of the last closed loop's Batch.step calls [s]
+        self.calls = 0  # and their number (the control periods of the batch)
 
     @classmethod
     def cycloid(cls, frictions: Sequence[float], t_end: float, nthread: int) -> BatchTimer:
@@ -98,12 +100,29 @@ class BatchTimer:
                     for f in frictions], nthread)
 
     def closed(self) -> float:
-        """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms)."""
+        """Wall time [s] of the closed loop (the sweep's runner, recording every 10 ms); the
+        part of it spent in ``Batch.step`` (the physics, with the forward passes of the
+        recorded periods) in :attr:`physics_s`, over :attr:`calls` calls."""
         sc, plant = self.scenario, self.plant
         plant.reset(*self.start.T)
-        start = time.perf_counter()
-        run_batch_closed_loop(plant, self.controller, self.scenarios)
-        seconds = time.perf_counter() - start
+        step = plant.batch.step
+        self.physics_s, self.calls = 0.0, 0
+
+        def timed(*args: Any, **kwargs: Any) -> None:
+            begin = time.perf_counter()
+            try:
+                step(*args, **kwargs)
+            finally:
+                self.physics_s += time.perf_counter() - begin
+                self.calls += 1
+
+        plant.batch.step = timed  # an attribute of this batch only, removed below
+        try:
+            start = time.perf_counter()
+            run_batch_closed_loop(plant, self.controller, self.scenarios)
+            seconds = time.perf_counter() - start
+        finally:
+            del plant.batch.step
         # a case stopped by a failure ran fewer periods; its clock says how many
         self.periods = np.rint(plant.batch.bind("time") / sc.control_period).astype(int)
         self.steps = int(self.periods.sum()) * sc.mujoco.control_substeps
@@ -188,7 +207,7 @@ def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: An
         barrier.wait()
         raw = timer.raw()
         barrier.wait()
-        times.append((closed, raw, timer.steps, replayed))
+        times.append((closed, raw, timer.steps, replayed, timer.physics_s, timer.calls))
     results.put(times)
 
 
@@ -219,6 +238,14 @@ def measure(quick: bool) -> dict[str, Any]:
       is the runner's and the plant's (state update, checks, recording).
     - ``batch_closed_loop_threads_steps_per_s``: for comparison, the closed loop of the one
       batch on ``cores`` threads (:meth:`BatchTimer.closed` with ``nthread = cores``).
+    - Where the closed loop's wall time goes, in the workers' batches: the time spent in its
+      own ``Batch.step`` calls (:attr:`BatchTimer.physics_s`: the physics, with the forward
+      pass of each recorded period), and the rest, ``batch_python_us_per_period``, the
+      Python of a control period (controller, state update, runner, recording), the
+      median over the rounds of the slowest worker's. ``batch_physics_ratio`` = raw / the
+      closed loop's own physics, paired within each round and the median: the ratio a
+      closed loop whose Python cost nothing would reach (below 1 by the recorded periods'
+      forward passes and what the Python evicts from the caches).
 
     Physics steps per second are summed over the simulations; each configuration is timed in
     ``rounds`` interleaved rounds and its median taken. Then a small friction sweep (circle,
@@ -269,6 +296,11 @@ def measure(quick: bool) -> dict[str, Any]:
     raw_s = np.minimum(raw_processes_s, raw_threads_s)
     ratios = raw_s / closed_s  # paired within each round: the machine's drift cancels
     shares = (closed_s - replayed_s) / (closed_s - raw_s)
+    # each round's slowest worker (the one that sets closed_s): its physics and its Python
+    slowest = [max((shard[r] for shard in shards), key=lambda times: times[0])
+               for r in range(rounds)]
+    physics_s = np.array([times[4] for times in slowest])
+    python_us = [1e6 * (times[0] - times[4]) / times[5] for times in slowest]
     out: dict[str, Any] = {
         "batch_sims": cores * size, "batch_workers": cores, "batch_size": size,
         "batch_rounds": rounds, "batch_raw_steps_per_s": rate(raw_s),
@@ -280,6 +312,8 @@ def measure(quick: bool) -> dict[str, Any]:
         "batch_controller_share": float(np.median(shares)),
         "batch_controller_share_rounds": shares.tolist(),
         "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
+        "batch_python_us_per_period": float(np.median(python_us)),
+        "batch_physics_ratio": float(np.median(raw_s / physics_s)),
     }
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],
                                [1.0, 2.0] if quick else [0.5, 1.0, 2.0, 3.0],
