@@ -111,7 +111,7 @@ def test_the_batch_benchmark_reports_every_configuration_it_timed() -> None:
                 "sweep_cases_per_min_all_cores"):
         assert np.isfinite(out[key]) and out[key] > 0.0, key
     assert np.isfinite(out["batch_controller_share"])
-    assert out["batch_python_us_per_period"] > 0.0
+    assert out["batch_python_us_per_period"] > 0.0 and out["batch_physics_us_per_period"] > 0.0
     # the physics alone is faster than the whole closed loop
     assert out["batch_physics_ratio"] > out["batch_ratio"]
     assert len(out["batch_ratio_rounds"]) == len(out["batch_controller_share_rounds"]) == 1
@@ -173,3 +173,13 @@ def test_the_batch_size_default_is_the_smallest_size_as_fast_as_the_fastest() ->
     best = max(rate.values())
     fast = [int(n) for n, r in rate.items() if r >= (1.0 - batch_size.FLAT) * best]
     assert out["batch_size_default"] == min(fast)
+    # on every core too: each size's figures, and the default chosen there the same way
+    cores = out["batch_size_cores_closed_steps_per_s"]
+    assert list(cores) == list(out["batch_size_cores_ratio"]) == ["32", "64"]
+    for n in cores:  # one round: the ratio is that of the size's two rates
+        assert cores[n] == pytest.approx(
+            out["batch_size_cores_ratio"][n] * out["batch_size_cores_raw_steps_per_s"][n],
+            rel=1e-12)
+    best = max(cores.values())
+    assert out["batch_size_cores_default"] == min(
+        int(n) for n, r in cores.items() if r >= (1.0 - batch_size.FLAT) * best)

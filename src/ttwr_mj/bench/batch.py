@@ -240,9 +240,10 @@ def measure(quick: bool) -> dict[str, Any]:
       batch on ``cores`` threads (:meth:`BatchTimer.closed` with ``nthread = cores``).
     - Where the closed loop's wall time goes, in the workers' batches: the time spent in its
       own ``Batch.step`` calls (:attr:`BatchTimer.physics_s`: the physics, with the forward
-      pass of each recorded period), and the rest, ``batch_python_us_per_period``, the
-      Python of a control period (controller, state update, runner, recording), the
-      median over the rounds of the slowest worker's. ``batch_physics_ratio`` = raw / the
+      pass of each recorded period; ``batch_physics_us_per_period`` a control period),
+      and the rest, ``batch_python_us_per_period``, the Python of a control period
+      (controller, state update, runner, recording), each the median over the rounds of
+      the slowest worker's. ``batch_physics_ratio`` = raw / the
       closed loop's own physics, paired within each round and the median: the ratio a
       closed loop whose Python cost nothing would reach (below 1 by the recorded periods'
       forward passes and what the Python evicts from the caches).
@@ -301,6 +302,7 @@ def measure(quick: bool) -> dict[str, Any]:
                for r in range(rounds)]
     physics_s = np.array([times[4] for times in slowest])
     python_us = [1e6 * (times[0] - times[4]) / times[5] for times in slowest]
+    physics_us = [1e6 * times[4] / times[5] for times in slowest]
     out: dict[str, Any] = {
         "batch_sims": cores * size, "batch_workers": cores, "batch_size": size,
         "batch_rounds": rounds, "batch_raw_steps_per_s": rate(raw_s),
@@ -313,6 +315,7 @@ def measure(quick: bool) -> dict[str, Any]:
         "batch_controller_share_rounds": shares.tolist(),
         "batch_closed_loop_threads_steps_per_s": rate([c[0] for c in one]),
         "batch_python_us_per_period": float(np.median(python_us)),
+        "batch_physics_us_per_period": float(np.median(physics_us)),
         "batch_physics_ratio": float(np.median(raw_s / physics_s)),
     }
     configs = friction_configs(["circle"], [1.0, 0.3, 0.1, 0.03],

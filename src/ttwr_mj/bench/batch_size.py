@@ -1,18 +1,25 @@
 """Cases per batch (``ttwr-mj bench --only batch-size``): the batched closed loop against the
-open-loop replay of its torques at sizes from 8 to 512, and the memory a case takes."""
+open-loop replay of its torques at sizes from 8 to 512 on one thread, at the sizes that
+matter on every core as a sweep runs them (a batch a core), and the memory a case takes."""
 
 from __future__ import annotations
 
 import gc
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from ttwr_mj.bench.batch import BatchTimer
+from ttwr_mj.jobs.pool import worker_context
 
-#: The batch sizes measured.
+#: The batch sizes measured on one thread.
 SIZES = (8, 16, 32, 64, 128, 256, 512)
+#: The sizes measured on every core, one batch of each size a core (a sweep's workers).
+CORE_SIZES = (32, 64, 128, 256)
+#: Seconds a benchmark process waits for the others at a barrier before giving up.
+_BARRIER_TIMEOUT_S = 600.0
 #: A size within this fraction of the best closed-loop rate is as fast (the rounds' medians
 #: still move by a few per cent from run to run on these machines).
 FLAT = 0.03
@@ -48,7 +55,10 @@ def measure(quick: bool) -> dict[str, Any]:
     ``batch_size_default``: the smallest size whose closed-loop rate is within :data:`FLAT` of
     the fastest. The default is chosen by the closed loop's rate, not by the ratio: past the
     size at which a batch's data leave the cache raw stepping itself slows, and the ratio
-    rises with no run getting faster (``docs/choices.md``, "Why 32 cases a batch").
+    rises with no run getting faster (``docs/choices.md``, "Why 64 cases a batch").
+
+    Then the same on every core, as a sweep runs its batches (:func:`on_every_core`): the
+    ``batch_size_cores_*`` figures, and ``batch_size_cores_default``, the engine's default.
     """
     sizes = SIZES[:4] if quick else SIZES
     t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)
@@ -67,11 +77,83 @@ def measure(quick: bool) -> dict[str, Any]:
             raw[n].append(timer.steps / timer.raw())
             del timer
     rate = {str(n): float(np.median(r)) for n, r in closed.items()}
+    out = {"batch_size_sizes": list(sizes), "batch_size_rounds": rounds,
+           "batch_size_ratio": {str(n): float(np.median(np.divide(closed[n], raw[n])))
+                                for n in sizes},
+           "batch_size_closed_steps_per_s": rate,
+           "batch_size_raw_steps_per_s": {str(n): float(np.median(r)) for n, r in raw.items()},
+           "batch_size_memory_mb_per_case": memory, "batch_size_default": _smallest_fast(rate)}
+    return {**out, **on_every_core(CORE_SIZES[:2] if quick else CORE_SIZES, t_end, rounds)}
+
+
+def _smallest_fast(rate: dict[str, float]) -> int:
+    """The smallest size (the keys, in increasing order) whose rate is within :data:`FLAT`
+    of the fastest."""
     best = max(rate.values())
-    default = next(int(n) for n, r in rate.items() if r >= (1.0 - FLAT) * best)
-    return {"batch_size_sizes": list(sizes), "batch_size_rounds": rounds,
-            "batch_size_ratio": {str(n): float(np.median(np.divide(closed[n], raw[n])))
-                                 for n in sizes},
-            "batch_size_closed_steps_per_s": rate,
-            "batch_size_raw_steps_per_s": {str(n): float(np.median(r)) for n, r in raw.items()},
-            "batch_size_memory_mb_per_case": memory, "batch_size_default": default}
+    return next(int(n) for n, r in rate.items() if r >= (1.0 - FLAT) * best)
+
+
+def _core_worker(frictions: dict[int, list[float]], t_end: float, rounds: int, barrier: Any,
+                 results: Any) -> None:
+    """A worker process of :func:`on_every_core`: each round, each size's batch of its
+    ``frictions`` built anew, then timed closed loop and replayed open loop, each in step
+    with the other workers (a barrier before each)."""
+    times = []
+    for _ in range(rounds):
+        for n, values in frictions.items():
+            gc.collect()
+            timer = BatchTimer.cycloid(values, t_end, nthread=1)
+            barrier.wait()
+            closed = timer.closed()
+            barrier.wait()
+            times.append((n, closed, timer.raw(), timer.steps))
+            del timer
+    results.put(times)
+
+
+def on_every_core(sizes: Sequence[int], t_end: float, rounds: int) -> dict[str, Any]:
+    """Batch sizes as a sweep runs them: one worker process a core, each one batch of
+    ``n`` cycloid cases (frictions log-spaced from 0.7 to 1.5 over all of them) on one thread,
+    for each ``n`` of ``sizes``; timed closed loop and replayed open loop together on every
+    core, in ``rounds`` interleaved rounds, each batch built anew.
+
+    By size, the physics steps a second summed over the workers (each round's wall time the
+    slowest worker's), the medians over the rounds: ``batch_size_cores_closed_steps_per_s``,
+    ``batch_size_cores_raw_steps_per_s``; ``batch_size_cores_ratio``, the median of the
+    rounds' raw / closed; ``batch_size_cores_default``, the smallest size whose closed-loop
+    rate is within :data:`FLAT` of the fastest: MuJoCo's ``batch_size``
+    (:data:`ttwr_mj.sim.engines.MUJOCO`, ``docs/choices.md``).
+    """
+    cores = os.cpu_count() or 1
+    shards = {n: np.geomspace(0.7, 1.5, cores * n).tolist() for n in sizes}
+    context = worker_context([__name__])
+    barrier = context.Barrier(cores, timeout=_BARRIER_TIMEOUT_S)
+    results = context.Queue()
+    workers = [context.Process(target=_core_worker, args=(
+        {n: values[w::cores] for n, values in shards.items()}, t_end, rounds, barrier, results))
+        for w in range(cores)]
+    for worker in workers:
+        worker.start()
+    try:
+        logs = [results.get(timeout=_BARRIER_TIMEOUT_S) for _ in workers]
+    finally:
+        barrier.abort()
+        for worker in workers:
+            worker.join(timeout=_BARRIER_TIMEOUT_S)
+    closed: dict[int, list[float]] = {n: [] for n in sizes}
+    raw: dict[int, list[float]] = {n: [] for n in sizes}
+    ratio: dict[int, list[float]] = {n: [] for n in sizes}
+    for k, (n, *_) in enumerate(logs[0]):  # the same (round, size) order in every worker
+        closed_s = max(log[k][1] for log in logs)
+        raw_s = max(log[k][2] for log in logs)
+        steps = sum(log[k][3] for log in logs)
+        closed[n].append(steps / closed_s)
+        raw[n].append(steps / raw_s)
+        ratio[n].append(raw_s / closed_s)
+    rate = {str(n): float(np.median(closed[n])) for n in sizes}
+    return {"batch_size_cores": cores, "batch_size_cores_sizes": list(sizes),
+            "batch_size_cores_closed_steps_per_s": rate,
+            "batch_size_cores_raw_steps_per_s": {str(n): float(np.median(raw[n]))
+                                                 for n in sizes},
+            "batch_size_cores_ratio": {str(n): float(np.median(ratio[n])) for n in sizes},
+            "batch_size_cores_default": _smallest_fast(rate)}

@@ -78,7 +78,7 @@ class Engine:
     its documented steady lateral slip [m/s] per unit speed x yaw rate of a rolling axle
     (MuJoCo's soft contacts; None: none documented, and a friction sweep takes its high-friction
     plateau as measured). ``batch_size``: the slots a batch of its cases takes unless a study
-    is told otherwise (``--batch``); MuJoCo's is measured (``docs/choices.md``, "Why 32 cases
+    is told otherwise (``--batch``); MuJoCo's is measured (``docs/choices.md``, "Why 64 cases
     a batch").
     """
 
@@ -260,7 +260,7 @@ MUJOCO = register(Engine(
                            trains=True),
     make=_mujoco, make_batch=_mujoco_batch, settings_type=MujocoSettings,
     check=_check_mujoco, per_case=("tractor_com_x", "tractor_com_y"), title="MuJoCo",
-    static_loads=_mujoco_loads, slip_floor=_mujoco_floor, batch_size=32))
+    static_loads=_mujoco_loads, slip_floor=_mujoco_floor, batch_size=64))
 
 
 

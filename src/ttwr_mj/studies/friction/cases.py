@@ -299,11 +299,11 @@ def metric_names(config: Mapping[str, Any]) -> tuple[str, ...]:
     return METRIC_NAMES
 
 
-#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 32 cases a
-#: batch"), refilled from calls of up to 4 batches' worth of cases
+#: MuJoCo's slots a batch (its engine's ``batch_size``: ``docs/choices.md``, "Why 64 cases a
+#: batch"), refilled from calls of up to 2 batches' worth of cases, 128 cases
 #: (:class:`~ttwr_mj.jobs.cases.Sweep`, ``queue``).
 FRICTION_SWEEP = Sweep(name="friction", run=run_friction_cases, group=group_of,
-                       batch_size=MUJOCO.batch_size, queue=4, timeout_s=600.0,
+                       batch_size=MUJOCO.batch_size, queue=2, timeout_s=600.0,
                        metrics=metric_names)
 
 

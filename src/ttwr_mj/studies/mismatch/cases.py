@@ -332,10 +332,10 @@ def metric_names(config: Mapping[str, Any]) -> tuple[str, ...]:
             *metrics_of(config["engine"]))
 
 
-#: Calls of up to 4 batches' worth of cases on their slots, as the friction sweep's; the
+#: Calls of up to 2 batches' worth of cases on their slots, as the friction sweep's; the
 #: batch size is the engine's (:func:`sweep_of`), MuJoCo's here.
 MISMATCH_SWEEP = Sweep(name="monte-carlo", run=run_mismatch_cases, group=group_of,
-                       batch_size=engines.MUJOCO.batch_size, queue=4, timeout_s=600.0,
+                       batch_size=engines.MUJOCO.batch_size, queue=2, timeout_s=600.0,
                        metrics=metric_names)
 
 
