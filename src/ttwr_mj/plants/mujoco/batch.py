@@ -157,7 +157,6 @@ class BatchMujocoPlant:
                               sen.trailer_pos, sen.trailer_pos + 1])
         self._mu = np.array([p.robot.mu for p in self.plants])
         self._r = np.array([p.robot.wheel_radius for p in self.plants])
-        self._tilt_bound = LIMITS.tilt_bound
         self._height_tol = LIMITS.max_height_error * self._r  # as LIMITS.unphysical_array
         self.sampler = Sampler(first.index, settings[0].wheel_shape, CaseConstants(
             self._mu, self._r, grounds[0].patches,
@@ -273,12 +272,12 @@ class BatchMujocoPlant:
                 return
             ids = np.flatnonzero(moving)
         lim = self._limit  # clipped to the drives' limit, as MujocoPlant.advance does
-        if ids is None:  # np.clip's ufunc, min(max(T, -lim), lim), written into the batch
-            for torque, ctrl in ((torque_right, self._ctrl_r), (torque_left, self._ctrl_l)):
+        # np.clip's ufunc, min(max(T, -lim), lim), without its Python wrapper
+        for torque, ctrl in ((torque_right, self._ctrl_r), (torque_left, self._ctrl_l)):
+            if ids is None:  # written straight into the batch's controls
                 np.minimum(np.maximum(torque, -lim), lim, out=ctrl)
-        else:
-            self._ctrl_r[ids] = np.clip(torque_right[ids], -lim, lim)
-            self._ctrl_l[ids] = np.clip(torque_left[ids], -lim, lim)
+            else:
+                ctrl[ids] = np.minimum(np.maximum(torque[ids], -lim), lim)
         self._forces_current = record_next and everyone
         try:
             self.batch.step(ids, nstep=self._nsub,
@@ -371,7 +370,7 @@ class BatchMujocoPlant:
         # LIMITS.unphysical_array in a few reductions: any tilt past the bound, any height
         # error past the tolerance (|h - r| - tol <= 0 exactly when |h - r| <= tol, and NaN
         # fails it), or a non-finite value sends every case to the full check
-        if tilt.max() > self._tilt_bound \
+        if tilt.max() > LIMITS.tilt_bound \
                 or not (np.abs(vals[11:13] - self._r) - self._height_tol).max() <= 0.0 \
                 or not math.isfinite(vals.sum()):  # the rare path: find the cases
             bad = LIMITS.unphysical_array(tilt[0], tilt[1], vals[11], vals[12], self._r)
