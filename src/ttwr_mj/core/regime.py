@@ -209,7 +209,9 @@ def off_reference(points: np.ndarray, reference: np.ndarray,
     arc = np.concatenate([[0.0], np.cumsum(seg)])
     grid = np.linspace(0.0, arc[-1], max(2, math.ceil(arc[-1] / step) + 1))
     dense = np.column_stack([np.interp(grid, arc, ref[:, 0]), np.interp(grid, arc, ref[:, 1])])
-    dist, _ = cKDTree(dense).query(np.asarray(points, dtype=float).reshape(-1, 2))
+    # unbalanced, uncompacted, as Curve.nearest's: half the query time for a run that left it
+    tree = cKDTree(dense, leafsize=32, compact_nodes=False, balanced_tree=False)
+    dist, _ = tree.query(np.asarray(points, dtype=float).reshape(-1, 2))
     return dist
 
 
