@@ -54,10 +54,44 @@ def test_the_tyre_benchmark_runs_both_batches_it_compares(monkeypatch) -> None:
 def test_the_monte_carlo_benchmark_times_the_command_beside_raw_stepping_of_its_cases() -> None:
     out = monte_carlo.measure(quick=True)
     assert out["monte_carlo_cases"] == 4 * out["monte_carlo_workers"]
+    assert out["monte_carlo_rounds"] == 1  # quick: one round, its ratio that of its rates
     assert out["monte_carlo_ratio"] == pytest.approx(
         out["monte_carlo_cases_per_min"] / out["monte_carlo_raw_cases_per_min"], rel=1e-12)
     assert out["monte_carlo_ratio"] > 0.0
     assert 0 <= out["monte_carlo_failed"] <= out["monte_carlo_cases"]
+
+
+def test_a_sweep_benchmark_pairs_each_sweep_with_raw_stepping_and_takes_the_medians(
+        monkeypatch) -> None:
+    # Scripted clocks: the sweeps take 10, 14 and 11 s, the raw steppings 8, 7 and 9 s; each
+    # round's ratio is its own raw over its own sweep, the rates the medians' (11 s, 8 s)
+    clock = iter([0.0, 10.0, 100.0, 114.0, 200.0, 211.0])
+    monkeypatch.setattr(batch.time, "perf_counter", lambda: next(clock))
+    swept = []
+
+    def run_sweep(sweep, configs, out, *, workers, progress):
+        swept.append((sweep.name, len(configs), workers))
+        return f"records of sweep {len(swept)}"
+
+    monkeypatch.setattr(batch, "run_sweep", run_sweep)
+
+    class Timer:
+        steps = 1000
+        raws = iter([8.0, 7.0, 9.0])
+
+        def raw(self, slots):
+            assert slots == 2 * batch.FRICTION_SWEEP.batch_size  # the workers' slots
+            return next(self.raws)
+
+    out, first = batch.sweep_against_raw("probe", batch.FRICTION_SWEEP, [{}] * 6, Timer(),
+                                         workers=2, rounds=3)
+    assert swept == [("friction", 6, 2)] * 3 and first == "records of sweep 1"
+    np.testing.assert_allclose(out["probe_ratio_rounds"], [0.8, 0.5, 9.0 / 11.0], rtol=1e-15)
+    assert out["probe_ratio"] == pytest.approx(0.8, rel=1e-15)
+    assert out["probe_cases_per_min"] == pytest.approx(60.0 * 6 / 11.0, rel=1e-15)
+    assert out["probe_raw_cases_per_min"] == pytest.approx(60.0 * 6 / 8.0, rel=1e-15)
+    assert out["probe_raw_steps_per_s"] == pytest.approx(1000 / 8.0, rel=1e-15)
+    assert out["probe_rounds"] == 3
 
 
 def test_the_coordinator_benchmark_runs_the_sweeps_it_divides(monkeypatch) -> None:
@@ -136,6 +170,7 @@ def test_the_batch_timer_starts_each_case_from_its_offset() -> None:
 def test_the_ensemble_and_validate_benchmarks_time_what_they_count() -> None:
     out = ensemble.measure(quick=True)
     assert out["ensemble_cases"] == 4 * out["ensemble_workers"]
+    assert out["ensemble_rounds"] == 1
     assert out["ensemble_ratio"] == pytest.approx(
         out["ensemble_cases_per_min"] / out["ensemble_raw_cases_per_min"], rel=1e-12)
     out = validate.measure(quick=True)

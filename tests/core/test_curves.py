@@ -660,63 +660,6 @@ def test_nearest_keeps_the_shape_of_its_query():
     assert ints[0] == pytest.approx([1.0], abs=1e-12)
 
 
-def _counting(curve: Curve, monkeypatch: pytest.MonkeyPatch) -> list[int]:
-    """The sizes of the queries ``curve`` searches from now on (its memo aside)."""
-    searched: list[int] = []
-    search = curve._search
-
-    def counted(flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        searched.append(len(flat))
-        return search(flat)
-
-    monkeypatch.setattr(curve, "_search", counted)
-    return searched
-
-
-def test_nearest_answers_the_same_points_from_its_memo_with_copies(monkeypatch):
-    cycloid, fresh = Cycloid(), Cycloid()
-    rng = np.random.default_rng(3)
-    pts = np.column_stack([rng.uniform(-1, 7, 50), rng.uniform(-3, 3, 50)])
-    searched = _counting(cycloid, monkeypatch)
-    dist, s = cycloid.nearest(pts)
-    dist[:] = s[:] = -1.0  # the caller's copies: the memo keeps its own
-    again = cycloid.nearest(pts.copy().reshape(5, 10, 2))  # the same values, another array
-    assert searched == [50]
-    ref = fresh.nearest(pts)  # an independent search on a curve without a memo of them
-    np.testing.assert_array_equal(again[0].ravel(), ref[0])
-    np.testing.assert_array_equal(again[1].ravel(), ref[1])
-    assert again[0].shape == (5, 10)
-    moved = pts.copy()
-    moved[7, 0] = np.nextafter(moved[7, 0], np.inf)  # one point moved by one ulp: searched
-    cycloid.nearest(moved)
-    assert searched == [50, 50]
-
-
-def test_the_nearest_memo_forgets_the_oldest_queries_beyond_its_bounds(monkeypatch):
-    import ttwr_mj.core.curves.base as base
-    circle = Circle(radius=2.0)
-    searched = _counting(circle, monkeypatch)
-    monkeypatch.setattr(base, "NEAREST_MEMO_QUERIES", 3)
-    monkeypatch.setattr(base, "NEAREST_MEMO_POINTS", 10)
-    queries = [np.full((4, 2), float(k)) for k in range(4)]
-    for q in queries[:3]:  # 12 points: the first is forgotten
-        circle.nearest(q)
-    circle.nearest(queries[2])
-    circle.nearest(queries[1])
-    assert searched == [4, 4, 4]
-    circle.nearest(queries[0])  # searched again, and 1, now the oldest kept, forgotten
-    assert searched == [4, 4, 4, 4]
-    assert len(circle._near) == 2 and circle._near_points == 8
-    big = np.zeros((25, 2))  # more than the bound alone: kept, and the only one
-    circle.nearest(big)
-    circle.nearest(big)
-    assert searched == [4, 4, 4, 4, 25]
-    assert len(circle._near) == 1 and circle._near_points == 25
-    for k in range(4, 9):  # one point each: at most 3 queries kept
-        circle.nearest(np.array([float(k), 0.0]))
-    assert len(circle._near) == 3 and circle._near_points == 3
-
-
 def test_y_of_x_keeps_the_shape_of_its_query_and_clamps_to_the_graph():
     poly = Polynomial()
     assert np.shape(poly.y_of_x(2.0)) == ()

@@ -132,6 +132,10 @@ def test_path_metrics_of_a_run_on_a_circle() -> None:
     assert m["speed_error_rms_mps"] == pytest.approx(math.sqrt(np.mean(dv**2)), rel=1e-12)
     assert m["speed_error_max_mps"] == pytest.approx(np.abs(dv).max(), rel=1e-12)
     assert m["circle"]["tractor_radius_m"] == pytest.approx(2.03, rel=1e-12)
+    near = path.nearest(traj.tractor_xy())  # given, the tractor's nearest points are used
+    assert path_metrics(path, traj, speed, near) == m
+    off = path_metrics(path, traj, speed, (near[0] + 0.5, near[1]))["tractor"]
+    assert off["cross_track_max_m"] == pytest.approx(0.53, abs=1e-9)
     # a graph has a J_r, and no speed target means no speed error
     x = np.linspace(0.0, 4.0, 81)
     line = path_metrics(LINE, trajectory(x=x, y=x / 2, x0=x, y0=x / 2 + 0.1, v=np.ones(81),

@@ -73,6 +73,18 @@ def test_a_tractor_beyond_the_path_tolerance_is_lost_even_at_the_end_of_the_path
                                  "(tolerance 0.1 m)")
 
 
+def test_a_judgement_given_the_nearest_path_points_uses_them_and_matches_its_own_search():
+    x = np.linspace(0.0, 10.0, 101)
+    y = np.where(x > 8.0, 1.1 * (x - 8.0), 0.0)
+    run = _run(x, y, np.linspace(0, 10, 101))
+    near = LINE.nearest(run.tractor_xy())
+    searched, given = judge(LINE, run), judge(LINE, run, near=near)
+    assert (given.status, given.message, given.meta) == (searched.status, searched.message,
+                                                        searched.meta)
+    closer = (near[0] * 0.01, near[1])  # distances a hundredth of the truth: not lost
+    assert judge(LINE, run, near=closer).status is not Status.LOST
+
+
 def test_an_unfinished_run_is_stalled_when_it_stopped_and_incomplete_while_moving():
     t = np.linspace(0.0, 10.0, 101)
     stopped = np.minimum(t, 4.0)  # stops at x = 4 m at t = 4 s

@@ -18,6 +18,7 @@ import numpy as np
 
 from ttwr_mj.core.contract import Observation
 from ttwr_mj.core.params import RobotParams
+from ttwr_mj.jobs.cases import Sweep, SweepResult
 from ttwr_mj.jobs.pool import worker_context
 from ttwr_mj.jobs.sweep import run_sweep
 from ttwr_mj.plants.mujoco import names
@@ -189,6 +190,38 @@ def _schedule(periods: np.ndarray, slots: int) -> np.ndarray:
 SWEEP_REPEATS = 3
 #: Seconds a benchmark process waits for the others at a barrier before giving up.
 _BARRIER_TIMEOUT_S = 600.0
+
+
+#: Rounds of a sweep benchmark against raw stepping of its cases (1 with ``quick``).
+SWEEP_ROUNDS = 3
+
+
+def sweep_against_raw(name: str, sweep: Sweep, configs: Sequence[dict[str, Any]],
+                      timer: BatchTimer, workers: int, rounds: int
+                      ) -> tuple[dict[str, Any], SweepResult]:
+    """A sweep of ``configs`` through the crash-safe runner on ``workers`` processes, timed
+    from the start of the worker pool to the last case file, paired in each of ``rounds``
+    rounds with :meth:`BatchTimer.raw` of its cases on ``workers`` x ``sweep.batch_size``
+    slots (the ceiling; ``timer.closed()`` must have recorded their torques), and the
+    records of the first sweep. The figures, named ``<name>_*``: ``cases_per_min`` and
+    ``raw_cases_per_min`` (the median seconds over the rounds), ``raw_steps_per_s``,
+    ``ratio_rounds`` (raw / sweep in each round: paired, the machine's drift within a round
+    cancels), their median ``ratio``, and ``rounds``."""
+    sweep_s, raw_s, first = [], [], None
+    for _ in range(rounds):
+        with tempfile.TemporaryDirectory() as tmp:
+            start = time.perf_counter()
+            result = run_sweep(sweep, configs, tmp, workers=workers, progress=False)
+            sweep_s.append(time.perf_counter() - start)
+        first = first or result
+        raw_s.append(timer.raw(slots=workers * sweep.batch_size))
+    ratios = np.divide(raw_s, sweep_s)
+    cases, raw = len(configs), float(np.median(raw_s))
+    return ({f"{name}_cases_per_min": 60.0 * cases / float(np.median(sweep_s)),
+             f"{name}_raw_cases_per_min": 60.0 * cases / raw,
+             f"{name}_raw_steps_per_s": timer.steps / raw,
+             f"{name}_ratio": float(np.median(ratios)),
+             f"{name}_ratio_rounds": ratios.tolist(), f"{name}_rounds": rounds}, first)
 
 
 def _bench_worker(frictions: list[float], t_end: float, rounds: int, barrier: Any,

@@ -5,12 +5,9 @@ members."""
 from __future__ import annotations
 
 import os
-import tempfile
-import time
 from typing import Any
 
-from ttwr_mj.bench.batch import BatchTimer
-from ttwr_mj.jobs.sweep import run_sweep
+from ttwr_mj.bench.batch import SWEEP_ROUNDS, BatchTimer, sweep_against_raw
 from ttwr_mj.studies.ensemble import perturbation
 from ttwr_mj.studies.friction.cases import (
     FRICTION_SWEEP,
@@ -38,22 +35,20 @@ def measure(quick: bool) -> dict[str, Any]:
     members as one batch on ``cores`` native threads, their closed-loop torques replayed open
     loop (``Batch.step`` only, each member for the control periods it ran), at most
     ``cores`` x ``batch_size`` stepping at once (the sweep's slots, refilled:
-    :meth:`~ttwr_mj.bench.batch.BatchTimer.raw`). ``ensemble_ratio`` = ensemble / raw.
+    :meth:`~ttwr_mj.bench.batch.BatchTimer.raw`). Both are timed in
+    :data:`~ttwr_mj.bench.batch.SWEEP_ROUNDS` rounds (1 with ``quick``), each the sweep and
+    then the raw stepping (:func:`~ttwr_mj.bench.batch.sweep_against_raw`): the rates are the
+    medians, ``ensemble_ratio`` = ensemble / raw the median of the rounds' ratios
+    (``ensemble_ratio_rounds``).
     """
     cores = os.cpu_count() or 1
-    size, t_end = (4, 1.0) if quick else (FRICTION_SWEEP.batch_size, None)
+    size, t_end, rounds = (4, 1.0, 1) if quick else (FRICTION_SWEEP.batch_size, None,
+                                                     SWEEP_ROUNDS)
     config = friction_configs(["cycloid"], [FRICTION], [1.0], t_end=t_end)[0]
     configs = [config, *members_of(config, cores * size)]
-    with tempfile.TemporaryDirectory() as tmp:
-        start = time.perf_counter()
-        run_sweep(FRICTION_SWEEP, configs, tmp, workers=cores, progress=False)
-        seconds = time.perf_counter() - start
     offsets = [perturbation(case_identity(c), c["member"]) for c in configs]
     timer = BatchTimer([scenario_of(c) for c in configs], nthread=cores, offsets=offsets)
     timer.closed()
-    raw = timer.raw(slots=cores * FRICTION_SWEEP.batch_size)
-    cases = len(configs)
-    return {"ensemble_cases": cases, "ensemble_friction": FRICTION,
-            "ensemble_workers": cores, "ensemble_cases_per_min": 60.0 * cases / seconds,
-            "ensemble_raw_cases_per_min": 60.0 * cases / raw,
-            "ensemble_raw_steps_per_s": timer.steps / raw, "ensemble_ratio": raw / seconds}
+    times, _ = sweep_against_raw("ensemble", FRICTION_SWEEP, configs, timer, cores, rounds)
+    return {"ensemble_cases": len(configs), "ensemble_friction": FRICTION,
+            "ensemble_workers": cores, **times}

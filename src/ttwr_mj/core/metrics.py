@@ -217,12 +217,15 @@ def speed_error(speed: SpeedProfile, traj: Trajectory) -> np.ndarray:
     return traj["v"] - target
 
 
-def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = None) -> dict:
+def path_metrics(path: Curve, traj: Trajectory, speed: SpeedProfile | None = None,
+                 near: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
     """The metrics every run reports (keys of ``results/*/summary.json``); ``path_covered``
     is the tractor's :func:`progress` at the end over the path's length: the metrics of a
-    run that ended early describe that part only."""
+    run that ended early describe that part only. ``near`` is
+    :meth:`~ttwr_mj.core.curves.Curve.nearest` of the tractor's points, if already known."""
     xy = traj.tractor_xy()
-    near = path.nearest(xy)  # once, for the cross-track error and the progress
+    if near is None:
+        near = path.nearest(xy)  # once, for the cross-track error and the progress
     tractor = cross_track(path, xy, near)
     trailer = cross_track(path, traj.trailer_xy())
     out: dict[str, Any] = {

@@ -231,7 +231,8 @@ def further_off_twin(traj: Trajectory, twin: Trajectory | None) -> list[np.ndarr
 
 
 def summary(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
-            twin: Trajectory | None = None) -> dict[str, Any]:
+            twin: Trajectory | None = None,
+            near: tuple[np.ndarray, np.ndarray] | None = None) -> dict[str, Any]:
     """What the regime is judged on, JSON-ready: the tractor's :func:`~ttwr_mj.core.metrics.
     progress` along the path at the end (``progress_m``) and as a fraction of the path
     (``path_covered``), whether that is the whole path (``complete``: at least
@@ -243,12 +244,15 @@ def summary(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
     :func:`slip_summary` and the criteria; for a train each further trailer's largest
     distance from its twin's path (``further_trailers_off_twin_max_m``), and for a run whose
     hitch reached :data:`HITCH_LIMIT` ``hitch_limit``: the hitch, the sample and time of
-    :func:`hitch_limit_sample` and when a body first left the path (None: never)."""
+    :func:`hitch_limit_sample` and when a body first left the path (None: never). ``near``
+    is :meth:`~ttwr_mj.core.curves.Curve.nearest` of the tractor's points, if already
+    known."""
     if not len(traj):
         return {"path_covered": 0.0, "progress_m": 0.0, "complete": False, "left_path": None,
                 "criteria": criteria.to_dict()}
     xy = traj.tractor_xy()
-    near = path.nearest(xy)
+    if near is None:
+        near = path.nearest(xy)
     done = float(progress(path, xy, near)[-1])
     off = cross_track(path, xy, near)
     k = int(np.argmax(off))
@@ -292,12 +296,14 @@ def covered_path(traj: Trajectory) -> bool:
 
 
 def judge(path: Curve, traj: Trajectory, criteria: Criteria = CRITERIA,
-          twin: Trajectory | None = None) -> Trajectory:
+          twin: Trajectory | None = None,
+          near: tuple[np.ndarray, np.ndarray] | None = None) -> Trajectory:
     """``traj`` with the status of its physical regime (see the module notes) and
     ``meta["regime"]`` (:func:`summary`; ``twin``, the run's slip-free twin, judges the
-    trailer too). A run that stopped on a failure, at the hitch limit (a slip-free plant) or
-    tipped over keeps its status and message."""
-    info = summary(path, traj, criteria, twin)
+    trailer too; ``near``, :meth:`~ttwr_mj.core.curves.Curve.nearest` of the tractor's
+    points if already known). A run that stopped on a failure, at the hitch limit (a
+    slip-free plant) or tipped over keeps its status and message."""
+    info = summary(path, traj, criteria, twin, near)
     meta = {**traj.meta, "regime": info}
     status, message = traj.status, traj.message
     if status == Status.OK and len(traj):

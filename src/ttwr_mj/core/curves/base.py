@@ -19,12 +19,6 @@ from ttwr_mj.core.errors import PathError, require_finite, require_positive
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)  # 8-point Gauss-Legendre on [-1, 1]
 
-#: The queries :meth:`Curve.nearest` remembers, by the points' values, and the most points
-#: they hold together (the oldest forgotten first): a run's points are asked for again when
-#: it is judged at a second tolerance and when its path metrics are taken.
-NEAREST_MEMO_QUERIES = 256
-NEAREST_MEMO_POINTS = 1 << 19
-
 
 def _finite(owner: str, name: str, value: Any) -> float:
     return require_finite(owner, name, value, PathError)
@@ -132,8 +126,6 @@ class Curve(abc.ABC):
         self._check_regular()
         self._build_table()
         self._tree: cKDTree | None = None
-        self._near: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}  # Curve.nearest's memo
-        self._near_points = 0
         self._samples: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._is_graph: bool | None = None
 
@@ -362,10 +354,7 @@ class Curve(abc.ABC):
         ``points`` has shape (N, 2) (or (..., 2)); both results have shape (N,) (or (...)).
         The table point nearest to each query (k-d tree) seeds a projection on the adjacent
         chords, refined by Newton's method on (r(t) - p).r'(t) = 0 within the two adjacent
-        table intervals: accurate to ~1e-10 m. This is the cross-track error metric. The
-        answers to the last queries are remembered by the points' values
-        (:data:`NEAREST_MEMO_QUERIES`, :data:`NEAREST_MEMO_POINTS`): the same points get the
-        same arrays, copied, without a search.
+        table intervals: accurate to ~1e-10 m. This is the cross-track error metric.
         """
         p = np.asarray(points, dtype=float)
         if p.ndim == 0 or p.shape[-1] != 2 or not np.all(np.isfinite(p)):
@@ -374,29 +363,6 @@ class Curve(abc.ABC):
                 f"got shape {p.shape}"
             )
         flat = p.reshape(-1, 2)
-        key = flat.tobytes()
-        found = self._near.get(key)
-        if found is None:
-            found = self._search(flat)
-            self._remember(key, found)
-        dist, s = found
-        return dist.reshape(p.shape[:-1]).copy(), s.reshape(p.shape[:-1]).copy()
-
-    def _remember(self, key: bytes, found: tuple[np.ndarray, np.ndarray]) -> None:
-        """Keep ``found`` for the points of ``key``, forgetting the oldest queries beyond the
-        memo's bounds."""
-        memo = self._near
-        memo[key] = found
-        self._near_points += len(found[0])
-        while len(memo) > 1 and (len(memo) > NEAREST_MEMO_QUERIES
-                                 or self._near_points > NEAREST_MEMO_POINTS):
-            old = memo.pop(next(iter(memo)), None)  # None: another thread forgot it first
-            if old is not None:
-                self._near_points -= len(old[0])
-
-    def _search(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`nearest` of the finite points ``flat`` (N, 2), searched: the distances and
-        the feet's arc lengths, each (N,)."""
         if self._tree is None:  # unbalanced, uncompacted: a table along a curve is queried
             self._tree = cKDTree(self._xy_tab, leafsize=32, compact_nodes=False,  # ~4x faster
                                  balanced_tree=False)
@@ -422,7 +388,7 @@ class Curve(abc.ABC):
         d_seed = np.linalg.norm(self._r(best_t) - flat, axis=1)
         t = np.where(d_ref <= d_seed, t_ref, best_t)
         dist = np.minimum(d_ref, d_seed)
-        return dist, self._s_of_t(t)
+        return dist.reshape(p.shape[:-1]), self._s_of_t(t).reshape(p.shape[:-1])
 
     def graph(self) -> tuple[np.ndarray, np.ndarray] | None:
         """Dense samples (x, y), each (N,), if x(s) is strictly increasing along the whole

@@ -358,17 +358,20 @@ def case_metrics(traj: Trajectory, nominal: Scenario, engine: str) -> dict[str, 
     run), and ``status_tolerant``, its status judged with the path tolerance
     :data:`WIDEST_TOLERANCE` (:func:`status_at`)."""
     regime = traj.meta.get("regime", {})
-    tolerant = traj
-    if traj.status in JUDGED:  # judged from scratch, as the runner judges an ended loop
-        tolerant = judge(nominal.path, Trajectory(traj.data, traj.meta, Status.OK, ""),
-                         replace(CRITERIA, path_tolerance=WIDEST_TOLERANCE))
+    tolerant, path = traj, nominal.path
+    rejudge, names = traj.status in JUDGED, metrics_of(engine)
+    # the tractor's nearest path points, once for the judgement and the path metrics
+    near = path.nearest(traj.tractor_xy()) if len(traj) and (rejudge or finished(traj.status)) \
+        else None
+    if rejudge:  # judged from scratch, as the runner judges an ended loop
+        tolerant = judge(path, Trajectory(traj.data, traj.meta, Status.OK, ""),
+                         replace(CRITERIA, path_tolerance=WIDEST_TOLERANCE), near=near)
     out: dict[str, Any] = {"t_end_s": float(traj["t"][-1]), "s_end_m": float(traj["s"][-1]),
                            "peak_offset_m": regime.get("tractor_off_path_max_m"),
                            "status_tolerant": str(tolerant.status)}
-    names = metrics_of(engine)
     if not finished(traj.status):
         return {**out, **dict.fromkeys(names)}
-    pm = path_metrics(nominal.path, traj, nominal.speed_target)
+    pm = path_metrics(path, traj, nominal.speed_target, near)
     values = {
         "tractor_cross_track_max_m": pm["tractor"]["cross_track_max_m"],
         "tractor_cross_track_rms_m": pm["tractor"]["cross_track_rms_m"],
