@@ -178,21 +178,23 @@ def test_the_ensemble_and_validate_benchmarks_time_what_they_count() -> None:
     assert out["validate_speedup"] == pytest.approx(
         out["validate_one_by_one_s"] / out["validate_s"], rel=1e-12)
     assert 0.0 < out["validate_start_s"] < out["validate_one_by_one_s"]
-    assert out["validate_worker_start_s"] > 0.0  # a fresh worker's first run is slower
+    assert out["validate_worker_ready_s"] > 0.0  # a worker is ready some time after the start
     assert out["validate_speedup_bound"] == pytest.approx(validate.speedup_bound(
-        out["validate_one_by_one_s"], out["validate_start_s"], out["validate_worker_start_s"],
+        out["validate_one_by_one_s"], out["validate_start_s"], out["validate_worker_ready_s"],
         min(out["validate_workers"], out["validate_runs"])), rel=1e-12)
 
 
 def test_the_validate_bound_is_amdahls_with_the_workers_start() -> None:
     # nothing serial, nothing to start: every worker counts; all serial: none does, and a
-    # worker that starts as late as the work ends is not worth starting
+    # worker ready as late as the work ends is not worth starting
     assert validate.speedup_bound(6.0, 0.0, 0.0, 3) == pytest.approx(3.0, rel=1e-12)
     assert validate.speedup_bound(6.0, 6.0, 1.0, 3) == pytest.approx(1.0, rel=1e-12)
     assert validate.speedup_bound(2.0, 0.0, 2.0, 2) == pytest.approx(1.0, rel=1e-12)
-    # 1 s own start, the other 4 s shared by 2 with a worker that starts 1 s late: 5 s of
-    # work after the start, 2.5 s each, 3.5 s in all
-    assert validate.speedup_bound(5.0, 1.0, 1.0, 2) == pytest.approx(5.0 / 3.5, rel=1e-12)
+    # 1 s own start, the other 4 s shared by 2 with a worker ready 2 s after the command
+    # started: this process works from 1 s, the worker from 2 s, both until 3.5 s
+    assert validate.speedup_bound(5.0, 1.0, 2.0, 2) == pytest.approx(5.0 / 3.5, rel=1e-12)
+    # a worker ready before the command's own start is over takes work only from then
+    assert validate.speedup_bound(5.0, 1.0, 0.5, 2) == pytest.approx(5.0 / 3.0, rel=1e-12)
 
 
 @pytest.mark.slow

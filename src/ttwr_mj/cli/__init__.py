@@ -23,6 +23,7 @@ import sys
 from typing import NoReturn
 
 from ttwr_mj.core.errors import OutputError
+from ttwr_mj.jobs.pool import start_server
 from ttwr_mj.output.gl import advice, choose_backend
 
 #: What ``ttwr-mj --help`` says first.
@@ -49,6 +50,13 @@ COMMANDS = {
     "regenerate": "regenerate",
 }
 
+#: Commands that run on a pool of local workers by default, and the modules their workers
+#: import (named here, not imported: ``ttwr_mj.studies.validation.WORKER_MODULES``):
+#: :func:`main` starts the workers' fork server with them before it imports the command
+#: (:func:`ttwr_mj.jobs.pool.start_server`), so that the server's imports run on another
+#: core beside this process's own.
+WORKER_MODULES = {"validate": ("ttwr_mj.studies.validation",)}
+
 
 class Parser(argparse.ArgumentParser):
     """The parser of ``ttwr-mj`` and of each command: an error is the message, then where the
@@ -73,6 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     """Parse ``argv`` (default ``sys.argv[1:]``) and run the command; return its status."""
     choose_backend()  # before mujoco is imported: offscreen GL
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv and argv[0] in WORKER_MODULES:  # the server inherits the GL backend chosen
+        start_server(WORKER_MODULES[argv[0]])
     try:
         import mujoco  # noqa: F401 (loads the OpenGL backend that MUJOCO_GL names)
     except Exception as exc:  # an unusable MUJOCO_GL fails inside mujoco's import

@@ -14,6 +14,7 @@ imported only for a ``scheduler`` (``pip install -e '.[cluster]'``): ``"local"``
 from __future__ import annotations
 
 import multiprocessing
+import multiprocessing.forkserver
 import os
 import select
 import signal
@@ -50,6 +51,15 @@ def worker_context(preload: Sequence[str] = ()) -> Any:
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(list(preload))
     return context
+
+
+def start_server(preload: Sequence[str]) -> None:
+    """Start the fork server of this process's local workers now, importing ``preload``
+    (:func:`worker_context`), so that its imports run beside this process's own instead of
+    after them: a pool made later forks its workers, their modules imported, at once. Once
+    it runs, the server keeps what it holds (a later ``preload`` is not imported)."""
+    worker_context(preload)
+    multiprocessing.forkserver.ensure_running()
 
 
 def _watch_parent(parent: int, semaphores: Sequence[str] = ()) -> None:

@@ -46,6 +46,13 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
+#: What the workers of :func:`validate`'s pool import, in their fork server, before their
+#: first run: this module (the runs and the figures). ``ttwr-mj validate`` starts that server
+#: as it starts (``ttwr_mj.cli.WORKER_MODULES``), so that its imports run beside the
+#: command's own.
+WORKER_MODULES = (__name__,)
+
+
 def default_engines() -> list[str]:
     """The engines validated by default: the first registered slip-free engine and the first
     with contacts (their capabilities; ``analytic`` and ``mujoco``), the pair whose deviation
@@ -110,7 +117,7 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     running: dict[Future, tuple[str, int, str]] = {}
     complete: list[int] = []  # scenarios whose runs are in, not yet passed to ``done``
     failed: list[Future] = []  # pool tasks that raised: raised here
-    executor = LocalExecutor(workers - 1) if workers > 1 else None
+    executor = LocalExecutor(workers - 1, preload=WORKER_MODULES) if workers > 1 else None
 
     def runs_of(s: int) -> dict[str, Trajectory]:
         return {e: made[s * len(engines) + k] for k, e in enumerate(engines)}
