@@ -8,8 +8,9 @@ compute (:func:`validate_scenario`: both runs, their metrics and their deviation
 in this process and on a pool of worker processes for the others
 (:class:`ttwr_mj.jobs.pool.LocalExecutor`), the longest first (the engines with contacts),
 and draws each scenario's figures, one task a figure on whichever process is free, as soon
-as its runs are in. A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs, and a
-figure :func:`scenario_figures`, so the files are those of the runs made one by one, bit for bit
+as its runs are in. A run is :func:`ttwr_mj.sim.run.run_scenario` wherever it runs (its
+metrics, :func:`run_metrics`, made beside it), and a figure :func:`scenario_figures`, so the
+files are those of the runs made one by one, bit for bit
 (``tests/studies/test_validation.py``). The runs cannot share a batch: the three scenarios
 differ in their path, and one scenario's two runs in their engine.
 """
@@ -68,16 +69,31 @@ def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict,
     return scenario_entry(scenario, runs), runs
 
 
-def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory]) -> dict[str, Any]:
+def run_metrics(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
+    """The metrics of one run of ``scenario`` as its summary entry lists them: its path
+    metrics, its contact metrics and its message."""
+    metrics = path_metrics(scenario.path, traj, scenario.speed_target)
+    metrics.update(contact_metrics(traj))
+    metrics["message"] = traj.message
+    return metrics
+
+
+def _measured_run(scenario: Scenario, engine: str) -> tuple[Trajectory, dict[str, Any]]:
+    """A run of :func:`validate`'s queue: the run and its :func:`run_metrics`, made where
+    the run is made."""
+    traj = run_scenario(scenario, engine)
+    return traj, run_metrics(scenario, traj)
+
+
+def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory],
+                   metrics: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
     """The summary entry of one scenario from its runs (trajectories by engine, in the order
-    of the engines): each run's metrics under its engine's name and, with a slip-free run and
-    one with contacts, their ``deviation`` and the latter's largest slip and gear residual."""
+    of the engines): each run's metrics (:func:`run_metrics`, or ``metrics``' by engine when
+    already known) under its engine's name and, with a slip-free run and one with contacts,
+    their ``deviation`` and the latter's largest slip and gear residual."""
     entry: dict[str, Any] = {"scenario": scenario.describe()}
     for engine, traj in runs.items():
-        metrics = path_metrics(scenario.path, traj, scenario.speed_target)
-        metrics.update(contact_metrics(traj))
-        metrics["message"] = traj.message
-        entry[engine] = metrics
+        entry[engine] = run_metrics(scenario, traj) if metrics is None else metrics[engine]
     twin, contact_run = _slip_free(runs), _with_contacts(runs)
     if twin is not None and contact_run is not None:
         entry["deviation"] = deviation(runs[twin], runs[contact_run])
@@ -94,12 +110,14 @@ def _draw(scenario: Scenario, runs: dict[str, Trajectory], out: Path, name: str)
 
 
 def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
-          workers: int | None, done: Callable[[Scenario, dict[str, Trajectory]], None]
+          workers: int | None,
+          done: Callable[[Scenario, dict[str, Trajectory], dict[str, dict[str, Any]]], None]
           ) -> None:
-    """Make every run of ``scenarios`` on ``engines`` (:func:`run_scenario`) and draw each
-    scenario's figures into ``out`` (:func:`_draw`, a task per figure) once its runs are in,
-    on ``workers`` processes (at most one per run): this one and a pool of the others.
-    ``done(scenario, runs)`` is called here as each scenario's runs are in, in any order.
+    """Make every run of ``scenarios`` on ``engines`` with its metrics (:func:`run_scenario`,
+    :func:`run_metrics`) and draw each scenario's figures into ``out`` (:func:`_draw`, a task
+    per figure) once its runs are in, on ``workers`` processes (at most one per run): this
+    one and a pool of the others. ``done(scenario, runs, metrics)`` is called here as each
+    scenario's runs are in, in any order, with their trajectories and metrics by engine.
 
     The tasks wait in one queue: the runs, the longest first (on an engine with contacts),
     and each scenario's figures ahead of them as soon as its runs are in. A worker of the
@@ -109,7 +127,7 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     is free. One worker: all here, one by one."""
     jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
     workers = min(check_workers(workers), len(jobs))
-    made: dict[int, Trajectory] = {}  # job -> its trajectory
+    made: dict[int, tuple[Trajectory, dict[str, Any]]] = {}  # job -> its run and metrics
     queue: deque[tuple[str, int, str]] = deque(
         ("run", j, "") for j in sorted(range(len(jobs)),
                                        key=lambda j: not get(jobs[j][1]).capabilities.contacts))
@@ -119,13 +137,14 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     failed: list[Future] = []  # pool tasks that raised: raised here
     executor = LocalExecutor(workers - 1, preload=WORKER_MODULES) if workers > 1 else None
 
-    def runs_of(s: int) -> dict[str, Trajectory]:
-        return {e: made[s * len(engines) + k] for k, e in enumerate(engines)}
+    def runs_of(s: int, part: int = 0) -> dict[str, Any]:
+        """Scenario ``s``'s trajectories (``part`` 0) or metrics (1) by engine."""
+        return {e: made[s * len(engines) + k][part] for k, e in enumerate(engines)}
 
     def call(task: tuple[str, int, str]) -> tuple[Callable[..., Any], tuple[Any, ...]]:
         kind, i, name = task
         if kind == "run":
-            return run_scenario, jobs[i]
+            return _measured_run, jobs[i]
         return _draw, (scenarios[i], runs_of(i), out, name)
 
     def keep(task: tuple[str, int, str], value: Any) -> None:
@@ -174,7 +193,7 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
                 task = queue.popleft() if queue and not ready else None
                 pending = list(running)
             for s in ready:
-                done(scenarios[s], runs_of(s))
+                done(scenarios[s], runs_of(s), runs_of(s, 1))
             if task is not None:
                 fn, args = call(task)
                 value = fn(*args)
@@ -292,8 +311,9 @@ def validate(
     entries: dict[str, dict] = {}
     with tqdm(total=len(scenarios), desc="validate", unit="scenario",
               disable=None if progress is None else not progress) as bar:
-        def done(scenario: Scenario, runs: dict[str, Trajectory]) -> None:
-            entries[scenario.name] = scenario_entry(scenario, runs)
+        def done(scenario: Scenario, runs: dict[str, Trajectory],
+                 metrics: dict[str, dict[str, Any]]) -> None:
+            entries[scenario.name] = scenario_entry(scenario, runs, metrics)
             bar.set_postfix_str(scenario.name)
             bar.update()
 
