@@ -66,7 +66,8 @@ def validate_scenario(scenario: Scenario, engines: Sequence[str]) -> tuple[dict,
     """Run one scenario on each engine, in this process; return (summary entry,
     trajectories by engine) (:func:`scenario_entry`)."""
     runs = {engine: run_scenario(scenario, engine) for engine in engines}
-    return scenario_entry(scenario, runs), runs
+    metrics = {engine: run_metrics(scenario, traj) for engine, traj in runs.items()}
+    return scenario_entry(scenario, runs, metrics), runs
 
 
 def run_metrics(scenario: Scenario, traj: Trajectory) -> dict[str, Any]:
@@ -86,14 +87,14 @@ def _measured_run(scenario: Scenario, engine: str) -> tuple[Trajectory, dict[str
 
 
 def scenario_entry(scenario: Scenario, runs: dict[str, Trajectory],
-                   metrics: dict[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+                   metrics: dict[str, dict[str, Any]]) -> dict[str, Any]:
     """The summary entry of one scenario from its runs (trajectories by engine, in the order
-    of the engines): each run's metrics (:func:`run_metrics`, or ``metrics``' by engine when
-    already known) under its engine's name and, with a slip-free run and one with contacts,
-    their ``deviation`` and the latter's largest slip and gear residual."""
+    of the engines) and their :func:`run_metrics` by engine: each run's metrics under its
+    engine's name and, with a slip-free run and one with contacts, their ``deviation`` and
+    the latter's largest slip and gear residual."""
     entry: dict[str, Any] = {"scenario": scenario.describe()}
-    for engine, traj in runs.items():
-        entry[engine] = run_metrics(scenario, traj) if metrics is None else metrics[engine]
+    for engine in runs:
+        entry[engine] = metrics[engine]
     twin, contact_run = _slip_free(runs), _with_contacts(runs)
     if twin is not None and contact_run is not None:
         entry["deviation"] = deviation(runs[twin], runs[contact_run])
@@ -127,7 +128,8 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     is free. One worker: all here, one by one."""
     jobs = [(scenario, engine) for scenario in scenarios for engine in engines]
     workers = min(check_workers(workers), len(jobs))
-    made: dict[int, tuple[Trajectory, dict[str, Any]]] = {}  # job -> its run and metrics
+    made: dict[int, Trajectory] = {}  # job -> its trajectory
+    measured: dict[int, dict[str, Any]] = {}  # job -> its run_metrics
     queue: deque[tuple[str, int, str]] = deque(
         ("run", j, "") for j in sorted(range(len(jobs)),
                                        key=lambda j: not get(jobs[j][1]).capabilities.contacts))
@@ -137,9 +139,9 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
     failed: list[Future] = []  # pool tasks that raised: raised here
     executor = LocalExecutor(workers - 1, preload=WORKER_MODULES) if workers > 1 else None
 
-    def runs_of(s: int, part: int = 0) -> dict[str, Any]:
-        """Scenario ``s``'s trajectories (``part`` 0) or metrics (1) by engine."""
-        return {e: made[s * len(engines) + k][part] for k, e in enumerate(engines)}
+    def runs_of(s: int, kept: dict[int, Any] = made) -> dict[str, Any]:
+        """Scenario ``s``'s trajectories (or, from ``measured``, metrics) by engine."""
+        return {e: kept[s * len(engines) + k] for k, e in enumerate(engines)}
 
     def call(task: tuple[str, int, str]) -> tuple[Callable[..., Any], tuple[Any, ...]]:
         kind, i, name = task
@@ -153,7 +155,7 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
         kind, i, _ = task
         if kind != "run":
             return
-        made[i] = value
+        made[i], measured[i] = value
         s = i // len(engines)
         if all(s * len(engines) + k in made for k in range(len(engines))):
             complete.append(s)
@@ -193,7 +195,7 @@ def _make(scenarios: Sequence[Scenario], engines: Sequence[str], out: Path,
                 task = queue.popleft() if queue and not ready else None
                 pending = list(running)
             for s in ready:
-                done(scenarios[s], runs_of(s), runs_of(s, 1))
+                done(scenarios[s], runs_of(s), runs_of(s, measured))
             if task is not None:
                 fn, args = call(task)
                 value = fn(*args)
