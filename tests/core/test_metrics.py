@@ -14,6 +14,7 @@ from ttwr_mj.core.curves import Circle, Polynomial
 from ttwr_mj.core.errors import PathError
 from ttwr_mj.core.metrics import (
     KE_MIN_SPEED,
+    PROGRESS_REACH,
     Progress,
     circle_steady_state,
     contact_metrics,
@@ -327,6 +328,51 @@ def test_progress_of_a_whole_run_is_its_points_taken_one_by_one_bit_for_bit(case
     assert whole.extend(points[:1000], feet[:1000]) + whole.extend(points[1000:], feet[1000:]) \
         == expected  # in two calls, as the Gymnasium environment's state carries over
     assert progress(circle, points).tolist() == expected
+
+
+def test_progress_at_the_paths_end_stays_there_without_searching_the_laps_after_it(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    # a run that drives on around a one-lap circle for 1.5 laps more (the circle preset
+    # runs several laps of its path): past the end every foot is on the first lap, out of
+    # reach of the progress, and progress = min(max(length, foot), length) = length exactly,
+    # so the points after the end need no window search; before it, the searches and values
+    # are those of a Progress that searches every point
+    circle = Circle(radius=1.0)
+    s = np.linspace(0.0, 2.5 * circle.length, 2500)
+    centre = np.asarray(circle.center)
+    points = centre + 1.02 * (Circle(radius=1.0, laps=2.5).position(s) - centre)
+    feet = circle.nearest(points)[1]
+    searched: list[float] = []
+    search = Progress._search
+
+    def counted(self: Progress, at: float, pt: tuple[float, float], reach: float) -> float:
+        searched.append(at)
+        return search(self, at, pt, reach)
+
+    monkeypatch.setattr(Progress, "_search", counted)
+    got = progress(circle, points, (None, feet))
+    end = int(np.argmax(got >= circle.length))
+    assert 0 < end < 1100 and got[end] == circle.length
+    assert all(value == circle.length for value in got[end:].tolist())
+    assert all(at < circle.length for at in searched)  # none from the end on
+    monkeypatch.setattr(Progress, "_walk", _searching_walk)
+    assert progress(circle, points, (None, feet)).tolist() == got.tolist()
+
+
+def _searching_walk(self: Progress, points: list[list[float]], feet: list[float]
+                    ) -> list[float]:
+    """Progress's walk as it was before it stopped at the path's end: every point whose
+    foot is out of reach searched, even at the end (the reference of the test above)."""
+    s, (x0, y0), out = self.s, self._pt, []
+    for (x, y), foot in zip(points, feet, strict=True):
+        reach = math.hypot(x - x0, y - y0) + PROGRESS_REACH
+        if abs(foot - s) > reach:
+            foot = self._search(s, (x, y), reach)
+        s = min(max(s, foot), self.path.length)
+        x0, y0 = x, y
+        out.append(s)
+    self.s, self._pt = s, [x0, y0]
+    return out
 
 
 def test_j_r_outside_the_targets_x_range_is_refused_with_the_whole_message() -> None:

@@ -125,11 +125,17 @@ class Progress:
         return out
 
     def _walk(self, points: list[list[float]], feet: list[float]) -> list[float]:
-        """:meth:`extend` point by point: one loop over plain floats."""
+        """:meth:`extend` point by point: one loop over plain floats. Once the progress is
+        the path's length it stays there, min(max(length, foot), length), whatever the foot:
+        the points after it are not searched (a closed path driven on past its last lap)."""
         hypot, length = math.hypot, self.path.length
         s, (x0, y0) = self.s, self._pt
-        out = []
+        out: list[float] = []
         for (x, y), foot in zip(points, feet, strict=True):
+            if s >= length:
+                out += [s] * (len(points) - len(out))
+                x0, y0 = (float(c) for c in points[-1])
+                break
             x, y = float(x), float(y)
             reach = hypot(x - x0, y - y0) + PROGRESS_REACH
             if abs(foot - s) > reach:  # the nearest point is elsewhere: search the window
