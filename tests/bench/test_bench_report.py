@@ -52,11 +52,43 @@ def test_a_run_writes_its_figures_over_an_earlier_record_and_keeps_its_history(
     source = record["provenance"]
     assert record["measured"] == {"grid": grid, "analytic": {  # each names its own run
         "date": source["date"], "commit": source["source"]["commit"],
-        "command": source["command"]}}
+        "command": source["command"], "mujoco": source["versions"]["mujoco"],
+        "figures": ["analytic_batch_cases", "analytic_batch_steps_per_s",
+                    "analytic_cycloid_run_s", "analytic_steps_per_s"]}}
     assert record["analytic_steps_per_s"] > 0.0 and record["quick"] is True
     assert [h["name"] for h in record["history"]] == ["closed_loop_fused_ratio"]
     assert record["history"][0]["commit"] == "6c313a0"  # the earlier record's, not this run's
     assert record["provenance"]["command"].startswith("ttwr-mj bench")
+
+
+def test_a_figure_a_rerun_no_longer_measures_leaves_the_top_level_for_the_history(
+        tmp_path: Path) -> None:
+    # validate measured a and b at c1; rerun at c2 it measures a only: b moves into the
+    # history with c1's provenance, unless another benchmark of the run measures it (c)
+    out = tmp_path / "bench.json"
+    head = {"provenance": {"date": "d1", "source": {"commit": "c1"}, "command": "x",
+                           "versions": {"mujoco": "4.1.0"}}}
+    report.write(out, "x", head, iter([("validate", {"a": 1.0, "b": 2.0, "c": 3.0}),
+                                       ("grid", {"g": 4.0})]))
+    head = {"provenance": {"date": "d2", "source": {"commit": "c2"}, "command": "x",
+                           "versions": {"mujoco": "4.2.0"}}}
+    report.write(out, "x", head, iter([("validate", {"a": 5.0}), ("mujoco", {"c": 6.0})]))
+    record = json.loads(out.read_text())
+    assert {k: record[k] for k in "acg"} == {"a": 5.0, "c": 6.0, "g": 4.0} and "b" not in record
+    assert record["history"] == [{"name": "b", "value": 2.0, "date": "d1", "commit": "c1",
+                                  "mujoco": "4.1.0",
+                                  "why": report.UNMEASURED.format(bench="validate")}]
+    assert record["measured"]["validate"]["figures"] == ["a"]
+    assert record["measured"]["grid"]["figures"] == ["g"]  # not run again: kept as it was
+
+
+def test_the_committed_record_holds_only_figures_its_benchmarks_measured() -> None:
+    record = json.loads((ROOT / "results" / "bench.json").read_text())
+    listed = [f for run in record["measured"].values() for f in run["figures"]]
+    keys = set(record) - {"quick", "machine", "settings", "provenance", "measured", "history",
+                          "trend"}
+    assert sorted(listed) == sorted(keys)  # each figure once, by the benchmark that made it
+    assert set(record["measured"]) == set(ttwr_mj.bench.registry())
 
 
 def test_every_measurement_of_a_trend_figure_is_kept(tmp_path: Path) -> None:

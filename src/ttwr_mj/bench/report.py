@@ -5,9 +5,12 @@ A record holds each benchmark's named measurements at its top level, beside ``qu
 ``machine``, ``settings``, ``provenance`` (the last run's) and ``measured`` (the run of each
 benchmark); :func:`write` merges a run into an earlier record (a run of ``--only`` some
 benchmarks keeps the others' figures). A figure no benchmark
-measures any more (:data:`RETIRED`) leaves the top level for the record's ``history``: a list
+measures any more leaves the top level for the record's ``history``: a list
 of ``{name, value, date, commit, mujoco, why}``, the date, commit and MuJoCo version being
-those of the record it was measured in. History is never dropped.
+those of the record it was measured in: as the record is read, those of :data:`RETIRED`
+(with why), and as it is written, those a benchmark measured at its earlier run (``measured``
+lists each run's ``figures``) and no benchmark of this run measured. History is never
+dropped.
 """
 
 from __future__ import annotations
@@ -46,7 +49,15 @@ RETIRED = {
         "(bench.fused_loop: the runner, Eq. 17-28 and MujocoPlant.advance inlined): dropped by "
         "issue 25, a third copy of the controller and the plant; the benchmarks time only "
         "what users run"),
+    "validate_worker_start_s": (
+        "the seconds a fresh process took to import the module of validate's runs and figures "
+        "and exit: replaced at 7ed960f by validate_worker_ready_s, when a worker of "
+        "ttwr-mj validate is ready counted from the command's start (its fork server imports "
+        "beside the command), which validate_speedup_bound now uses"),
 }
+#: Why a figure that a benchmark measured at its earlier run and no benchmark of the
+#: current run measured leaves the top level (:func:`write`), unless :data:`RETIRED` says.
+UNMEASURED = "measured at the {bench} benchmark's earlier run, not by this run's benchmarks"
 
 
 def timed(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -151,16 +162,23 @@ def read(path: Path, what: str) -> dict[str, Any]:
 def retire(record: dict[str, Any]) -> dict[str, Any]:
     """``record`` with each :data:`RETIRED` figure at its top level moved to the end of its
     ``history``, with the date, commit and MuJoCo version of the record's provenance."""
-    retired = [name for name in RETIRED if name in record]
-    if not retired:
+    return _to_history(record, {name: RETIRED[name] for name in RETIRED if name in record},
+                       record.get("provenance", {}))
+
+
+def _to_history(record: dict[str, Any], why: dict[str, str], source: dict[str, Any]
+                ) -> dict[str, Any]:
+    """``record`` with each figure of ``why`` (name -> why) moved from its top level to the
+    end of its ``history``, with the date, commit and MuJoCo version of the provenance
+    ``source`` it was measured in."""
+    if not why:
         return record
-    source = record.get("provenance", {})
     made = {"date": source.get("date"), "commit": source.get("source", {}).get("commit"),
             "mujoco": source.get("versions", {}).get("mujoco")}
-    out = {key: value for key, value in record.items() if key not in retired}
+    out = {key: value for key, value in record.items() if key not in why}
     out["history"] = [*record.get("history", []),
-                      *({"name": name, "value": record[name], **made, "why": RETIRED[name]}
-                        for name in retired)]
+                      *({"name": name, "value": record[name], **made, "why": text}
+                        for name, text in why.items())]
     return out
 
 
@@ -171,19 +189,27 @@ def write(path: Path, what: str, head: dict[str, Any],
     ``measurements``, (benchmark name, figures), as it comes.
 
     ``measured`` maps each benchmark's name to where its figures were measured (the date,
-    commit and command of ``head``'s provenance), so that a record merged from runs of
-    ``--only`` some benchmarks names the run of every figure, not only the last run's; each
-    measurement of a :data:`TRENDS` figure is appended to its ``trend``, never dropped."""
+    commit, command and MuJoCo version of ``head``'s provenance) and their names
+    (``figures``), so that a record merged from runs of ``--only`` some benchmarks names the
+    run of every figure, not only the last run's. A figure a benchmark of this run measured
+    at its earlier run and no benchmark of this run measured moves into the ``history``
+    (:data:`UNMEASURED`, with the provenance of that earlier run), so that the top level
+    holds no figure a rerun left behind. Each measurement of a :data:`TRENDS` figure is
+    appended to its ``trend``, never dropped."""
     record = read(path, what)
     record.update(head)
     source = head.get("provenance", {})
     made = {"date": source.get("date"), "commit": source.get("source", {}).get("commit"),
-            "command": source.get("command")}
+            "command": source.get("command"),
+            "mujoco": source.get("versions", {}).get("mujoco")}
     this_run: dict[str, Any] = {}
+    before: dict[str, dict[str, Any]] = {}  # each benchmark of this run: its earlier run
     for name, figures in measurements:
         record.update(figures)
         this_run.update(figures)
-        record["measured"] = {**record.get("measured", {}), name: made}
+        before[name] = record.get("measured", {}).get(name, {})
+        record["measured"] = {**record.get("measured", {}),
+                              name: {**made, "figures": sorted(figures)}}
         trend = record.get("trend", {})
         for figure in TRENDS:
             if figure in figures:
@@ -191,4 +217,9 @@ def write(path: Path, what: str, head: dict[str, Any],
                          "commit": made["commit"],
                          "mj_step_raw_steps_per_s": this_run.get("mj_step_raw_steps_per_s")}
                 record["trend"] = trend = {**trend, figure: [*trend.get(figure, []), point]}
+    for name, run in before.items():
+        left = [f for f in run.get("figures", []) if f in record and f not in this_run]
+        record = _to_history(record, dict.fromkeys(left, UNMEASURED.format(bench=name)), {
+            "date": run.get("date"), "source": {"commit": run.get("commit")},
+            "versions": {"mujoco": run.get("mujoco")}})
     atomic_write_json(path, record)
