@@ -16,9 +16,9 @@ import numpy as np
 from ttwr_mj.sim.config import PRESETS
 from ttwr_mj.studies.validation import default_engines
 
-#: The command line of ``ttwr-mj``, in this Python.
-_COMMAND = (sys.executable, "-c", "import sys; from ttwr_mj.cli import main; "
-                                  "sys.exit(main(sys.argv[1:]))")
+#: The command line of ``ttwr-mj``, in this Python: its console script's call.
+_COMMAND = (sys.executable, "-c", "import sys; from ttwr_mj.cli import console; "
+                                  "sys.exit(console())")
 
 
 def _seconds(scenarios: list[str], workers: int) -> float:

@@ -15,6 +15,7 @@ a full disk (:class:`OSError`, status 1) and Ctrl-C (status 130) are the one lin
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import re
@@ -75,6 +76,21 @@ def summary(doc: str) -> str:
     """What ``ttwr-mj --help`` says of a command: the first paragraph of its docstring, whole
     sentences on one line (argparse wraps it)."""
     return " ".join(doc.split("\n\n")[0].split())
+
+
+def console() -> int:
+    """The ``ttwr-mj`` command (the console script): :func:`main` on ``sys.argv``, then the
+    garbage collector's objects frozen (``gc.freeze``) for the interpreter's exit.
+
+    After a command every file is written and closed; what is left is the exit, whose
+    collections of every object the command made (a ``validate`` leaves about 140 000)
+    took about 0.3 s, a tenth of ``ttwr-mj validate``; frozen, they are not traversed
+    (0.06 s), and the exit handlers and module teardown run as before. A caller of
+    :func:`main` in its own process (the tests, a user's script) keeps its collector.
+    """
+    status = main()
+    gc.freeze()
+    return status
 
 
 def main(argv: list[str] | None = None) -> int:
