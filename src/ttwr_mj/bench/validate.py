@@ -33,12 +33,15 @@ def _seconds(scenarios: list[str], workers: int) -> float:
 
 
 def _start_s() -> float:
-    """Wall time [s] of a fresh command that imports ``ttwr-mj validate`` and exits: what this
+    """Wall time [s] from the launch of a fresh process until it has imported ``ttwr-mj
+    validate`` (its exit not counted: the process prints the wall clock, ``time.time()``,
+    which every process of the machine shares, once its imports are done): what this
     process does before its first run, which no other core can take."""
-    start = time.perf_counter()
-    subprocess.run([sys.executable, "-c", "import ttwr_mj.cli.validate"], check=True,
-                   capture_output=True)
-    return time.perf_counter() - start
+    start = time.time()
+    out = subprocess.run([sys.executable, "-c", "import ttwr_mj.cli.validate, time; "
+                          "print(repr(time.time()))"], check=True, capture_output=True,
+                         text=True)
+    return float(out.stdout.split()[-1]) - start
 
 
 #: A fresh process that starts as ``ttwr-mj validate`` does (the clock, then the workers'
