@@ -220,3 +220,12 @@ def test_the_batch_size_default_is_the_smallest_size_as_fast_as_the_fastest() ->
     best = max(cores.values())
     assert out["batch_size_cores_default"] == min(
         int(n) for n, r in cores.items() if r >= (1.0 - batch_size.FLAT) * best)
+
+
+def test_a_batchs_memory_is_measured_per_case_in_a_fresh_process() -> None:
+    # the memory a case adds is the same at 32 and at 128 cases (0.81 and 0.88 MB measured:
+    # 8 % apart, allowed 25 %) and positive: the batch's plants, models and data per case,
+    # not the memory a batch freed before it, which a batch built in the same process reuses
+    # (results/versions/bench-whole-a33de58.json, measured so, holds -0.08 MB a case at 32)
+    small, large = (batch_size._memory_mb_per_case(n) for n in (32, 128))
+    assert small > 0.0 and 0.8 <= small / large <= 1.25

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import gc
 import os
+import subprocess
+import sys
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,6 +38,28 @@ def _rss_bytes() -> float:
         return float("nan")
 
 
+def batch_memory_bytes(cases: int) -> float:
+    """The resident memory [bytes] that building the benchmark's batch of ``cases`` cycloid
+    cases (:meth:`BatchTimer.cycloid`) adds to this process, after a batch of one case built
+    first and kept (the one-off costs of a process's first batch: its caches, the presets
+    read). Meant for a fresh process (:func:`_memory_mb_per_case`): in one that freed a batch
+    before, the new batch reuses the freed memory and adds less than it holds."""
+    warm = BatchTimer.cycloid([1.0], 1.0, nthread=1)
+    before = _rss_bytes()
+    timer = BatchTimer.cycloid(np.geomspace(0.7, 1.5, cases).tolist(), 1.0, nthread=1)
+    added = _rss_bytes() - before
+    del timer, warm
+    return added
+
+
+def _memory_mb_per_case(cases: int) -> float:
+    """:func:`batch_memory_bytes` of ``cases`` in a fresh process, per case [MB]."""
+    out = subprocess.run([sys.executable, "-c", "from ttwr_mj.bench.batch_size import "
+                          f"batch_memory_bytes; print(repr(batch_memory_bytes({cases})))"],
+                         check=True, capture_output=True, text=True)
+    return float(out.stdout.split()[-1]) / cases / 2**20
+
+
 def measure(quick: bool) -> dict[str, Any]:
     """For each size of :data:`SIZES` (up to 64 with ``quick``): that many cycloid cases with
     frictions log-spaced from 0.7 to 1.5 (all slip-free) as one batch on one thread (as a
@@ -50,8 +74,11 @@ def measure(quick: bool) -> dict[str, Any]:
 
     ``batch_size_ratio``: closed / raw by size; ``batch_size_closed_steps_per_s`` and
     ``batch_size_raw_steps_per_s``: the physics steps a second of each;
-    ``batch_size_memory_mb_per_case``: the resident memory the batch added when built in the
-    first round (its plants, models and data, the batch's), per case [MB];
+    ``batch_size_memory_mb_per_case``: the resident memory a batch of each size adds, per
+    case [MB] (its plants, models and data, the batch's), each built in a fresh process
+    (:func:`batch_memory_bytes`: here, each batch would reuse the memory the one before it
+    freed; `results/versions/bench-whole-a33de58.json`, measured so, holds -0.08 MB a
+    case at 32 cases and 0.09 at 64);
     ``batch_size_default``: the smallest size whose closed-loop rate is within :data:`FLAT` of
     the fastest. The default is chosen by the closed loop's rate, not by the ratio: past the
     size at which a batch's data leave the cache raw stepping itself slows, and the ratio
@@ -62,16 +89,13 @@ def measure(quick: bool) -> dict[str, Any]:
     """
     sizes = SIZES[:4] if quick else SIZES
     t_end, rounds = (0.5, 1) if quick else (1.0, ROUNDS)
-    memory: dict[str, float] = {}
+    memory = {str(n): _memory_mb_per_case(n) for n in sizes}
     closed: dict[int, list[float]] = {n: [] for n in sizes}
     raw: dict[int, list[float]] = {n: [] for n in sizes}
-    for r in range(rounds):
+    for _ in range(rounds):
         for n in sizes:  # built anew each round: where its data land in memory varies
             gc.collect()
-            before = _rss_bytes()
             timer = BatchTimer.cycloid(np.geomspace(0.7, 1.5, n).tolist(), t_end, nthread=1)
-            if r == 0:
-                memory[str(n)] = (_rss_bytes() - before) / n / 2**20
             seconds = timer.closed()  # sets timer.steps
             closed[n].append(timer.steps / seconds)
             raw[n].append(timer.steps / timer.raw())
