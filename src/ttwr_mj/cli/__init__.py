@@ -82,11 +82,11 @@ def console() -> int:
     """The ``ttwr-mj`` command (the console script): :func:`main` on ``sys.argv``, then the
     garbage collector's objects frozen (``gc.freeze``) for the interpreter's exit.
 
-    After a command every file is written and closed; what is left is the exit, whose
-    collections of every object the command made (a ``validate`` leaves about 140 000)
-    took about 0.3 s, a tenth of ``ttwr-mj validate``; frozen, they are not traversed
-    (0.06 s), and the exit handlers and module teardown run as before. A caller of
-    :func:`main` in its own process (the tests, a user's script) keeps its collector.
+    After a command every file is written and closed; what is left is the exit, whose last
+    collections traverse every object the command made (for ``ttwr-mj validate``, a tenth
+    of its time by hand); frozen, they are not traversed, and the exit handlers and the
+    modules' teardown run as before. A caller of :func:`main` in its own process (the
+    tests, a user's script) keeps its collector.
     """
     status = main()
     gc.freeze()
