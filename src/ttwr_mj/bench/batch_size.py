@@ -77,7 +77,7 @@ def measure(quick: bool) -> dict[str, Any]:
     ``batch_size_memory_mb_per_case``: the resident memory a batch of each size adds, per
     case [MB] (its plants, models and data, the batch's), each built in a fresh process
     (:func:`batch_memory_bytes`: here, each batch would reuse the memory the one before it
-    freed; `results/versions/bench-whole-a33de58.json`, measured so, holds -0.08 MB a
+    freed; ``results/versions/bench-whole-a33de58.json``, measured so, holds -0.08 MB a
     case at 32 cases and 0.09 at 64);
     ``batch_size_default``: the smallest size whose closed-loop rate is within :data:`FLAT` of
     the fastest. The default is chosen by the closed loop's rate, not by the ratio: past the
